@@ -1,0 +1,30 @@
+# The SDK: header-only, the only thing a plugin includes.
+add_library(granpipe_sdk INTERFACE)
+add_library(granpipe::sdk ALIAS granpipe_sdk)
+target_include_directories(granpipe_sdk INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(granpipe_sdk INTERFACE Eigen3::Eigen)
+target_compile_features(granpipe_sdk INTERFACE cxx_std_20)
+
+# The host: pipeline, DAG, loader, runner, sinks (a library so tests can link it).
+add_library(granpipe_core STATIC
+  src/pipeline_file.cpp
+  src/pipeline_graph.cpp
+  src/plugin_loader.cpp
+  src/measure_instance.cpp
+  src/results_store.cpp
+  src/table_h5.cpp
+  src/runner.cpp
+  src/progress.cpp
+  src/sha256.cpp)
+target_include_directories(granpipe_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(granpipe_core PUBLIC granpipe_sdk granpipe_io yaml-cpp spdlog::spdlog Threads::Threads ${CMAKE_DL_LIBS})
+target_compile_definitions(granpipe_core PRIVATE GRANPIPE_INSTALL_PLUGIN_DIR="${GRANPIPE_INSTALL_PLUGIN_DIR}")
+granpipe_warnings(granpipe_core)
+
+add_executable(granpipe src/main.cpp)
+target_link_libraries(granpipe PRIVATE granpipe_core CLI11::CLI11)
+set_target_properties(granpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+granpipe_warnings(granpipe)
+install(TARGETS granpipe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,62 @@
+// One state of the assembly, as a trajectory source yields it.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+
+#include "granpipe/cell.hpp"
+#include "granpipe/table.hpp"
+
+namespace granpipe {
+
+/// Names of the frame's standard particle columns. Sources may add any other column.
+///   id               int64   particle id, unique within a frame (not necessarily contiguous)
+///   radius           float64 length
+///   position         vector  length; wrapped or not, measures must not assume either
+///   velocity         vector  length/time, total (affine part included)
+///   angular_velocity axial   1/time, counter-clockwise positive in 2D
+///   force            vector  the total force on the particle
+namespace particle_col {
+inline constexpr const char* kId = "id";
+inline constexpr const char* kRadius = "radius";
+inline constexpr const char* kPosition = "position";
+inline constexpr const char* kVelocity = "velocity";
+inline constexpr const char* kAngularVelocity = "angular_velocity";
+inline constexpr const char* kForce = "force";
+}  // namespace particle_col
+
+/// Names of the frame's standard contact columns.
+///   i, j   int64   row indices into the frame's particle table (not ids), i != j or shift != 0
+///   shift  int32 x d  integer image of j as i sees it: the contacting copy of j sits at
+///                  x_j + h shift (positions as stored in the particle table)
+///   force  vector  the force that particle i exerts on particle j (so j pushes i with -force)
+///   point  vector  contact point, when the source knows it
+namespace contact_col {
+inline constexpr const char* kI = "i";
+inline constexpr const char* kJ = "j";
+inline constexpr const char* kShift = "shift";
+inline constexpr const char* kForce = "force";
+inline constexpr const char* kPoint = "point";
+}  // namespace contact_col
+
+/// Frame metadata every measure sees, beside its declared input tables.
+struct FrameInfo {
+  std::int64_t index = 0;  ///< position of the frame in the source (0-based)
+  std::int64_t step = 0;   ///< simulation time step
+  double time = 0.0;       ///< simulation time
+  int dim = 3;             ///< 2 or 3
+  Cell cell;
+  /// The cell's velocity gradient L = hdot h^-1 (row p, column q: dv_p/dx_q), when the source
+  /// knows it (a deforming periodic cell). Only the top-left dim x dim block is meaningful.
+  std::optional<Eigen::Matrix3d> cell_velocity_gradient;
+};
+
+/// A frame: metadata, the particle table, and the contact table when the source has one.
+struct Frame {
+  FrameInfo info;
+  Table particles{RowKind::kParticle, 0};
+  std::optional<Table> contacts;
+};
+
+}  // namespace granpipe

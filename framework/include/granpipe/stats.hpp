@@ -1,0 +1,223 @@
+// Heterogeneity statistics of a local quantity against its assembly average (paper eqs. 7-9,
+// MEASURES.md "Heterogeneity"), and the set statistics built on them.
+//
+// Edge-case contract (tested in tests/sdk_stats_test.cpp):
+//  - |abar| = 0: participation, non-conformity and alignment are NaN (undefined).
+//  - |a| = 0:    participation 0, non-conformity 0, alignment NaN (no direction).
+//  - scalars:    participation a/abar, non-conformity 0, alignment sgn(a*abar) (NaN as above).
+//  - RunningStats skips NaN values (counted in nan_count()), so undefined alignments do not
+//    poison a mean; an empty set has NaN mean and std, a single value has std 0.
+//  - Std is the population standard deviation (divide by n): the sets are whole assemblies.
+//  - Cov = Std/Mean is NaN when the set is empty or |Mean| <= 1e-12 * rms, where the mean
+//    has no significant digits left.
+// Note on the paper's Table 4: for uniformly random unit vectors the exact
+// Std(a || abar) is 1/sqrt(2) (Var = 1/2); the printed 1/2 is the variance.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "granpipe/error.hpp"
+
+namespace granpipe::stats {
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// a . b for scalars, vectors and tensors alike (tensors: A_pq B_pq).
+template <class A, class B>
+double inner(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  return (a.derived().array() * b.derived().array()).sum();
+}
+
+/// Participation a || abar = (a . abar) / |abar|^2 (eq. 7).
+template <class A, class B>
+double participation(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
+  const double bb = inner(abar, abar);
+  return bb > 0.0 ? inner(a, abar) / bb : kNaN;
+}
+
+/// Non-conformity a ⊥ abar = |a - (a||abar) abar| / |abar| (eq. 8), computed as
+/// sqrt(|a|^2 - (a.abar)^2/|abar|^2)/|abar| only when that does not cancel; else directly.
+template <class A, class B>
+double nonconformity(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
+  const double bb = inner(abar, abar);
+  if (!(bb > 0.0)) return kNaN;
+  const double par = inner(a, abar) / bb;
+  // Direct form: no cancellation between two large squared norms.
+  const double r2 = ((a.derived().array() - par * abar.derived().array()).square()).sum();
+  return std::sqrt(r2 / bb);
+}
+
+/// Alignment a ∘ abar = (a . abar) / (|a| |abar|) (eq. 9), the cosine between them.
+template <class A, class B>
+double alignment(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
+  const double aa = inner(a, a), bb = inner(abar, abar);
+  if (!(aa > 0.0) || !(bb > 0.0)) return kNaN;
+  // Normalise first so that |a|^2 |abar|^2 cannot overflow for values near 1e154+.
+  const double c = inner(a / std::sqrt(aa), abar / std::sqrt(bb));
+  return std::clamp(c, -1.0, 1.0);
+}
+
+/// Scalar forms: a/abar, 0, sgn(a abar).
+inline double participation(double a, double abar) { return abar != 0.0 ? a / abar : kNaN; }
+inline double nonconformity(double a, double abar) {
+  (void)a;
+  return abar != 0.0 ? 0.0 : kNaN;
+}
+inline double alignment(double a, double abar) {
+  if (a == 0.0 || abar == 0.0 || std::isnan(a) || std::isnan(abar)) return kNaN;
+  return (a > 0.0) == (abar > 0.0) ? 1.0 : -1.0;
+}
+
+/// Count, mean and M2 by Welford's update; merge by Chan et al.'s pairwise formula, so that
+/// per-thread partial sums combine exactly as a sequential pass would to rounding.
+class RunningStats {
+ public:
+  void add(double x) {
+    if (std::isnan(x)) {
+      ++nan_count_;
+      return;
+    }
+    ++n_;
+    const double delta = x - mean_;
+    mean_ += delta / static_cast<double>(n_);
+    m2_ += delta * (x - mean_);
+    sumsq_scale_ = std::max(sumsq_scale_, std::abs(x));
+  }
+  void merge(const RunningStats& o) {
+    nan_count_ += o.nan_count_;
+    if (o.n_ == 0) return;
+    if (n_ == 0) {
+      const auto nan = nan_count_;
+      *this = o;
+      nan_count_ = nan;
+      return;
+    }
+    const double na = static_cast<double>(n_), nb = static_cast<double>(o.n_);
+    const double delta = o.mean_ - mean_;
+    const double n = na + nb;
+    mean_ += delta * nb / n;
+    m2_ += o.m2_ + delta * delta * na * nb / n;
+    n_ += o.n_;
+    sumsq_scale_ = std::max(sumsq_scale_, o.sumsq_scale_);
+  }
+
+  std::int64_t count() const { return n_; }
+  std::int64_t nan_count() const { return nan_count_; }
+  double mean() const { return n_ > 0 ? mean_ : kNaN; }
+  /// Population variance (divide by n).
+  double variance() const { return n_ > 0 ? std::max(0.0, m2_ / static_cast<double>(n_)) : kNaN; }
+  double std() const { return std::sqrt(variance()); }
+  /// Std/Mean; NaN when empty or when |Mean| <= 1e-12 rms (no significant digits).
+  double cov() const {
+    if (n_ == 0) return kNaN;
+    const double rms = std::sqrt(variance() + mean_ * mean_);
+    if (!(std::abs(mean_) > 1e-12 * rms)) return kNaN;
+    return std() / mean_;
+  }
+
+ private:
+  std::int64_t n_ = 0, nan_count_ = 0;
+  double mean_ = 0.0, m2_ = 0.0;
+  double sumsq_scale_ = 0.0;
+};
+
+/// RunningStats over a span.
+inline RunningStats summarize(std::span<const double> xs) {
+  RunningStats s;
+  for (double x : xs) s.add(x);
+  return s;
+}
+
+/// Fixed-width histogram over [lo, hi) with `bins` bins; values outside go to underflow or
+/// overflow (hi itself goes to the last bin, so [lo, hi] is covered); NaN is counted apart.
+class Histogram {
+ public:
+  Histogram(double lo, double hi, int bins) : lo_(lo), hi_(hi), counts_(bins > 0 ? bins : 0) {
+    if (!(bins > 0)) throw InputError("histogram: bins must be >= 1 (got " + std::to_string(bins) + ")");
+    if (!(hi > lo)) throw InputError("histogram: hi must exceed lo");
+  }
+  void add(double x) {
+    if (std::isnan(x)) return void(++nan_);
+    if (x < lo_) return void(++under_);
+    if (x > hi_) return void(++over_);
+    auto b = static_cast<std::size_t>((x - lo_) / (hi_ - lo_) * static_cast<double>(counts_.size()));
+    ++counts_[std::min(b, counts_.size() - 1)];
+  }
+  const std::vector<std::int64_t>& counts() const { return counts_; }
+  double bin_lo(int b) const { return lo_ + (hi_ - lo_) * b / static_cast<double>(counts_.size()); }
+  double bin_hi(int b) const { return bin_lo(b + 1); }
+  std::int64_t underflow() const { return under_; }
+  std::int64_t overflow() const { return over_; }
+  std::int64_t nan_count() const { return nan_; }
+
+ private:
+  double lo_, hi_;
+  std::vector<std::int64_t> counts_;
+  std::int64_t under_ = 0, over_ = 0, nan_ = 0;
+};
+
+/// Counts of each integer value 0..max_value (values above go to the last entry's overflow).
+inline std::vector<std::int64_t> integer_histogram(std::span<const std::int32_t> xs) {
+  std::int32_t hi = 0;
+  for (auto x : xs) hi = std::max(hi, x);
+  std::vector<std::int64_t> counts(static_cast<std::size_t>(hi) + 1, 0);
+  for (auto x : xs)
+    if (x >= 0) ++counts[static_cast<std::size_t>(x)];
+  return counts;
+}
+
+/// Quantile q in [0,1] by linear interpolation between order statistics (numpy's default,
+/// Hyndman-Fan type 7). NaN values are ignored; an empty set gives NaN.
+inline double quantile(std::vector<double> xs, double q) {
+  xs.erase(std::remove_if(xs.begin(), xs.end(), [](double x) { return std::isnan(x); }), xs.end());
+  if (xs.empty() || !(q >= 0.0 && q <= 1.0)) return kNaN;
+  const double h = q * static_cast<double>(xs.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  std::nth_element(xs.begin(), xs.begin() + lo, xs.end());
+  const double xlo = xs[lo];
+  if (lo + 1 >= xs.size()) return xlo;
+  const double xhi = *std::min_element(xs.begin() + lo + 1, xs.end());
+  return xlo + (h - static_cast<double>(lo)) * (xhi - xlo);
+}
+
+/// Ranked bins: the values sorted from largest to smallest, cut into `bins` groups of
+/// (as nearly as possible) equal count, each with its count, mean and share of the total
+/// sum. Shares are NaN when the total is 0 (they would be meaningless). NaNs are dropped.
+struct RankedBins {
+  std::vector<std::int64_t> count;
+  std::vector<double> mean, share;
+  double total = 0.0;
+};
+
+inline RankedBins ranked_bins(std::vector<double> xs, int bins) {
+  if (bins < 1) throw InputError("ranked_bins: bins must be >= 1 (got " + std::to_string(bins) + ")");
+  xs.erase(std::remove_if(xs.begin(), xs.end(), [](double x) { return std::isnan(x); }), xs.end());
+  std::sort(xs.begin(), xs.end(), std::greater<>());
+  RankedBins r;
+  const std::size_t n = xs.size();
+  // Kahan-compensated total: the shares of nearly cancelling sets keep their digits.
+  double total = 0.0, comp = 0.0;
+  for (double x : xs) {
+    const double y = x - comp, t = total + y;
+    comp = (t - total) - y;
+    total = t;
+  }
+  r.total = total;
+  for (int b = 0; b < bins; ++b) {
+    const std::size_t lo = n * b / bins, hi = n * (b + 1) / bins;
+    double s = 0.0;
+    for (std::size_t k = lo; k < hi; ++k) s += xs[k];
+    r.count.push_back(static_cast<std::int64_t>(hi - lo));
+    r.mean.push_back(hi > lo ? s / static_cast<double>(hi - lo) : kNaN);
+    r.share.push_back(total != 0.0 ? s / total : kNaN);
+  }
+  return r;
+}
+
+}  // namespace granpipe::stats

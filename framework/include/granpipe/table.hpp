@@ -1,0 +1,163 @@
+// Tables of typed columns: the one data model on every DAG edge.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "granpipe/dtype.hpp"
+#include "granpipe/error.hpp"
+#include "granpipe/schema.hpp"
+
+namespace granpipe {
+
+/// One column: a contiguous, row-major array of rows x components elements of one dtype.
+/// The storage is a plain byte buffer so that the C view of a column is (pointer, rows,
+/// components, dtype) with no conversion.
+class Column {
+ public:
+  Column(std::string name, DType dtype, Shape shape, int components, std::size_t rows)
+      : name_(std::move(name)), dtype_(dtype), shape_(shape), components_(components),
+        rows_(rows), data_(rows * components * dtype_size(dtype)) {}
+
+  const std::string& name() const { return name_; }
+  DType dtype() const { return dtype_; }
+  Shape shape() const { return shape_; }
+  int components() const { return components_; }
+  std::size_t rows() const { return rows_; }
+  std::size_t size_bytes() const { return data_.size(); }
+  const void* data() const { return data_.data(); }
+  void* data() { return data_.data(); }
+
+  /// Typed access; throws InternalError on a dtype mismatch (a wrong cast is a bug).
+  template <class T>
+  std::span<T> values() {
+    check<T>();
+    return {reinterpret_cast<T*>(data_.data()), rows_ * components_};
+  }
+  template <class T>
+  std::span<const T> values() const {
+    check<T>();
+    return {reinterpret_cast<const T*>(data_.data()), rows_ * components_};
+  }
+
+  /// Row r as a C-components Eigen vector map (C = Eigen::Dynamic allowed).
+  template <class T, int C = Eigen::Dynamic>
+  Eigen::Map<const Eigen::Matrix<T, C, 1>> row(std::size_t r) const {
+    return Eigen::Map<const Eigen::Matrix<T, C, 1>>(values<T>().data() + r * components_, components_);
+  }
+  template <class T, int C = Eigen::Dynamic>
+  Eigen::Map<Eigen::Matrix<T, C, 1>> row(std::size_t r) {
+    return Eigen::Map<Eigen::Matrix<T, C, 1>>(values<T>().data() + r * components_, components_);
+  }
+
+  /// Resizes to `rows` rows, keeping the leading rows.
+  void resize(std::size_t rows) {
+    rows_ = rows;
+    data_.resize(rows * components_ * dtype_size(dtype_));
+  }
+
+ private:
+  template <class T>
+  void check() const {
+    if (dtype_of<T>() != dtype_)
+      throw InternalError("table: column '" + name_ + "' is " + std::string(dtype_name(dtype_)) +
+                          ", accessed as " + std::string(dtype_name(dtype_of<T>())));
+  }
+  std::string name_;
+  DType dtype_;
+  Shape shape_;
+  int components_;
+  std::size_t rows_;
+  std::vector<std::byte> data_;
+};
+
+/// A row kind, a row count and named columns, all of that row count. Columns keep their
+/// insertion order (sinks write them in that order, so outputs are reproducible).
+class Table {
+ public:
+  Table() = default;
+  Table(RowKind kind, std::size_t rows, int dim = 3) : kind_(kind), rows_(rows), dim_(dim) {}
+
+  RowKind row_kind() const { return kind_; }
+  std::size_t rows() const { return rows_; }
+  /// The dimension that Vector/Tensor columns resolve against.
+  int dim() const { return dim_; }
+  const std::vector<Column>& columns() const { return columns_; }
+  std::vector<Column>& columns() { return columns_; }
+
+  bool has(std::string_view name) const { return find(name) != nullptr; }
+
+  const Column* find(std::string_view name) const {
+    for (const auto& c : columns_)
+      if (c.name() == name) return &c;
+    return nullptr;
+  }
+  Column* find(std::string_view name) {
+    for (auto& c : columns_)
+      if (c.name() == name) return &c;
+    return nullptr;
+  }
+
+  /// @throws InputError naming the column and the columns that exist.
+  const Column& column(std::string_view name) const {
+    if (auto* c = find(name)) return *c;
+    throw InputError("table: no column '" + std::string(name) + "' (have: " + names() + ")");
+  }
+  Column& column(std::string_view name) {
+    return const_cast<Column&>(static_cast<const Table*>(this)->column(name));
+  }
+
+  /// Adds (or replaces) a zero-filled column and returns it.
+  Column& add(std::string name, DType dtype, Shape shape = Shape::kScalar) {
+    return add_raw(std::move(name), dtype, shape, shape_components(shape, dim_));
+  }
+  /// Adds a column with an explicit component count (e.g. a fixed-width shift of 3).
+  Column& add_raw(std::string name, DType dtype, Shape shape, int components) {
+    if (auto* c = find(name)) {
+      *c = Column(std::move(name), dtype, shape, components, rows_);
+      return *c;
+    }
+    columns_.emplace_back(std::move(name), dtype, shape, components, rows_);
+    return columns_.back();
+  }
+  /// Typed convenience: adds a column and returns its values.
+  template <class T>
+  std::span<T> add_values(std::string name, Shape shape = Shape::kScalar) {
+    return add(std::move(name), dtype_of<T>(), shape).template values<T>();
+  }
+
+  /// Resizes every column (used by readers that learn the row count late).
+  void resize(std::size_t rows) {
+    rows_ = rows;
+    for (auto& c : columns_) c.resize(rows);
+  }
+
+  /// Comma-separated column names, for messages.
+  std::string names() const {
+    std::string s;
+    for (const auto& c : columns_) s += (s.empty() ? "" : ", ") + c.name();
+    return s.empty() ? "none" : s;
+  }
+
+ private:
+  RowKind kind_ = RowKind::kFrame;
+  std::size_t rows_ = 0;
+  int dim_ = 3;
+  std::vector<Column> columns_;
+};
+
+/// A one-row frame table from name/value pairs, the usual shape of per-frame scalars.
+inline Table make_frame_scalars(const std::vector<std::pair<std::string, double>>& values) {
+  Table t(RowKind::kFrame, 1);
+  for (const auto& [name, v] : values) t.add_values<double>(name)[0] = v;
+  return t;
+}
+
+}  // namespace granpipe

@@ -1,0 +1,247 @@
+// The granpipe command line.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "granpipe/version.hpp"
+#include "granpipe_io/open_source.hpp"
+#include "pipeline_graph.hpp"
+#include "plugin_loader.hpp"
+#include "runner.hpp"
+
+namespace fs = std::filesystem;
+using namespace granpipe;
+
+namespace {
+
+void setup_logging(int verbose, bool quiet) {
+  auto logger = spdlog::stderr_color_mt("granpipe");
+  logger->set_pattern("%^[%l]%$ %v");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(quiet ? spdlog::level::warn : verbose > 0 ? spdlog::level::debug : spdlog::level::info);
+}
+
+int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet, const std::string& cmdline) {
+  PipelineSpec spec;
+  try {
+    spec = parse_pipeline_file(pipeline);
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
+  }
+  PluginRegistry registry;
+  try {
+    registry.load_directories(plugin_search_path(spec.plugin_path));
+  } catch (const PluginLoadError& e) {
+    spdlog::error("{}", e.what());
+    return kExitPluginLoad;
+  }
+  try {
+    build_dag(spec, registry, nullptr);  // structural errors first: nothing is opened
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
+  }
+  std::unique_ptr<io::TrajectorySource> source;
+  try {
+    source = io::open_source(spec.source.format, spec.source.path);
+  } catch (const InputError& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return kExitInput;
+  }
+  Dag dag;
+  try {
+    dag = build_dag(spec, registry, &source->info());
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
+  }
+  for (const auto& p : dag.pruned) spdlog::info("node '{}' is not needed by output.want; not run", p);
+  RunOptions opt;
+  opt.out_dir = out;
+  opt.jobs = jobs;
+  opt.resume = resume;
+  opt.progress = !quiet;
+  opt.command_line = cmdline;
+  RunReport r;
+  try {
+    r = run_pipeline(spec, dag, *source, opt);
+  } catch (const InputError& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return kExitInput;
+  }
+  const fs::path dir = out.empty() ? spec.output.dir : out;
+  if (r.exit_code != kExitOk) {
+    spdlog::error("{}", r.error);
+    spdlog::error("kept {} finished frame(s) of {} in {} (rerun with --resume to continue)",
+                  r.frames_computed + r.frames_resumed, r.frames_total, (dir / "results.h5").string());
+    return r.exit_code;
+  }
+  spdlog::info("{} frame(s) ({} computed, {} resumed); results in {}", r.frames_total, r.frames_computed, r.frames_resumed,
+               fs::absolute(dir).string());
+  std::cout << fs::absolute(dir / "results.h5").string() << "\n";
+  return kExitOk;
+}
+
+int load_registry(PluginRegistry& registry, const std::vector<std::string>& extra) {
+  std::vector<fs::path> dirs(extra.begin(), extra.end());
+  try {
+    registry.load_directories(plugin_search_path(dirs));
+  } catch (const PluginLoadError& e) {
+    spdlog::error("{}", e.what());
+    return kExitPluginLoad;
+  }
+  return kExitOk;
+}
+
+int cmd_plugins(const std::vector<std::string>& extra) {
+  PluginRegistry registry;
+  if (int rc = load_registry(registry, extra)) return rc;
+  for (const auto* m : registry.all())
+    std::cout << m->spec.id << "\t" << m->spec.version << "\t" << m->spec.summary << "\t" << m->library->path.string() << "\n";
+  if (registry.all().empty()) {
+    std::string where;
+    for (const auto& d : registry.searched()) where += " " + d.string();
+    spdlog::warn("no plugins found; searched:{}", where);
+  }
+  return kExitOk;
+}
+
+void print_table_spec(const TableSpec& t) {
+  std::cout << "  " << t.name << " (" << row_kind_name(t.row_kind) << " table" << (t.optional ? ", optional" : "") << ")"
+            << (t.doc.empty() ? "" : ": " + t.doc) << "\n";
+  for (const auto& c : t.columns)
+    std::cout << "    " << c.name << "  " << shape_name(c.shape) << " " << dtype_name(c.dtype)
+              << (c.unit.empty() ? "" : " [" + c.unit + "]") << (c.required ? "" : " (optional)")
+              << (c.doc.empty() ? "" : "  " + c.doc) << "\n";
+}
+
+int cmd_describe(const std::string& id, const std::vector<std::string>& extra) {
+  PluginRegistry registry;
+  if (int rc = load_registry(registry, extra)) return rc;
+  const PluginMeasure* m = nullptr;
+  try {
+    m = &registry.get(id);
+  } catch (const PluginLoadError& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
+  }
+  const auto& s = m->spec;
+  std::cout << s.id << " " << s.version << " by " << s.author << "\n" << s.summary << "\n\n" << s.doc << "\n\nlibrary: "
+            << m->library->path.string() << "\n\nparameters:\n";
+  for (const auto& p : s.params) {
+    std::cout << "  " << p.name << "  " << param_type_name(p.type) << ", default " << param_value_text(p.default_value);
+    if (!p.unit.empty()) std::cout << " [" << p.unit << "]";
+    if (p.min || p.max)
+      std::cout << ", range [" << (p.min ? param_value_text(*p.min) : "-inf") << ", " << (p.max ? param_value_text(*p.max) : "inf") << "]";
+    if (!p.choices.empty()) {
+      std::cout << ", one of";
+      for (const auto& c : p.choices) std::cout << " " << c;
+    }
+    std::cout << "\n      " << p.doc << "\n";
+  }
+  if (s.params.empty()) std::cout << "  none\n";
+  std::cout << "\ninputs:\n";
+  for (const auto& t : s.inputs) print_table_spec(t);
+  std::cout << "\noutputs:\n";
+  for (const auto& t : s.outputs) print_table_spec(t);
+  if (!s.summary_outputs.empty()) {
+    std::cout << "\nsummary outputs (across frames):\n";
+    for (const auto& t : s.summary_outputs) print_table_spec(t);
+  }
+  return kExitOk;
+}
+
+int cmd_inspect(const fs::path& file, const std::string& format) {
+  std::unique_ptr<io::TrajectorySource> src;
+  try {
+    src = io::open_source(format, file);
+  } catch (const InputError& e) {
+    spdlog::error("{}", e.what());
+    return kExitUsage;
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return kExitInput;
+  }
+  const auto& info = src->info();
+  std::cout << "file: " << info.path << "\nformat: " << info.format << "\ndimension: " << info.dim << "\nframes: " << info.frames
+            << "\nparticle columns:";
+  for (const auto& c : info.particle_columns) std::cout << " " << c.name << "(" << shape_name(c.shape) << " " << dtype_name(c.dtype) << ")";
+  std::cout << "\ncontacts: " << (info.has_contacts ? "yes" : "no");
+  for (const auto& c : info.contact_columns) std::cout << " " << c.name;
+  std::cout << "\ncell velocity gradient: " << (info.has_cell_velocity_gradient ? "yes" : "no") << "\n";
+  try {
+    io::ColumnRequest req;
+    req.all = false;
+    req.contacts = info.has_contacts;
+    std::cout << "frame\tstep\ttime\tparticles\tcontacts\tcell (h row by row)\n";
+    for (std::int64_t k = 0; k < info.frames; ++k) {
+      const Frame f = src->read(k, req);
+      std::cout << k << "\t" << f.info.step << "\t" << f.info.time << "\t" << f.particles.rows() << "\t"
+                << (f.contacts ? std::to_string(f.contacts->rows()) : "-") << "\t";
+      for (int p = 0; p < info.dim; ++p)
+        for (int q = 0; q < info.dim; ++q) std::cout << f.info.cell.h()(p, q) << (p == info.dim - 1 && q == info.dim - 1 ? "" : " ");
+      std::cout << "\n";
+    }
+  } catch (const Error& e) {
+    spdlog::error("{}", e.what());
+    return kExitInput;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"granpipe: heterogeneity analysis of granular (DEM) trajectories"};
+  app.set_version_flag("--version", std::string("granpipe ") + GRANPIPE_VERSION_STRING);
+  app.require_subcommand(1);
+  int verbose = 0;
+  bool quiet = false;
+  app.add_flag("-v,--verbose", verbose, "More messages (debug)");
+  app.add_flag("-q,--quiet", quiet, "Only warnings and errors; no progress");
+
+  auto* run = app.add_subcommand("run", "Run a pipeline file");
+  std::string pipeline, out;
+  int jobs = 0;
+  bool resume = false;
+  run->add_option("pipeline", pipeline, "The pipeline YAML file")->required();
+  run->add_option("--out", out, "Results directory (overrides output.dir)");
+  run->add_option("-j,--jobs", jobs, "Frames in parallel (default: all cores)")->check(CLI::NonNegativeNumber);
+  run->add_flag("--resume", resume, "Continue an interrupted run, skipping finished frames");
+
+  std::vector<std::string> extra_paths;
+  auto* plugins = app.add_subcommand("plugins", "List the plugins found (id, version, summary, file)");
+  plugins->add_option("--plugin-path", extra_paths, "Extra plugin directories");
+  auto* describe = app.add_subcommand("describe", "Describe a plugin: parameters, inputs, outputs");
+  std::string plugin_id;
+  describe->add_option("plugin", plugin_id, "Plugin id")->required();
+  describe->add_option("--plugin-path", extra_paths, "Extra plugin directories");
+  auto* inspect = app.add_subcommand("inspect", "Show a trajectory's frames, columns and cell");
+  std::string file, format = "auto";
+  inspect->add_option("file", file, "Trajectory file")->required();
+  inspect->add_option("--format", format, "Format (default: from the extension)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitUsage;
+  }
+  setup_logging(verbose, quiet);
+  std::string cmdline;
+  for (int k = 0; k < argc; ++k) cmdline += (k ? " " : "") + std::string(argv[k]);
+  if (*run) return cmd_run(pipeline, out, jobs, resume, quiet, cmdline);
+  if (*plugins) return cmd_plugins(extra_paths);
+  if (*describe) return cmd_describe(plugin_id, extra_paths);
+  if (*inspect) return cmd_inspect(file, format);
+  return kExitUsage;
+}

@@ -1,0 +1,174 @@
+#include "pipeline_file.hpp"
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "plugin_loader.hpp"  // nearest_name
+
+namespace fs = std::filesystem;
+
+namespace granpipe {
+
+Mark mark_of(const YAML::Node& n) {
+  const auto m = n.Mark();
+  return {m.line + 1, m.column + 1};
+}
+
+void pipeline_error(const fs::path& file, const Mark& m, const std::string& message) {
+  throw PipelineError(file.string() + ":" + std::to_string(m.line) + ":" + std::to_string(m.column) + ": " + message);
+}
+
+namespace {
+
+struct Ctx {
+  fs::path file;
+  [[noreturn]] void fail(const YAML::Node& n, const std::string& msg) const { pipeline_error(file, mark_of(n), msg); }
+
+  void check_keys(const YAML::Node& map, const std::string& where, const std::vector<std::string>& allowed) const {
+    if (!map.IsMap()) fail(map, where + " must be a mapping");
+    for (const auto& kv : map) {
+      const std::string key = kv.first.as<std::string>();
+      if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+        const std::string near = nearest_name(key, allowed);
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(kv.first, "unknown key '" + key + "' in " + where +
+                           (near.empty() ? "" : " (did you mean '" + near + "'?)") + "; expected one of: " + list);
+      }
+    }
+  }
+  std::string scalar(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be a scalar");
+    return n.as<std::string>();
+  }
+  std::int64_t integer(const YAML::Node& n, const std::string& what) const {
+    try {
+      if (n.IsScalar()) return n.as<std::int64_t>();
+    } catch (const YAML::Exception&) {
+    }
+    fail(n, what + " must be an integer (got '" + (n.IsScalar() ? n.as<std::string>() : std::string("a non-scalar")) + "')");
+  }
+};
+
+}  // namespace
+
+PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) {
+  Ctx c{file};
+  PipelineSpec spec;
+  spec.file = file;
+  spec.text = text;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    pipeline_error(file, {e.mark.line + 1, e.mark.column + 1}, "YAML syntax error: " + e.msg);
+  }
+  if (!root.IsMap()) pipeline_error(file, {1, 1}, "the pipeline file must be a mapping with keys source, nodes, output");
+  c.check_keys(root, "the pipeline", {"source", "plugin_path", "nodes", "output"});
+  const fs::path base = file.has_parent_path() ? file.parent_path() : fs::path(".");
+
+  // source
+  const YAML::Node src = root["source"];
+  if (!src) pipeline_error(file, {1, 1}, "missing required key 'source'");
+  if (!src.IsMap()) c.fail(src, "'source' must be a mapping");
+  spec.source.raw = src;
+  spec.source.mark = mark_of(src);
+  if (src["format"]) spec.source.format = c.scalar(src["format"], "source.format");
+  if (spec.source.format == "h5md") {
+    c.check_keys(src, "source (format h5md)", {"format", "path", "frames"});
+  }
+  // Other formats validate their own keys where their source is built.
+  if (!src["path"] && spec.source.format == "h5md") c.fail(src, "source: missing required key 'path'");
+  if (src["path"]) spec.source.path = base / c.scalar(src["path"], "source.path");
+  if (const YAML::Node fr = src["frames"]) {
+    c.check_keys(fr, "source.frames", {"start", "stop", "step"});
+    if (fr["start"]) spec.source.start = c.integer(fr["start"], "source.frames.start");
+    if (fr["stop"] && !fr["stop"].IsNull()) spec.source.stop = c.integer(fr["stop"], "source.frames.stop");
+    if (fr["step"]) spec.source.step = c.integer(fr["step"], "source.frames.step");
+    if (spec.source.start < 0) c.fail(fr["start"], "source.frames.start must be >= 0 (got " + std::to_string(spec.source.start) + ")");
+    if (spec.source.step < 1) c.fail(fr["step"], "source.frames.step must be >= 1 (got " + std::to_string(spec.source.step) + ")");
+  }
+
+  // plugin_path
+  if (const YAML::Node pp = root["plugin_path"]) {
+    if (pp.IsScalar()) spec.plugin_path.push_back(base / pp.as<std::string>());
+    else if (pp.IsSequence())
+      for (const auto& p : pp) spec.plugin_path.push_back(base / c.scalar(p, "plugin_path entry"));
+    else c.fail(pp, "'plugin_path' must be a path or a list of paths");
+  }
+
+  // nodes
+  const YAML::Node nodes = root["nodes"];
+  if (!nodes) pipeline_error(file, {1, 1}, "missing required key 'nodes'");
+  if (!nodes.IsMap()) c.fail(nodes, "'nodes' must be a mapping of node name to node");
+  std::set<std::string> names;
+  for (const auto& kv : nodes) {
+    NodeSpec n;
+    n.name = kv.first.as<std::string>();
+    n.mark = mark_of(kv.first);
+    if (n.name == "frame") c.fail(kv.first, "'frame' is reserved for the source's tables; rename this node");
+    if (n.name.find('.') != std::string::npos) c.fail(kv.first, "node name '" + n.name + "' must not contain '.'");
+    if (!names.insert(n.name).second) c.fail(kv.first, "duplicate node name '" + n.name + "'");
+    const YAML::Node body = kv.second;
+    c.check_keys(body, "node '" + n.name + "'", {"plugin", "inputs", "params"});
+    if (!body["plugin"]) c.fail(kv.first, "node '" + n.name + "': missing required key 'plugin'");
+    n.plugin = c.scalar(body["plugin"], "node '" + n.name + "': plugin");
+    n.plugin_mark = mark_of(body["plugin"]);
+    if (const YAML::Node in = body["inputs"]) {
+      if (!in.IsMap()) c.fail(in, "node '" + n.name + "': inputs must map each input port to 'node.output' or 'node'");
+      for (const auto& p : in) {
+        InputRef r;
+        r.port = p.first.as<std::string>();
+        r.mark = mark_of(p.second);
+        const std::string ref = c.scalar(p.second, "node '" + n.name + "': input '" + r.port + "'");
+        const auto dot = ref.find('.');
+        r.node = ref.substr(0, dot);
+        if (dot != std::string::npos) r.output = ref.substr(dot + 1);
+        n.inputs.push_back(r);
+      }
+    }
+    if (const YAML::Node ps = body["params"]) {
+      if (!ps.IsMap()) c.fail(ps, "node '" + n.name + "': params must be a mapping");
+      for (const auto& p : ps) {
+        const std::string key = p.first.as<std::string>();
+        n.params.emplace_back(key, p.second);
+        n.param_marks[key] = mark_of(p.first);
+      }
+    }
+    spec.nodes.push_back(std::move(n));
+  }
+
+  // output
+  const YAML::Node out = root["output"];
+  if (!out) pipeline_error(file, {1, 1}, "missing required key 'output'");
+  c.check_keys(out, "output", {"dir", "want", "csv"});
+  spec.output.mark = mark_of(out);
+  if (!out["dir"]) c.fail(out, "output: missing required key 'dir'");
+  spec.output.dir = c.scalar(out["dir"], "output.dir");
+  if (out["csv"]) {
+    try {
+      spec.output.csv = out["csv"].as<bool>();
+    } catch (const YAML::Exception&) {
+      c.fail(out["csv"], "output.csv must be true or false");
+    }
+  }
+  const YAML::Node want = out["want"];
+  if (!want) c.fail(out, "output: missing required key 'want' (the nodes whose results you want)");
+  if (want.IsScalar()) spec.output.want.emplace_back(want.as<std::string>(), mark_of(want));
+  else if (want.IsSequence())
+    for (const auto& w : want) spec.output.want.emplace_back(c.scalar(w, "output.want entry"), mark_of(w));
+  else c.fail(want, "output.want must be a node name or a list of them");
+  if (spec.output.want.empty()) c.fail(want, "output.want is empty: nothing would be computed");
+  return spec;
+}
+
+PipelineSpec parse_pipeline_file(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw FileIOError(file.string(), "cannot read pipeline file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_pipeline_text(ss.str(), file);
+}
+
+}  // namespace granpipe

@@ -1,0 +1,80 @@
+// The results directory. Per-frame results go to .partial/frame_NNNNNNNN.h5, each written
+// under a temporary name and renamed, so a killed run leaves only complete frames; a
+// resumed run skips them. assemble() builds results.h5 and series/*.csv the same way.
+//
+// results.h5:
+//   /frames/{position,index,step,time}          one row per finished frame, in frame order
+//   /nodes/<node>/<output>/<column>              frame-kind outputs: series over frames
+//   /nodes/<node>/<output>/frame_<position>/...  other outputs: one table per frame
+//   /nodes/<node>/summary/<table>/...            cross-frame reductions
+//   /provenance/...                              versions, plugins, inputs, pipeline, times
+//   /failures                                    present when some frame/node failed
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "granpipe/measure.hpp"
+
+namespace granpipe {
+
+struct FrameRecord {
+  std::int64_t position = 0;  ///< index within the run's frame selection
+  FrameInfo info;
+};
+
+struct NodeOutputs {
+  std::string node;
+  const OutputTables* outputs = nullptr;
+  std::vector<std::string> ports;  ///< which outputs to store
+};
+
+struct Provenance {
+  std::map<std::string, std::string> attrs;  ///< granpipe_version, host, start/end time, ...
+  std::string pipeline_text;
+  struct Input {
+    std::string path, sha256;
+    std::uint64_t size = 0;
+  };
+  std::vector<Input> inputs;
+  struct Plugin {
+    std::string node, id, version, library;
+    std::map<std::string, std::string> params;
+  };
+  std::vector<Plugin> plugins;
+};
+
+struct NodeLayout {
+  std::string node;
+  std::vector<std::pair<std::string, RowKind>> written;  ///< output port and its row kind
+  OutputTables summary;  ///< finished reduction tables (may be empty)
+};
+
+class ResultsStore {
+ public:
+  /// Opens dir/.partial. With resume, keeps finished frames when run_id matches (else
+  /// throws InputError: the pipeline or input changed); without, clears it.
+  ResultsStore(std::filesystem::path dir, const std::string& run_id, bool resume);
+
+  const std::filesystem::path& dir() const { return dir_; }
+  std::set<std::int64_t> finished() const;
+  /// Writes one frame's outputs atomically. Thread-safe (serialised by the HDF5 lock).
+  void write_frame(const FrameRecord& frame, const std::vector<NodeOutputs>& outputs);
+  /// Reads back the frame info and one node's stored outputs (for --resume reductions).
+  FrameRecord read_frame_info(std::int64_t position) const;
+  OutputTables read_frame_outputs(std::int64_t position, const std::string& node) const;
+  /// Builds results.h5 and series/<node>.csv from every finished frame.
+  void assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
+                const std::vector<std::string>& failures, bool csv) const;
+  /// Removes .partial (after a complete, successful run).
+  void discard_partial() const;
+
+ private:
+  std::filesystem::path frame_file(std::int64_t position) const;
+  std::filesystem::path dir_, partial_;
+};
+
+}  // namespace granpipe

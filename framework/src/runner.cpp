@@ -1,0 +1,311 @@
+#include "runner.hpp"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <ctime>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "granpipe/version.hpp"
+#include "measure_instance.hpp"
+#include "progress.hpp"
+#include "results_store.hpp"
+#include "sha256.hpp"
+
+namespace fs = std::filesystem;
+
+namespace granpipe {
+
+namespace {
+
+std::string now_iso() {
+  const std::time_t t = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+std::string hostname() {
+  char buf[256] = {};
+  gethostname(buf, sizeof buf - 1);
+  return buf;
+}
+
+/// Identifies a run for --resume: the pipeline text, the input's path, size and mtime.
+std::string run_id(const PipelineSpec& spec) {
+  std::string key = spec.text + "\n" + spec.source.path.string();
+  std::error_code ec;
+  if (fs::exists(spec.source.path, ec)) {
+    key += "\n" + std::to_string(fs::file_size(spec.source.path, ec));
+    key += "\n" + std::to_string(fs::last_write_time(spec.source.path, ec).time_since_epoch().count());
+  }
+  return sha256_hex(key);
+}
+
+/// Checks that a node produced every declared output with its declared columns.
+void check_outputs(const DagNode& node, const OutputTables& out) {
+  for (const auto& decl : node.measure->spec.outputs) {
+    const Table* t = out.find(decl.name);
+    if (!t) throw InternalError("plugin '" + node.measure->spec.id + "' did not produce its declared output '" + decl.name + "'");
+    if (t->row_kind() != decl.row_kind)
+      throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "' is a " +
+                          std::string(row_kind_name(t->row_kind())) + " table, declared " + std::string(row_kind_name(decl.row_kind)));
+    if (decl.row_kind == RowKind::kFrame && t->rows() != 1)
+      throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "' must have exactly one row");
+    for (const auto& c : decl.columns) {
+      const Column* col = t->find(c.name);
+      if (!col) {
+        if (c.required)
+          throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "' lacks declared column '" + c.name + "'");
+        continue;
+      }
+      if (col->dtype() != c.dtype)
+        throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "." + c.name + "' is " +
+                            std::string(dtype_name(col->dtype())) + ", declared " + std::string(dtype_name(c.dtype)));
+    }
+  }
+}
+
+struct Task {
+  std::int64_t position;
+  Frame frame;
+};
+
+}  // namespace
+
+RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectorySource& source,
+                       const RunOptions& options) {
+  RunReport report;
+  const std::string started = now_iso();
+  const auto& info = source.info();
+
+  // The frame selection.
+  std::vector<std::int64_t> selection;
+  const std::int64_t stop = std::min(spec.source.stop.value_or(info.frames), info.frames);
+  for (std::int64_t k = spec.source.start; k < stop; k += spec.source.step) selection.push_back(k);
+  report.frames_total = static_cast<std::int64_t>(selection.size());
+
+  const fs::path out_dir = options.out_dir.empty() ? spec.output.dir : options.out_dir;
+  ResultsStore store(out_dir, run_id(spec), options.resume);
+  const auto already = store.finished();
+
+  // What each node stores per frame: its written outputs, plus all outputs when it has a
+  // reduction (a resumed run re-accumulates finished frames from them).
+  std::vector<bool> has_reduction(dag.nodes.size(), false);
+  std::vector<std::unique_ptr<MeasureInstance>> main_instances;
+  for (size_t k = 0; k < dag.nodes.size(); ++k) {
+    main_instances.push_back(std::make_unique<MeasureInstance>(*dag.nodes[k].measure, dag.nodes[k].params));
+    has_reduction[k] = main_instances.back()->make_reduction() != nullptr;
+  }
+  auto stored_ports = [&](size_t k) {
+    std::vector<std::string> ports = dag.nodes[k].written_outputs;
+    if (has_reduction[k])
+      for (const auto& o : dag.nodes[k].measure->spec.outputs)
+        if (std::find(ports.begin(), ports.end(), o.name) == ports.end()) ports.push_back(o.name);
+    return ports;
+  };
+
+  // Per-frame reductions, merged in frame order at the end.
+  std::mutex mu;
+  std::map<std::int64_t, std::vector<std::unique_ptr<ReductionHandle>>> reductions;
+  std::vector<std::string> failures;
+  std::atomic<bool> stop_flag{false};
+  std::atomic<std::int64_t> done{static_cast<std::int64_t>(0)};
+
+  for (auto pos : already) {
+    if (pos >= report.frames_total) continue;
+    ++report.frames_resumed;
+    if (std::none_of(has_reduction.begin(), has_reduction.end(), [](bool b) { return b; })) continue;
+    const FrameRecord rec = store.read_frame_info(pos);
+    auto& rs = reductions[pos];
+    rs.resize(dag.nodes.size());
+    for (size_t k = 0; k < dag.nodes.size(); ++k) {
+      if (!has_reduction[k]) continue;
+      const OutputTables outs = store.read_frame_outputs(pos, dag.nodes[k].name);
+      rs[k] = main_instances[k]->make_reduction();
+      rs[k]->accumulate(rec.info, outs);
+    }
+  }
+  if (report.frames_resumed > 0) spdlog::info("resume: {} of {} frames already finished", report.frames_resumed, report.frames_total);
+
+  const int jobs = options.jobs > 0 ? options.jobs : std::max(1u, std::thread::hardware_concurrency());
+  std::deque<Task> queue;
+  std::condition_variable cv_work, cv_space;
+  bool no_more = false;
+  const size_t max_queued = static_cast<size_t>(2 * jobs);
+  Progress progress("frames", report.frames_total, options.progress);
+  done = report.frames_resumed;
+  progress.update(done);
+
+  auto worker = [&]() {
+    std::vector<std::unique_ptr<MeasureInstance>> inst;
+    for (const auto& n : dag.nodes) inst.push_back(std::make_unique<MeasureInstance>(*n.measure, n.params));
+    while (true) {
+      Task task;
+      {
+        std::unique_lock<std::mutex> lk(mu);
+        cv_work.wait(lk, [&] { return !queue.empty() || no_more; });
+        if (queue.empty()) return;
+        task = std::move(queue.front());
+        queue.pop_front();
+      }
+      cv_space.notify_one();
+      if (stop_flag) continue;
+      std::vector<OutputTables> outs(dag.nodes.size());
+      std::vector<std::unique_ptr<ReductionHandle>> reds(dag.nodes.size());
+      size_t k = 0;
+      try {
+        for (; k < dag.nodes.size(); ++k) {
+          const DagNode& node = dag.nodes[k];
+          InputTables in;
+          for (const auto& ri : node.inputs) {
+            if (ri.producer < 0) {
+              if (ri.output == "particles") in.set(ri.port, &task.frame.particles);
+              else if (task.frame.contacts) in.set(ri.port, &*task.frame.contacts);
+              else throw ComputeError("the frame has no contact table");
+            } else {
+              in.set(ri.port, outs[ri.producer].find(ri.output));
+            }
+          }
+          inst[k]->compute(task.frame.info, in, outs[k]);
+          check_outputs(node, outs[k]);
+          if (has_reduction[k]) {
+            reds[k] = inst[k]->make_reduction();
+            reds[k]->accumulate(task.frame.info, outs[k]);
+          }
+        }
+        std::vector<NodeOutputs> to_store;
+        for (size_t n = 0; n < dag.nodes.size(); ++n) to_store.push_back({dag.nodes[n].name, &outs[n], stored_ports(n)});
+        store.write_frame({task.position, task.frame.info}, to_store);
+        std::lock_guard<std::mutex> lk(mu);
+        reductions[task.position] = std::move(reds);
+        ++report.frames_computed;
+      } catch (const std::exception& e) {
+        const std::string where = k < dag.nodes.size()
+                                      ? "node '" + dag.nodes[k].name + "' (plugin '" + dag.nodes[k].measure->spec.id + "')"
+                                      : std::string("writing results");
+        const std::string msg = where + " failed on frame " + std::to_string(task.frame.info.index) + " (step " +
+                                std::to_string(task.frame.info.step) + ") of " + info.path + ": " + e.what();
+        std::lock_guard<std::mutex> lk(mu);
+        failures.push_back(msg);
+        stop_flag = true;
+      }
+      ++done;
+    }
+  };
+
+  std::vector<std::thread> threads;
+  for (int t = 0; t < jobs; ++t) threads.emplace_back(worker);
+  std::optional<std::string> read_error;
+  for (std::int64_t pos = 0; pos < report.frames_total && !stop_flag; ++pos) {
+    if (already.count(pos)) continue;
+    Task task{pos, {}};
+    try {
+      task.frame = source.read(selection[pos], dag.columns);
+    } catch (const std::exception& e) {
+      read_error = e.what();
+      stop_flag = true;
+      break;
+    }
+    std::unique_lock<std::mutex> lk(mu);
+    cv_space.wait(lk, [&] { return queue.size() < max_queued; });
+    queue.push_back(std::move(task));
+    lk.unlock();
+    cv_work.notify_one();
+    progress.update(done);
+  }
+  {
+    std::lock_guard<std::mutex> lk(mu);
+    no_more = true;
+  }
+  cv_work.notify_all();
+  while (true) {  // keep the bar moving while workers drain the queue
+    bool all_done;
+    {
+      std::lock_guard<std::mutex> lk(mu);
+      all_done = queue.empty();
+    }
+    progress.update(done);
+    if (all_done) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  for (auto& t : threads) t.join();
+  progress.update(done);
+  progress.finish();
+
+  // Reductions, merged in frame order (same result for any -j).
+  std::vector<NodeLayout> layout;
+  for (size_t k = 0; k < dag.nodes.size(); ++k) {
+    NodeLayout nl;
+    nl.node = dag.nodes[k].name;
+    for (const auto& o : dag.nodes[k].written_outputs) {
+      const auto& outs = dag.nodes[k].measure->spec.outputs;
+      auto it = std::find_if(outs.begin(), outs.end(), [&](const TableSpec& t) { return t.name == o; });
+      nl.written.emplace_back(o, it->row_kind);
+    }
+    if (has_reduction[k] && !dag.nodes[k].written_outputs.empty()) {
+      std::unique_ptr<ReductionHandle> total;
+      try {
+        for (auto& [pos, rs] : reductions) {
+          if (rs.size() <= k || !rs[k]) continue;
+          if (!total) total = std::move(rs[k]);
+          else total->merge(*rs[k]);
+        }
+        if (total) nl.summary = total->finish();
+      } catch (const std::exception& e) {
+        failures.push_back("node '" + nl.node + "' (plugin '" + dag.nodes[k].measure->spec.id + "') failed in its reduction: " + e.what());
+      }
+    }
+    layout.push_back(std::move(nl));
+  }
+
+  Provenance prov;
+  prov.attrs["granpipe_version"] = GRANPIPE_VERSION_STRING;
+  prov.attrs["host"] = hostname();
+  prov.attrs["start_time"] = started;
+  prov.attrs["end_time"] = now_iso();
+  prov.attrs["pipeline_file"] = spec.file.string();
+  prov.attrs["command_line"] = options.command_line;
+  prov.attrs["source_format"] = info.format;
+  prov.attrs["frames_selected"] = std::to_string(report.frames_total);
+  prov.pipeline_text = spec.text;
+  {
+    Provenance::Input in;
+    in.path = fs::absolute(spec.source.path).string();
+    std::error_code ec;
+    in.size = fs::file_size(spec.source.path, ec);
+    try {
+      in.sha256 = sha256_file(spec.source.path);
+    } catch (const std::exception&) {
+      in.sha256 = "unreadable";
+    }
+    prov.inputs.push_back(in);
+  }
+  for (const auto& n : dag.nodes) {
+    Provenance::Plugin p{n.name, n.measure->spec.id, n.measure->spec.version, n.measure->library->path.string(), {}};
+    for (const auto& [k, v] : n.params.all()) p.params[k] = param_value_text(v);
+    prov.plugins.push_back(p);
+  }
+  if (read_error) failures.insert(failures.begin(), *read_error);
+  store.assemble(layout, prov, failures, spec.output.csv);
+
+  if (read_error) {
+    report.exit_code = kExitInput;
+    report.error = *read_error;
+  } else if (!failures.empty()) {
+    report.exit_code = kExitNodeFailed;
+    report.error = failures.front();
+  } else {
+    store.discard_partial();
+  }
+  return report;
+}
+
+}  // namespace granpipe
