@@ -1,0 +1,75 @@
+# Tests that cross modules: SDK, io, pipeline, loader faults, the CLI end to end, outside
+# readers, and the out-of-tree plugin build.
+
+# The test-only plugin, in a folder of its own so that `granpipe plugins` does not list it.
+set(TESTKIT_DIR ${CMAKE_BINARY_DIR}/tests/plugins/testkit)
+set(GRANPIPE_PLUGIN_OUTPUT_DIR ${TESTKIT_DIR})
+unset(GRANPIPE_INSTALL_PLUGIN_DIR)  # test plugins are never installed
+granpipe_add_plugin(testkit SOURCES testkit/testkit.cpp)
+set_target_properties(testkit PROPERTIES EXCLUDE_FROM_ALL OFF)
+
+# One deliberately broken plugin per fault, each in its own folder.
+set(FAULTS_DIR ${CMAKE_BINARY_DIR}/tests/faults)
+function(fault_fixture name)
+  cmake_parse_arguments(ARG "" "DIR" "DEFS" ${ARGN})
+  if(NOT ARG_DIR)
+    set(ARG_DIR ${name})
+  endif()
+  add_library(fault_${name} MODULE fixtures/fault_plugin.cpp)
+  target_link_libraries(fault_${name} PRIVATE granpipe_sdk)
+  target_compile_definitions(fault_${name} PRIVATE ${ARG_DEFS})
+  set_target_properties(fault_${name} PROPERTIES PREFIX "" OUTPUT_NAME "granpipe_fault_${name}"
+    LIBRARY_OUTPUT_DIRECTORY ${FAULTS_DIR}/${ARG_DIR})
+  set(ALL_FAULTS ${ALL_FAULTS} fault_${name} PARENT_SCOPE)
+endfunction()
+fault_fixture(missing_symbol DEFS FAULT_MISSING_SYMBOL)
+fault_fixture(wrong_major_symbol DEFS FAULT_WRONG_MAJOR_SYMBOL)
+fault_fixture(abi_major DEFS FAULT_ABI_MAJOR)
+fault_fixture(abi_minor_newer DEFS FAULT_ABI_MINOR_NEWER)
+fault_fixture(struct_too_large DEFS FAULT_STRUCT_TOO_LARGE)
+fault_fixture(build_tag DEFS FAULT_BUILD_TAG)
+fault_fixture(init_fails DEFS FAULT_INIT)
+fault_fixture(duplicate_a DIR duplicate DEFS FAULT_ID="dup_measure")
+fault_fixture(duplicate_b DIR duplicate DEFS FAULT_ID="dup_measure")
+fault_fixture(good DEFS FAULT_ID="fault_good")
+
+set(TEST_DEFS
+  GRANPIPE_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  GRANPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  TESTKIT_DIR="${TESTKIT_DIR}"
+  FAULTS_DIR="${FAULTS_DIR}"
+  SYSTEM_PYTHON="/usr/bin/python3")
+
+function(granpipe_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE ${TEST_DEFS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  granpipe_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+endfunction()
+
+granpipe_test(sdk_test SOURCES sdk_cell_test.cpp sdk_stats_test.cpp sdk_table_test.cpp sha256_test.cpp
+  LIBS granpipe_core)
+granpipe_test(h5md_test SOURCES h5md_test.cpp LIBS granpipe_io granpipe_sim)
+granpipe_test(pipeline_test SOURCES pipeline_test.cpp LIBS granpipe_core)
+add_dependencies(pipeline_test testkit coordination)
+granpipe_test(loader_test SOURCES loader_test.cpp LIBS granpipe_core)
+add_dependencies(loader_test ${ALL_FAULTS} testkit coordination)
+granpipe_test(cli_test SOURCES cli_test.cpp LIBS granpipe_io granpipe_sim)
+add_dependencies(cli_test granpipe testkit coordination ${ALL_FAULTS} granpipe-pack)
+
+# Outside readers: h5py and MDAnalysis open a 3D file granpipe wrote.
+add_executable(write_h5md_sample tools/write_h5md_sample.cpp)
+target_link_libraries(write_h5md_sample PRIVATE granpipe_io)
+add_test(NAME h5md_crossread_h5py_mdanalysis
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/h5md_crossread.py $<TARGET_FILE:write_h5md_sample>
+          ${CMAKE_CURRENT_BINARY_DIR}/crossread)
+
+# The out-of-tree plugin: install granpipe, build examples/plugin_template against it with
+# find_package(granpipe), run it in a pipeline through the installed binary.
+add_test(NAME out_of_tree_plugin
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/out_of_tree)
+set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 600)

@@ -204,6 +204,7 @@ int main(int argc, char** argv) {
   CLI::App app{"granpipe: heterogeneity analysis of granular (DEM) trajectories"};
   app.set_version_flag("--version", std::string("granpipe ") + GRANPIPE_VERSION_STRING);
   app.require_subcommand(1);
+  app.fallthrough();  // -v/-q may follow the subcommand
   int verbose = 0;
   bool quiet = false;
   app.add_flag("-v,--verbose", verbose, "More messages (debug)");

@@ -68,7 +68,8 @@ H5mdWriter::~H5mdWriter() {
 }
 
 H5mdWriter::Element& H5mdWriter::element(const std::string& group_path, DType dtype, bool per_row,
-                                         const std::vector<hsize_t>& inner, double fill) {
+                                         const std::vector<hsize_t>& inner, double fill,
+                                         std::size_t first_rows) {
   auto it = elements_.find(group_path);
   if (it != elements_.end()) {
     if (it->second->dtype != dtype || it->second->inner != inner)
@@ -82,8 +83,10 @@ H5mdWriter::Element& H5mdWriter::element(const std::string& group_path, DType dt
   e->group = ensure_group(file_, group_path);
   std::vector<hsize_t> dims{0}, chunk{1};
   if (per_row) {
+    // HDF5 stores edge chunks whole: size them to the first frame's rows (with room to grow)
+    // so a small trajectory is not padded to a large chunk.
     dims.push_back(0);
-    chunk.push_back(16384);
+    chunk.push_back(std::clamp<hsize_t>(first_rows + first_rows / 4, 64, 16384));
   }
   for (auto d : inner) {
     dims.push_back(d);
@@ -180,7 +183,8 @@ void H5mdWriter::append(const Frame& f) {
     if (c.components() > 1 || c.shape() == Shape::kVector) inner.push_back(static_cast<hsize_t>(c.components()));
     if (c.shape() == Shape::kTensor) inner = {d, d};
     const double fill = c.name() == particle_col::kId ? -1.0 : std::numeric_limits<double>::quiet_NaN();
-    auto& e = element(P + "/" + c.name(), c.dtype(), true, inner, c.dtype() == DType::kFloat64 ? fill : (c.name() == particle_col::kId ? -1.0 : 0.0));
+    auto& e = element(P + "/" + c.name(), c.dtype(), true, inner,
+                      c.dtype() == DType::kFloat64 ? fill : (c.name() == particle_col::kId ? -1.0 : 0.0), n);
     append_element(e, step, time, n, c.data());
   }
 
@@ -199,14 +203,14 @@ void H5mdWriter::append(const Frame& f) {
       pairs[2 * k + 1] = ids[cj[k]];
     }
     const std::string C = h5md_names::kContacts;
-    append_element(element(C, DType::kInt64, true, {2}, -1.0), step, time, m, pairs.data());
+    append_element(element(C, DType::kInt64, true, {2}, -1.0, m), step, time, m, pairs.data());
     for (const auto& c : ct.columns()) {
       if (c.name() == contact_col::kI || c.name() == contact_col::kJ) continue;
       std::vector<hsize_t> inner;
       if (c.components() > 1 || c.shape() == Shape::kVector) inner.push_back(static_cast<hsize_t>(c.components()));
       if (c.shape() == Shape::kTensor) inner = {d, d};
       auto& e = element(C + "_" + c.name(), c.dtype(), true, inner,
-                        c.dtype() == DType::kFloat64 ? std::numeric_limits<double>::quiet_NaN() : 0.0);
+                        c.dtype() == DType::kFloat64 ? std::numeric_limits<double>::quiet_NaN() : 0.0, m);
       append_element(e, step, time, m, c.data());
     }
   }

@@ -129,9 +129,10 @@ std::string read_attr_string(hid_t obj, const std::string& name) {
     H5free_memory(p);
     return s;
   }
+  // One more byte than stored: a NUL-terminated memory type keeps every stored character.
   std::vector<char> buf(H5Tget_size(ftype) + 1, '\0');
   H5Id mtype(H5Tcopy(H5T_C_S1));
-  H5Tset_size(mtype, buf.size() - 1);
+  H5Tset_size(mtype, buf.size());
   if (H5Aread(attr, mtype, buf.data()) < 0) return "";
   return std::string(buf.data(), strnlen(buf.data(), buf.size()));
 }

@@ -34,32 +34,47 @@ double inner(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
   return (a.derived().array() * b.derived().array()).sum();
 }
 
+namespace detail {
+/// Largest |component|: dividing by it before squaring keeps |x|^2 finite for values up to
+/// DBL_MAX and nonzero down to the smallest normals (the measures are scale-invariant).
+template <class A>
+double max_abs(const Eigen::MatrixBase<A>& a) {
+  return a.size() ? a.derived().array().abs().maxCoeff() : 0.0;
+}
+}  // namespace detail
+
 /// Participation a || abar = (a . abar) / |abar|^2 (eq. 7).
 template <class A, class B>
 double participation(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
-  const double bb = inner(abar, abar);
-  return bb > 0.0 ? inner(a, abar) / bb : kNaN;
+  const double t = detail::max_abs(abar);
+  if (!(t > 0.0) || !std::isfinite(t)) return kNaN;
+  const auto as = (a.derived().array() / t).matrix();
+  const auto bs = (abar.derived().array() / t).matrix();
+  return inner(as, bs) / inner(bs, bs);
 }
 
-/// Non-conformity a ⊥ abar = |a - (a||abar) abar| / |abar| (eq. 8), computed as
-/// sqrt(|a|^2 - (a.abar)^2/|abar|^2)/|abar| only when that does not cancel; else directly.
+/// Non-conformity a ⊥ abar = |a - (a||abar) abar| / |abar| (eq. 8), evaluated in that direct
+/// form (not sqrt(|a|^2 - ...), which cancels when a is nearly parallel to abar).
 template <class A, class B>
 double nonconformity(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
-  const double bb = inner(abar, abar);
-  if (!(bb > 0.0)) return kNaN;
-  const double par = inner(a, abar) / bb;
-  // Direct form: no cancellation between two large squared norms.
-  const double r2 = ((a.derived().array() - par * abar.derived().array()).square()).sum();
+  const double t = detail::max_abs(abar);
+  if (!(t > 0.0) || !std::isfinite(t)) return kNaN;
+  const auto as = (a.derived().array() / t).matrix();
+  const auto bs = (abar.derived().array() / t).matrix();
+  const double bb = inner(bs, bs);
+  const double par = inner(as, bs) / bb;
+  const double r2 = ((as.array() - par * bs.array()).square()).sum();
   return std::sqrt(r2 / bb);
 }
 
 /// Alignment a ∘ abar = (a . abar) / (|a| |abar|) (eq. 9), the cosine between them.
 template <class A, class B>
 double alignment(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
-  const double aa = inner(a, a), bb = inner(abar, abar);
-  if (!(aa > 0.0) || !(bb > 0.0)) return kNaN;
-  // Normalise first so that |a|^2 |abar|^2 cannot overflow for values near 1e154+.
-  const double c = inner(a / std::sqrt(aa), abar / std::sqrt(bb));
+  const double s = detail::max_abs(a), t = detail::max_abs(abar);
+  if (!(s > 0.0) || !(t > 0.0) || !std::isfinite(s) || !std::isfinite(t)) return kNaN;
+  const auto as = (a.derived().array() / s).matrix();
+  const auto bs = (abar.derived().array() / t).matrix();
+  const double c = inner(as, bs) / std::sqrt(inner(as, as) * inner(bs, bs));
   return std::clamp(c, -1.0, 1.0);
 }
 
@@ -87,7 +102,6 @@ class RunningStats {
     const double delta = x - mean_;
     mean_ += delta / static_cast<double>(n_);
     m2_ += delta * (x - mean_);
-    sumsq_scale_ = std::max(sumsq_scale_, std::abs(x));
   }
   void merge(const RunningStats& o) {
     nan_count_ += o.nan_count_;
@@ -104,7 +118,6 @@ class RunningStats {
     mean_ += delta * nb / n;
     m2_ += o.m2_ + delta * delta * na * nb / n;
     n_ += o.n_;
-    sumsq_scale_ = std::max(sumsq_scale_, o.sumsq_scale_);
   }
 
   std::int64_t count() const { return n_; }
@@ -124,7 +137,6 @@ class RunningStats {
  private:
   std::int64_t n_ = 0, nan_count_ = 0;
   double mean_ = 0.0, m2_ = 0.0;
-  double sumsq_scale_ = 0.0;
 };
 
 /// RunningStats over a span.

@@ -37,7 +37,7 @@ class H5mdWriter {
  private:
   struct Element;
   Element& element(const std::string& group_path, DType dtype, bool per_row,
-                   const std::vector<hsize_t>& inner, double fill);
+                   const std::vector<hsize_t>& inner, double fill, std::size_t first_rows = 0);
   void append_element(Element& e, std::int64_t step, double time, std::size_t rows,
                       const void* data);
 

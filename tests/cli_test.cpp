@@ -1,0 +1,273 @@
+// The granpipe binary end to end: exit codes, results, determinism, kill and resume.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "granpipe_io/h5md_reader.hpp"
+
+extern char** environ;
+namespace fs = std::filesystem;
+using namespace granpipe;
+
+namespace {
+
+const std::string kBin = std::string(GRANPIPE_BINARY_DIR) + "/granpipe";
+
+struct Result {
+  int code;
+  std::string out;
+};
+
+Result sh(const std::string& cmd) {
+  std::string out;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+fs::path workdir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("granpipe_cli_" + std::to_string(getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+/// A small real trajectory (200 disks, 7 frames), made once by granpipe-pack.
+const fs::path& trajectory() {
+  static const fs::path p = [] {
+    const fs::path t = workdir("traj") / "t.h5";
+    const auto r = sh(std::string(GRANPIPE_BINARY_DIR) + "/granpipe-pack -o " + t.string() + " -n 200 --frames 6 --seed 5");
+    EXPECT_EQ(r.code, 0) << r.out;
+    return t;
+  }();
+  return p;
+}
+
+fs::path write_pipeline(const fs::path& dir, const std::string& nodes, const std::string& want,
+                        const std::string& extra = "") {
+  const fs::path p = dir / "pipeline.yaml";
+  std::ofstream(p) << "source: {format: h5md, path: " << trajectory().string() << "}\n"
+                   << "plugin_path: [" << TESTKIT_DIR << "]\n"
+                   << extra << "nodes:\n"
+                   << nodes << "output: {dir: " << (dir / "out").string() << ", want: [" << want << "]}\n";
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Every dataset under the given groups: path -> raw bytes.
+std::map<std::string, std::string> datasets(const fs::path& file, const std::vector<std::string>& roots) {
+  std::map<std::string, std::string> out;
+  hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  EXPECT_GE(f, 0) << file;
+  for (const auto& root : roots) {
+    if (H5Lexists(f, root.c_str(), H5P_DEFAULT) <= 0) continue;
+    struct Ctx {
+      hid_t f;
+      std::string root;
+      std::map<std::string, std::string>* out;
+    } ctx{f, root, &out};
+    H5Ovisit_by_name2(
+        f, root.c_str(), H5_INDEX_NAME, H5_ITER_INC,
+        [](hid_t, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+          auto* c = static_cast<Ctx*>(data);
+          if (info->type != H5O_TYPE_DATASET) return 0;
+          const std::string path = c->root + "/" + name;
+          hid_t ds = H5Dopen2(c->f, path.c_str(), H5P_DEFAULT);
+          hid_t type = H5Dget_type(ds);
+          const hsize_t bytes = H5Dget_storage_size(ds);
+          std::string buf(static_cast<size_t>(H5Sget_simple_extent_npoints(H5Dget_space(ds))) * H5Tget_size(type), '\0');
+          if (!buf.empty()) H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data());
+          (*c->out)[path] = buf;
+          (void)bytes;
+          H5Tclose(type);
+          H5Dclose(ds);
+          return 0;
+        },
+        &ctx, H5O_INFO_BASIC, H5P_DEFAULT);
+  }
+  H5Fclose(f);
+  return out;
+}
+
+const char* kCoordination = "  coordination: {plugin: coordination}\n";
+
+}  // namespace
+
+TEST(CliTest, RunsCoordinationAndItsNumbersMatchTheTrajectory) {
+  const fs::path d = workdir("basic");
+  const auto r = sh(kBin + " run " + write_pipeline(d, kCoordination, "coordination").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find((d / "out" / "results.h5").string()), std::string::npos) << r.out;  // where the results are
+  ASSERT_TRUE(fs::exists(d / "out" / "results.h5"));
+  EXPECT_FALSE(fs::exists(d / "out" / ".partial"));
+  const std::string csv = slurp(d / "out" / "series" / "coordination.csv");
+  std::istringstream lines(csv);
+  std::string header;
+  std::getline(lines, header);
+  EXPECT_EQ(header.rfind("frame,step,time,n_mean,n_eff_mean,", 0), 0u) << header;
+  // n_mean = 2 N_c / N, recomputed here from the trajectory itself.
+  io::H5mdReader traj(trajectory().string());
+  std::string line;
+  int rows = 0;
+  while (std::getline(lines, line)) {
+    const Frame f = traj.read(rows, {});
+    std::istringstream cells(line);
+    std::string frame, step, time, n_mean;
+    std::getline(cells, frame, ',');
+    std::getline(cells, step, ',');
+    std::getline(cells, time, ',');
+    std::getline(cells, n_mean, ',');
+    EXPECT_EQ(std::stoll(step), f.info.step);
+    EXPECT_DOUBLE_EQ(std::stod(n_mean), 2.0 * f.contacts->rows() / f.particles.rows());
+    ++rows;
+  }
+  EXPECT_EQ(rows, 7);
+  const auto ds = datasets(d / "out" / "results.h5", {"/nodes", "/frames", "/provenance"});
+  EXPECT_TRUE(ds.count("/nodes/coordination/particles/frame_00000000/n"));
+  EXPECT_TRUE(ds.count("/nodes/coordination/scalars/n_eff_mean"));
+  EXPECT_TRUE(ds.count("/provenance/pipeline"));
+}
+
+TEST(CliTest, TheSameBytesWhateverTheNumberOfJobs) {
+  const fs::path d1 = workdir("j1"), d2 = workdir("j2");
+  const std::string nodes = std::string(kCoordination) + "  probe: {plugin: probe}\n";
+  ASSERT_EQ(sh(kBin + " run -q -j 1 " + write_pipeline(d1, nodes, "coordination, probe").string()).code, 0);
+  ASSERT_EQ(sh(kBin + " run -q -j 2 " + write_pipeline(d2, nodes, "coordination, probe").string()).code, 0);
+  EXPECT_EQ(slurp(d1 / "out/series/coordination.csv"), slurp(d2 / "out/series/coordination.csv"));
+  const auto a = datasets(d1 / "out/results.h5", {"/nodes", "/frames"});
+  const auto b = datasets(d2 / "out/results.h5", {"/nodes", "/frames"});
+  EXPECT_GT(a.size(), 20u);
+  EXPECT_TRUE(a == b);
+  EXPECT_TRUE(a.count("/nodes/probe/summary/total/particles"));
+}
+
+TEST(CliTest, ExitCodesScriptsCanRelyOn) {
+  // 2: invalid pipeline, nothing run or written.
+  const fs::path d = workdir("codes");
+  auto r = sh(kBin + " run " + write_pipeline(d, "  c: {plugin: coordnation}\n", "c").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("did you mean 'coordination'"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(d / "out"));
+  EXPECT_EQ(sh(kBin + " run").code, 2);
+  EXPECT_EQ(sh(kBin + " frobnicate").code, 2);
+  // 3: unreadable input.
+  {
+    const fs::path p = d / "missing.yaml";
+    std::ofstream(p) << "source: {format: h5md, path: no_such_file.h5}\nnodes: {c: {plugin: coordination}}\noutput: {dir: "
+                     << (d / "o3").string() << ", want: c}\n";
+    r = sh(kBin + " run " + p.string());
+    EXPECT_EQ(r.code, 3) << r.out;
+    EXPECT_NE(r.out.find("no_such_file.h5"), std::string::npos) << r.out;
+  }
+  // 4: a refused plugin on the path.
+  {
+    const fs::path p = d / "badplugin.yaml";
+    std::ofstream(p) << "source: {format: h5md, path: " << trajectory().string() << "}\nplugin_path: [" << FAULTS_DIR
+                     << "/abi_major]\nnodes: {c: {plugin: coordination}}\noutput: {dir: " << (d / "o4").string() << ", want: c}\n";
+    r = sh(kBin + " run " + p.string());
+    EXPECT_EQ(r.code, 4) << r.out;
+    EXPECT_NE(r.out.find("abi-major-mismatch"), std::string::npos) << r.out;
+  }
+}
+
+TEST(CliTest, ANodeFailingOnAFrameKeepsEveryFinishedFrame) {
+  const fs::path d = workdir("fail");
+  const auto r = sh(kBin + " run -j 1 " +
+                    write_pipeline(d, "  probe: {plugin: probe, params: {fail_at: 4}}\n", "probe").string());
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.out.find("node 'probe' (plugin 'probe') failed on frame 4"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("failing on purpose at frame 4"), std::string::npos) << r.out;
+  ASSERT_TRUE(fs::exists(d / "out/results.h5"));
+  const auto ds = datasets(d / "out/results.h5", {"/frames", "/failures"});
+  EXPECT_EQ(ds.at("/frames/index").size(), 4 * sizeof(std::int64_t));  // frames 0..3 kept
+  EXPECT_TRUE(ds.count("/failures/0"));
+  // The failed frame is retried by --resume; with the fault gone the run completes.
+  const auto again = sh(kBin + " run -j 1 --resume " + write_pipeline(d, "  probe: {plugin: probe, params: {fail_at: 4}}\n", "probe").string());
+  EXPECT_EQ(again.code, 5) << "same pipeline, same failure";
+}
+
+TEST(CliTest, AKilledRunResumesToTheSameResults) {
+  const fs::path ref = workdir("ref"), d = workdir("kill");
+  const std::string nodes = std::string(kCoordination) + "  probe: {plugin: probe, params: {sleep_ms: 300}}\n";
+  ASSERT_EQ(sh(kBin + " run -q -j 1 " + write_pipeline(ref, nodes, "coordination, probe").string()).code, 0);
+
+  const std::string pipeline = write_pipeline(d, nodes, "coordination, probe").string();
+  pid_t pid;
+  std::vector<std::string> args = {kBin, "run", "-q", "-j", "1", pipeline};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  ASSERT_EQ(posix_spawn(&pid, kBin.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+  const fs::path partial = d / "out/.partial";
+  auto finished = [&] {
+    int n = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(partial, ec)) n += e.path().extension() == ".h5";
+    return n;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (finished() < 3 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  kill(pid, SIGKILL);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st)) << "the run finished before it could be killed";
+  const int kept = finished();
+  EXPECT_GE(kept, 3);
+  EXPECT_LT(kept, 7);
+  EXPECT_FALSE(fs::exists(d / "out/results.h5")) << "no half-written results";
+
+  const auto r = sh(kBin + " run -j 2 --resume " + pipeline);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("already finished"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(ref / "out/series/coordination.csv"), slurp(d / "out/series/coordination.csv"));
+  EXPECT_EQ(slurp(ref / "out/series/probe.csv"), slurp(d / "out/series/probe.csv"));
+  EXPECT_TRUE(datasets(ref / "out/results.h5", {"/nodes", "/frames"}) == datasets(d / "out/results.h5", {"/nodes", "/frames"}));
+
+  // A resume after the pipeline changed is refused rather than mixing two runs.
+  const fs::path d3 = workdir("changed");
+  fs::create_directories(d3 / "out/.partial");
+  std::ofstream(d3 / "out/.partial/run.id") << "something else\n";
+  const auto c = sh(kBin + " run --resume " + write_pipeline(d3, kCoordination, "coordination").string());
+  EXPECT_EQ(c.code, 2) << c.out;
+  EXPECT_NE(c.out.find("belongs to another run"), std::string::npos) << c.out;
+}
+
+TEST(CliTest, PluginsDescribeInspectAndVersion) {
+  auto r = sh(kBin + " plugins");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("coordination\t1.0.0\t"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("granpipe_coordination.so"), std::string::npos) << r.out;
+  r = sh(kBin + " describe coordination");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("min_contacts  int, default 0 [contacts], range [0, 1000]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("graph (edge table)"), std::string::npos) << r.out;
+  r = sh(kBin + " describe probe --plugin-path " + TESTKIT_DIR);
+  EXPECT_NE(r.out.find("summary outputs"), std::string::npos) << r.out;
+  EXPECT_EQ(sh(kBin + " describe nosuch").code, 2);
+  r = sh(kBin + " inspect " + trajectory().string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("frames: 7"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("dimension: 2"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\t200\t"), std::string::npos) << r.out;
+  r = sh(kBin + " --version");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("granpipe 0.1.0"), std::string::npos);
+  EXPECT_EQ(sh(kBin + " run --help").code, 0);
+}

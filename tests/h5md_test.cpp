@@ -1,0 +1,244 @@
+// The H5MD writer and reader: round trips and bad input.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "granpipe_io/h5md_reader.hpp"
+#include "granpipe_io/h5md_writer.hpp"
+
+using namespace granpipe;
+using namespace granpipe::io;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp_path(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("granpipe_h5md_test_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+/// A frame of n particles with ids `ids`, positions derived from id and frame, a tilted cell.
+Frame make_frame(int dim, const std::vector<std::int64_t>& ids, std::int64_t step, bool tilt) {
+  Frame f;
+  f.info.step = step;
+  f.info.time = 0.5 * step;
+  f.info.dim = dim;
+  Eigen::Matrix3d h = Eigen::Matrix3d::Identity() * 10.0;
+  if (tilt) h(0, 1) = 2.5;
+  f.info.cell = Cell(dim, h, Eigen::Vector3d(-1, -2, -3), {true, true, dim == 3});
+  Eigen::Matrix3d l = Eigen::Matrix3d::Zero();
+  l(0, 1) = 1e-3 * step;
+  f.info.cell_velocity_gradient = l;
+  const size_t n = ids.size();
+  f.particles = Table(RowKind::kParticle, n, dim);
+  auto id = f.particles.add_values<std::int64_t>("id");
+  auto r = f.particles.add_values<double>("radius");
+  auto x = f.particles.add_values<double>("position", Shape::kVector);
+  auto w = f.particles.add_values<double>("angular_velocity", Shape::kAxial);
+  auto extra = f.particles.add_values<double>("c_stress", Shape::kTensor);
+  for (size_t k = 0; k < n; ++k) {
+    id[k] = ids[k];
+    r[k] = 0.5 + 0.001 * ids[k];
+    for (int q = 0; q < dim; ++q) x[k * dim + q] = ids[k] + 0.1 * q + 0.01 * step;
+    for (size_t q = 0; q < w.size() / n; ++q) w[k * (w.size() / n) + q] = -ids[k];
+    for (int q = 0; q < dim * dim; ++q) extra[k * dim * dim + q] = ids[k] * 100 + q;
+  }
+  if (n >= 2) {
+    Table c(RowKind::kContact, n - 1, dim);
+    auto ci = c.add_values<std::int64_t>("i");
+    auto cj = c.add_values<std::int64_t>("j");
+    auto cs = c.add_raw("shift", DType::kInt32, Shape::kVector, dim).values<std::int32_t>();
+    auto cf = c.add_values<double>("force", Shape::kVector);
+    for (size_t k = 0; k + 1 < n; ++k) {
+      ci[k] = static_cast<std::int64_t>(k);
+      cj[k] = static_cast<std::int64_t>(k + 1);
+      cs[k * dim] = static_cast<int>(k % 2);
+      for (int q = 0; q < dim; ++q) cf[k * dim + q] = ids[k] * 10 + q;
+    }
+    f.contacts = std::move(c);
+  }
+  return f;
+}
+
+}  // namespace
+
+TEST(H5mdTest, RoundTripsTriclinic3DWithChangingCountsAndOrder) {
+  const fs::path p = temp_path("rt3.h5");
+  const std::vector<std::vector<std::int64_t>> frames = {{5, 9, 2, 7}, {9, 5, 7}, {2, 7, 9, 5, 11, 13}};
+  {
+    H5mdWriter w(p.string(), 3);
+    for (size_t k = 0; k < frames.size(); ++k) w.append(make_frame(3, frames[k], static_cast<std::int64_t>(100 * k), true));
+  }
+  H5mdReader r(p.string());
+  EXPECT_EQ(r.info().frames, 3);
+  EXPECT_EQ(r.info().dim, 3);
+  EXPECT_TRUE(r.info().has_contacts);
+  EXPECT_TRUE(r.info().has_cell_velocity_gradient);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const Frame f = r.read(static_cast<std::int64_t>(k), {});
+    const Frame e = make_frame(3, frames[k], static_cast<std::int64_t>(100 * k), true);
+    EXPECT_EQ(f.info.step, e.info.step);
+    EXPECT_DOUBLE_EQ(f.info.time, e.info.time);
+    EXPECT_TRUE(f.info.cell.h().isApprox(e.info.cell.h()));
+    EXPECT_TRUE(f.info.cell.origin().isApprox(e.info.cell.origin()));
+    EXPECT_FALSE(f.info.cell.periodic(1) == false);
+    EXPECT_TRUE(f.info.cell_velocity_gradient->isApprox(*e.info.cell_velocity_gradient));
+    ASSERT_EQ(f.particles.rows(), frames[k].size());
+    for (const char* col : {"id", "radius", "position", "angular_velocity", "c_stress"}) {
+      const Column& a = f.particles.column(col);
+      const Column& b = e.particles.column(col);
+      ASSERT_EQ(a.size_bytes(), b.size_bytes()) << col;
+      EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size_bytes())) << col;
+    }
+    EXPECT_EQ(f.particles.column("c_stress").shape(), Shape::kTensor);
+    EXPECT_EQ(f.particles.column("angular_velocity").shape(), Shape::kAxial);
+    ASSERT_TRUE(f.contacts);
+    ASSERT_EQ(f.contacts->rows(), frames[k].size() - 1);
+    for (const char* col : {"i", "j", "shift", "force"})
+      EXPECT_EQ(0, std::memcmp(f.contacts->column(col).data(), e.contacts->column(col).data(),
+                               e.contacts->column(col).size_bytes())) << col;
+  }
+}
+
+TEST(H5mdTest, TwoDimensionalFramesAndColumnRequests) {
+  const fs::path p = temp_path("rt2.h5");
+  {
+    H5mdWriter w(p.string(), 2);
+    w.append(make_frame(2, {1, 2, 3}, 0, false));
+  }
+  H5mdReader r(p.string());
+  EXPECT_EQ(r.info().dim, 2);
+  ColumnRequest req;
+  req.all = false;
+  req.particle_columns = {"radius"};
+  const Frame f = r.read(0, req);
+  EXPECT_TRUE(f.particles.has("id"));
+  EXPECT_TRUE(f.particles.has("radius"));
+  EXPECT_FALSE(f.particles.has("position"));  // not asked for: not read
+  EXPECT_FALSE(f.contacts);                   // not asked for
+  EXPECT_FALSE(f.particles.has("angular_velocity"));
+}
+
+TEST(H5mdTest, EmptyAndSingleParticleFrames) {
+  const fs::path p = temp_path("small.h5");
+  {
+    H5mdWriter w(p.string(), 2);
+    w.append(make_frame(2, {}, 0, false));
+    w.append(make_frame(2, {42}, 1, false));
+  }
+  H5mdReader r(p.string());
+  EXPECT_EQ(r.read(0, {}).particles.rows(), 0u);
+  const Frame f = r.read(1, {});
+  EXPECT_EQ(f.particles.rows(), 1u);
+  EXPECT_EQ(f.particles.column("id").values<std::int64_t>()[0], 42);
+}
+
+namespace {
+std::string error_of(const fs::path& p) {
+  try {
+    H5mdReader r(p.string());
+    for (std::int64_t k = 0; k < r.info().frames; ++k) r.read(k, {});
+  } catch (const FileIOError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void edit(const fs::path& p, const std::function<void(hid_t)>& f) {
+  hid_t file = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  f(file);
+  H5Fclose(file);
+}
+}  // namespace
+
+TEST(H5mdTest, BadInputNamesFileElementAndFrame) {
+  auto fresh = [](const std::string& name) {
+    const fs::path p = temp_path(name);
+    H5mdWriter w(p.string(), 2);
+    w.append(make_frame(2, {1, 2, 3}, 0, false));
+    w.append(make_frame(2, {1, 2, 3}, 10, false));
+    return p;
+  };
+  // Not there.
+  EXPECT_NE(error_of(temp_path("nope.h5")).find("cannot open file"), std::string::npos);
+  // Not HDF5.
+  const fs::path text = temp_path("text.h5");
+  std::ofstream(text) << "hello";
+  EXPECT_NE(error_of(text).find("not a readable HDF5 file"), std::string::npos);
+  // Truncated to half its size.
+  {
+    const fs::path p = fresh("trunc.h5");
+    fs::resize_file(p, fs::file_size(p) / 2);
+    const std::string e = error_of(p);
+    EXPECT_NE(e.find(p.string()), std::string::npos) << e;
+  }
+  // Missing position element.
+  {
+    const fs::path p = fresh("nopos.h5");
+    edit(p, [](hid_t f) { H5Ldelete(f, "particles/all/position", H5P_DEFAULT); });
+    EXPECT_NE(error_of(p).find("missing required element 'particles/all/position'"), std::string::npos);
+  }
+  // NaN coordinate in frame 1.
+  {
+    const fs::path p = fresh("nan.h5");
+    edit(p, [](hid_t f) {
+      hid_t ds = H5Dopen2(f, "particles/all/position/value", H5P_DEFAULT);
+      hid_t space = H5Dget_space(ds);
+      hsize_t start[3] = {1, 2, 1}, count[3] = {1, 1, 1};
+      H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+      hid_t mem = H5Screate_simple(3, count, nullptr);
+      const double nan = std::nan("");
+      H5Dwrite(ds, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, &nan);
+      H5Sclose(mem);
+      H5Sclose(space);
+      H5Dclose(ds);
+    });
+    const std::string e = error_of(p);
+    EXPECT_NE(e.find("(frame 1)"), std::string::npos) << e;
+    EXPECT_NE(e.find("particle id 3"), std::string::npos) << e;
+  }
+  // Duplicate ids.
+  {
+    const fs::path p = fresh("dup.h5");
+    edit(p, [](hid_t f) {
+      hid_t ds = H5Dopen2(f, "particles/all/id/value", H5P_DEFAULT);
+      std::int64_t ids[2][3] = {{1, 1, 3}, {1, 2, 3}};
+      H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids);
+      H5Dclose(ds);
+    });
+    const std::string e = error_of(p);
+    EXPECT_NE(e.find("duplicate particle id 1"), std::string::npos) << e;
+    EXPECT_NE(e.find("(frame 0)"), std::string::npos) << e;
+  }
+  // A contact naming a particle the frame lacks.
+  {
+    const fs::path p = fresh("badcontact.h5");
+    edit(p, [](hid_t f) {
+      hid_t ds = H5Dopen2(f, "connectivity/contacts/value", H5P_DEFAULT);
+      std::int64_t pairs[2][2][2] = {{{1, 2}, {2, 99}}, {{1, 2}, {2, 3}}};
+      H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, pairs);
+      H5Dclose(ds);
+    });
+    const std::string e = error_of(p);
+    EXPECT_NE(e.find("particle id 99"), std::string::npos) << e;
+  }
+  // Wrong dimension for the positions.
+  {
+    const fs::path p = fresh("dim.h5");
+    edit(p, [](hid_t f) {
+      hid_t box = H5Gopen2(f, "particles/all/box", H5P_DEFAULT);
+      hid_t a = H5Aopen(box, "dimension", H5P_DEFAULT);
+      const int three = 3;
+      H5Awrite(a, H5T_NATIVE_INT, &three);
+      H5Aclose(a);
+      H5Gclose(box);
+    });
+    EXPECT_NE(error_of(p).find("value must have shape (frames, particles, 3)"), std::string::npos);
+  }
+}

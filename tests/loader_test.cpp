@@ -1,0 +1,117 @@
+// The plugin loader refuses each broken fixture with its own code, naming file and fix.
+#include <gtest/gtest.h>
+
+#include "measure_instance.hpp"
+#include "plugin_loader.hpp"
+
+using namespace granpipe;
+using Code = PluginLoadError::Code;
+
+namespace {
+std::string faults(const std::string& dir) { return std::string(FAULTS_DIR) + "/" + dir; }
+
+PluginLoadError refusal(const std::vector<std::filesystem::path>& dirs) {
+  PluginRegistry r;
+  try {
+    r.load_directories(dirs);
+  } catch (const PluginLoadError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "the loader accepted what it should refuse";
+  return PluginLoadError(Code::kNotFound, "");
+}
+}  // namespace
+
+TEST(LoaderTest, LoadsAGoodFixtureAndListsItsMeasure) {
+  PluginRegistry r;
+  r.load_directories({faults("good")});
+  ASSERT_NE(r.find("fault_good"), nullptr);
+  EXPECT_EQ(r.find("fault_good")->spec.version, "0.0.1");
+}
+
+TEST(LoaderTest, RefusesALibraryWithoutTheEntrySymbol) {
+  const auto e = refusal({faults("missing_symbol")});
+  EXPECT_EQ(e.code(), Code::kMissingSymbol);
+  EXPECT_NE(std::string(e.what()).find("granpipe_fault_missing_symbol.so"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("granpipe_plugin_entry_v1"), std::string::npos) << e.what();
+}
+
+TEST(LoaderTest, RefusesAnotherAbiMajorBySymbolAndByDescriptor) {
+  auto e = refusal({faults("wrong_major_symbol")});
+  EXPECT_EQ(e.code(), Code::kAbiMajorMismatch);
+  EXPECT_NE(std::string(e.what()).find("ABI major 2"), std::string::npos) << e.what();
+  e = refusal({faults("abi_major")});
+  EXPECT_EQ(e.code(), Code::kAbiMajorMismatch);
+  EXPECT_NE(std::string(e.what()).find("plugin ABI 2.0, host ABI 1.0"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("fix: rebuild the plugin"), std::string::npos) << e.what();
+}
+
+TEST(LoaderTest, RefusesANewerMinor) {
+  const auto e = refusal({faults("abi_minor_newer")});
+  EXPECT_EQ(e.code(), Code::kAbiMinorNewer);
+  EXPECT_NE(std::string(e.what()).find("plugin ABI 1.1 is newer than host ABI 1.0"), std::string::npos) << e.what();
+}
+
+TEST(LoaderTest, RefusesAStructLargerThanItKnows) {
+  const auto e = refusal({faults("struct_too_large")});
+  EXPECT_EQ(e.code(), Code::kStructTooLarge);
+}
+
+TEST(LoaderTest, RefusesABuildTagMismatchShowingBothTags) {
+  const auto e = refusal({faults("build_tag")});
+  EXPECT_EQ(e.code(), Code::kBuildTagMismatch);
+  EXPECT_NE(std::string(e.what()).find("plugin build tag 'itanium/libc++"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("host build tag 'itanium/libstdc++"), std::string::npos) << e.what();
+}
+
+TEST(LoaderTest, RefusesAFailingInitWithItsMessage) {
+  const auto e = refusal({faults("init_fails")});
+  EXPECT_EQ(e.code(), Code::kInitFailed);
+  EXPECT_NE(std::string(e.what()).find("missing licence file"), std::string::npos) << e.what();
+}
+
+TEST(LoaderTest, RefusesDuplicateIdsNamingBothFiles) {
+  auto e = refusal({faults("duplicate")});
+  EXPECT_EQ(e.code(), Code::kDuplicateId);
+  EXPECT_NE(std::string(e.what()).find("granpipe_fault_duplicate_a.so"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("granpipe_fault_duplicate_b.so"), std::string::npos) << e.what();
+}
+
+TEST(LoaderTest, MissingPluginNamesTheSearchPathAndTheNearestId) {
+  PluginRegistry r;
+  r.load_directories({std::string(GRANPIPE_BINARY_DIR) + "/plugins", "/nonexistent/dir"});
+  try {
+    r.get("coordinaton");
+    FAIL();
+  } catch (const PluginLoadError& e) {
+    EXPECT_EQ(e.code(), Code::kNotFound);
+    EXPECT_NE(std::string(e.what()).find("did you mean 'coordination'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LoaderTest, ExceptionsInComputeBecomeStatusesNotCrashes) {
+  PluginRegistry r;
+  r.load_directories({TESTKIT_DIR});
+  const PluginMeasure& probe = r.get("probe");
+  ParamValues p;
+  for (const auto& s : probe.spec.params) p.set(s.name, s.default_value);
+  p.set("fail_at", std::int64_t{3});
+  MeasureInstance inst(probe, p);
+  Table particles(RowKind::kParticle, 2, 2);
+  particles.add_values<std::int64_t>("id");
+  InputTables in;
+  in.set("particles", &particles);
+  FrameInfo f;
+  f.index = 3;
+  OutputTables out;
+  try {
+    inst.compute(f, in, out);
+    FAIL();
+  } catch (const ComputeError& e) {
+    EXPECT_NE(std::string(e.what()).find("failing on purpose at frame 3"), std::string::npos);
+  }
+  f.index = 4;
+  inst.compute(f, in, out);
+  EXPECT_DOUBLE_EQ(out.find("scalars")->column("particles").values<double>()[0], 2.0);
+}

@@ -1,0 +1,188 @@
+// Heterogeneity statistics against values derived from the definitions.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "granpipe/stats.hpp"
+
+using namespace granpipe;
+using namespace granpipe::stats;
+using V2 = Eigen::Vector2d;
+
+TEST(StatsTest, ParticipationNonconformityAlignmentOfAVector) {
+  const V2 abar(2, 0), a(3, 4);
+  EXPECT_DOUBLE_EQ(participation(a, abar), 6.0 / 4.0);  // (a.abar)/|abar|^2
+  EXPECT_DOUBLE_EQ(nonconformity(a, abar), 2.0);        // |(0,4)| / 2
+  EXPECT_DOUBLE_EQ(alignment(a, abar), 0.6);            // cos = 3/5
+}
+
+TEST(StatsTest, TensorFormsUseTheDoubleContraction) {
+  Eigen::Matrix2d L, Lbar;
+  L << 1, 2, 3, 4;
+  Lbar << 0, 1, 0, 0;
+  EXPECT_DOUBLE_EQ(participation(L, Lbar), 2.0);
+  EXPECT_DOUBLE_EQ(nonconformity(L, Lbar), std::sqrt(1 + 9 + 16));
+  EXPECT_DOUBLE_EQ(alignment(L, Lbar), 2.0 / std::sqrt(30.0));
+}
+
+TEST(StatsTest, EdgeCasesAreNaNNotInf) {
+  const V2 zero(0, 0), a(1, 1);
+  EXPECT_TRUE(std::isnan(participation(a, zero)));
+  EXPECT_TRUE(std::isnan(nonconformity(a, zero)));
+  EXPECT_TRUE(std::isnan(alignment(a, zero)));
+  EXPECT_DOUBLE_EQ(participation(zero, a), 0.0);
+  EXPECT_DOUBLE_EQ(nonconformity(zero, a), 0.0);
+  EXPECT_TRUE(std::isnan(alignment(zero, a)));
+  // Scalars.
+  EXPECT_DOUBLE_EQ(participation(3.0, 2.0), 1.5);
+  EXPECT_DOUBLE_EQ(nonconformity(3.0, 2.0), 0.0);
+  EXPECT_DOUBLE_EQ(alignment(-3.0, 2.0), -1.0);
+  EXPECT_TRUE(std::isnan(participation(3.0, 0.0)));
+  EXPECT_TRUE(std::isnan(alignment(0.0, 2.0)));
+  // 1e200-sized vectors: the alignment must not overflow.
+  EXPECT_NEAR(alignment(V2(1e200, 1e200), V2(1e200, 0)), std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(alignment(V2(1e-200, 1e-200), V2(1e-200, 0)), std::sqrt(0.5), 1e-15);
+}
+
+// Paper Table 4, derived: unit vectors a at angle t to a unit abar have a||abar = cos t,
+// a⊥abar = |sin t|, a∘abar = cos t. Aligned set: 1, 0, 0, 1. Uniform directions:
+// Mean(cos) = 0, Std(cos) = sqrt(E[cos^2]) = 1/sqrt(2), Mean|sin| = 2/pi, Mean(cos) = 0.
+// (The paper prints 1/2 for the Std: that is the variance.)
+TEST(StatsTest, ReferenceSetsOfTable4) {
+  const V2 abar(1, 0);
+  RunningStats par, perp, align;
+  for (int k = 0; k < 1000; ++k) {
+    par.add(participation(abar, abar));
+    perp.add(nonconformity(abar, abar));
+    align.add(alignment(abar, abar));
+  }
+  EXPECT_DOUBLE_EQ(par.mean(), 1.0);
+  EXPECT_DOUBLE_EQ(par.std(), 0.0);
+  EXPECT_DOUBLE_EQ(perp.mean(), 0.0);
+  EXPECT_DOUBLE_EQ(align.mean(), 1.0);
+
+  // Uniform directions, evenly spaced (midpoint rule: errors O(1/N^2)).
+  const int n = 100000;
+  RunningStats rpar, rperp, ralign;
+  for (int k = 0; k < n; ++k) {
+    const double t = 2 * M_PI * (k + 0.5) / n;
+    const V2 a(std::cos(t), std::sin(t));
+    rpar.add(participation(a, abar));
+    rperp.add(nonconformity(a, abar));
+    ralign.add(alignment(a, abar));
+  }
+  EXPECT_NEAR(rpar.mean(), 0.0, 1e-12);
+  EXPECT_NEAR(rpar.std(), 1.0 / std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(rperp.mean(), 2.0 / M_PI, 1e-9);
+  EXPECT_NEAR(ralign.mean(), 0.0, 1e-12);
+
+  // Random directions: the same values within their standard errors (sigma/sqrt(n)).
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 2 * M_PI);
+  RunningStats mpar, mperp;
+  for (int k = 0; k < n; ++k) {
+    const double t = u(rng);
+    const V2 a(std::cos(t), std::sin(t));
+    mpar.add(participation(a, abar));
+    mperp.add(nonconformity(a, abar));
+  }
+  const double se = 1.0 / std::sqrt(static_cast<double>(n));
+  EXPECT_NEAR(mpar.mean(), 0.0, 5 * se * std::sqrt(0.5));
+  EXPECT_NEAR(mperp.mean(), 2.0 / M_PI, 5 * se * std::sqrt(0.5 - 4 / (M_PI * M_PI)));
+}
+
+TEST(StatsTest, WelfordKeepsDigitsUnderALargeOffset) {
+  // 10^7 values 1e8 + (k mod 10): mean 1e8 + 4.5, population variance (10^2 - 1)/12 = 8.25.
+  RunningStats s;
+  for (int k = 0; k < 10000000; ++k) s.add(1e8 + (k % 10));
+  EXPECT_NEAR(s.mean(), 1e8 + 4.5, 1e-6);
+  EXPECT_NEAR(s.variance(), 8.25, 1e-6);
+  EXPECT_NEAR(s.cov(), std::sqrt(8.25) / (1e8 + 4.5), 1e-15);
+}
+
+TEST(StatsTest, MergeEqualsOnePass) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(5, 2);
+  RunningStats all, a, b, c;
+  for (int k = 0; k < 3000; ++k) {
+    const double x = g(rng);
+    all.add(x);
+    (k < 1000 ? a : k < 1001 ? b : c).add(x);
+  }
+  a.merge(b);
+  a.merge(c);
+  EXPECT_EQ(a.count(), all.count());
+  EXPECT_NEAR(a.mean(), all.mean(), 1e-12);
+  EXPECT_NEAR(a.variance(), all.variance(), 1e-10);
+  RunningStats empty;
+  empty.merge(all);
+  EXPECT_NEAR(empty.mean(), all.mean(), 0);
+}
+
+TEST(StatsTest, SmallAndDegenerateSets) {
+  RunningStats s;
+  EXPECT_TRUE(std::isnan(s.mean()));
+  EXPECT_TRUE(std::isnan(s.std()));
+  EXPECT_TRUE(std::isnan(s.cov()));
+  s.add(4.0);
+  EXPECT_DOUBLE_EQ(s.mean(), 4.0);
+  EXPECT_DOUBLE_EQ(s.std(), 0.0);
+  EXPECT_DOUBLE_EQ(s.cov(), 0.0);
+  s.add(kNaN);
+  EXPECT_EQ(s.count(), 1);
+  EXPECT_EQ(s.nan_count(), 1);
+  // Mean ~ 0: Cov has no significant digits and is NaN, not a huge number.
+  RunningStats z;
+  z.add(-1.0);
+  z.add(1.0);
+  EXPECT_TRUE(std::isnan(z.cov()));
+  // Values spanning 1e-12 ... 1e12 still give the exact mean of a symmetric pair.
+  RunningStats w;
+  w.add(1e-12);
+  w.add(1e12);
+  EXPECT_DOUBLE_EQ(w.mean(), 0.5e12 + 0.5e-12);
+}
+
+TEST(StatsTest, HistogramQuantilesAndRankedBins) {
+  Histogram h(0, 10, 5);
+  for (double x : {-1.0, 0.0, 1.9, 2.0, 9.99, 10.0, 11.0, kNaN}) h.add(x);
+  EXPECT_EQ(h.counts(), (std::vector<std::int64_t>{2, 1, 0, 0, 2}));
+  EXPECT_EQ(h.underflow(), 1);
+  EXPECT_EQ(h.overflow(), 1);
+  EXPECT_EQ(h.nan_count(), 1);
+  EXPECT_THROW(Histogram(0, 1, 0), InputError);
+
+  EXPECT_DOUBLE_EQ(quantile({1, 2, 3, 4}, 0.5), 2.5);  // numpy.quantile([1,2,3,4], 0.5)
+  EXPECT_DOUBLE_EQ(quantile({5, 1, 3}, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(quantile({5, 1, 3}, 1.0), 5.0);
+  EXPECT_DOUBLE_EQ(quantile({10, 20}, 0.25), 12.5);
+  EXPECT_TRUE(std::isnan(quantile({}, 0.5)));
+
+  // 1..20 in 4 ranked bins: {20..16}, {15..11}, {10..6}, {5..1}; total 210.
+  std::vector<double> v;
+  for (int k = 1; k <= 20; ++k) v.push_back(k);
+  const auto r = ranked_bins(v, 4);
+  EXPECT_EQ(r.count, (std::vector<std::int64_t>{5, 5, 5, 5}));
+  EXPECT_DOUBLE_EQ(r.share[0], 90.0 / 210.0);
+  EXPECT_DOUBLE_EQ(r.share[3], 15.0 / 210.0);
+  EXPECT_DOUBLE_EQ(r.mean[1], 13.0);
+  // A set summing to 0 has undefined shares.
+  const auto z = ranked_bins({1, -1}, 2);
+  EXPECT_TRUE(std::isnan(z.share[0]));
+  // Fewer values than bins: empty bins have count 0 and NaN mean.
+  const auto few = ranked_bins({1}, 3);
+  EXPECT_EQ(few.count[0] + few.count[1] + few.count[2], 1);
+}
+
+TEST(StatsTest, HugeAndTinyMagnitudesKeepParticipationAndNonconformity) {
+  // Scale invariance: the same numbers at 1e-200, 1 and 1e200.
+  for (double scale : {1e-200, 1.0, 1e200}) {
+    const V2 abar(2 * scale, 0), a(3 * scale, 4 * scale);
+    EXPECT_NEAR(participation(a, abar), 1.5, 1e-15) << scale;
+    EXPECT_NEAR(nonconformity(a, abar), 2.0, 1e-15) << scale;
+    EXPECT_NEAR(alignment(a, abar), 0.6, 1e-15) << scale;
+  }
+  // Nearly parallel: the direct form keeps the tiny perpendicular part.
+  EXPECT_NEAR(nonconformity(V2(1.0, 1e-9), V2(1.0, 0.0)), 1e-9, 1e-24);
+}

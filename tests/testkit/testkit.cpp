@@ -1,0 +1,102 @@
+// Measures that exist only to exercise the host: failure on a chosen frame, slowness (for
+// kill-and-resume), a cross-frame reduction, and ports that can be wired into a cycle.
+#include <granpipe/plugin.hpp>
+
+#include <chrono>
+#include <thread>
+
+namespace testkit {
+using namespace granpipe;
+
+/// Per frame: the particle count and the frame index; sums particles across frames.
+class Probe final : public Measure {
+ public:
+  static MeasureSpec spec() {
+    MeasureSpec s;
+    s.id = "probe";
+    s.version = "0.1.0";
+    s.author = "granpipe tests";
+    s.summary = "Counts particles; can fail or sleep on purpose";
+    s.params = {{"fail_at", ParamType::kInt, std::int64_t{-1}, "", -1.0, {}, {}, "frame index to throw on (-1: never)"},
+                {"sleep_ms", ParamType::kInt, std::int64_t{0}, "ms", 0.0, 60000.0, {}, "sleep per frame"},
+                {"scale", ParamType::kFloat, 1.0, "", 0.0, 10.0, {}, "multiplies the count"},
+                {"label", ParamType::kString, std::string("a"), "", {}, {}, {"a", "b"}, "a choice"}};
+    s.inputs = {{"particles", RowKind::kParticle, {{"id", DType::kInt64, Shape::kScalar}}, ""}};
+    s.outputs = {{"scalars", RowKind::kFrame,
+                  {{"particles", DType::kFloat64, Shape::kScalar}, {"frame", DType::kFloat64, Shape::kScalar}}, ""}};
+    s.summary_outputs = {{"total", RowKind::kFrame,
+                          {{"particles", DType::kFloat64, Shape::kScalar}, {"frames", DType::kFloat64, Shape::kScalar}}, ""}};
+    return s;
+  }
+  explicit Probe(const ParamValues& p)
+      : fail_at_(p.get_int("fail_at")), sleep_ms_(p.get_int("sleep_ms")), scale_(p.get_float("scale")) {}
+  void compute(const FrameInfo& f, const InputTables& in, OutputTables& out) override {
+    if (sleep_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms_));
+    if (f.index == fail_at_) throw ComputeError("probe: failing on purpose at frame " + std::to_string(f.index));
+    log_debug("probe: frame " + std::to_string(f.index));
+    out.set("scalars", make_frame_scalars({{"particles", scale_ * static_cast<double>(in.get("particles").rows())},
+                                           {"frame", static_cast<double>(f.index)}}));
+  }
+  struct Sum final : Reduction {
+    double particles = 0, frames = 0;
+    void accumulate(const FrameInfo&, const OutputTables& o) override {
+      particles += o.find("scalars")->column("particles").values<double>()[0];
+      frames += 1;
+    }
+    void merge(const Reduction& later) override {
+      const auto& l = dynamic_cast<const Sum&>(later);
+      particles += l.particles;
+      frames += l.frames;
+    }
+    OutputTables finish() const override {
+      OutputTables o;
+      o.set("total", make_frame_scalars({{"particles", particles}, {"frames", frames}}));
+      return o;
+    }
+  };
+  std::unique_ptr<Reduction> make_reduction() const override { return std::make_unique<Sum>(); }
+
+ private:
+  std::int64_t fail_at_, sleep_ms_;
+  double scale_;
+};
+
+/// Copies a frame table: two of these can be wired into a cycle.
+class Echo final : public Measure {
+ public:
+  static MeasureSpec spec() {
+    MeasureSpec s;
+    s.id = "echo";
+    s.version = "0.1.0";
+    s.summary = "Copies its frame-table input";
+    s.inputs = {{"in", RowKind::kFrame, {}, ""}};
+    s.outputs = {{"out", RowKind::kFrame, {{"value", DType::kFloat64, Shape::kScalar}}, ""}};
+    return s;
+  }
+  explicit Echo(const ParamValues&) {}
+  void compute(const FrameInfo&, const InputTables& in, OutputTables& out) override {
+    out.set("out", in.get("in"));
+  }
+};
+
+/// Consumes an edge table (the coordination graph): wiring it to a particle table is a
+/// schema mismatch.
+class EdgeCount final : public Measure {
+ public:
+  static MeasureSpec spec() {
+    MeasureSpec s;
+    s.id = "edge_count";
+    s.version = "0.1.0";
+    s.summary = "Counts the edges of a graph";
+    s.inputs = {{"graph", RowKind::kEdge, {{"src", DType::kInt64, Shape::kScalar}, {"dst", DType::kInt64, Shape::kScalar}}, ""}};
+    s.outputs = {{"scalars", RowKind::kFrame, {{"edges", DType::kFloat64, Shape::kScalar}}, ""}};
+    return s;
+  }
+  explicit EdgeCount(const ParamValues&) {}
+  void compute(const FrameInfo&, const InputTables& in, OutputTables& out) override {
+    out.set("scalars", make_frame_scalars({{"edges", static_cast<double>(in.get("graph").rows())}}));
+  }
+};
+}  // namespace testkit
+
+GRANPIPE_PLUGIN("testkit", testkit::Probe, testkit::Echo, testkit::EdgeCount)
