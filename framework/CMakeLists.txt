@@ -1,6 +1,7 @@
 # The SDK: header-only, the only thing a plugin includes.
 add_library(granpipe_sdk INTERFACE)
 add_library(granpipe::sdk ALIAS granpipe_sdk)
+set_target_properties(granpipe_sdk PROPERTIES EXPORT_NAME sdk)  # granpipe::sdk once installed
 target_include_directories(granpipe_sdk INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Installs granpipe, builds examples/plugin_template against the installed package with
+# find_package(granpipe), and runs it (and an installed built-in plugin) in a pipeline
+# through the installed binary.
+set -euo pipefail
+build=$1 src=$2 work=$3
+rm -rf "$work"
+mkdir -p "$work"
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
+test -x "$work/prefix/bin/granpipe"
+test -f "$work/prefix/include/granpipe/plugin.hpp"
+cmake -S "$src/examples/plugin_template" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
+cmake --build "$work/build" > "$work/build.log"
+test -f "$work/build/granpipe_contact_forces.so"
+
+"$build/granpipe-pack" -o "$work/t.h5" -n 200 --frames 3 --seed 2 > /dev/null 2>&1
+cat > "$work/pipeline.yaml" <<YAML
+source: {format: h5md, path: t.h5}
+plugin_path: [build]
+nodes:
+  forces: {plugin: contact_forces, params: {strong: 1.0}}
+  coordination: {plugin: coordination}
+output: {dir: $work/out, want: [forces, coordination]}
+YAML
+cd "$work"
+env -u GRANPIPE_PLUGIN_PATH "$work/prefix/bin/granpipe" plugins --plugin-path build | tee plugins.txt
+grep -q "^coordination" plugins.txt                     # from the installed plugin directory
+grep -q "^contact_forces" plugins.txt                   # from the out-of-tree build
+env -u GRANPIPE_PLUGIN_PATH "$work/prefix/bin/granpipe" run -q pipeline.yaml
+head -2 out/series/forces.csv
+head -1 out/series/forces.csv | grep -q "f_mean,f_cov,f_max_over_mean,strong_fraction"
+test "$(wc -l < out/series/forces.csv)" -eq 5            # header + 4 frames
+# The per-frame mean force must be positive and finite on a jammed packing.
+awk -F, 'NR > 1 { if (!($4 > 0)) exit 1 }' out/series/forces.csv
+/usr/bin/python3 - "$work/out/results.h5" <<'PY'
+import sys, h5py, math
+with h5py.File(sys.argv[1], "r") as f:
+    s = f["nodes/forces/summary/over_frames"]
+    series = f["nodes/forces/scalars/f_mean"][...]
+    assert int(s["frames"][0]) == 4, s["frames"][0]
+    assert math.isclose(float(s["f_mean"][0]), float(series.mean()), rel_tol=1e-12)
+    assert f["provenance/nodes/forces"].attrs["plugin"] == b"contact_forces" or f["provenance/nodes/forces"].attrs["plugin"] == "contact_forces"
+PY
+echo "1 passed, 0 failed"
