@@ -1,0 +1,11 @@
+# Benchmarks: programs that print figures (not timed tests). Run: build/bench/bench_framework
+set(BENCH_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+set(GRANPIPE_PLUGIN_OUTPUT_DIR ${BENCH_PLUGIN_DIR})
+unset(GRANPIPE_INSTALL_PLUGIN_DIR)  # benchmark plugins are never installed
+granpipe_add_plugin(bench_trivial SOURCES trivial_plugin.cpp)
+
+add_executable(bench_framework bench_framework.cpp ${CMAKE_SOURCE_DIR}/plugins/coordination/coordination.cpp)
+target_link_libraries(bench_framework PRIVATE granpipe_core)
+target_compile_definitions(bench_framework PRIVATE BENCH_PLUGIN_DIR="${BENCH_PLUGIN_DIR}")
+add_dependencies(bench_framework bench_trivial)
+granpipe_warnings(bench_framework)

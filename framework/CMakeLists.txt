@@ -16,6 +16,7 @@ add_library(granpipe_core STATIC
   src/measure_instance.cpp
   src/results_store.cpp
   src/table_h5.cpp
+  src/frame_record.cpp
   src/runner.cpp
   src/progress.cpp
   src/sha256.cpp)

@@ -219,7 +219,7 @@ TEST(CliTest, AKilledRunResumesToTheSameResults) {
   auto finished = [&] {
     int n = 0;
     std::error_code ec;
-    for (const auto& e : fs::directory_iterator(partial, ec)) n += e.path().extension() == ".h5";
+    for (const auto& e : fs::directory_iterator(partial, ec)) n += e.path().extension() == ".gpf";
     return n;
   };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);

@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <algorithm>
 #include <fstream>
+#include <sstream>
 
 #include "granpipe_io/hdf5_util.hpp"
 #include "granpipe/stats.hpp"
@@ -81,7 +83,7 @@ ResultsStore::ResultsStore(fs::path dir, const std::string& run_id, bool resume)
 
 fs::path ResultsStore::frame_file(std::int64_t position) const {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "frame_%08lld.h5", static_cast<long long>(position));
+  std::snprintf(buf, sizeof buf, "frame_%08lld.gpf", static_cast<long long>(position));
   return partial_ / buf;
 }
 
@@ -92,176 +94,147 @@ std::set<std::int64_t> ResultsStore::finished() const {
     const std::string name = e.path().filename().string();
     long long pos = 0;
     char tail[8] = {};
-    // Only complete files count: a ".h5.tmp" left by a kill is ignored (and overwritten).
-    if (std::sscanf(name.c_str(), "frame_%lld.%7s", &pos, tail) == 2 && std::string(tail) == "h5") s.insert(pos);
+    // Only complete files count: a ".gpf.tmp" left by a kill is ignored (and overwritten).
+    if (std::sscanf(name.c_str(), "frame_%lld.%7s", &pos, tail) == 2 && std::string(tail) == "gpf") s.insert(pos);
   }
   return s;
 }
 
-void ResultsStore::write_frame(const FrameRecord& frame, const std::vector<NodeOutputs>& outputs) {
+void ResultsStore::write_frame(const FrameRecord& frame, const std::vector<NodeOutputs>& outputs) const {
+  std::vector<std::pair<std::string, const OutputTables*>> nodes;
+  std::vector<std::vector<std::string>> ports;
+  for (const auto& no : outputs) {
+    nodes.emplace_back(no.node, no.outputs);
+    ports.push_back(no.ports);
+  }
   const fs::path final_path = frame_file(frame.position);
   const fs::path tmp = final_path.string() + ".tmp";
+  const std::string bytes = encode_frame_record(frame.position, frame.info, nodes, ports);
   {
-    auto lock = io::hdf5_lock();
-    io::hdf5_quiet();
-    H5Id f = create_h5(tmp);
-    H5Id g = io::ensure_group(f, "frame");
-    io::write_attr_ints(g, "position", {static_cast<std::int32_t>(frame.position)});
-    const std::int64_t meta[2] = {frame.info.index, frame.info.step};
-    io::write_dataset(g, "index_step", DType::kInt64, {2}, meta);
-    io::write_dataset(g, "time", DType::kFloat64, {}, &frame.info.time);
-    for (const auto& no : outputs)
-      for (const auto& port : no.ports)
-        if (const Table* t = no.outputs->find(port)) write_table(f, "nodes/" + no.node + "/" + port, *t);
-    if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) throw FileIOError(tmp.string(), "cannot flush: " + io::hdf5_error_text());
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) throw FileIOError(tmp.string(), "cannot write frame record (disk full?)");
   }
-  fsync_path(tmp);
+  // No fsync: rename is atomic against a killed process, which is the contract; an fsync per
+  // frame would buy power-loss durability for ~1 ms a frame. results.h5 is synced.
   fs::rename(tmp, final_path);
 }
 
-FrameRecord ResultsStore::read_frame_info(std::int64_t position) const {
-  auto lock = io::hdf5_lock();
-  io::hdf5_quiet();
+FrameRecordData ResultsStore::read_frame(std::int64_t position) const {
   const fs::path p = frame_file(position);
-  H5Id f(H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
-  if (!f.valid()) throw FileIOError(p.string(), "cannot open finished frame: " + io::hdf5_error_text());
-  FrameRecord r;
-  r.position = position;
-  std::int64_t meta[2] = {0, 0};
-  H5Id ds(H5Dopen2(f, "frame/index_step", H5P_DEFAULT));
-  H5Dread(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, meta);
-  H5Id ts(H5Dopen2(f, "frame/time", H5P_DEFAULT));
-  H5Dread(ts, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &r.info.time);
-  r.info.index = meta[0];
-  r.info.step = meta[1];
-  return r;
-}
-
-OutputTables ResultsStore::read_frame_outputs(std::int64_t position, const std::string& node) const {
-  auto lock = io::hdf5_lock();
-  io::hdf5_quiet();
-  const fs::path p = frame_file(position);
-  H5Id f(H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
-  if (!f.valid()) throw FileIOError(p.string(), "cannot open finished frame: " + io::hdf5_error_text());
-  OutputTables out;
-  const std::string base = "nodes/" + node;
-  if (!io::h5_exists(f, base)) return out;
-  H5Id g(H5Gopen2(f, base.c_str(), H5P_DEFAULT));
-  H5G_info_t gi;
-  H5Gget_info(g, &gi);
-  for (hsize_t k = 0; k < gi.nlinks; ++k) {
-    char buf[512];
-    if (H5Lget_name_by_idx(g, ".", H5_INDEX_CRT_ORDER, H5_ITER_INC, k, buf, sizeof buf, H5P_DEFAULT) <= 0 &&
-        H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, buf, sizeof buf, H5P_DEFAULT) <= 0)
-      continue;
-    out.set(buf, read_table(f, base + "/" + buf));
-  }
-  return out;
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw FileIOError(p.string(), "cannot read finished frame");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return decode_frame_record(ss.str(), p);
 }
 
 void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
                             const std::vector<std::string>& failures, bool csv) const {
   const auto done = finished();
-  std::vector<FrameRecord> frames;
-  for (auto pos : done) frames.push_back(read_frame_info(pos));
-
+  const std::vector<std::int64_t> positions(done.begin(), done.end());
+  const std::size_t T = positions.size();
   const fs::path final_path = dir_ / "results.h5";
   const fs::path tmp = final_path.string() + ".tmp";
-  std::map<std::string, std::string> csv_text;
+
+  // Series of frame-kind outputs: (node, port) -> column -> (components, values per frame).
+  struct Series {
+    int comps = 1;
+    std::vector<double> v;
+  };
+  std::map<std::pair<std::string, std::string>, std::vector<std::pair<std::string, Series>>> series;
+  std::vector<std::int64_t> index(T), step(T);
+  std::vector<double> time(T);
+
+  auto lock = io::hdf5_lock();
+  io::hdf5_quiet();
   {
-    auto lock = io::hdf5_lock();
-    io::hdf5_quiet();
     H5Id out = create_h5(tmp);
+    for (std::size_t k = 0; k < T; ++k) {
+      const FrameRecordData rec = read_frame(positions[k]);
+      index[k] = rec.info.index;
+      step[k] = rec.info.step;
+      time[k] = rec.info.time;
+      for (const auto& nl : nodes) {
+        auto it = std::find_if(rec.nodes.begin(), rec.nodes.end(), [&](const auto& n) { return n.first == nl.node; });
+        if (it == rec.nodes.end()) continue;
+        for (const auto& [port, kind] : nl.written) {
+          const Table* t = it->second.find(port);
+          if (!t) continue;
+          const std::string dst = "nodes/" + nl.node + "/" + port;
+          if (kind != RowKind::kFrame) {
+            char name[32];
+            std::snprintf(name, sizeof name, "/frame_%08lld", static_cast<long long>(positions[k]));
+            write_table(out, dst + name, *t);
+            continue;
+          }
+          auto& cols = series[{nl.node, port}];
+          for (const auto& c : t->columns()) {
+            auto ci = std::find_if(cols.begin(), cols.end(), [&](const auto& s) { return s.first == c.name(); });
+            if (ci == cols.end()) {
+              cols.emplace_back(c.name(), Series{c.components(), {}});
+              ci = cols.end() - 1;
+              ci->second.v.assign(T * c.components(), stats::kNaN);
+            }
+            if (c.rows() != 1 || c.components() != ci->second.comps) continue;
+            for (int q = 0; q < c.components(); ++q) {
+              double v = stats::kNaN;
+              switch (c.dtype()) {
+                case DType::kFloat64: v = c.values<double>()[q]; break;
+                case DType::kInt32: v = c.values<std::int32_t>()[q]; break;
+                case DType::kInt64: v = static_cast<double>(c.values<std::int64_t>()[q]); break;
+                case DType::kUInt8: v = c.values<std::uint8_t>()[q]; break;
+              }
+              ci->second.v[k * c.components() + q] = v;
+            }
+          }
+        }
+      }
+    }
     {
       H5Id g = io::ensure_group(out, "frames");
-      const hsize_t T = frames.size();
-      std::vector<std::int64_t> position(T), index(T), step(T);
-      std::vector<double> time(T);
-      for (size_t k = 0; k < T; ++k) {
-        position[k] = frames[k].position;
-        index[k] = frames[k].info.index;
-        step[k] = frames[k].info.step;
-        time[k] = frames[k].info.time;
-      }
-      io::write_dataset(g, "position", DType::kInt64, {T}, position.data());
+      io::write_dataset(g, "position", DType::kInt64, {T}, positions.data());
       io::write_dataset(g, "index", DType::kInt64, {T}, index.data());
       io::write_dataset(g, "step", DType::kInt64, {T}, step.data());
       io::write_dataset(g, "time", DType::kFloat64, {T}, time.data());
     }
+    std::map<std::string, std::string> csv_text;
     for (const auto& nl : nodes) {
-      // Per-frame scalars of this node, for the CSV: (column label -> values per frame).
-      std::vector<std::pair<std::string, std::vector<double>>> series_cols;
       int frame_kind_outputs = 0;
       for (const auto& [port, kind] : nl.written) frame_kind_outputs += kind == RowKind::kFrame;
+      std::vector<std::pair<std::string, const std::vector<double>*>> csv_cols;
+      std::vector<std::vector<double>> split;  // components of vector series, for the CSV
+      split.reserve(64);
       for (const auto& [port, kind] : nl.written) {
         const std::string dst = "nodes/" + nl.node + "/" + port;
-        if (kind == RowKind::kFrame) {
-          // Concatenate the one-row tables into series.
-          std::vector<Table> rows;
-          for (const auto& fr : frames) {
-            char buf[32];
-            std::snprintf(buf, sizeof buf, "frame_%08lld.h5", static_cast<long long>(fr.position));
-            H5Id f(H5Fopen((partial_ / buf).c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
-            if (f.valid() && io::h5_exists(f, dst)) rows.push_back(read_table(f, dst));
-            else rows.emplace_back(RowKind::kFrame, 0);
+        H5Id g = io::ensure_group(out, dst);
+        io::write_attr_string(g, "row_kind", std::string(row_kind_name(kind)));
+        if (kind != RowKind::kFrame) continue;
+        for (const auto& [name, s] : series[{nl.node, port}]) {
+          std::vector<hsize_t> dims{T};
+          if (s.comps > 1) dims.push_back(static_cast<hsize_t>(s.comps));
+          io::write_dataset(g, name, DType::kFloat64, dims, s.v.data());
+          const std::string label = (frame_kind_outputs > 1 ? port + "." : std::string()) + name;
+          if (s.comps == 1) {
+            csv_cols.emplace_back(label, &s.v);
+            continue;
           }
-          H5Id g = io::ensure_group(out, dst);
-          io::write_attr_string(g, "row_kind", "frame");
-          const Table* first = nullptr;
-          for (const auto& r : rows)
-            if (r.rows() == 1) {
-              first = &r;
-              break;
-            }
-          if (!first) continue;
-          for (const auto& col : first->columns()) {
-            const int comps = col.components();
-            std::vector<double> v(frames.size() * comps, stats::kNaN);
-            for (size_t k = 0; k < rows.size(); ++k) {
-              const Column* c = rows[k].find(col.name());
-              if (!c || c->rows() != 1 || c->components() != comps) continue;
-              for (int q = 0; q < comps; ++q) {
-                switch (c->dtype()) {
-                  case DType::kFloat64: v[k * comps + q] = c->values<double>()[q]; break;
-                  case DType::kInt32: v[k * comps + q] = c->values<std::int32_t>()[q]; break;
-                  case DType::kInt64: v[k * comps + q] = static_cast<double>(c->values<std::int64_t>()[q]); break;
-                  case DType::kUInt8: v[k * comps + q] = c->values<std::uint8_t>()[q]; break;
-                }
-              }
-            }
-            std::vector<hsize_t> dims{frames.size()};
-            if (comps > 1) dims.push_back(static_cast<hsize_t>(comps));
-            io::write_dataset(g, col.name(), DType::kFloat64, dims, v.data());
-            const std::string label = (frame_kind_outputs > 1 ? port + "." : std::string()) + col.name();
-            for (int q = 0; q < comps; ++q) {
-              std::vector<double> s(frames.size());
-              for (size_t k = 0; k < frames.size(); ++k) s[k] = v[k * comps + q];
-              series_cols.emplace_back(comps > 1 ? label + "[" + std::to_string(q) + "]" : label, std::move(s));
-            }
-          }
-        } else {
-          io::ensure_group(out, dst);
-          for (const auto& fr : frames) {
-            char buf[32];
-            std::snprintf(buf, sizeof buf, "frame_%08lld.h5", static_cast<long long>(fr.position));
-            H5Id f(H5Fopen((partial_ / buf).c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
-            if (!f.valid() || !io::h5_exists(f, dst)) continue;
-            char name[64];
-            std::snprintf(name, sizeof name, "/frame_%08lld", static_cast<long long>(fr.position));
-            if (H5Ocopy(f, dst.c_str(), out, (dst + name).c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
-              throw FileIOError(tmp.string(), "cannot copy " + dst + ": " + io::hdf5_error_text());
+          for (int q = 0; q < s.comps; ++q) {
+            auto& part = split.emplace_back(T);
+            for (std::size_t k = 0; k < T; ++k) part[k] = s.v[k * s.comps + q];
+            csv_cols.emplace_back(label + "[" + std::to_string(q) + "]", &part);
           }
         }
       }
       for (const auto& [name, t] : nl.summary.all()) write_table(out, "nodes/" + nl.node + "/summary/" + name, t);
-      if (csv && !series_cols.empty()) {
+      if (csv && !csv_cols.empty()) {
         std::string text = "frame,step,time";
-        for (const auto& [label, v] : series_cols) text += "," + label;
+        for (const auto& [label, v] : csv_cols) text += "," + label;
         text += "\n";
-        for (size_t k = 0; k < frames.size(); ++k) {
-          text += std::to_string(frames[k].info.index) + "," + std::to_string(frames[k].info.step) + "," +
-                  csv_number(frames[k].info.time);
-          for (const auto& [label, v] : series_cols) text += "," + csv_number(v[k]);
+        for (std::size_t k = 0; k < T; ++k) {
+          text += std::to_string(index[k]) + "," + std::to_string(step[k]) + "," + csv_number(time[k]);
+          for (const auto& [label, v] : csv_cols) text += "," + csv_number((*v)[k]);
           text += "\n";
         }
         csv_text[nl.node] = std::move(text);
@@ -290,13 +263,14 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
       for (size_t k = 0; k < failures.size(); ++k) io::write_string_dataset(g, std::to_string(k), failures[k]);
     }
     if (H5Fflush(out, H5F_SCOPE_GLOBAL) < 0) throw FileIOError(tmp.string(), "cannot flush: " + io::hdf5_error_text());
-  }
-  fsync_path(tmp);
-  fs::rename(tmp, final_path);
-  if (csv) {
-    std::error_code ec;
-    fs::create_directories(dir_ / "series", ec);
-    for (const auto& [node, text] : csv_text) write_file_atomic(dir_ / "series" / (node + ".csv"), text);
+    out.reset();
+    fsync_path(tmp);
+    fs::rename(tmp, final_path);
+    if (csv) {
+      std::error_code ec;
+      fs::create_directories(dir_ / "series", ec);
+      for (const auto& [node, text] : csv_text) write_file_atomic(dir_ / "series" / (node + ".csv"), text);
+    }
   }
 }
 

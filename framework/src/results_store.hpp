@@ -1,6 +1,7 @@
-// The results directory. Per-frame results go to .partial/frame_NNNNNNNN.h5, each written
-// under a temporary name and renamed, so a killed run leaves only complete frames; a
-// resumed run skips them. assemble() builds results.h5 and series/*.csv the same way.
+// The results directory. Per-frame results go to .partial/frame_NNNNNNNN.gpf (frame_record.hpp),
+// each written under a temporary name and renamed, so a killed run leaves only complete
+// frames; a resumed run skips them. assemble() builds results.h5 and series/*.csv the same
+// way (temp + rename), reading one frame record at a time.
 //
 // results.h5:
 //   /frames/{position,index,step,time}          one row per finished frame, in frame order
@@ -17,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_record.hpp"
 #include "granpipe/measure.hpp"
 
 namespace granpipe {
@@ -61,11 +63,10 @@ class ResultsStore {
 
   const std::filesystem::path& dir() const { return dir_; }
   std::set<std::int64_t> finished() const;
-  /// Writes one frame's outputs atomically. Thread-safe (serialised by the HDF5 lock).
-  void write_frame(const FrameRecord& frame, const std::vector<NodeOutputs>& outputs);
-  /// Reads back the frame info and one node's stored outputs (for --resume reductions).
-  FrameRecord read_frame_info(std::int64_t position) const;
-  OutputTables read_frame_outputs(std::int64_t position, const std::string& node) const;
+  /// Writes one frame's outputs atomically. Thread-safe (distinct files, no shared state).
+  void write_frame(const FrameRecord& frame, const std::vector<NodeOutputs>& outputs) const;
+  /// Reads back a finished frame (for --resume reductions and for assembly).
+  FrameRecordData read_frame(std::int64_t position) const;
   /// Builds results.h5 and series/<node>.csv from every finished frame.
   void assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
                 const std::vector<std::string>& failures, bool csv) const;

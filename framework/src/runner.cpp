@@ -123,14 +123,15 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     if (pos >= report.frames_total) continue;
     ++report.frames_resumed;
     if (std::none_of(has_reduction.begin(), has_reduction.end(), [](bool b) { return b; })) continue;
-    const FrameRecord rec = store.read_frame_info(pos);
+    const FrameRecordData rec = store.read_frame(pos);
     auto& rs = reductions[pos];
     rs.resize(dag.nodes.size());
     for (size_t k = 0; k < dag.nodes.size(); ++k) {
       if (!has_reduction[k]) continue;
-      const OutputTables outs = store.read_frame_outputs(pos, dag.nodes[k].name);
+      auto it = std::find_if(rec.nodes.begin(), rec.nodes.end(), [&](const auto& n) { return n.first == dag.nodes[k].name; });
+      if (it == rec.nodes.end()) throw InputError("resume: finished frame " + std::to_string(pos) + " lacks node '" + dag.nodes[k].name + "'");
       rs[k] = main_instances[k]->make_reduction();
-      rs[k]->accumulate(rec.info, outs);
+      rs[k]->accumulate(rec.info, it->second);
     }
   }
   if (report.frames_resumed > 0) spdlog::info("resume: {} of {} frames already finished", report.frames_resumed, report.frames_total);

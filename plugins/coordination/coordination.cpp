@@ -10,14 +10,6 @@
 
 namespace granpipe::plugins {
 
-namespace {
-struct Edge {
-  std::int64_t a, b;  // particle rows, a <= b after canonicalisation
-  std::array<std::int32_t, 3> shift;  // image of b as a sees it
-  std::int64_t contact;               // row in the contact table
-};
-}  // namespace
-
 MeasureSpec Coordination::spec() {
   MeasureSpec s;
   s.id = "coordination";
@@ -96,9 +88,12 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs, Ou
   const int sc = shift_col.components();
   const auto shifts = shift_col.values<std::int32_t>();
 
-  // Canonical, de-duplicated edge list.
-  std::vector<Edge> edges;
-  edges.reserve(contacts.rows());
+  // Canonical edges (a <= b), bucketed by a with a counting sort, then de-duplicated within
+  // each particle's short bucket: O(N + N_c), no global sort.
+  auto& raw = raw_;
+  auto& bucket = bucket_;
+  raw.resize(contacts.rows());
+  bucket.assign(n_part + 1, 0);
   for (std::size_t k = 0; k < contacts.rows(); ++k) {
     Edge e{ci[k], cj[k], {0, 0, 0}, static_cast<std::int64_t>(k)};
     if (e.a < 0 || e.a >= n_part || e.b < 0 || e.b >= n_part)
@@ -112,37 +107,54 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs, Ou
     if (e.a == e.b && e.shift == std::array<std::int32_t, 3>{0, 0, 0})
       throw InputError("coordination: contact " + std::to_string(k) + " joins particle row " + std::to_string(e.a) +
                        " to itself with no periodic image shift");
-    edges.push_back(e);
+    raw[k] = e;
+    ++bucket[e.a + 1];
   }
-  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
-    return std::tie(x.a, x.b, x.shift, x.contact) < std::tie(y.a, y.b, y.shift, y.contact);
-  });
+  for (std::int64_t k = 0; k < n_part; ++k) bucket[k + 1] += bucket[k];
+  auto& edges = edges_;
+  edges.resize(raw.size());
+  pos_.assign(bucket.begin(), bucket.end() - 1);
+  for (const auto& e : raw) edges[pos_[e.a]++] = e;
   std::size_t kept = 0;
-  for (std::size_t k = 0; k < edges.size(); ++k)
-    if (kept == 0 || edges[k].a != edges[kept - 1].a || edges[k].b != edges[kept - 1].b || edges[k].shift != edges[kept - 1].shift)
-      edges[kept++] = edges[k];
+  for (std::int64_t a = 0; a < n_part; ++a) {
+    const auto first = edges.begin() + bucket[a], last = edges.begin() + bucket[a + 1];
+    std::sort(first, last, [](const Edge& x, const Edge& y) {
+      return std::tie(x.b, x.shift, x.contact) < std::tie(y.b, y.shift, y.contact);
+    });
+    for (auto it = first; it != last; ++it)
+      if (it == first || it->b != (it - 1)->b || it->shift != (it - 1)->shift) edges[kept++] = *it;
+  }
   const std::size_t duplicates = edges.size() - kept;
   edges.resize(kept);
 
   // Degrees and CSR adjacency (edge indices per particle).
-  std::vector<std::int32_t> deg(n_part, 0);
+  auto& deg = deg_;
+  deg.assign(n_part, 0);
   for (const auto& e : edges) {
     ++deg[e.a];
     ++deg[e.b];  // a loop (own image) adds 2 to one particle: it touches the images on both sides
   }
-  std::vector<std::int64_t> offset(n_part + 1, 0);
+  auto& offset = offset_;
+  offset.assign(n_part + 1, 0);
   for (std::int64_t k = 0; k < n_part; ++k) offset[k + 1] = offset[k] + deg[k];
-  std::vector<std::int64_t> adj(offset.back()), fillpos(offset.begin(), offset.end() - 1);
+  auto& adj = adj_;
+  adj.resize(offset.back());
+  pos_.assign(offset.begin(), offset.end() - 1);
   for (std::size_t k = 0; k < edges.size(); ++k) {
-    adj[fillpos[edges[k].a]++] = static_cast<std::int64_t>(k);
-    adj[fillpos[edges[k].b]++] = static_cast<std::int64_t>(k);
+    adj[pos_[edges[k].a]++] = static_cast<std::int64_t>(k);
+    adj[pos_[edges[k].b]++] = static_cast<std::int64_t>(k);
   }
 
   // Iterative removal (k-core peeling), O(N + N_c).
   const int min_c = min_contacts(d);
-  std::vector<std::int32_t> deg_eff(deg);
-  std::vector<std::uint8_t> attached(n_part, 1), edge_alive(edges.size(), 1);
-  std::vector<std::int64_t> stack;
+  auto& deg_eff = deg_eff_;
+  auto& attached = attached_;
+  auto& edge_alive = edge_alive_;
+  auto& stack = stack_;
+  deg_eff = deg;
+  attached.assign(n_part, 1);
+  edge_alive.assign(edges.size(), 1);
+  stack.clear();
   for (std::int64_t k = 0; k < n_part; ++k)
     if (deg_eff[k] < min_c) {
       attached[k] = 0;
@@ -183,7 +195,8 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs, Ou
     }
   }
 
-  // The attached graph in CSR order: both directions, sorted by src (then dst, shift).
+  // The attached graph in CSR order: both directions of each surviving edge. adj already
+  // lists each particle's edges; within a particle they are ordered by (dst, shift).
   std::size_t alive = 0;
   for (std::size_t k = 0; k < edges.size(); ++k) alive += edge_alive[k];
   Table gt(RowKind::kEdge, 2 * alive, d);
@@ -192,27 +205,27 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs, Ou
     auto dst = gt.add_values<std::int64_t>("dst");
     auto gsh = gt.add_raw("shift", DType::kInt32, Shape::kVector, d).values<std::int32_t>();
     auto gct = gt.add_values<std::int64_t>("contact");
-    struct Half {
-      std::int64_t s, t;
-      std::array<std::int32_t, 3> sh;
-      std::int64_t c;
-    };
-    std::vector<Half> halves;
-    halves.reserve(2 * alive);
-    for (std::size_t k = 0; k < edges.size(); ++k) {
-      if (!edge_alive[k]) continue;
-      const Edge& e = edges[k];
-      halves.push_back({e.a, e.b, e.shift, e.contact});
-      halves.push_back({e.b, e.a, {-e.shift[0], -e.shift[1], -e.shift[2]}, e.contact});
-    }
-    std::sort(halves.begin(), halves.end(), [](const Half& x, const Half& y) {
-      return std::tie(x.s, x.t, x.sh, x.c) < std::tie(y.s, y.t, y.sh, y.c);
-    });
-    for (std::size_t r = 0; r < halves.size(); ++r) {
-      src[r] = halves[r].s;
-      dst[r] = halves[r].t;
-      for (int q = 0; q < d; ++q) gsh[r * d + q] = halves[r].sh[q];
-      gct[r] = halves[r].c;
+    auto& mine = mine_;
+    std::size_t r = 0;
+    for (std::int64_t k = 0; k < n_part; ++k) {
+      mine.clear();
+      for (std::int64_t p = offset[k]; p < offset[k + 1]; ++p) {
+        const Edge& e = edges[adj[p]];
+        if (!edge_alive[adj[p]]) continue;
+        const bool forward = e.a == k && !(e.a == e.b && p > offset[k] && adj[p - 1] == adj[p]);
+        mine.push_back(forward ? Half{e.b, e.shift, e.contact}
+                               : Half{e.a, {-e.shift[0], -e.shift[1], -e.shift[2]}, e.contact});
+      }
+      std::sort(mine.begin(), mine.end(), [](const Half& x, const Half& y) {
+        return std::tie(x.t, x.sh, x.c) < std::tie(y.t, y.sh, y.c);
+      });
+      for (const auto& h : mine) {
+        src[r] = k;
+        dst[r] = h.t;
+        for (int q = 0; q < d; ++q) gsh[r * d + q] = h.sh[q];
+        gct[r] = h.c;
+        ++r;
+      }
     }
   }
 

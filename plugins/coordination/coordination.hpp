@@ -4,6 +4,9 @@
 
 #include <granpipe/measure.hpp>
 
+#include <array>
+#include <vector>
+
 namespace granpipe::plugins {
 
 class Coordination final : public Measure {
@@ -16,7 +19,24 @@ class Coordination final : public Measure {
   int min_contacts(int dim) const { return min_contacts_ > 0 ? min_contacts_ : (dim == 2 ? 2 : 3); }
 
  private:
+  struct Edge {
+    std::int64_t a, b;                  // particle rows, a <= b after canonicalisation
+    std::array<std::int32_t, 3> shift;  // image of b as a sees it
+    std::int64_t contact;               // row in the contact table
+  };
+  struct Half {
+    std::int64_t t;
+    std::array<std::int32_t, 3> sh;
+    std::int64_t c;
+  };
   int min_contacts_;
+  // Per-worker scratch, reused across frames (one instance per worker thread): large frames
+  // would otherwise pay page faults and zeroing for fresh buffers every frame.
+  std::vector<Edge> raw_, edges_;
+  std::vector<std::int64_t> bucket_, pos_, offset_, adj_, stack_;
+  std::vector<std::int32_t> deg_, deg_eff_;
+  std::vector<std::uint8_t> attached_, edge_alive_;
+  std::vector<Half> mine_;
 };
 
 }  // namespace granpipe::plugins

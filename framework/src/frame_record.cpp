@@ -1,0 +1,141 @@
+#include "frame_record.hpp"
+
+#include <cstring>
+
+namespace granpipe {
+
+namespace {
+constexpr char kMagic[8] = {'G', 'P', 'F', 'R', 'A', 'M', 'E', '1'};
+constexpr char kEnd[8] = {'G', 'P', 'F', 'R', 'E', 'N', 'D', '1'};
+
+std::uint64_t fnv1a(const char* p, std::size_t n) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t k = 0; k < n; ++k) {
+    h ^= static_cast<unsigned char>(p[k]);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+struct Writer {
+  std::string s;
+  template <class T>
+  void put(T v) {
+    s.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  void str(const std::string& v) {
+    put<std::uint32_t>(static_cast<std::uint32_t>(v.size()));
+    s += v;
+  }
+};
+
+struct Reader {
+  const std::string& s;
+  const std::filesystem::path& file;
+  std::size_t at = 0;
+  void need(std::size_t n) {
+    if (s.size() - at < n) throw FileIOError(file.string(), "truncated frame record at byte " + std::to_string(at));
+  }
+  template <class T>
+  T get() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, s.data() + at, sizeof v);
+    at += sizeof v;
+    return v;
+  }
+  std::string str() {
+    const auto n = get<std::uint32_t>();
+    need(n);
+    std::string v = s.substr(at, n);
+    at += n;
+    return v;
+  }
+};
+}  // namespace
+
+std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
+                                const std::vector<std::pair<std::string, const OutputTables*>>& nodes,
+                                const std::vector<std::vector<std::string>>& ports) {
+  Writer w;
+  w.s.append(kMagic, 8);
+  w.put(position);
+  w.put(info.index);
+  w.put(info.step);
+  w.put(info.time);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(nodes.size()));
+  for (std::size_t n = 0; n < nodes.size(); ++n) {
+    w.str(nodes[n].first);
+    std::vector<std::pair<const std::string*, const Table*>> kept;
+    for (const auto& port : ports[n])
+      if (const Table* t = nodes[n].second->find(port)) kept.emplace_back(&port, t);
+    w.put<std::uint32_t>(static_cast<std::uint32_t>(kept.size()));
+    for (const auto& [port, t] : kept) {
+      w.str(*port);
+      w.put<std::int32_t>(static_cast<std::int32_t>(t->row_kind()));
+      w.put<std::int32_t>(t->dim());
+      w.put<std::uint64_t>(t->rows());
+      w.put<std::uint32_t>(static_cast<std::uint32_t>(t->columns().size()));
+      for (const auto& c : t->columns()) {
+        w.str(c.name());
+        w.put<std::int32_t>(static_cast<std::int32_t>(c.dtype()));
+        w.put<std::int32_t>(static_cast<std::int32_t>(c.shape()));
+        w.put<std::int32_t>(c.components());
+        w.put<std::uint64_t>(c.size_bytes());
+        w.s.append(static_cast<const char*>(c.data()), c.size_bytes());
+      }
+    }
+  }
+  const std::uint64_t sum = fnv1a(w.s.data(), w.s.size());
+  w.s.append(kEnd, 8);
+  w.put(sum);
+  return std::move(w.s);
+}
+
+FrameRecordData decode_frame_record(const std::string& bytes, const std::filesystem::path& file) {
+  if (bytes.size() < 32 || std::memcmp(bytes.data(), kMagic, 8) != 0)
+    throw FileIOError(file.string(), "not a granpipe frame record");
+  const std::size_t body = bytes.size() - 16;
+  std::uint64_t sum;
+  std::memcpy(&sum, bytes.data() + body + 8, 8);
+  if (std::memcmp(bytes.data() + body, kEnd, 8) != 0 || fnv1a(bytes.data(), body) != sum)
+    throw FileIOError(file.string(), "damaged frame record (checksum mismatch)");
+  Reader r{bytes, file, 8};
+  FrameRecordData d;
+  d.position = r.get<std::int64_t>();
+  d.info.index = r.get<std::int64_t>();
+  d.info.step = r.get<std::int64_t>();
+  d.info.time = r.get<double>();
+  const auto nn = r.get<std::uint32_t>();
+  for (std::uint32_t n = 0; n < nn; ++n) {
+    auto& [name, outs] = d.nodes.emplace_back();
+    name = r.str();
+    const auto nt = r.get<std::uint32_t>();
+    for (std::uint32_t t = 0; t < nt; ++t) {
+      const std::string port = r.str();
+      const auto kind = static_cast<RowKind>(r.get<std::int32_t>());
+      const auto dim = r.get<std::int32_t>();
+      const auto rows = r.get<std::uint64_t>();
+      Table table(kind, rows, dim);
+      const auto nc = r.get<std::uint32_t>();
+      for (std::uint32_t c = 0; c < nc; ++c) {
+        const std::string cname = r.str();
+        const auto dtype = static_cast<DType>(r.get<std::int32_t>());
+        const auto shape = static_cast<Shape>(r.get<std::int32_t>());
+        const auto comps = r.get<std::int32_t>();
+        const auto nbytes = r.get<std::uint64_t>();
+        Column& col = table.add_raw(cname, dtype, shape, comps);
+        if (nbytes != col.size_bytes())
+          throw FileIOError(file.string(), "frame record: column '" + cname + "' has " + std::to_string(nbytes) +
+                                               " bytes, expected " + std::to_string(col.size_bytes()));
+        r.need(nbytes);
+        std::memcpy(col.data(), bytes.data() + r.at, nbytes);
+        r.at += nbytes;
+      }
+      outs.set(port, std::move(table));
+    }
+  }
+  return d;
+}
+
+}  // namespace granpipe
