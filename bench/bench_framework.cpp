@@ -25,7 +25,9 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 long peak_rss_kib() {
   rusage u{};
@@ -39,7 +41,8 @@ void runner_overhead(int frames, const fs::path& work) {
     io::H5mdWriter w(traj.string(), 2);
     Frame f;
     f.info.dim = 2;
-    f.info.cell = Cell::orthogonal(2, Eigen::Vector3d::Zero(), Eigen::Vector3d(10, 10, 1), {true, true, false});
+    f.info.cell = Cell::orthogonal(2, Eigen::Vector3d::Zero(), Eigen::Vector3d(10, 10, 1),
+                                   {true, true, false});
     f.particles = Table(RowKind::kParticle, 100, 2);
     auto id = f.particles.add_values<std::int64_t>("id");
     auto x = f.particles.add_values<double>("position", Shape::kVector);
@@ -56,9 +59,10 @@ void runner_overhead(int frames, const fs::path& work) {
   PluginRegistry reg;
   reg.load_directories({BENCH_PLUGIN_DIR});
   for (int jobs : {1, 2}) {
-    const std::string yaml = "source: {format: h5md, path: " + traj.string() +
-                             "}\nnodes: {t: {plugin: bench_trivial}}\noutput: {dir: " + (work / "out").string() +
-                             ", want: t}\n";
+    const std::string yaml =
+        "source: {format: h5md, path: " + traj.string() +
+        "}\nnodes: {t: {plugin: bench_trivial}}\noutput: {dir: " + (work / "out").string() +
+        ", want: t}\n";
     const PipelineSpec spec = parse_pipeline_text(yaml, work / "p.yaml");
     io::H5mdReader src(traj.string());
     const Dag dag = build_dag(spec, reg, &src.info());
@@ -68,9 +72,11 @@ void runner_overhead(int frames, const fs::path& work) {
     const auto t0 = Clock::now();
     const RunReport r = run_pipeline(spec, dag, src, opt);
     const double s = seconds_since(t0);
-    std::printf("runner overhead   -j %d: %d frames of 100 particles in %.3f s = %.1f us/frame (read + compute + "
-                "atomic per-frame file + assembly)%s\n",
-                jobs, frames, s, 1e6 * s / frames, r.exit_code == 0 ? "" : "  [RUN FAILED]");
+    std::printf(
+        "runner overhead   -j %d: %d frames of 100 particles in %.3f s = %.1f us/frame (read + "
+        "compute + "
+        "atomic per-frame file + assembly)%s\n",
+        jobs, frames, s, 1e6 * s / frames, r.exit_code == 0 ? "" : "  [RUN FAILED]");
   }
 }
 
@@ -92,7 +98,8 @@ void lattice_frame(int side, Table& particles, Table& contacts) {
       for (const auto& o : nbr) {
         if (u(rng) < 0.15) continue;
         const int rr = r + o[0], cc = c + o[1];
-        const std::int64_t b = static_cast<std::int64_t>((rr + side) % side) * side + (cc + side) % side;
+        const std::int64_t b =
+            static_cast<std::int64_t>((rr + side) % side) * side + (cc + side) % side;
         bonds.push_back({a, b, cc >= side ? 1 : cc < 0 ? -1 : 0, rr >= side ? 1 : 0});
       }
     }
@@ -131,10 +138,12 @@ void coordination_throughput(int side, int reps) {
   }
   std::sort(times.begin(), times.end());
   const double med = times[times.size() / 2];
-  std::printf("coordination      N = %9lld, %9zu contacts: median %.4f s/frame over %d reps = %.3g particles/s; "
-              "peak RSS %.1f MiB (input frame alone %.1f MiB); n_eff_mean %.3f\n",
-              static_cast<long long>(particles.rows()), contacts.rows(), med, reps, particles.rows() / med,
-              peak_rss_kib() / 1024.0, rss_input / 1024.0, n_eff);
+  std::printf(
+      "coordination      N = %9lld, %9zu contacts: median %.4f s/frame over %d reps = %.3g "
+      "particles/s; "
+      "peak RSS %.1f MiB (input frame alone %.1f MiB); n_eff_mean %.3f\n",
+      static_cast<long long>(particles.rows()), contacts.rows(), med, reps, particles.rows() / med,
+      peak_rss_kib() / 1024.0, rss_input / 1024.0, n_eff);
 }
 
 }  // namespace

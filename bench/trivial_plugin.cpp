@@ -9,13 +9,21 @@ class Trivial final : public granpipe::Measure {
     s.id = "bench_trivial";
     s.version = "0.1.0";
     s.summary = "Counts particles (runner-overhead benchmark)";
-    s.inputs = {{"particles", granpipe::RowKind::kParticle, {{"id", granpipe::DType::kInt64, granpipe::Shape::kScalar}}, ""}};
-    s.outputs = {{"scalars", granpipe::RowKind::kFrame, {{"n", granpipe::DType::kFloat64, granpipe::Shape::kScalar}}, ""}};
+    s.inputs = {{"particles",
+                 granpipe::RowKind::kParticle,
+                 {{"id", granpipe::DType::kInt64, granpipe::Shape::kScalar}},
+                 ""}};
+    s.outputs = {{"scalars",
+                  granpipe::RowKind::kFrame,
+                  {{"n", granpipe::DType::kFloat64, granpipe::Shape::kScalar}},
+                  ""}};
     return s;
   }
   explicit Trivial(const granpipe::ParamValues&) {}
-  void compute(const granpipe::FrameInfo&, const granpipe::InputTables& in, granpipe::OutputTables& out) override {
-    out.set("scalars", granpipe::make_frame_scalars({{"n", static_cast<double>(in.get("particles").rows())}}));
+  void compute(const granpipe::FrameInfo&, const granpipe::InputTables& in,
+               granpipe::OutputTables& out) override {
+    out.set("scalars",
+            granpipe::make_frame_scalars({{"n", static_cast<double>(in.get("particles").rows())}}));
   }
 };
 }  // namespace bench

@@ -37,7 +37,8 @@ Result sh(const std::string& cmd) {
 }
 
 fs::path workdir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("granpipe_cli_" + std::to_string(getpid())) / name;
+  const fs::path d =
+      fs::temp_directory_path() / ("granpipe_cli_" + std::to_string(getpid())) / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -47,7 +48,8 @@ fs::path workdir(const std::string& name) {
 const fs::path& trajectory() {
   static const fs::path p = [] {
     const fs::path t = workdir("traj") / "t.h5";
-    const auto r = sh(std::string(GRANPIPE_BINARY_DIR) + "/granpipe-pack -o " + t.string() + " -n 200 --frames 6 --seed 5");
+    const auto r = sh(std::string(GRANPIPE_BINARY_DIR) + "/granpipe-pack -o " + t.string() +
+                      " -n 200 --frames 6 --seed 5");
     EXPECT_EQ(r.code, 0) << r.out;
     return t;
   }();
@@ -60,7 +62,8 @@ fs::path write_pipeline(const fs::path& dir, const std::string& nodes, const std
   std::ofstream(p) << "source: {format: h5md, path: " << trajectory().string() << "}\n"
                    << "plugin_path: [" << TESTKIT_DIR << "]\n"
                    << extra << "nodes:\n"
-                   << nodes << "output: {dir: " << (dir / "out").string() << ", want: [" << want << "]}\n";
+                   << nodes << "output: {dir: " << (dir / "out").string() << ", want: [" << want
+                   << "]}\n";
   return p;
 }
 
@@ -72,7 +75,8 @@ std::string slurp(const fs::path& p) {
 }
 
 /// Every dataset under the given groups: path -> raw bytes.
-std::map<std::string, std::string> datasets(const fs::path& file, const std::vector<std::string>& roots) {
+std::map<std::string, std::string> datasets(const fs::path& file,
+                                            const std::vector<std::string>& roots) {
   std::map<std::string, std::string> out;
   hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   EXPECT_GE(f, 0) << file;
@@ -92,7 +96,9 @@ std::map<std::string, std::string> datasets(const fs::path& file, const std::vec
           hid_t ds = H5Dopen2(c->f, path.c_str(), H5P_DEFAULT);
           hid_t type = H5Dget_type(ds);
           const hsize_t bytes = H5Dget_storage_size(ds);
-          std::string buf(static_cast<size_t>(H5Sget_simple_extent_npoints(H5Dget_space(ds))) * H5Tget_size(type), '\0');
+          std::string buf(static_cast<size_t>(H5Sget_simple_extent_npoints(H5Dget_space(ds))) *
+                              H5Tget_size(type),
+                          '\0');
           if (!buf.empty()) H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data());
           (*c->out)[path] = buf;
           (void)bytes;
@@ -114,7 +120,8 @@ TEST(CliTest, RunsCoordinationAndItsNumbersMatchTheTrajectory) {
   const fs::path d = workdir("basic");
   const auto r = sh(kBin + " run " + write_pipeline(d, kCoordination, "coordination").string());
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(r.out.find((d / "out" / "results.h5").string()), std::string::npos) << r.out;  // where the results are
+  EXPECT_NE(r.out.find((d / "out" / "results.h5").string()), std::string::npos)
+      << r.out;  // where the results are
   ASSERT_TRUE(fs::exists(d / "out" / "results.h5"));
   EXPECT_FALSE(fs::exists(d / "out" / ".partial"));
   const std::string csv = slurp(d / "out" / "series" / "coordination.csv");
@@ -148,8 +155,12 @@ TEST(CliTest, RunsCoordinationAndItsNumbersMatchTheTrajectory) {
 TEST(CliTest, TheSameBytesWhateverTheNumberOfJobs) {
   const fs::path d1 = workdir("j1"), d2 = workdir("j2");
   const std::string nodes = std::string(kCoordination) + "  probe: {plugin: probe}\n";
-  ASSERT_EQ(sh(kBin + " run -q -j 1 " + write_pipeline(d1, nodes, "coordination, probe").string()).code, 0);
-  ASSERT_EQ(sh(kBin + " run -q -j 2 " + write_pipeline(d2, nodes, "coordination, probe").string()).code, 0);
+  ASSERT_EQ(
+      sh(kBin + " run -q -j 1 " + write_pipeline(d1, nodes, "coordination, probe").string()).code,
+      0);
+  ASSERT_EQ(
+      sh(kBin + " run -q -j 2 " + write_pipeline(d2, nodes, "coordination, probe").string()).code,
+      0);
   EXPECT_EQ(slurp(d1 / "out/series/coordination.csv"), slurp(d2 / "out/series/coordination.csv"));
   const auto a = datasets(d1 / "out/results.h5", {"/nodes", "/frames"});
   const auto b = datasets(d2 / "out/results.h5", {"/nodes", "/frames"});
@@ -170,7 +181,8 @@ TEST(CliTest, ExitCodesScriptsCanRelyOn) {
   // 3: unreadable input.
   {
     const fs::path p = d / "missing.yaml";
-    std::ofstream(p) << "source: {format: h5md, path: no_such_file.h5}\nnodes: {c: {plugin: coordination}}\noutput: {dir: "
+    std::ofstream(p) << "source: {format: h5md, path: no_such_file.h5}\nnodes: {c: {plugin: "
+                        "coordination}}\noutput: {dir: "
                      << (d / "o3").string() << ", want: c}\n";
     r = sh(kBin + " run " + p.string());
     EXPECT_EQ(r.code, 3) << r.out;
@@ -179,8 +191,10 @@ TEST(CliTest, ExitCodesScriptsCanRelyOn) {
   // 4: a refused plugin on the path.
   {
     const fs::path p = d / "badplugin.yaml";
-    std::ofstream(p) << "source: {format: h5md, path: " << trajectory().string() << "}\nplugin_path: [" << FAULTS_DIR
-                     << "/abi_major]\nnodes: {c: {plugin: coordination}}\noutput: {dir: " << (d / "o4").string() << ", want: c}\n";
+    std::ofstream(p) << "source: {format: h5md, path: " << trajectory().string()
+                     << "}\nplugin_path: [" << FAULTS_DIR
+                     << "/abi_major]\nnodes: {c: {plugin: coordination}}\noutput: {dir: "
+                     << (d / "o4").string() << ", want: c}\n";
     r = sh(kBin + " run " + p.string());
     EXPECT_EQ(r.code, 4) << r.out;
     EXPECT_NE(r.out.find("abi-major-mismatch"), std::string::npos) << r.out;
@@ -189,24 +203,31 @@ TEST(CliTest, ExitCodesScriptsCanRelyOn) {
 
 TEST(CliTest, ANodeFailingOnAFrameKeepsEveryFinishedFrame) {
   const fs::path d = workdir("fail");
-  const auto r = sh(kBin + " run -j 1 " +
-                    write_pipeline(d, "  probe: {plugin: probe, params: {fail_at: 4}}\n", "probe").string());
+  const auto r =
+      sh(kBin + " run -j 1 " +
+         write_pipeline(d, "  probe: {plugin: probe, params: {fail_at: 4}}\n", "probe").string());
   EXPECT_EQ(r.code, 5) << r.out;
-  EXPECT_NE(r.out.find("node 'probe' (plugin 'probe') failed on frame 4"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("node 'probe' (plugin 'probe') failed on frame 4"), std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("failing on purpose at frame 4"), std::string::npos) << r.out;
   ASSERT_TRUE(fs::exists(d / "out/results.h5"));
   const auto ds = datasets(d / "out/results.h5", {"/frames", "/failures"});
   EXPECT_EQ(ds.at("/frames/index").size(), 4 * sizeof(std::int64_t));  // frames 0..3 kept
   EXPECT_TRUE(ds.count("/failures/0"));
   // The failed frame is retried by --resume; with the fault gone the run completes.
-  const auto again = sh(kBin + " run -j 1 --resume " + write_pipeline(d, "  probe: {plugin: probe, params: {fail_at: 4}}\n", "probe").string());
+  const auto again =
+      sh(kBin + " run -j 1 --resume " +
+         write_pipeline(d, "  probe: {plugin: probe, params: {fail_at: 4}}\n", "probe").string());
   EXPECT_EQ(again.code, 5) << "same pipeline, same failure";
 }
 
 TEST(CliTest, AKilledRunResumesToTheSameResults) {
   const fs::path ref = workdir("ref"), d = workdir("kill");
-  const std::string nodes = std::string(kCoordination) + "  probe: {plugin: probe, params: {sleep_ms: 300}}\n";
-  ASSERT_EQ(sh(kBin + " run -q -j 1 " + write_pipeline(ref, nodes, "coordination, probe").string()).code, 0);
+  const std::string nodes =
+      std::string(kCoordination) + "  probe: {plugin: probe, params: {sleep_ms: 300}}\n";
+  ASSERT_EQ(
+      sh(kBin + " run -q -j 1 " + write_pipeline(ref, nodes, "coordination, probe").string()).code,
+      0);
 
   const std::string pipeline = write_pipeline(d, nodes, "coordination, probe").string();
   pid_t pid;
@@ -223,7 +244,8 @@ TEST(CliTest, AKilledRunResumesToTheSameResults) {
     return n;
   };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (finished() < 3 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  while (finished() < 3 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   kill(pid, SIGKILL);
   int st = 0;
   waitpid(pid, &st, 0);
@@ -238,13 +260,15 @@ TEST(CliTest, AKilledRunResumesToTheSameResults) {
   EXPECT_NE(r.out.find("already finished"), std::string::npos) << r.out;
   EXPECT_EQ(slurp(ref / "out/series/coordination.csv"), slurp(d / "out/series/coordination.csv"));
   EXPECT_EQ(slurp(ref / "out/series/probe.csv"), slurp(d / "out/series/probe.csv"));
-  EXPECT_TRUE(datasets(ref / "out/results.h5", {"/nodes", "/frames"}) == datasets(d / "out/results.h5", {"/nodes", "/frames"}));
+  EXPECT_TRUE(datasets(ref / "out/results.h5", {"/nodes", "/frames"}) ==
+              datasets(d / "out/results.h5", {"/nodes", "/frames"}));
 
   // A resume after the pipeline changed is refused rather than mixing two runs.
   const fs::path d3 = workdir("changed");
   fs::create_directories(d3 / "out/.partial");
   std::ofstream(d3 / "out/.partial/run.id") << "something else\n";
-  const auto c = sh(kBin + " run --resume " + write_pipeline(d3, kCoordination, "coordination").string());
+  const auto c =
+      sh(kBin + " run --resume " + write_pipeline(d3, kCoordination, "coordination").string());
   EXPECT_EQ(c.code, 2) << c.out;
   EXPECT_NE(c.out.find("belongs to another run"), std::string::npos) << c.out;
 }
@@ -256,7 +280,9 @@ TEST(CliTest, PluginsDescribeInspectAndVersion) {
   EXPECT_NE(r.out.find("granpipe_coordination.so"), std::string::npos) << r.out;
   r = sh(kBin + " describe coordination");
   EXPECT_EQ(r.code, 0);
-  EXPECT_NE(r.out.find("min_contacts  int, default 0 [contacts], range [0, 1000]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("min_contacts  int, default 0 [contacts], range [0, 1000]"),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("graph (edge table)"), std::string::npos) << r.out;
   r = sh(kBin + " describe probe --plugin-path " + TESTKIT_DIR);
   EXPECT_NE(r.out.find("summary outputs"), std::string::npos) << r.out;

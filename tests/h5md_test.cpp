@@ -17,7 +17,8 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path temp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("granpipe_h5md_test_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("granpipe_h5md_test_" + std::to_string(getpid()));
   fs::create_directories(dir);
   return dir / name;
 }
@@ -69,10 +70,12 @@ Frame make_frame(int dim, const std::vector<std::int64_t>& ids, std::int64_t ste
 
 TEST(H5mdTest, RoundTripsTriclinic3DWithChangingCountsAndOrder) {
   const fs::path p = temp_path("rt3.h5");
-  const std::vector<std::vector<std::int64_t>> frames = {{5, 9, 2, 7}, {9, 5, 7}, {2, 7, 9, 5, 11, 13}};
+  const std::vector<std::vector<std::int64_t>> frames = {
+      {5, 9, 2, 7}, {9, 5, 7}, {2, 7, 9, 5, 11, 13}};
   {
     H5mdWriter w(p.string(), 3);
-    for (size_t k = 0; k < frames.size(); ++k) w.append(make_frame(3, frames[k], static_cast<std::int64_t>(100 * k), true));
+    for (size_t k = 0; k < frames.size(); ++k)
+      w.append(make_frame(3, frames[k], static_cast<std::int64_t>(100 * k), true));
   }
   H5mdReader r(p.string());
   EXPECT_EQ(r.info().frames, 3);
@@ -101,7 +104,8 @@ TEST(H5mdTest, RoundTripsTriclinic3DWithChangingCountsAndOrder) {
     ASSERT_EQ(f.contacts->rows(), frames[k].size() - 1);
     for (const char* col : {"i", "j", "shift", "force"})
       EXPECT_EQ(0, std::memcmp(f.contacts->column(col).data(), e.contacts->column(col).data(),
-                               e.contacts->column(col).size_bytes())) << col;
+                               e.contacts->column(col).size_bytes()))
+          << col;
   }
 }
 
@@ -182,7 +186,8 @@ TEST(H5mdTest, BadInputNamesFileElementAndFrame) {
   {
     const fs::path p = fresh("nopos.h5");
     edit(p, [](hid_t f) { H5Ldelete(f, "particles/all/position", H5P_DEFAULT); });
-    EXPECT_NE(error_of(p).find("missing required element 'particles/all/position'"), std::string::npos);
+    EXPECT_NE(error_of(p).find("missing required element 'particles/all/position'"),
+              std::string::npos);
   }
   // NaN coordinate in frame 1.
   {

@@ -8,7 +8,9 @@ using namespace granpipe;
 using Code = PluginLoadError::Code;
 
 namespace {
-std::string faults(const std::string& dir) { return std::string(FAULTS_DIR) + "/" + dir; }
+std::string faults(const std::string& dir) {
+  return std::string(FAULTS_DIR) + "/" + dir;
+}
 
 PluginLoadError refusal(const std::vector<std::filesystem::path>& dirs) {
   PluginRegistry r;
@@ -32,7 +34,8 @@ TEST(LoaderTest, LoadsAGoodFixtureAndListsItsMeasure) {
 TEST(LoaderTest, RefusesALibraryWithoutTheEntrySymbol) {
   const auto e = refusal({faults("missing_symbol")});
   EXPECT_EQ(e.code(), Code::kMissingSymbol);
-  EXPECT_NE(std::string(e.what()).find("granpipe_fault_missing_symbol.so"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("granpipe_fault_missing_symbol.so"), std::string::npos)
+      << e.what();
   EXPECT_NE(std::string(e.what()).find("granpipe_plugin_entry_v1"), std::string::npos) << e.what();
 }
 
@@ -42,14 +45,17 @@ TEST(LoaderTest, RefusesAnotherAbiMajorBySymbolAndByDescriptor) {
   EXPECT_NE(std::string(e.what()).find("ABI major 2"), std::string::npos) << e.what();
   e = refusal({faults("abi_major")});
   EXPECT_EQ(e.code(), Code::kAbiMajorMismatch);
-  EXPECT_NE(std::string(e.what()).find("plugin ABI 2.0, host ABI 1.0"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("plugin ABI 2.0, host ABI 1.0"), std::string::npos)
+      << e.what();
   EXPECT_NE(std::string(e.what()).find("fix: rebuild the plugin"), std::string::npos) << e.what();
 }
 
 TEST(LoaderTest, RefusesANewerMinor) {
   const auto e = refusal({faults("abi_minor_newer")});
   EXPECT_EQ(e.code(), Code::kAbiMinorNewer);
-  EXPECT_NE(std::string(e.what()).find("plugin ABI 1.1 is newer than host ABI 1.0"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("plugin ABI 1.1 is newer than host ABI 1.0"),
+            std::string::npos)
+      << e.what();
 }
 
 TEST(LoaderTest, RefusesAStructLargerThanItKnows) {
@@ -60,8 +66,10 @@ TEST(LoaderTest, RefusesAStructLargerThanItKnows) {
 TEST(LoaderTest, RefusesABuildTagMismatchShowingBothTags) {
   const auto e = refusal({faults("build_tag")});
   EXPECT_EQ(e.code(), Code::kBuildTagMismatch);
-  EXPECT_NE(std::string(e.what()).find("plugin build tag 'itanium/libc++"), std::string::npos) << e.what();
-  EXPECT_NE(std::string(e.what()).find("host build tag 'itanium/libstdc++"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("plugin build tag 'itanium/libc++"), std::string::npos)
+      << e.what();
+  EXPECT_NE(std::string(e.what()).find("host build tag 'itanium/libstdc++"), std::string::npos)
+      << e.what();
 }
 
 TEST(LoaderTest, RefusesAFailingInitWithItsMessage) {
@@ -73,8 +81,10 @@ TEST(LoaderTest, RefusesAFailingInitWithItsMessage) {
 TEST(LoaderTest, RefusesDuplicateIdsNamingBothFiles) {
   auto e = refusal({faults("duplicate")});
   EXPECT_EQ(e.code(), Code::kDuplicateId);
-  EXPECT_NE(std::string(e.what()).find("granpipe_fault_duplicate_a.so"), std::string::npos) << e.what();
-  EXPECT_NE(std::string(e.what()).find("granpipe_fault_duplicate_b.so"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("granpipe_fault_duplicate_a.so"), std::string::npos)
+      << e.what();
+  EXPECT_NE(std::string(e.what()).find("granpipe_fault_duplicate_b.so"), std::string::npos)
+      << e.what();
 }
 
 TEST(LoaderTest, MissingPluginNamesTheSearchPathAndTheNearestId) {
@@ -85,7 +95,8 @@ TEST(LoaderTest, MissingPluginNamesTheSearchPathAndTheNearestId) {
     FAIL();
   } catch (const PluginLoadError& e) {
     EXPECT_EQ(e.code(), Code::kNotFound);
-    EXPECT_NE(std::string(e.what()).find("did you mean 'coordination'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("did you mean 'coordination'"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("/nonexistent/dir"), std::string::npos) << e.what();
   }
 }

@@ -51,7 +51,8 @@ TEST(CellTest, NonPeriodicAxesNeverWrap3D) {
 TEST(CellTest, HugeCoordinateOffsetsKeepRelativePrecision) {
   // A cell far from the origin: separations must not lose more than the offset's ulp.
   const double off = 1e8;
-  const Cell c = Cell::orthogonal(2, V3(off, off, 0), V3(off + 100, off + 100, 0), {true, true, false});
+  const Cell c =
+      Cell::orthogonal(2, V3(off, off, 0), V3(off + 100, off + 100, 0), {true, true, false});
   V2 d = V2(off + 99.75, off) - V2(off + 0.25, off);
   c.min_image<2>(d);
   EXPECT_NEAR(d[0], -0.5, 1e-7);

@@ -14,29 +14,47 @@ MeasureSpec ContactForces::spec() {
   s.version = "1.0.0";
   s.author = "granpipe example";
   s.summary = "Heterogeneity of contact force magnitudes (strong/weak networks)";
-  s.doc = "|f| per contact; per frame Mean, Cov, max/mean of |f| and the fraction of contacts carrying "
-          "more than strong x Mean|f| (Radjai et al.'s strong network, strong = 1). Across frames: the "
-          "mean of the per-frame Mean|f|. An empty contact table gives NaN statistics.";
-  s.params = {{"strong", ParamType::kFloat, 1.0, "x mean |f|", 0.0, {}, {}, "threshold of the strong network"}};
-  s.inputs = {{"contacts", RowKind::kContact, {{"force", DType::kFloat64, Shape::kVector, "force"}}, "the frame's contacts"}};
+  s.doc =
+      "|f| per contact; per frame Mean, Cov, max/mean of |f| and the fraction of contacts carrying "
+      "more than strong x Mean|f| (Radjai et al.'s strong network, strong = 1). Across frames: the "
+      "mean of the per-frame Mean|f|. An empty contact table gives NaN statistics.";
+  s.params = {{"strong",
+               ParamType::kFloat,
+               1.0,
+               "x mean |f|",
+               0.0,
+               {},
+               {},
+               "threshold of the strong network"}};
+  s.inputs = {{"contacts",
+               RowKind::kContact,
+               {{"force", DType::kFloat64, Shape::kVector, "force"}},
+               "the frame's contacts"}};
   s.outputs = {
-      {"magnitude", RowKind::kContact, {{"f", DType::kFloat64, Shape::kScalar, "force", "|f|"}}, "per contact"},
-      {"scalars", RowKind::kFrame,
+      {"magnitude",
+       RowKind::kContact,
+       {{"f", DType::kFloat64, Shape::kScalar, "force", "|f|"}},
+       "per contact"},
+      {"scalars",
+       RowKind::kFrame,
        {{"f_mean", DType::kFloat64, Shape::kScalar, "force"},
         {"f_cov", DType::kFloat64, Shape::kScalar, "1"},
         {"f_max_over_mean", DType::kFloat64, Shape::kScalar, "1"},
         {"strong_fraction", DType::kFloat64, Shape::kScalar, "1"}},
        "per frame"},
   };
-  s.summary_outputs = {{"over_frames", RowKind::kFrame,
-                        {{"f_mean", DType::kFloat64, Shape::kScalar, "force"}, {"frames", DType::kFloat64, Shape::kScalar}},
+  s.summary_outputs = {{"over_frames",
+                        RowKind::kFrame,
+                        {{"f_mean", DType::kFloat64, Shape::kScalar, "force"},
+                         {"frames", DType::kFloat64, Shape::kScalar}},
                         "mean over frames of the per-frame Mean|f|"}};
   return s;
 }
 
 ContactForces::ContactForces(const ParamValues& params) : strong_(params.get_float("strong")) {}
 
-void ContactForces::compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) {
+void ContactForces::compute(const FrameInfo& frame, const InputTables& inputs,
+                            OutputTables& outputs) {
   const Table& c = inputs.get("contacts");
   const Column& force = c.column("force");
   const int d = force.components();
@@ -56,10 +74,12 @@ void ContactForces::compute(const FrameInfo& frame, const InputTables& inputs, O
   std::size_t strong = 0;
   for (double x : f) strong += x > strong_ * mean;
   outputs.set("magnitude", std::move(mag));
-  outputs.set("scalars", make_frame_scalars({{"f_mean", mean},
-                                             {"f_cov", st.cov()},
-                                             {"f_max_over_mean", c.rows() ? fmax / mean : stats::kNaN},
-                                             {"strong_fraction", c.rows() ? double(strong) / c.rows() : stats::kNaN}}));
+  outputs.set("scalars",
+              make_frame_scalars(
+                  {{"f_mean", mean},
+                   {"f_cov", st.cov()},
+                   {"f_max_over_mean", c.rows() ? fmax / mean : stats::kNaN},
+                   {"strong_fraction", c.rows() ? double(strong) / c.rows() : stats::kNaN}}));
 }
 
 namespace {
@@ -68,15 +88,20 @@ struct OverFrames final : Reduction {
   void accumulate(const FrameInfo&, const OutputTables& out) override {
     means.add(out.find("scalars")->column("f_mean").values<double>()[0]);
   }
-  void merge(const Reduction& later) override { means.merge(dynamic_cast<const OverFrames&>(later).means); }
+  void merge(const Reduction& later) override {
+    means.merge(dynamic_cast<const OverFrames&>(later).means);
+  }
   OutputTables finish() const override {
     OutputTables o;
-    o.set("over_frames", make_frame_scalars({{"f_mean", means.mean()}, {"frames", double(means.count())}}));
+    o.set("over_frames",
+          make_frame_scalars({{"f_mean", means.mean()}, {"frames", double(means.count())}}));
     return o;
   }
 };
 }  // namespace
 
-std::unique_ptr<Reduction> ContactForces::make_reduction() const { return std::make_unique<OverFrames>(); }
+std::unique_ptr<Reduction> ContactForces::make_reduction() const {
+  return std::make_unique<OverFrames>();
+}
 
 }  // namespace example

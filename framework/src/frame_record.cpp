@@ -34,7 +34,8 @@ struct Reader {
   const std::filesystem::path& file;
   std::size_t at = 0;
   void need(std::size_t n) {
-    if (s.size() - at < n) throw FileIOError(file.string(), "truncated frame record at byte " + std::to_string(at));
+    if (s.size() - at < n)
+      throw FileIOError(file.string(), "truncated frame record at byte " + std::to_string(at));
   }
   template <class T>
   T get() {
@@ -54,9 +55,10 @@ struct Reader {
 };
 }  // namespace
 
-std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
-                                const std::vector<std::pair<std::string, const OutputTables*>>& nodes,
-                                const std::vector<std::vector<std::string>>& ports) {
+std::string encode_frame_record(
+    std::int64_t position, const FrameInfo& info,
+    const std::vector<std::pair<std::string, const OutputTables*>>& nodes,
+    const std::vector<std::vector<std::string>>& ports) {
   Writer w;
   w.s.append(kMagic, 8);
   w.put(position);
@@ -126,8 +128,9 @@ FrameRecordData decode_frame_record(const std::string& bytes, const std::filesys
         const auto nbytes = r.get<std::uint64_t>();
         Column& col = table.add_raw(cname, dtype, shape, comps);
         if (nbytes != col.size_bytes())
-          throw FileIOError(file.string(), "frame record: column '" + cname + "' has " + std::to_string(nbytes) +
-                                               " bytes, expected " + std::to_string(col.size_bytes()));
+          throw FileIOError(file.string(), "frame record: column '" + cname + "' has " +
+                                               std::to_string(nbytes) + " bytes, expected " +
+                                               std::to_string(col.size_bytes()));
         r.need(nbytes);
         std::memcpy(col.data(), bytes.data() + r.at, nbytes);
         r.at += nbytes;

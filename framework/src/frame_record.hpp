@@ -20,9 +20,10 @@ struct FrameRecordData {
 };
 
 /// Serialises the record; `ports` picks, per node, which outputs to keep.
-std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
-                                const std::vector<std::pair<std::string, const OutputTables*>>& nodes,
-                                const std::vector<std::vector<std::string>>& ports);
+std::string encode_frame_record(
+    std::int64_t position, const FrameInfo& info,
+    const std::vector<std::pair<std::string, const OutputTables*>>& nodes,
+    const std::vector<std::vector<std::string>>& ports);
 /// @throws FileIOError naming the file when the bytes are not a complete record.
 FrameRecordData decode_frame_record(const std::string& bytes, const std::filesystem::path& file);
 

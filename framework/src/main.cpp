@@ -20,75 +20,52 @@ void setup_logging(int verbose, bool quiet) {
   auto logger = spdlog::stderr_color_mt("granpipe");
   logger->set_pattern("%^[%l]%$ %v");
   spdlog::set_default_logger(logger);
-  spdlog::set_level(quiet ? spdlog::level::warn : verbose > 0 ? spdlog::level::debug : spdlog::level::info);
+  spdlog::set_level(quiet         ? spdlog::level::warn
+                    : verbose > 0 ? spdlog::level::debug
+                                  : spdlog::level::info);
 }
 
-int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet, const std::string& cmdline) {
-  PipelineSpec spec;
+/// The documented exit code of an error, by its type (README "Exit codes").
+int exit_code_of(const std::exception& e) {
+  if (dynamic_cast<const PluginLoadError*>(&e)) return kExitPluginLoad;
+  if (dynamic_cast<const InputError*>(&e)) return kExitUsage;  // PipelineError is one too
+  return kExitInput;                                           // FileIOError, HDF5, ...
+}
+
+int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet,
+            const std::string& cmdline) {
   try {
-    spec = parse_pipeline_file(pipeline);
-  } catch (const Error& e) {
-    spdlog::error("{}", e.what());
-    return kExitUsage;
-  }
-  PluginRegistry registry;
-  try {
+    const PipelineSpec spec = parse_pipeline_file(pipeline);
+    PluginRegistry registry;
     registry.load_directories(plugin_search_path(spec.plugin_path));
-  } catch (const PluginLoadError& e) {
+    build_dag(spec, registry, nullptr);  // structural errors first: nothing is opened yet
+    auto source = io::open_source(spec.source.format, spec.source.path);
+    const Dag dag = build_dag(spec, registry, &source->info());
+    for (const auto& p : dag.pruned)
+      spdlog::info("node '{}' is not needed by output.want; not run", p);
+    RunOptions opt;
+    opt.out_dir = out;
+    opt.jobs = jobs;
+    opt.resume = resume;
+    opt.progress = !quiet;
+    opt.command_line = cmdline;
+    const RunReport r = run_pipeline(spec, dag, *source, opt);
+    const fs::path dir = out.empty() ? spec.output.dir : out;
+    if (r.exit_code != kExitOk) {
+      spdlog::error("{}", r.error);
+      spdlog::error("kept {} finished frame(s) of {} in {} (rerun with --resume to continue)",
+                    r.frames_computed + r.frames_resumed, r.frames_total,
+                    (dir / "results.h5").string());
+      return r.exit_code;
+    }
+    spdlog::info("{} frame(s) ({} computed, {} resumed); results in {}", r.frames_total,
+                 r.frames_computed, r.frames_resumed, fs::absolute(dir).string());
+    std::cout << fs::absolute(dir / "results.h5").string() << "\n";
+    return kExitOk;
+  } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
-    return kExitPluginLoad;
+    return exit_code_of(e);
   }
-  try {
-    build_dag(spec, registry, nullptr);  // structural errors first: nothing is opened
-  } catch (const Error& e) {
-    spdlog::error("{}", e.what());
-    return kExitUsage;
-  }
-  std::unique_ptr<io::TrajectorySource> source;
-  try {
-    source = io::open_source(spec.source.format, spec.source.path);
-  } catch (const InputError& e) {
-    spdlog::error("{}", e.what());
-    return kExitUsage;
-  } catch (const Error& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  }
-  Dag dag;
-  try {
-    dag = build_dag(spec, registry, &source->info());
-  } catch (const Error& e) {
-    spdlog::error("{}", e.what());
-    return kExitUsage;
-  }
-  for (const auto& p : dag.pruned) spdlog::info("node '{}' is not needed by output.want; not run", p);
-  RunOptions opt;
-  opt.out_dir = out;
-  opt.jobs = jobs;
-  opt.resume = resume;
-  opt.progress = !quiet;
-  opt.command_line = cmdline;
-  RunReport r;
-  try {
-    r = run_pipeline(spec, dag, *source, opt);
-  } catch (const InputError& e) {
-    spdlog::error("{}", e.what());
-    return kExitUsage;
-  } catch (const Error& e) {
-    spdlog::error("{}", e.what());
-    return kExitInput;
-  }
-  const fs::path dir = out.empty() ? spec.output.dir : out;
-  if (r.exit_code != kExitOk) {
-    spdlog::error("{}", r.error);
-    spdlog::error("kept {} finished frame(s) of {} in {} (rerun with --resume to continue)",
-                  r.frames_computed + r.frames_resumed, r.frames_total, (dir / "results.h5").string());
-    return r.exit_code;
-  }
-  spdlog::info("{} frame(s) ({} computed, {} resumed); results in {}", r.frames_total, r.frames_computed, r.frames_resumed,
-               fs::absolute(dir).string());
-  std::cout << fs::absolute(dir / "results.h5").string() << "\n";
-  return kExitOk;
 }
 
 int load_registry(PluginRegistry& registry, const std::vector<std::string>& extra) {
@@ -106,7 +83,8 @@ int cmd_plugins(const std::vector<std::string>& extra) {
   PluginRegistry registry;
   if (int rc = load_registry(registry, extra)) return rc;
   for (const auto* m : registry.all())
-    std::cout << m->spec.id << "\t" << m->spec.version << "\t" << m->spec.summary << "\t" << m->library->path.string() << "\n";
+    std::cout << m->spec.id << "\t" << m->spec.version << "\t" << m->spec.summary << "\t"
+              << m->library->path.string() << "\n";
   if (registry.all().empty()) {
     std::string where;
     for (const auto& d : registry.searched()) where += " " + d.string();
@@ -116,8 +94,9 @@ int cmd_plugins(const std::vector<std::string>& extra) {
 }
 
 void print_table_spec(const TableSpec& t) {
-  std::cout << "  " << t.name << " (" << row_kind_name(t.row_kind) << " table" << (t.optional ? ", optional" : "") << ")"
-            << (t.doc.empty() ? "" : ": " + t.doc) << "\n";
+  std::cout << "  " << t.name << " (" << row_kind_name(t.row_kind) << " table"
+            << (t.optional ? ", optional" : "") << ")" << (t.doc.empty() ? "" : ": " + t.doc)
+            << "\n";
   for (const auto& c : t.columns)
     std::cout << "    " << c.name << "  " << shape_name(c.shape) << " " << dtype_name(c.dtype)
               << (c.unit.empty() ? "" : " [" + c.unit + "]") << (c.required ? "" : " (optional)")
@@ -135,13 +114,16 @@ int cmd_describe(const std::string& id, const std::vector<std::string>& extra) {
     return kExitUsage;
   }
   const auto& s = m->spec;
-  std::cout << s.id << " " << s.version << " by " << s.author << "\n" << s.summary << "\n\n" << s.doc << "\n\nlibrary: "
-            << m->library->path.string() << "\n\nparameters:\n";
+  std::cout << s.id << " " << s.version << " by " << s.author << "\n"
+            << s.summary << "\n\n"
+            << s.doc << "\n\nlibrary: " << m->library->path.string() << "\n\nparameters:\n";
   for (const auto& p : s.params) {
-    std::cout << "  " << p.name << "  " << param_type_name(p.type) << ", default " << param_value_text(p.default_value);
+    std::cout << "  " << p.name << "  " << param_type_name(p.type) << ", default "
+              << param_value_text(p.default_value);
     if (!p.unit.empty()) std::cout << " [" << p.unit << "]";
     if (p.min || p.max)
-      std::cout << ", range [" << (p.min ? param_value_text(*p.min) : "-inf") << ", " << (p.max ? param_value_text(*p.max) : "inf") << "]";
+      std::cout << ", range [" << (p.min ? param_value_text(*p.min) : "-inf") << ", "
+                << (p.max ? param_value_text(*p.max) : "inf") << "]";
     if (!p.choices.empty()) {
       std::cout << ", one of";
       for (const auto& c : p.choices) std::cout << " " << c;
@@ -172,12 +154,14 @@ int cmd_inspect(const fs::path& file, const std::string& format) {
     return kExitInput;
   }
   const auto& info = src->info();
-  std::cout << "file: " << info.path << "\nformat: " << info.format << "\ndimension: " << info.dim << "\nframes: " << info.frames
-            << "\nparticle columns:";
-  for (const auto& c : info.particle_columns) std::cout << " " << c.name << "(" << shape_name(c.shape) << " " << dtype_name(c.dtype) << ")";
+  std::cout << "file: " << info.path << "\nformat: " << info.format << "\ndimension: " << info.dim
+            << "\nframes: " << info.frames << "\nparticle columns:";
+  for (const auto& c : info.particle_columns)
+    std::cout << " " << c.name << "(" << shape_name(c.shape) << " " << dtype_name(c.dtype) << ")";
   std::cout << "\ncontacts: " << (info.has_contacts ? "yes" : "no");
   for (const auto& c : info.contact_columns) std::cout << " " << c.name;
-  std::cout << "\ncell velocity gradient: " << (info.has_cell_velocity_gradient ? "yes" : "no") << "\n";
+  std::cout << "\ncell velocity gradient: " << (info.has_cell_velocity_gradient ? "yes" : "no")
+            << "\n";
   try {
     io::ColumnRequest req;
     req.all = false;
@@ -185,10 +169,11 @@ int cmd_inspect(const fs::path& file, const std::string& format) {
     std::cout << "frame\tstep\ttime\tparticles\tcontacts\tcell (h row by row)\n";
     for (std::int64_t k = 0; k < info.frames; ++k) {
       const Frame f = src->read(k, req);
-      std::cout << k << "\t" << f.info.step << "\t" << f.info.time << "\t" << f.particles.rows() << "\t"
-                << (f.contacts ? std::to_string(f.contacts->rows()) : "-") << "\t";
+      std::cout << k << "\t" << f.info.step << "\t" << f.info.time << "\t" << f.particles.rows()
+                << "\t" << (f.contacts ? std::to_string(f.contacts->rows()) : "-") << "\t";
       for (int p = 0; p < info.dim; ++p)
-        for (int q = 0; q < info.dim; ++q) std::cout << f.info.cell.h()(p, q) << (p == info.dim - 1 && q == info.dim - 1 ? "" : " ");
+        for (int q = 0; q < info.dim; ++q)
+          std::cout << f.info.cell.h()(p, q) << (p == info.dim - 1 && q == info.dim - 1 ? "" : " ");
       std::cout << "\n";
     }
   } catch (const Error& e) {
@@ -216,11 +201,13 @@ int main(int argc, char** argv) {
   bool resume = false;
   run->add_option("pipeline", pipeline, "The pipeline YAML file")->required();
   run->add_option("--out", out, "Results directory (overrides output.dir)");
-  run->add_option("-j,--jobs", jobs, "Frames in parallel (default: all cores)")->check(CLI::NonNegativeNumber);
+  run->add_option("-j,--jobs", jobs, "Frames in parallel (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   run->add_flag("--resume", resume, "Continue an interrupted run, skipping finished frames");
 
   std::vector<std::string> extra_paths;
-  auto* plugins = app.add_subcommand("plugins", "List the plugins found (id, version, summary, file)");
+  auto* plugins =
+      app.add_subcommand("plugins", "List the plugins found (id, version, summary, file)");
   plugins->add_option("--plugin-path", extra_paths, "Extra plugin directories");
   auto* describe = app.add_subcommand("describe", "Describe a plugin: parameters, inputs, outputs");
   std::string plugin_id;

@@ -16,16 +16,20 @@ Mark mark_of(const YAML::Node& n) {
 }
 
 void pipeline_error(const fs::path& file, const Mark& m, const std::string& message) {
-  throw PipelineError(file.string() + ":" + std::to_string(m.line) + ":" + std::to_string(m.column) + ": " + message);
+  throw PipelineError(file.string() + ":" + std::to_string(m.line) + ":" +
+                      std::to_string(m.column) + ": " + message);
 }
 
 namespace {
 
 struct Ctx {
   fs::path file;
-  [[noreturn]] void fail(const YAML::Node& n, const std::string& msg) const { pipeline_error(file, mark_of(n), msg); }
+  [[noreturn]] void fail(const YAML::Node& n, const std::string& msg) const {
+    pipeline_error(file, mark_of(n), msg);
+  }
 
-  void check_keys(const YAML::Node& map, const std::string& where, const std::vector<std::string>& allowed) const {
+  void check_keys(const YAML::Node& map, const std::string& where,
+                  const std::vector<std::string>& allowed) const {
     if (!map.IsMap()) fail(map, where + " must be a mapping");
     for (const auto& kv : map) {
       const std::string key = kv.first.as<std::string>();
@@ -34,7 +38,8 @@ struct Ctx {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
         fail(kv.first, "unknown key '" + key + "' in " + where +
-                           (near.empty() ? "" : " (did you mean '" + near + "'?)") + "; expected one of: " + list);
+                           (near.empty() ? "" : " (did you mean '" + near + "'?)") +
+                           "; expected one of: " + list);
       }
     }
   }
@@ -47,7 +52,8 @@ struct Ctx {
       if (n.IsScalar()) return n.as<std::int64_t>();
     } catch (const YAML::Exception&) {
     }
-    fail(n, what + " must be an integer (got '" + (n.IsScalar() ? n.as<std::string>() : std::string("a non-scalar")) + "')");
+    fail(n, what + " must be an integer (got '" +
+                (n.IsScalar() ? n.as<std::string>() : std::string("a non-scalar")) + "')");
   }
 };
 
@@ -64,7 +70,9 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
   } catch (const YAML::ParserException& e) {
     pipeline_error(file, {e.mark.line + 1, e.mark.column + 1}, "YAML syntax error: " + e.msg);
   }
-  if (!root.IsMap()) pipeline_error(file, {1, 1}, "the pipeline file must be a mapping with keys source, nodes, output");
+  if (!root.IsMap())
+    pipeline_error(file, {1, 1},
+                   "the pipeline file must be a mapping with keys source, nodes, output");
   c.check_keys(root, "the pipeline", {"source", "plugin_path", "nodes", "output"});
   const fs::path base = file.has_parent_path() ? file.parent_path() : fs::path(".");
 
@@ -79,23 +87,31 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
     c.check_keys(src, "source (format h5md)", {"format", "path", "frames"});
   }
   // Other formats validate their own keys where their source is built.
-  if (!src["path"] && spec.source.format == "h5md") c.fail(src, "source: missing required key 'path'");
+  if (!src["path"] && spec.source.format == "h5md")
+    c.fail(src, "source: missing required key 'path'");
   if (src["path"]) spec.source.path = base / c.scalar(src["path"], "source.path");
   if (const YAML::Node fr = src["frames"]) {
     c.check_keys(fr, "source.frames", {"start", "stop", "step"});
     if (fr["start"]) spec.source.start = c.integer(fr["start"], "source.frames.start");
-    if (fr["stop"] && !fr["stop"].IsNull()) spec.source.stop = c.integer(fr["stop"], "source.frames.stop");
+    if (fr["stop"] && !fr["stop"].IsNull())
+      spec.source.stop = c.integer(fr["stop"], "source.frames.stop");
     if (fr["step"]) spec.source.step = c.integer(fr["step"], "source.frames.step");
-    if (spec.source.start < 0) c.fail(fr["start"], "source.frames.start must be >= 0 (got " + std::to_string(spec.source.start) + ")");
-    if (spec.source.step < 1) c.fail(fr["step"], "source.frames.step must be >= 1 (got " + std::to_string(spec.source.step) + ")");
+    if (spec.source.start < 0)
+      c.fail(fr["start"],
+             "source.frames.start must be >= 0 (got " + std::to_string(spec.source.start) + ")");
+    if (spec.source.step < 1)
+      c.fail(fr["step"],
+             "source.frames.step must be >= 1 (got " + std::to_string(spec.source.step) + ")");
   }
 
   // plugin_path
   if (const YAML::Node pp = root["plugin_path"]) {
-    if (pp.IsScalar()) spec.plugin_path.push_back(base / pp.as<std::string>());
+    if (pp.IsScalar())
+      spec.plugin_path.push_back(base / pp.as<std::string>());
     else if (pp.IsSequence())
       for (const auto& p : pp) spec.plugin_path.push_back(base / c.scalar(p, "plugin_path entry"));
-    else c.fail(pp, "'plugin_path' must be a path or a list of paths");
+    else
+      c.fail(pp, "'plugin_path' must be a path or a list of paths");
   }
 
   // nodes
@@ -107,8 +123,10 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
     NodeSpec n;
     n.name = kv.first.as<std::string>();
     n.mark = mark_of(kv.first);
-    if (n.name == "frame") c.fail(kv.first, "'frame' is reserved for the source's tables; rename this node");
-    if (n.name.find('.') != std::string::npos) c.fail(kv.first, "node name '" + n.name + "' must not contain '.'");
+    if (n.name == "frame")
+      c.fail(kv.first, "'frame' is reserved for the source's tables; rename this node");
+    if (n.name.find('.') != std::string::npos)
+      c.fail(kv.first, "node name '" + n.name + "' must not contain '.'");
     if (!names.insert(n.name).second) c.fail(kv.first, "duplicate node name '" + n.name + "'");
     const YAML::Node body = kv.second;
     c.check_keys(body, "node '" + n.name + "'", {"plugin", "inputs", "params"});
@@ -116,7 +134,9 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
     n.plugin = c.scalar(body["plugin"], "node '" + n.name + "': plugin");
     n.plugin_mark = mark_of(body["plugin"]);
     if (const YAML::Node in = body["inputs"]) {
-      if (!in.IsMap()) c.fail(in, "node '" + n.name + "': inputs must map each input port to 'node.output' or 'node'");
+      if (!in.IsMap())
+        c.fail(in,
+               "node '" + n.name + "': inputs must map each input port to 'node.output' or 'node'");
       for (const auto& p : in) {
         InputRef r;
         r.port = p.first.as<std::string>();
@@ -155,17 +175,20 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
   }
   const YAML::Node want = out["want"];
   if (!want) c.fail(out, "output: missing required key 'want' (the nodes whose results you want)");
-  if (want.IsScalar()) spec.output.want.emplace_back(want.as<std::string>(), mark_of(want));
+  if (want.IsScalar())
+    spec.output.want.emplace_back(want.as<std::string>(), mark_of(want));
   else if (want.IsSequence())
-    for (const auto& w : want) spec.output.want.emplace_back(c.scalar(w, "output.want entry"), mark_of(w));
-  else c.fail(want, "output.want must be a node name or a list of them");
+    for (const auto& w : want)
+      spec.output.want.emplace_back(c.scalar(w, "output.want entry"), mark_of(w));
+  else
+    c.fail(want, "output.want must be a node name or a list of them");
   if (spec.output.want.empty()) c.fail(want, "output.want is empty: nothing would be computed");
   return spec;
 }
 
 PipelineSpec parse_pipeline_file(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw FileIOError(file.string(), "cannot read pipeline file");
+  if (!in) throw PipelineError(file.string() + ": cannot read the pipeline file");
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_pipeline_text(ss.str(), file);

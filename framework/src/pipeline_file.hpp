@@ -63,11 +63,11 @@ struct PipelineSpec {
 };
 
 /// Raises PipelineError "FILE:LINE:COL: message".
-[[noreturn]] void pipeline_error(const std::filesystem::path& file, const Mark& m, const std::string& message);
+[[noreturn]] void pipeline_error(const std::filesystem::path& file, const Mark& m,
+                                 const std::string& message);
 
 /// Parses and checks the file's structure (keys, types); not its plugins.
-/// @throws PipelineError on syntax errors and unknown or mistyped keys;
-///         FileIOError when the file cannot be read.
+/// @throws PipelineError on syntax errors, unknown or mistyped keys, or an unreadable file.
 PipelineSpec parse_pipeline_file(const std::filesystem::path& file);
 /// Same, from text (tests); `file` is only used in messages and to resolve relative paths.
 PipelineSpec parse_pipeline_text(const std::string& text, const std::filesystem::path& file);

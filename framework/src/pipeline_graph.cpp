@@ -21,8 +21,7 @@ bool is_integer_text(const std::string& s) {
 
 std::string describe_table(const TableSpec& t) {
   std::string s = std::string(row_kind_name(t.row_kind)) + " table (";
-  for (size_t k = 0; k < t.columns.size(); ++k)
-    s += (k ? ", " : "") + t.columns[k].name;
+  for (size_t k = 0; k < t.columns.size(); ++k) s += (k ? ", " : "") + t.columns[k].name;
   return s + ")";
 }
 
@@ -34,32 +33,37 @@ std::string schema_mismatch(const TableSpec& in, const TableSpec& out) {
   for (const auto& c : in.columns) {
     const ColumnSpec* o = out.find(c.name);
     if (!o) {
-      if (c.required) return "needs column '" + c.name + "', which " + describe_table(out) + " lacks";
+      if (c.required)
+        return "needs column '" + c.name + "', which " + describe_table(out) + " lacks";
       continue;
     }
     if (o->dtype != c.dtype || o->shape != c.shape)
       return "column '" + c.name + "' must be " + std::string(shape_name(c.shape)) + " " +
-             std::string(dtype_name(c.dtype)) + ", producer gives " + std::string(shape_name(o->shape)) + " " +
-             std::string(dtype_name(o->dtype));
+             std::string(dtype_name(c.dtype)) + ", producer gives " +
+             std::string(shape_name(o->shape)) + " " + std::string(dtype_name(o->dtype));
   }
   return "";
 }
 }  // namespace
 
-ParamValue param_from_yaml(const YAML::Node& v, const ParamSpec& spec, const std::filesystem::path& file,
-                           const std::string& node) {
+ParamValue param_from_yaml(const YAML::Node& v, const ParamSpec& spec,
+                           const std::filesystem::path& file, const std::string& node) {
   const Mark m = mark_of(v);
   auto bad = [&](const std::string& why) -> ParamValue {
     pipeline_error(file, m, "node '" + node + "': parameter '" + spec.name + "' " + why);
   };
-  if (!v.IsScalar()) return bad("must be a single " + std::string(param_type_name(spec.type)) + " value");
+  if (!v.IsScalar())
+    return bad("must be a single " + std::string(param_type_name(spec.type)) + " value");
   const std::string s = v.as<std::string>();
   ParamValue out;
   switch (spec.type) {
     case ParamType::kBool:
-      if (s == "true" || s == "True" || s == "yes") out = true;
-      else if (s == "false" || s == "False" || s == "no") out = false;
-      else return bad("must be true or false (got '" + s + "')");
+      if (s == "true" || s == "True" || s == "yes")
+        out = true;
+      else if (s == "false" || s == "False" || s == "no")
+        out = false;
+      else
+        return bad("must be true or false (got '" + s + "')");
       break;
     case ParamType::kInt:
       if (!is_integer_text(s)) return bad("must be an integer (got '" + s + "')");
@@ -84,7 +88,8 @@ ParamValue param_from_yaml(const YAML::Node& v, const ParamSpec& spec, const std
   return out;
 }
 
-Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io::SourceInfo* source) {
+Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
+              const io::SourceInfo* source) {
   const auto& file = spec.file;
   std::map<std::string, int> index;
   for (size_t k = 0; k < spec.nodes.size(); ++k) index[spec.nodes[k].name] = static_cast<int>(k);
@@ -106,22 +111,23 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io
       for (const auto& d : registry.searched()) where += (where.empty() ? "" : ", ") + d.string();
       pipeline_error(file, ns.plugin_mark,
                      "node '" + ns.name + "': unknown plugin '" + ns.plugin + "'" +
-                         (near.empty() ? "" : " (did you mean '" + near + "'?)") + "; plugin path: " +
-                         (where.empty() ? "empty" : where));
+                         (near.empty() ? "" : " (did you mean '" + near + "'?)") +
+                         "; plugin path: " + (where.empty() ? "empty" : where));
     }
     const MeasureSpec& ms = dn.measure->spec;
     std::vector<std::string> pnames;
     for (const auto& p : ms.params) pnames.push_back(p.name);
     for (const auto& [key, value] : ns.params) {
-      auto it = std::find_if(ms.params.begin(), ms.params.end(), [&](const ParamSpec& p) { return p.name == key; });
+      auto it = std::find_if(ms.params.begin(), ms.params.end(),
+                             [&](const ParamSpec& p) { return p.name == key; });
       if (it == ms.params.end()) {
         const std::string near = nearest_name(key, pnames);
         std::string list;
         for (const auto& p : pnames) list += (list.empty() ? "" : ", ") + p;
         pipeline_error(file, ns.param_marks.at(key),
-                       "node '" + ns.name + "': plugin '" + ms.id + "' has no parameter '" + key + "'" +
-                           (near.empty() ? "" : " (did you mean '" + near + "'?)") + "; parameters: " +
-                           (list.empty() ? "none" : list));
+                       "node '" + ns.name + "': plugin '" + ms.id + "' has no parameter '" + key +
+                           "'" + (near.empty() ? "" : " (did you mean '" + near + "'?)") +
+                           "; parameters: " + (list.empty() ? "none" : list));
       }
       dn.params.set(key, param_from_yaml(value, *it, file, ns.name));
     }
@@ -136,36 +142,50 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io
     DagNode& dn = all[k];
     const MeasureSpec& ms = dn.measure->spec;
     for (const auto& ref : ns.inputs)
-      if (!std::any_of(ms.inputs.begin(), ms.inputs.end(), [&](const TableSpec& t) { return t.name == ref.port; })) {
+      if (!std::any_of(ms.inputs.begin(), ms.inputs.end(),
+                       [&](const TableSpec& t) { return t.name == ref.port; })) {
         std::vector<std::string> ports;
         for (const auto& t : ms.inputs) ports.push_back(t.name);
         const std::string near = nearest_name(ref.port, ports);
-        pipeline_error(file, ref.mark, "node '" + ns.name + "': plugin '" + ms.id + "' has no input '" + ref.port + "'" +
-                                           (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+        pipeline_error(file, ref.mark,
+                       "node '" + ns.name + "': plugin '" + ms.id + "' has no input '" + ref.port +
+                           "'" + (near.empty() ? "" : " (did you mean '" + near + "'?)"));
       }
     for (const auto& port : ms.inputs) {
-      auto it = std::find_if(ns.inputs.begin(), ns.inputs.end(), [&](const InputRef& r) { return r.port == port.name; });
+      auto it = std::find_if(ns.inputs.begin(), ns.inputs.end(),
+                             [&](const InputRef& r) { return r.port == port.name; });
       InputRef ref;
-      if (it != ns.inputs.end()) ref = *it;
-      else if (port.name == "particles" || port.name == "contacts") ref = {port.name, kFrame, port.name, ns.mark};
-      else if (port.optional) continue;
-      else pipeline_error(file, ns.mark, "node '" + ns.name + "': input '" + port.name + "' of plugin '" + ms.id +
-                                             "' is not connected (add inputs: {" + port.name + ": NODE.OUTPUT})");
+      if (it != ns.inputs.end())
+        ref = *it;
+      else if (port.name == "particles" || port.name == "contacts")
+        ref = {port.name, kFrame, port.name, ns.mark};
+      else if (port.optional)
+        continue;
+      else
+        pipeline_error(file, ns.mark,
+                       "node '" + ns.name + "': input '" + port.name + "' of plugin '" + ms.id +
+                           "' is not connected (add inputs: {" + port.name + ": NODE.OUTPUT})");
       ResolvedInput ri{port.name, -1, ref.output};
       if (ref.node == kFrame) {
         if (ref.output != "particles" && ref.output != "contacts")
-          pipeline_error(file, ref.mark, "node '" + ns.name + "': the frame has tables 'particles' and 'contacts', not '" + ref.output + "'");
+          pipeline_error(file, ref.mark,
+                         "node '" + ns.name +
+                             "': the frame has tables 'particles' and 'contacts', not '" +
+                             ref.output + "'");
         const RowKind want = ref.output == "particles" ? RowKind::kParticle : RowKind::kContact;
         if (port.row_kind != want)
-          pipeline_error(file, ref.mark, "node '" + ns.name + "': input '" + port.name + "' expects a " +
-                                             std::string(row_kind_name(port.row_kind)) + " table, frame." + ref.output + " is a " +
-                                             std::string(row_kind_name(want)) + " table");
+          pipeline_error(file, ref.mark,
+                         "node '" + ns.name + "': input '" + port.name + "' expects a " +
+                             std::string(row_kind_name(port.row_kind)) + " table, frame." +
+                             ref.output + " is a " + std::string(row_kind_name(want)) + " table");
       } else {
         auto pi = index.find(ref.node);
         if (pi == index.end()) {
           const std::string near = nearest_name(ref.node, node_names);
-          pipeline_error(file, ref.mark, "node '" + ns.name + "': input '" + port.name + "' names node '" + ref.node +
-                                             "', which does not exist" + (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+          pipeline_error(file, ref.mark,
+                         "node '" + ns.name + "': input '" + port.name + "' names node '" +
+                             ref.node + "', which does not exist" +
+                             (near.empty() ? "" : " (did you mean '" + near + "'?)"));
         }
         const MeasureSpec& producer = all[pi->second].measure->spec;
         if (ref.output.empty()) {
@@ -175,24 +195,30 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io
           if (matches.size() != 1) {
             std::string list;
             for (const auto& o : producer.outputs) list += (list.empty() ? "" : ", ") + o.name;
-            pipeline_error(file, ref.mark, "node '" + ns.name + "': input '" + port.name + "': node '" + ref.node + "' has " +
-                                               std::to_string(matches.size()) + " outputs that fit; name one as '" + ref.node +
-                                               ".OUTPUT' (outputs: " + list + ")");
+            pipeline_error(file, ref.mark,
+                           "node '" + ns.name + "': input '" + port.name + "': node '" + ref.node +
+                               "' has " + std::to_string(matches.size()) +
+                               " outputs that fit; name one as '" + ref.node +
+                               ".OUTPUT' (outputs: " + list + ")");
           }
           ri.output = matches[0];
         } else {
-          auto o = std::find_if(producer.outputs.begin(), producer.outputs.end(), [&](const TableSpec& t) { return t.name == ref.output; });
+          auto o = std::find_if(producer.outputs.begin(), producer.outputs.end(),
+                                [&](const TableSpec& t) { return t.name == ref.output; });
           if (o == producer.outputs.end()) {
             std::vector<std::string> outs;
             for (const auto& t : producer.outputs) outs.push_back(t.name);
             const std::string near = nearest_name(ref.output, outs);
-            pipeline_error(file, ref.mark, "node '" + ns.name + "': node '" + ref.node + "' has no output '" + ref.output + "'" +
-                                               (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+            pipeline_error(file, ref.mark,
+                           "node '" + ns.name + "': node '" + ref.node + "' has no output '" +
+                               ref.output + "'" +
+                               (near.empty() ? "" : " (did you mean '" + near + "'?)"));
           }
           const std::string why = schema_mismatch(port, *o);
           if (!why.empty())
-            pipeline_error(file, ref.mark, "node '" + ns.name + "': input '" + port.name + "' <- " + ref.node + "." + ref.output +
-                                               ": schema mismatch: " + why);
+            pipeline_error(file, ref.mark,
+                           "node '" + ns.name + "': input '" + port.name + "' <- " + ref.node +
+                               "." + ref.output + ": schema mismatch: " + why);
         }
         ri.producer = pi->second;
         deps[k].push_back(pi->second);
@@ -258,8 +284,9 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io
     auto it = index.find(node);
     if (it == index.end()) {
       const std::string near = nearest_name(node, node_names);
-      pipeline_error(file, m, "output.want names node '" + node + "', which does not exist" +
-                                  (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+      pipeline_error(file, m,
+                     "output.want names node '" + node + "', which does not exist" +
+                         (near.empty() ? "" : " (did you mean '" + near + "'?)"));
     }
     DagNode& dn = all[it->second];
     if (dot == std::string::npos) {
@@ -269,7 +296,8 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io
       const auto& outs = dn.measure->spec.outputs;
       if (std::none_of(outs.begin(), outs.end(), [&](const TableSpec& t) { return t.name == out; }))
         pipeline_error(file, m, "output.want: node '" + node + "' has no output '" + out + "'");
-      if (std::find(dn.written_outputs.begin(), dn.written_outputs.end(), out) == dn.written_outputs.end())
+      if (std::find(dn.written_outputs.begin(), dn.written_outputs.end(), out) ==
+          dn.written_outputs.end())
         dn.written_outputs.push_back(out);
     }
     std::function<void(int)> mark = [&](int v) {
@@ -297,8 +325,9 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io
         in.producer = new_index.at(in.producer);
         continue;
       }
-      const TableSpec& port = *std::find_if(dn.measure->spec.inputs.begin(), dn.measure->spec.inputs.end(),
-                                            [&](const TableSpec& t) { return t.name == in.port; });
+      const TableSpec& port =
+          *std::find_if(dn.measure->spec.inputs.begin(), dn.measure->spec.inputs.end(),
+                        [&](const TableSpec& t) { return t.name == in.port; });
       const bool contacts = in.output == "contacts";
       if (contacts) dag.columns.contacts = true;
       for (const auto& c : port.columns) {
@@ -306,19 +335,25 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io
         if (!source) continue;
         const auto& have = contacts ? source->contact_columns : source->particle_columns;
         const bool builtin = contacts && (c.name == contact_col::kI || c.name == contact_col::kJ);
-        const bool present = builtin || std::any_of(have.begin(), have.end(), [&](const ColumnSpec& s) { return s.name == c.name; });
+        const bool present =
+            builtin || std::any_of(have.begin(), have.end(),
+                                   [&](const ColumnSpec& s) { return s.name == c.name; });
         if (contacts && !source->has_contacts && (c.required || !port.optional)) {
           const NodeSpec& ns = spec.nodes[index.at(dn.name)];
-          pipeline_error(file, ns.mark, "node '" + dn.name + "' (plugin '" + dn.measure->spec.id + "') needs the frame's contacts, but " +
-                                            source->path + " has no contact table");
+          pipeline_error(file, ns.mark,
+                         "node '" + dn.name + "' (plugin '" + dn.measure->spec.id +
+                             "') needs the frame's contacts, but " + source->path +
+                             " has no contact table");
         }
         if (!present && c.required) {
           std::string list;
           for (const auto& s : have) list += (list.empty() ? "" : ", ") + s.name;
           const NodeSpec& ns = spec.nodes[index.at(dn.name)];
-          pipeline_error(file, ns.mark, "node '" + dn.name + "' (plugin '" + dn.measure->spec.id + "') needs " +
-                                            (contacts ? "contact" : "particle") + " column '" + c.name + "', which " +
-                                            source->path + " lacks (it has: " + (list.empty() ? "none" : list) + ")");
+          pipeline_error(file, ns.mark,
+                         "node '" + dn.name + "' (plugin '" + dn.measure->spec.id + "') needs " +
+                             (contacts ? "contact" : "particle") + " column '" + c.name +
+                             "', which " + source->path +
+                             " lacks (it has: " + (list.empty() ? "none" : list) + ")");
         }
       }
     }

@@ -27,17 +27,18 @@ struct DagNode {
 };
 
 struct Dag {
-  std::vector<DagNode> nodes;  ///< needed nodes only, in topological order
-  io::ColumnRequest columns;   ///< what the source must read
+  std::vector<DagNode> nodes;       ///< needed nodes only, in topological order
+  io::ColumnRequest columns;        ///< what the source must read
   std::vector<std::string> pruned;  ///< nodes no wanted output needs
 };
 
 /// Validates `spec` against the plugins and, when given, the source's columns.
 /// @throws PipelineError "FILE:LINE:COL: ..." naming the node and the offending item.
-Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry, const io::SourceInfo* source);
+Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
+              const io::SourceInfo* source);
 
 /// Converts one YAML parameter value to its declared type (errors name the node and key).
-ParamValue param_from_yaml(const YAML::Node& value, const ParamSpec& spec, const std::filesystem::path& file,
-                           const std::string& node);
+ParamValue param_from_yaml(const YAML::Node& value, const ParamSpec& spec,
+                           const std::filesystem::path& file, const std::string& node);
 
 }  // namespace granpipe

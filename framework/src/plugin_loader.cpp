@@ -21,16 +21,26 @@ namespace granpipe {
 
 const char* plugin_error_code_name(PluginLoadError::Code c) {
   switch (c) {
-    case PluginLoadError::Code::kNotFound: return "not-found";
-    case PluginLoadError::Code::kOpenFailed: return "open-failed";
-    case PluginLoadError::Code::kMissingSymbol: return "missing-symbol";
-    case PluginLoadError::Code::kAbiMajorMismatch: return "abi-major-mismatch";
-    case PluginLoadError::Code::kAbiMinorNewer: return "abi-minor-newer";
-    case PluginLoadError::Code::kStructTooLarge: return "struct-too-large";
-    case PluginLoadError::Code::kBuildTagMismatch: return "build-tag-mismatch";
-    case PluginLoadError::Code::kDuplicateId: return "duplicate-id";
-    case PluginLoadError::Code::kInitFailed: return "init-failed";
-    case PluginLoadError::Code::kBadDescriptor: return "bad-descriptor";
+    case PluginLoadError::Code::kNotFound:
+      return "not-found";
+    case PluginLoadError::Code::kOpenFailed:
+      return "open-failed";
+    case PluginLoadError::Code::kMissingSymbol:
+      return "missing-symbol";
+    case PluginLoadError::Code::kAbiMajorMismatch:
+      return "abi-major-mismatch";
+    case PluginLoadError::Code::kAbiMinorNewer:
+      return "abi-minor-newer";
+    case PluginLoadError::Code::kStructTooLarge:
+      return "struct-too-large";
+    case PluginLoadError::Code::kBuildTagMismatch:
+      return "build-tag-mismatch";
+    case PluginLoadError::Code::kDuplicateId:
+      return "duplicate-id";
+    case PluginLoadError::Code::kInitFailed:
+      return "init-failed";
+    case PluginLoadError::Code::kBadDescriptor:
+      return "bad-descriptor";
   }
   return "?";
 }
@@ -42,19 +52,24 @@ PluginLibrary::~PluginLibrary() {
 
 namespace {
 
-constexpr const char* kFix = "fix: rebuild the plugin against this granpipe's SDK (find_package(granpipe) "
-                             GRANPIPE_VERSION_STRING ") with the same compiler and standard library";
+constexpr const char* kFix =
+    "fix: rebuild the plugin against this granpipe's SDK "
+    "(find_package(granpipe) " GRANPIPE_VERSION_STRING
+    ") with the same compiler and standard library";
 
 [[noreturn]] void refuse(PluginLoadError::Code code, const fs::path& file, const std::string& what,
                          bool with_fix = true) {
-  throw PluginLoadError(code, "plugin loader: " + file.string() + ": " + what +
-                                  " [" + plugin_error_code_name(code) + "]" + (with_fix ? std::string("; ") + kFix : ""));
+  throw PluginLoadError(code, "plugin loader: " + file.string() + ": " + what + " [" +
+                                  plugin_error_code_name(code) + "]" +
+                                  (with_fix ? std::string("; ") + kFix : ""));
 }
 
 void host_log(void* ctx, int32_t level, const char* message) {
   const auto* prefix = static_cast<const std::string*>(ctx);
-  const auto lvl = level <= 0 ? spdlog::level::debug : level == 1 ? spdlog::level::info
-                   : level == 2 ? spdlog::level::warn : spdlog::level::err;
+  const auto lvl = level <= 0   ? spdlog::level::debug
+                   : level == 1 ? spdlog::level::info
+                   : level == 2 ? spdlog::level::warn
+                                : spdlog::level::err;
   spdlog::log(lvl, "[{}] {}", prefix ? *prefix : "plugin", message ? message : "");
 }
 
@@ -78,10 +93,18 @@ MeasureSpec spec_from_entry(const gp_measure_entry& e) {
     for (uint32_t c = 0; c < p.choice_count; ++c) ps.choices.push_back(str(p.choices[c]));
     const std::string def = str(p.default_value);
     switch (ps.type) {
-      case ParamType::kBool: ps.default_value = def == "true"; break;
-      case ParamType::kInt: ps.default_value = static_cast<std::int64_t>(std::strtoll(def.c_str(), nullptr, 10)); break;
-      case ParamType::kFloat: ps.default_value = std::strtod(def.c_str(), nullptr); break;
-      case ParamType::kString: ps.default_value = def; break;
+      case ParamType::kBool:
+        ps.default_value = def == "true";
+        break;
+      case ParamType::kInt:
+        ps.default_value = static_cast<std::int64_t>(std::strtoll(def.c_str(), nullptr, 10));
+        break;
+      case ParamType::kFloat:
+        ps.default_value = std::strtod(def.c_str(), nullptr);
+        break;
+      case ParamType::kString:
+        ps.default_value = def;
+        break;
     }
     s.params.push_back(ps);
   }
@@ -95,8 +118,9 @@ MeasureSpec spec_from_entry(const gp_measure_entry& e) {
       t.optional = p[k].optional != 0;
       for (uint32_t c = 0; c < p[k].column_count; ++c) {
         const gp_column_info& ci = p[k].columns[c];
-        t.columns.push_back({str(ci.name), static_cast<DType>(ci.dtype), static_cast<Shape>(ci.shape),
-                             str(ci.unit), str(ci.doc), ci.required != 0});
+        t.columns.push_back({str(ci.name), static_cast<DType>(ci.dtype),
+                             static_cast<Shape>(ci.shape), str(ci.unit), str(ci.doc),
+                             ci.required != 0});
       }
       out.push_back(t);
     }
@@ -109,9 +133,11 @@ MeasureSpec spec_from_entry(const gp_measure_entry& e) {
 }
 
 bool same_tag(const gp_build_tag& a, const gp_build_tag& b) {
-  return a.struct_size == b.struct_size && std::strncmp(a.cxx_abi, b.cxx_abi, sizeof a.cxx_abi) == 0 &&
+  return a.struct_size == b.struct_size &&
+         std::strncmp(a.cxx_abi, b.cxx_abi, sizeof a.cxx_abi) == 0 &&
          std::strncmp(a.stdlib, b.stdlib, sizeof a.stdlib) == 0 && a.cxx11_abi == b.cxx11_abi &&
-         a.index_bits == b.index_bits && a.real_bits == b.real_bits && a.granpipe_major == b.granpipe_major;
+         a.index_bits == b.index_bits && a.real_bits == b.real_bits &&
+         a.granpipe_major == b.granpipe_major;
 }
 
 }  // namespace
@@ -125,7 +151,8 @@ void PluginRegistry::load_file(const fs::path& file) {
   void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {
     const char* err = dlerror();
-    refuse(PluginLoadError::Code::kOpenFailed, file, std::string("cannot load shared library: ") + (err ? err : "?"), false);
+    refuse(PluginLoadError::Code::kOpenFailed, file,
+           std::string("cannot load shared library: ") + (err ? err : "?"), false);
   }
   auto entry = reinterpret_cast<gp_entry_fn>(dlsym(handle, GP_ENTRY_SYMBOL));
   if (!entry) {
@@ -133,33 +160,39 @@ void PluginRegistry::load_file(const fs::path& file) {
       const std::string sym = "granpipe_plugin_entry_v" + std::to_string(major);
       if (major != GP_ABI_MAJOR && dlsym(handle, sym.c_str()))
         refuse(PluginLoadError::Code::kAbiMajorMismatch, file,
-               "plugin exports " + sym + " (ABI major " + std::to_string(major) + "), host needs " + GP_ENTRY_SYMBOL +
-                   " (ABI major " + std::to_string(GP_ABI_MAJOR) + ")");
+               "plugin exports " + sym + " (ABI major " + std::to_string(major) + "), host needs " +
+                   GP_ENTRY_SYMBOL + " (ABI major " + std::to_string(GP_ABI_MAJOR) + ")");
     }
     refuse(PluginLoadError::Code::kMissingSymbol, file,
-           std::string("no exported symbol ") + GP_ENTRY_SYMBOL + " (not a granpipe plugin, or built without GRANPIPE_PLUGIN(...))");
+           std::string("no exported symbol ") + GP_ENTRY_SYMBOL +
+               " (not a granpipe plugin, or built without GRANPIPE_PLUGIN(...))");
   }
   const gp_plugin_descriptor* d = entry();
   if (!d) refuse(PluginLoadError::Code::kBadDescriptor, file, "entry returned a null descriptor");
   if (d->struct_size > sizeof(gp_plugin_descriptor))
     refuse(PluginLoadError::Code::kStructTooLarge, file,
            "descriptor is " + std::to_string(d->struct_size) + " bytes, host knows " +
-               std::to_string(sizeof(gp_plugin_descriptor)) + " (plugin built for a newer granpipe)");
+               std::to_string(sizeof(gp_plugin_descriptor)) +
+               " (plugin built for a newer granpipe)");
   if (d->struct_size < sizeof(gp_plugin_descriptor))
     refuse(PluginLoadError::Code::kBadDescriptor, file,
-           "descriptor is " + std::to_string(d->struct_size) + " bytes, expected " + std::to_string(sizeof(gp_plugin_descriptor)));
+           "descriptor is " + std::to_string(d->struct_size) + " bytes, expected " +
+               std::to_string(sizeof(gp_plugin_descriptor)));
   const std::string pv = std::to_string(d->abi_major) + "." + std::to_string(d->abi_minor);
   const std::string hv = std::to_string(GP_ABI_MAJOR) + "." + std::to_string(GP_ABI_MINOR);
   if (d->abi_major != GP_ABI_MAJOR)
     refuse(PluginLoadError::Code::kAbiMajorMismatch, file, "plugin ABI " + pv + ", host ABI " + hv);
   if (d->abi_minor > GP_ABI_MINOR)
     refuse(PluginLoadError::Code::kAbiMinorNewer, file,
-           "plugin ABI " + pv + " is newer than host ABI " + hv + " (upgrade granpipe, or rebuild the plugin against this SDK)");
+           "plugin ABI " + pv + " is newer than host ABI " + hv +
+               " (upgrade granpipe, or rebuild the plugin against this SDK)");
   const gp_build_tag host_tag = current_build_tag();
   if (!same_tag(d->build_tag, host_tag))
     refuse(PluginLoadError::Code::kBuildTagMismatch, file,
-           "plugin build tag '" + build_tag_text(d->build_tag) + "', host build tag '" + build_tag_text(host_tag) + "'");
-  if (d->measure_count > 0 && !d->measures) refuse(PluginLoadError::Code::kBadDescriptor, file, "measure table is null");
+           "plugin build tag '" + build_tag_text(d->build_tag) + "', host build tag '" +
+               build_tag_text(host_tag) + "'");
+  if (d->measure_count > 0 && !d->measures)
+    refuse(PluginLoadError::Code::kBadDescriptor, file, "measure table is null");
 
   auto lib = std::make_shared<PluginLibrary>();
   lib->path = file;
@@ -172,24 +205,29 @@ void PluginRegistry::load_file(const fs::path& file) {
     const gp_measure_entry& e = d->measures[k];
     if (e.struct_size > sizeof(gp_measure_entry))
       refuse(PluginLoadError::Code::kStructTooLarge, file,
-             "measure entry is " + std::to_string(e.struct_size) + " bytes, host knows " + std::to_string(sizeof(gp_measure_entry)));
+             "measure entry is " + std::to_string(e.struct_size) + " bytes, host knows " +
+                 std::to_string(sizeof(gp_measure_entry)));
     if (e.struct_size < sizeof(gp_measure_entry) || !e.id || !e.create || !e.destroy || !e.compute)
-      refuse(PluginLoadError::Code::kBadDescriptor, file, "measure entry " + std::to_string(k) + " is incomplete");
+      refuse(PluginLoadError::Code::kBadDescriptor, file,
+             "measure entry " + std::to_string(k) + " is incomplete");
     PluginMeasure pm{spec_from_entry(e), &e, lib};
     if (auto it = measures_.find(pm.spec.id); it != measures_.end())
       refuse(PluginLoadError::Code::kDuplicateId, file,
-             "measure id '" + pm.spec.id + "' (version " + pm.spec.version + ") is already provided by " +
-                 it->second.library->path.string() + " (version " + it->second.spec.version + ")",
+             "measure id '" + pm.spec.id + "' (version " + pm.spec.version +
+                 ") is already provided by " + it->second.library->path.string() + " (version " +
+                 it->second.spec.version + ")",
              false);
     for (const auto& other : found)
       if (other.spec.id == pm.spec.id)
-        refuse(PluginLoadError::Code::kDuplicateId, file, "measure id '" + pm.spec.id + "' appears twice in this library", false);
+        refuse(PluginLoadError::Code::kDuplicateId, file,
+               "measure id '" + pm.spec.id + "' appears twice in this library", false);
     found.push_back(std::move(pm));
   }
   gp_host_api host{sizeof(gp_host_api), &lib->log_prefix, &host_log};
   gp_status st{};
   if (d->init && d->init(&host, &st) != 0)
-    refuse(PluginLoadError::Code::kInitFailed, file, std::string("plugin init failed: ") + st.message, false);
+    refuse(PluginLoadError::Code::kInitFailed, file,
+           std::string("plugin init failed: ") + st.message, false);
   for (auto& pm : found) {
     spdlog::debug("loaded measure '{}' {} from {}", pm.spec.id, pm.spec.version, file.string());
     measures_.emplace(pm.spec.id, std::move(pm));
@@ -230,7 +268,8 @@ const PluginMeasure& PluginRegistry::get(const std::string& id) const {
   for (const auto& d : searched_) where += (where.empty() ? "" : ", ") + d.string();
   const std::string near = nearest_name(id, ids);
   throw PluginLoadError(PluginLoadError::Code::kNotFound,
-                        "plugin loader: no plugin '" + id + "'" + (near.empty() ? "" : " (did you mean '" + near + "'?)") +
+                        "plugin loader: no plugin '" + id + "'" +
+                            (near.empty() ? "" : " (did you mean '" + near + "'?)") +
                             "; searched: " + (where.empty() ? "nothing" : where));
 }
 
@@ -256,7 +295,8 @@ std::vector<fs::path> plugin_search_path(const std::vector<fs::path>& from_pipel
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     const fs::path build_tree = exe.parent_path() / "plugins";
-    if (fs::exists(exe.parent_path() / "CMakeCache.txt", ec) || fs::exists(exe.parent_path().parent_path() / "CMakeCache.txt", ec))
+    if (fs::exists(exe.parent_path() / "CMakeCache.txt", ec) ||
+        fs::exists(exe.parent_path().parent_path() / "CMakeCache.txt", ec))
       dirs.push_back(build_tree);
     else
       dirs.push_back(exe.parent_path().parent_path() / GRANPIPE_INSTALL_PLUGIN_DIR);
@@ -273,7 +313,8 @@ std::string nearest_name(const std::string& name, const std::vector<std::string>
     for (size_t i = 1; i <= name.size(); ++i) {
       cur[0] = i;
       for (size_t j = 1; j <= c.size(); ++j)
-        cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (name[i - 1] == c[j - 1] ? 0 : 1)});
+        cur[j] = std::min(
+            {prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (name[i - 1] == c[j - 1] ? 0 : 1)});
       std::swap(prev, cur);
     }
     if (prev[c.size()] < best_d) {

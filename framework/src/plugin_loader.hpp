@@ -17,16 +17,16 @@ namespace granpipe {
 class PluginLoadError : public Error {
  public:
   enum class Code {
-    kNotFound = 1,       ///< a requested plugin id is in no library on the search path
-    kOpenFailed,         ///< dlopen failed (missing dependency, not a shared object)
-    kMissingSymbol,      ///< no granpipe_plugin_entry_v1
-    kAbiMajorMismatch,   ///< built for another ABI major
-    kAbiMinorNewer,      ///< built for a newer ABI minor than this host knows
-    kStructTooLarge,     ///< a descriptor struct larger than this host knows
-    kBuildTagMismatch,   ///< compiler ABI / standard library / widths / granpipe major differ
-    kDuplicateId,        ///< two libraries provide the same measure id
-    kInitFailed,         ///< the library's init refused
-    kBadDescriptor,      ///< null or malformed descriptor
+    kNotFound = 1,      ///< a requested plugin id is in no library on the search path
+    kOpenFailed,        ///< dlopen failed (missing dependency, not a shared object)
+    kMissingSymbol,     ///< no granpipe_plugin_entry_v1
+    kAbiMajorMismatch,  ///< built for another ABI major
+    kAbiMinorNewer,     ///< built for a newer ABI minor than this host knows
+    kStructTooLarge,    ///< a descriptor struct larger than this host knows
+    kBuildTagMismatch,  ///< compiler ABI / standard library / widths / granpipe major differ
+    kDuplicateId,       ///< two libraries provide the same measure id
+    kInitFailed,        ///< the library's init refused
+    kBadDescriptor,     ///< null or malformed descriptor
   };
   PluginLoadError(Code code, const std::string& message) : Error(message), code_(code) {}
   Code code() const { return code_; }
@@ -77,7 +77,8 @@ class PluginRegistry {
 /// The default search path: the pipeline's plugin_path entries (relative to the pipeline
 /// file), then $GRANPIPE_PLUGIN_PATH (':'-separated), then the build tree's plugins/ when
 /// the executable runs from the build tree, else the installed plugin directory.
-std::vector<std::filesystem::path> plugin_search_path(const std::vector<std::filesystem::path>& from_pipeline);
+std::vector<std::filesystem::path> plugin_search_path(
+    const std::vector<std::filesystem::path>& from_pipeline);
 
 /// The closest string among candidates by edit distance (for "did you mean" hints).
 std::string nearest_name(const std::string& name, const std::vector<std::string>& candidates);

@@ -8,8 +8,12 @@
 namespace granpipe {
 
 Progress::Progress(std::string what, std::int64_t total, bool enabled)
-    : what_(std::move(what)), total_(total), enabled_(enabled), tty_(isatty(fileno(stderr)) != 0),
-      start_(std::chrono::steady_clock::now()), last_draw_(start_) {}
+    : what_(std::move(what)),
+      total_(total),
+      enabled_(enabled),
+      tty_(isatty(fileno(stderr)) != 0),
+      start_(std::chrono::steady_clock::now()),
+      last_draw_(start_) {}
 
 void Progress::update(std::int64_t done) {
   if (!enabled_ || total_ <= 0) return;

@@ -3,13 +3,13 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <cstdio>
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
-#include "granpipe_io/hdf5_util.hpp"
 #include "granpipe/stats.hpp"
+#include "granpipe_io/hdf5_util.hpp"
 #include "table_h5.hpp"
 
 namespace fs = std::filesystem;
@@ -41,7 +41,8 @@ void write_file_atomic(const fs::path& path, const std::string& text) {
 H5Id create_h5(const fs::path& path) {
   H5Id fcpl(H5Pcreate(H5P_FILE_CREATE));
   H5Id f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT));
-  if (!f.valid()) throw FileIOError(path.string(), "cannot create HDF5 file: " + io::hdf5_error_text());
+  if (!f.valid())
+    throw FileIOError(path.string(), "cannot create HDF5 file: " + io::hdf5_error_text());
   return f;
 }
 
@@ -71,9 +72,11 @@ ResultsStore::ResultsStore(fs::path dir, const std::string& run_id, bool resume)
     std::getline(in, old);
     if (old != run_id)
       throw InputError("resume: " + partial_.string() +
-                       " belongs to another run (the pipeline file or the input changed); rerun without --resume");
+                       " belongs to another run (the pipeline file or the input changed); rerun "
+                       "without --resume");
   } else {
-    if (resume) spdlog::warn("resume: nothing to resume in {}; starting from the first frame", dir_.string());
+    if (resume)
+      spdlog::warn("resume: nothing to resume in {}; starting from the first frame", dir_.string());
     fs::remove_all(partial_, ec);
   }
   fs::create_directories(partial_, ec);
@@ -95,12 +98,14 @@ std::set<std::int64_t> ResultsStore::finished() const {
     long long pos = 0;
     char tail[8] = {};
     // Only complete files count: a ".gpf.tmp" left by a kill is ignored (and overwritten).
-    if (std::sscanf(name.c_str(), "frame_%lld.%7s", &pos, tail) == 2 && std::string(tail) == "gpf") s.insert(pos);
+    if (std::sscanf(name.c_str(), "frame_%lld.%7s", &pos, tail) == 2 && std::string(tail) == "gpf")
+      s.insert(pos);
   }
   return s;
 }
 
-void ResultsStore::write_frame(const FrameRecord& frame, const std::vector<NodeOutputs>& outputs) const {
+void ResultsStore::write_frame(const FrameRecord& frame,
+                               const std::vector<NodeOutputs>& outputs) const {
   std::vector<std::pair<std::string, const OutputTables*>> nodes;
   std::vector<std::vector<std::string>> ports;
   for (const auto& no : outputs) {
@@ -157,7 +162,8 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
       step[k] = rec.info.step;
       time[k] = rec.info.time;
       for (const auto& nl : nodes) {
-        auto it = std::find_if(rec.nodes.begin(), rec.nodes.end(), [&](const auto& n) { return n.first == nl.node; });
+        auto it = std::find_if(rec.nodes.begin(), rec.nodes.end(),
+                               [&](const auto& n) { return n.first == nl.node; });
         if (it == rec.nodes.end()) continue;
         for (const auto& [port, kind] : nl.written) {
           const Table* t = it->second.find(port);
@@ -171,7 +177,8 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
           }
           auto& cols = series[{nl.node, port}];
           for (const auto& c : t->columns()) {
-            auto ci = std::find_if(cols.begin(), cols.end(), [&](const auto& s) { return s.first == c.name(); });
+            auto ci = std::find_if(cols.begin(), cols.end(),
+                                   [&](const auto& s) { return s.first == c.name(); });
             if (ci == cols.end()) {
               cols.emplace_back(c.name(), Series{c.components(), {}});
               ci = cols.end() - 1;
@@ -181,10 +188,18 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
             for (int q = 0; q < c.components(); ++q) {
               double v = stats::kNaN;
               switch (c.dtype()) {
-                case DType::kFloat64: v = c.values<double>()[q]; break;
-                case DType::kInt32: v = c.values<std::int32_t>()[q]; break;
-                case DType::kInt64: v = static_cast<double>(c.values<std::int64_t>()[q]); break;
-                case DType::kUInt8: v = c.values<std::uint8_t>()[q]; break;
+                case DType::kFloat64:
+                  v = c.values<double>()[q];
+                  break;
+                case DType::kInt32:
+                  v = c.values<std::int32_t>()[q];
+                  break;
+                case DType::kInt64:
+                  v = static_cast<double>(c.values<std::int64_t>()[q]);
+                  break;
+                case DType::kUInt8:
+                  v = c.values<std::uint8_t>()[q];
+                  break;
               }
               ci->second.v[k * c.components() + q] = v;
             }
@@ -227,13 +242,15 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
           }
         }
       }
-      for (const auto& [name, t] : nl.summary.all()) write_table(out, "nodes/" + nl.node + "/summary/" + name, t);
+      for (const auto& [name, t] : nl.summary.all())
+        write_table(out, "nodes/" + nl.node + "/summary/" + name, t);
       if (csv && !csv_cols.empty()) {
         std::string text = "frame,step,time";
         for (const auto& [label, v] : csv_cols) text += "," + label;
         text += "\n";
         for (std::size_t k = 0; k < T; ++k) {
-          text += std::to_string(index[k]) + "," + std::to_string(step[k]) + "," + csv_number(time[k]);
+          text +=
+              std::to_string(index[k]) + "," + std::to_string(step[k]) + "," + csv_number(time[k]);
           for (const auto& [label, v] : csv_cols) text += "," + csv_number((*v)[k]);
           text += "\n";
         }
@@ -260,16 +277,19 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
     }
     if (!failures.empty()) {
       H5Id g = io::ensure_group(out, "failures");
-      for (size_t k = 0; k < failures.size(); ++k) io::write_string_dataset(g, std::to_string(k), failures[k]);
+      for (size_t k = 0; k < failures.size(); ++k)
+        io::write_string_dataset(g, std::to_string(k), failures[k]);
     }
-    if (H5Fflush(out, H5F_SCOPE_GLOBAL) < 0) throw FileIOError(tmp.string(), "cannot flush: " + io::hdf5_error_text());
+    if (H5Fflush(out, H5F_SCOPE_GLOBAL) < 0)
+      throw FileIOError(tmp.string(), "cannot flush: " + io::hdf5_error_text());
     out.reset();
     fsync_path(tmp);
     fs::rename(tmp, final_path);
     if (csv) {
       std::error_code ec;
       fs::create_directories(dir_ / "series", ec);
-      for (const auto& [node, text] : csv_text) write_file_atomic(dir_ / "series" / (node + ".csv"), text);
+      for (const auto& [node, text] : csv_text)
+        write_file_atomic(dir_ / "series" / (node + ".csv"), text);
     }
   }
 }

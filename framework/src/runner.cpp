@@ -44,7 +44,8 @@ std::string run_id(const PipelineSpec& spec) {
   std::error_code ec;
   if (fs::exists(spec.source.path, ec)) {
     key += "\n" + std::to_string(fs::file_size(spec.source.path, ec));
-    key += "\n" + std::to_string(fs::last_write_time(spec.source.path, ec).time_since_epoch().count());
+    key +=
+        "\n" + std::to_string(fs::last_write_time(spec.source.path, ec).time_since_epoch().count());
   }
   return sha256_hex(key);
 }
@@ -53,22 +54,28 @@ std::string run_id(const PipelineSpec& spec) {
 void check_outputs(const DagNode& node, const OutputTables& out) {
   for (const auto& decl : node.measure->spec.outputs) {
     const Table* t = out.find(decl.name);
-    if (!t) throw InternalError("plugin '" + node.measure->spec.id + "' did not produce its declared output '" + decl.name + "'");
+    if (!t)
+      throw InternalError("plugin '" + node.measure->spec.id +
+                          "' did not produce its declared output '" + decl.name + "'");
     if (t->row_kind() != decl.row_kind)
-      throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "' is a " +
-                          std::string(row_kind_name(t->row_kind())) + " table, declared " + std::string(row_kind_name(decl.row_kind)));
+      throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name +
+                          "' is a " + std::string(row_kind_name(t->row_kind())) +
+                          " table, declared " + std::string(row_kind_name(decl.row_kind)));
     if (decl.row_kind == RowKind::kFrame && t->rows() != 1)
-      throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "' must have exactly one row");
+      throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name +
+                          "' must have exactly one row");
     for (const auto& c : decl.columns) {
       const Column* col = t->find(c.name);
       if (!col) {
         if (c.required)
-          throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "' lacks declared column '" + c.name + "'");
+          throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name +
+                              "' lacks declared column '" + c.name + "'");
         continue;
       }
       if (col->dtype() != c.dtype)
-        throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "." + c.name + "' is " +
-                            std::string(dtype_name(col->dtype())) + ", declared " + std::string(dtype_name(c.dtype)));
+        throw InternalError("plugin '" + node.measure->spec.id + "' output '" + decl.name + "." +
+                            c.name + "' is " + std::string(dtype_name(col->dtype())) +
+                            ", declared " + std::string(dtype_name(c.dtype)));
     }
   }
 }
@@ -101,7 +108,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   std::vector<bool> has_reduction(dag.nodes.size(), false);
   std::vector<std::unique_ptr<MeasureInstance>> main_instances;
   for (size_t k = 0; k < dag.nodes.size(); ++k) {
-    main_instances.push_back(std::make_unique<MeasureInstance>(*dag.nodes[k].measure, dag.nodes[k].params));
+    main_instances.push_back(
+        std::make_unique<MeasureInstance>(*dag.nodes[k].measure, dag.nodes[k].params));
     has_reduction[k] = main_instances.back()->make_reduction() != nullptr;
   }
   auto stored_ports = [&](size_t k) {
@@ -122,21 +130,28 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   for (auto pos : already) {
     if (pos >= report.frames_total) continue;
     ++report.frames_resumed;
-    if (std::none_of(has_reduction.begin(), has_reduction.end(), [](bool b) { return b; })) continue;
+    if (std::none_of(has_reduction.begin(), has_reduction.end(), [](bool b) { return b; }))
+      continue;
     const FrameRecordData rec = store.read_frame(pos);
     auto& rs = reductions[pos];
     rs.resize(dag.nodes.size());
     for (size_t k = 0; k < dag.nodes.size(); ++k) {
       if (!has_reduction[k]) continue;
-      auto it = std::find_if(rec.nodes.begin(), rec.nodes.end(), [&](const auto& n) { return n.first == dag.nodes[k].name; });
-      if (it == rec.nodes.end()) throw InputError("resume: finished frame " + std::to_string(pos) + " lacks node '" + dag.nodes[k].name + "'");
+      auto it = std::find_if(rec.nodes.begin(), rec.nodes.end(),
+                             [&](const auto& n) { return n.first == dag.nodes[k].name; });
+      if (it == rec.nodes.end())
+        throw InputError("resume: finished frame " + std::to_string(pos) + " lacks node '" +
+                         dag.nodes[k].name + "'");
       rs[k] = main_instances[k]->make_reduction();
       rs[k]->accumulate(rec.info, it->second);
     }
   }
-  if (report.frames_resumed > 0) spdlog::info("resume: {} of {} frames already finished", report.frames_resumed, report.frames_total);
+  if (report.frames_resumed > 0)
+    spdlog::info("resume: {} of {} frames already finished", report.frames_resumed,
+                 report.frames_total);
 
-  const int jobs = options.jobs > 0 ? options.jobs : std::max(1u, std::thread::hardware_concurrency());
+  const int jobs =
+      options.jobs > 0 ? options.jobs : std::max(1u, std::thread::hardware_concurrency());
   std::deque<Task> queue;
   std::condition_variable cv_work, cv_space;
   bool no_more = false;
@@ -147,7 +162,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
 
   auto worker = [&]() {
     std::vector<std::unique_ptr<MeasureInstance>> inst;
-    for (const auto& n : dag.nodes) inst.push_back(std::make_unique<MeasureInstance>(*n.measure, n.params));
+    for (const auto& n : dag.nodes)
+      inst.push_back(std::make_unique<MeasureInstance>(*n.measure, n.params));
     while (true) {
       Task task;
       {
@@ -168,9 +184,12 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
           InputTables in;
           for (const auto& ri : node.inputs) {
             if (ri.producer < 0) {
-              if (ri.output == "particles") in.set(ri.port, &task.frame.particles);
-              else if (task.frame.contacts) in.set(ri.port, &*task.frame.contacts);
-              else throw ComputeError("the frame has no contact table");
+              if (ri.output == "particles")
+                in.set(ri.port, &task.frame.particles);
+              else if (task.frame.contacts)
+                in.set(ri.port, &*task.frame.contacts);
+              else
+                throw ComputeError("the frame has no contact table");
             } else {
               in.set(ri.port, outs[ri.producer].find(ri.output));
             }
@@ -183,17 +202,20 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
           }
         }
         std::vector<NodeOutputs> to_store;
-        for (size_t n = 0; n < dag.nodes.size(); ++n) to_store.push_back({dag.nodes[n].name, &outs[n], stored_ports(n)});
+        for (size_t n = 0; n < dag.nodes.size(); ++n)
+          to_store.push_back({dag.nodes[n].name, &outs[n], stored_ports(n)});
         store.write_frame({task.position, task.frame.info}, to_store);
         std::lock_guard<std::mutex> lk(mu);
         reductions[task.position] = std::move(reds);
         ++report.frames_computed;
       } catch (const std::exception& e) {
         const std::string where = k < dag.nodes.size()
-                                      ? "node '" + dag.nodes[k].name + "' (plugin '" + dag.nodes[k].measure->spec.id + "')"
+                                      ? "node '" + dag.nodes[k].name + "' (plugin '" +
+                                            dag.nodes[k].measure->spec.id + "')"
                                       : std::string("writing results");
-        const std::string msg = where + " failed on frame " + std::to_string(task.frame.info.index) + " (step " +
-                                std::to_string(task.frame.info.step) + ") of " + info.path + ": " + e.what();
+        const std::string msg =
+            where + " failed on frame " + std::to_string(task.frame.info.index) + " (step " +
+            std::to_string(task.frame.info.step) + ") of " + info.path + ": " + e.what();
         std::lock_guard<std::mutex> lk(mu);
         failures.push_back(msg);
         stop_flag = true;
@@ -248,7 +270,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     nl.node = dag.nodes[k].name;
     for (const auto& o : dag.nodes[k].written_outputs) {
       const auto& outs = dag.nodes[k].measure->spec.outputs;
-      auto it = std::find_if(outs.begin(), outs.end(), [&](const TableSpec& t) { return t.name == o; });
+      auto it =
+          std::find_if(outs.begin(), outs.end(), [&](const TableSpec& t) { return t.name == o; });
       nl.written.emplace_back(o, it->row_kind);
     }
     if (has_reduction[k] && !dag.nodes[k].written_outputs.empty()) {
@@ -256,12 +279,15 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
       try {
         for (auto& [pos, rs] : reductions) {
           if (rs.size() <= k || !rs[k]) continue;
-          if (!total) total = std::move(rs[k]);
-          else total->merge(*rs[k]);
+          if (!total)
+            total = std::move(rs[k]);
+          else
+            total->merge(*rs[k]);
         }
         if (total) nl.summary = total->finish();
       } catch (const std::exception& e) {
-        failures.push_back("node '" + nl.node + "' (plugin '" + dag.nodes[k].measure->spec.id + "') failed in its reduction: " + e.what());
+        failures.push_back("node '" + nl.node + "' (plugin '" + dag.nodes[k].measure->spec.id +
+                           "') failed in its reduction: " + e.what());
       }
     }
     layout.push_back(std::move(nl));
@@ -290,7 +316,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     prov.inputs.push_back(in);
   }
   for (const auto& n : dag.nodes) {
-    Provenance::Plugin p{n.name, n.measure->spec.id, n.measure->spec.version, n.measure->library->path.string(), {}};
+    Provenance::Plugin p{
+        n.name, n.measure->spec.id, n.measure->spec.version, n.measure->library->path.string(), {}};
     for (const auto& [k, v] : n.params.all()) p.params[k] = param_value_text(v);
     prov.plugins.push_back(p);
   }

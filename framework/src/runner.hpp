@@ -12,10 +12,10 @@ namespace granpipe {
 /// Exit codes `granpipe` documents (README) and scripts rely on.
 enum ExitCode : int {
   kExitOk = 0,
-  kExitUsage = 2,        ///< invalid pipeline or command line; nothing was run
-  kExitInput = 3,        ///< an input file could not be read
-  kExitPluginLoad = 4,   ///< a plugin was refused
-  kExitNodeFailed = 5,   ///< a node failed on a frame (finished frames are kept)
+  kExitUsage = 2,       ///< invalid pipeline or command line; nothing was run
+  kExitInput = 3,       ///< an input file could not be read
+  kExitPluginLoad = 4,  ///< a plugin was refused
+  kExitNodeFailed = 5,  ///< a node failed on a frame (finished frames are kept)
 };
 
 struct RunOptions {

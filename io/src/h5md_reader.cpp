@@ -14,14 +14,15 @@ struct H5mdReader::Element {
   H5Id value;
   DType dtype = DType::kFloat64;
   bool time_dependent = true;
-  std::vector<hsize_t> dims;       // full dataset dims
+  std::vector<hsize_t> dims;        // full dataset dims
   std::vector<std::int64_t> steps;  // empty when time-independent
   bool same_steps_as_position = false;
 };
 
 namespace {
 const char* standard_shape_name(const std::string& n) {
-  if (n == particle_col::kPosition || n == particle_col::kVelocity || n == particle_col::kForce) return "vector";
+  if (n == particle_col::kPosition || n == particle_col::kVelocity || n == particle_col::kForce)
+    return "vector";
   if (n == particle_col::kAngularVelocity) return "axial";
   return "";
 }
@@ -64,7 +65,8 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
         std::vector<char> buf(sz * n + 1, '\0');
         H5Aread(attr, type, buf.data());
         for (int a = 0; a < info_.dim; ++a)
-          periodic_[a] = std::string(buf.data() + a * sz, strnlen(buf.data() + a * sz, sz)) == "periodic";
+          periodic_[a] =
+              std::string(buf.data() + a * sz, strnlen(buf.data() + a * sz, sz)) == "periodic";
       }
     }
   }
@@ -81,7 +83,8 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
     if (oinfo.type == H5O_TYPE_GROUP) {
       if (!h5_exists(file_, epath + "/value")) return;
       vpath = epath + "/value";
-      if (!h5_exists(file_, epath + "/step")) fail("element '" + epath + "': has 'value' but no 'step'");
+      if (!h5_exists(file_, epath + "/step"))
+        fail("element '" + epath + "': has 'value' but no 'step'");
       H5Id sds(H5Dopen2(file_, (epath + "/step").c_str(), H5P_DEFAULT));
       H5Id sspace(H5Dget_space(sds));
       const int rank = H5Sget_simple_extent_ndims(sspace);
@@ -105,7 +108,8 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
       return;
     }
     e->value = H5Id(H5Dopen2(file_, vpath.c_str(), H5P_DEFAULT));
-    if (!e->value.valid()) fail("element '" + epath + "': cannot open '" + vpath + "': " + hdf5_error_text());
+    if (!e->value.valid())
+      fail("element '" + epath + "': cannot open '" + vpath + "': " + hdf5_error_text());
     H5Id type(H5Dget_type(e->value));
     if (!dtype_from_h5(type, e->dtype)) return;  // strings etc.: not a column
     H5Id space(H5Dget_space(e->value));
@@ -115,11 +119,13 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
     if (e->time_dependent && e->steps.size() == 2 && e->steps[1] <= 0 && !e->dims.empty()) {
       const std::int64_t first = e->steps[0], inc = -e->steps[1];
       e->steps.resize(e->dims[0]);
-      for (size_t k = 0; k < e->steps.size(); ++k) e->steps[k] = first + inc * static_cast<std::int64_t>(k);
+      for (size_t k = 0; k < e->steps.size(); ++k)
+        e->steps[k] = first + inc * static_cast<std::int64_t>(k);
     }
     if (e->time_dependent && (e->dims.empty() || e->dims[0] != e->steps.size()))
-      fail("element '" + epath + "': 'value' has " + std::to_string(e->dims.empty() ? 0 : e->dims[0]) +
-           " samples but 'step' has " + std::to_string(e->steps.size()));
+      fail("element '" + epath + "': 'value' has " +
+           std::to_string(e->dims.empty() ? 0 : e->dims[0]) + " samples but 'step' has " +
+           std::to_string(e->steps.size()));
     elements_[epath] = std::move(e);
   };
 
@@ -131,7 +137,8 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
     H5Gget_info(g, &gi);
     for (hsize_t k = 0; k < gi.nlinks; ++k) {
       char buf[512];
-      if (H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, buf, sizeof buf, H5P_DEFAULT) > 0)
+      if (H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, buf, sizeof buf, H5P_DEFAULT) >
+          0)
         out.push_back(buf);
     }
   };
@@ -147,20 +154,23 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
 
   Element* pos = find(P + "/position");
   if (!pos) fail("missing required element '" + P + "/position'");
-  if (!pos->time_dependent) fail("element '" + P + "/position' must be time-dependent (a group with step/value)");
+  if (!pos->time_dependent)
+    fail("element '" + P + "/position' must be time-dependent (a group with step/value)");
   const auto d = static_cast<hsize_t>(info_.dim);
   if (pos->dims.size() != 3 || pos->dims[2] != d)
-    fail("element '" + P + "/position': value must have shape (frames, particles, " + std::to_string(d) +
-         "), got rank " + std::to_string(pos->dims.size()));
+    fail("element '" + P + "/position': value must have shape (frames, particles, " +
+         std::to_string(d) + "), got rank " + std::to_string(pos->dims.size()));
   if (!find(P + "/box/edges")) fail("missing required element '" + P + "/box/edges'");
   steps_ = pos->steps;
   info_.frames = static_cast<std::int64_t>(steps_.size());
   if (h5_exists(file_, P + "/position/time")) {
     H5Id tds(H5Dopen2(file_, (P + "/position/time").c_str(), H5P_DEFAULT));
     H5Id tspace(H5Dget_space(tds));
-    if (H5Sget_simple_extent_ndims(tspace) == 1 && H5Sget_simple_extent_npoints(tspace) == info_.frames) {
+    if (H5Sget_simple_extent_ndims(tspace) == 1 &&
+        H5Sget_simple_extent_npoints(tspace) == info_.frames) {
       times_.resize(steps_.size());
-      if (!times_.empty()) H5Dread(tds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times_.data());
+      if (!times_.empty())
+        H5Dread(tds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times_.data());
     }
   }
   if (times_.empty()) {  // H5MD 1.1 allows no time: report time in steps
@@ -190,7 +200,9 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
         ColumnSpec c;
         c.name = epath.substr(C.size() + 1);
         c.dtype = e->dtype;
-        c.shape = e->dims.size() <= 2 ? Shape::kScalar : e->dims.size() == 3 ? Shape::kVector : Shape::kTensor;
+        c.shape = e->dims.size() <= 2   ? Shape::kScalar
+                  : e->dims.size() == 3 ? Shape::kVector
+                                        : Shape::kTensor;
         info_.contact_columns.push_back(c);
       }
   }
@@ -228,7 +240,8 @@ void H5mdReader::read_row(const Element& e, std::int64_t sample, std::int64_t fr
     count[0] = 1;
     first = 1;
   }
-  if (rank > first && rows_wanted != static_cast<size_t>(-1)) count[first] = std::min<hsize_t>(count[first], rows_wanted);
+  if (rank > first && rows_wanted != static_cast<size_t>(-1))
+    count[first] = std::min<hsize_t>(count[first], rows_wanted);
   for (auto c : count)
     if (c == 0) return;
   H5Id fspace(H5Dget_space(e.value));
@@ -238,9 +251,23 @@ void H5mdReader::read_row(const Element& e, std::int64_t sample, std::int64_t fr
     fail("element '" + e.path + "': cannot read (truncated file?): " + hdf5_error_text(), frame);
 }
 
+void H5mdReader::read_slots(const Element& e, std::int64_t sample, std::int64_t frame,
+                            const std::vector<std::size_t>& slots, std::size_t span,
+                            Column& col) const {
+  // Slots 0..n-1 without gaps (the usual case): read straight into the column.
+  if (slots.size() == span) return read_row(e, sample, frame, col.data(), span);
+  const std::size_t esize = dtype_size(col.dtype()) * static_cast<std::size_t>(col.components());
+  std::vector<std::byte> raw(span * esize);
+  read_row(e, sample, frame, raw.data(), span);
+  auto* dst = static_cast<std::byte*>(col.data());
+  for (std::size_t r = 0; r < slots.size(); ++r)
+    std::memcpy(dst + r * esize, raw.data() + slots[r] * esize, esize);
+}
+
 FrameInfo H5mdReader::read_info(std::int64_t index) {
   if (index < 0 || index >= info_.frames)
-    fail("frame " + std::to_string(index) + " out of range (file has " + std::to_string(info_.frames) + " frames)");
+    fail("frame " + std::to_string(index) + " out of range (file has " +
+         std::to_string(info_.frames) + " frames)");
   auto lock = hdf5_lock();
   FrameInfo fi;
   fi.index = index;
@@ -251,7 +278,8 @@ FrameInfo H5mdReader::read_info(std::int64_t index) {
   const std::string P = h5md_names::kParticles;
   Element* edges = find(P + "/box/edges");
   const std::int64_t s = sample_of(*edges, index);
-  if (s < 0) fail("element '" + edges->path + "' has no sample at step " + std::to_string(fi.step), index);
+  if (s < 0)
+    fail("element '" + edges->path + "' has no sample at step " + std::to_string(fi.step), index);
   Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
   const size_t erank = edges->dims.size() - (edges->time_dependent ? 1 : 0);
   if (erank == 2) {
@@ -275,7 +303,8 @@ FrameInfo H5mdReader::read_info(std::int64_t index) {
   }
   for (int p = 0; p < d; ++p)
     for (int q = 0; q < d; ++q)
-      if (!std::isfinite(h(p, q))) fail("element '" + edges->path + "': box edges are not finite", index);
+      if (!std::isfinite(h(p, q)))
+        fail("element '" + edges->path + "': box edges are not finite", index);
   try {
     fi.cell = Cell(d, h, origin, periodic_);
   } catch (const InputError& e) {
@@ -309,10 +338,14 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
   Element* ide = find(P + "/id");
   if (ide) {
     const std::int64_t s = sample_of(*ide, index);
-    if (s < 0) fail("element '" + ide->path + "' has no sample at step " + std::to_string(f.info.step), index);
+    if (s < 0)
+      fail("element '" + ide->path + "' has no sample at step " + std::to_string(f.info.step),
+           index);
     if (ide->dims.size() < 2 || ide->dims[1] != nmax)
-      fail("element '" + ide->path + "': has " + std::to_string(ide->dims.size() < 2 ? 0 : ide->dims[1]) +
-               " slots, position has " + std::to_string(nmax), index);
+      fail("element '" + ide->path + "': has " +
+               std::to_string(ide->dims.size() < 2 ? 0 : ide->dims[1]) + " slots, position has " +
+               std::to_string(nmax),
+           index);
     std::vector<std::int64_t> raw(nmax);
     read_row(*ide, s, index, raw.data(), -1);
     ids = raw;
@@ -338,7 +371,9 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
         fail("element '" + P + "/id': duplicate particle id " + std::to_string(out[r]), index);
     }
   }
-  auto wanted = [&](const std::string& name) { return request.all || request.particle_columns.count(name); };
+  auto wanted = [&](const std::string& name) {
+    return request.all || request.particle_columns.count(name);
+  };
   for (const auto& spec : info_.particle_columns) {
     if (spec.name == particle_col::kId || !wanted(spec.name)) continue;
     Element* e = find(P + "/" + spec.name);
@@ -349,28 +384,29 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
     }
     const size_t first = e->time_dependent ? 1 : 0;
     if (e->dims.size() <= first || e->dims[first] < span)
-      fail("element '" + e->path + "': has " + std::to_string(e->dims.size() > first ? e->dims[first] : 0) +
-               " rows, position has " + std::to_string(span), index);
+      fail("element '" + e->path + "': has " +
+               std::to_string(e->dims.size() > first ? e->dims[first] : 0) +
+               " rows, position has " + std::to_string(span),
+           index);
     std::size_t comps = 1;
     for (size_t k = first + 1; k < e->dims.size(); ++k) comps *= e->dims[k];
     const int expect = shape_components(spec.shape, d);
     if (static_cast<int>(comps) != expect && (spec.shape != Shape::kScalar))
-      fail("element '" + e->path + "': rows have " + std::to_string(comps) + " components, expected " +
-               std::to_string(expect) + " (" + std::string(shape_name(spec.shape)) + " in " + std::to_string(d) + "D)", index);
+      fail("element '" + e->path + "': rows have " + std::to_string(comps) +
+               " components, expected " + std::to_string(expect) + " (" +
+               std::string(shape_name(spec.shape)) + " in " + std::to_string(d) + "D)",
+           index);
     Column& col = f.particles.add_raw(spec.name, spec.dtype, spec.shape, static_cast<int>(comps));
-    const std::size_t esize = dtype_size(spec.dtype) * comps;
-    std::vector<std::byte> raw(span * esize);
-    read_row(*e, s, index, raw.data(), span);
-    auto* dst = static_cast<std::byte*>(col.data());
-    for (size_t r = 0; r < n; ++r) std::memcpy(dst + r * esize, raw.data() + slots[r] * esize, esize);
+    read_slots(*e, s, index, slots, span, col);
   }
   if (auto* pc = f.particles.find(particle_col::kPosition)) {
     const auto v = pc->values<double>();
     const auto idv = f.particles.column(particle_col::kId).values<std::int64_t>();
     for (size_t k = 0; k < v.size(); ++k)
       if (!std::isfinite(v[k]))
-        fail("element '" + P + "/position': coordinate of particle id " + std::to_string(idv[k / d]) +
-                 " is not finite (" + std::to_string(v[k]) + ")", index);
+        fail("element '" + P + "/position': coordinate of particle id " +
+                 std::to_string(idv[k / d]) + " is not finite (" + std::to_string(v[k]) + ")",
+             index);
   }
 
   if (info_.has_contacts && (request.all || request.contacts)) {
@@ -398,8 +434,9 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
           const std::int64_t id = pairs[2 * cslots[r] + side];
           auto it = row_of.find(id);
           if (it == row_of.end())
-            fail("element '" + C + "': contact " + std::to_string(cslots[r]) + " names particle id " +
-                     std::to_string(id) + ", which the frame lacks", index);
+            fail("element '" + C + "': contact " + std::to_string(cslots[r]) +
+                     " names particle id " + std::to_string(id) + ", which the frame lacks",
+                 index);
           (side == 0 ? ci : cj)[r] = it->second;
         }
       }
@@ -410,19 +447,18 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
         if (!cwanted(spec.name)) continue;
         Element* e = find(C + "_" + spec.name);
         const std::int64_t se = sample_of(*e, index);
-        if (se < 0) fail("element '" + e->path + "' has no sample at step " + std::to_string(f.info.step), index);
+        if (se < 0)
+          fail("element '" + e->path + "' has no sample at step " + std::to_string(f.info.step),
+               index);
         if (e->dims.size() < 2 || e->dims[1] < cspan)
           fail("element '" + e->path + "': fewer rows than '" + C + "'", index);
         std::size_t comps = 1;
         for (size_t k = 2; k < e->dims.size(); ++k) comps *= e->dims[k];
         Column& col = ct.add_raw(spec.name, spec.dtype, spec.shape, static_cast<int>(comps));
-        const std::size_t esize = dtype_size(spec.dtype) * comps;
-        std::vector<std::byte> raw(cspan * esize);
-        read_row(*e, se, index, raw.data(), cspan);
-        auto* dst = static_cast<std::byte*>(col.data());
-        for (size_t r = 0; r < m; ++r) std::memcpy(dst + r * esize, raw.data() + cslots[r] * esize, esize);
+        read_slots(*e, se, index, cslots, cspan, col);
       }
-      if (!ct.has(contact_col::kShift)) ct.add_raw(contact_col::kShift, DType::kInt32, Shape::kVector, d);
+      if (!ct.has(contact_col::kShift))
+        ct.add_raw(contact_col::kShift, DType::kInt32, Shape::kVector, d);
       f.contacts = std::move(ct);
     } else if (!request.all) {
       fail("element '" + C + "' has no sample at step " + std::to_string(f.info.step), index);

@@ -30,14 +30,16 @@ H5Id create_extendable(hid_t loc, const char* name, hid_t type, const std::vecto
   H5Pset_obj_track_times(dcpl, false);
   if (fill) H5Pset_fill_value(dcpl, type, fill);
   H5Id ds(H5Dcreate2(loc, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT));
-  if (!ds.valid()) throw Error(std::string("h5md: cannot create dataset ") + name + ": " + hdf5_error_text());
+  if (!ds.valid())
+    throw Error(std::string("h5md: cannot create dataset ") + name + ": " + hdf5_error_text());
   return ds;
 }
 }  // namespace
 
 H5mdWriter::H5mdWriter(const std::string& path, int dim, H5mdWriterOptions options)
     : path_(path), dim_(dim) {
-  if (dim != 2 && dim != 3) throw InputError("h5md: dimension must be 2 or 3 (got " + std::to_string(dim) + ")");
+  if (dim != 2 && dim != 3)
+    throw InputError("h5md: dimension must be 2 or 3 (got " + std::to_string(dim) + ")");
   auto lock = hdf5_lock();
   hdf5_quiet();
   H5Id fcpl(H5Pcreate(H5P_FILE_CREATE));
@@ -50,8 +52,9 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, H5mdWriterOptions optio
   write_attr_string(author, "name", options.author);
   H5Id creator = ensure_group(h5md, "creator");
   write_attr_string(creator, "name", options.creator);
-  write_attr_string(creator, "version",
-                    options.creator_version.empty() ? GRANPIPE_VERSION_STRING : options.creator_version);
+  write_attr_string(
+      creator, "version",
+      options.creator_version.empty() ? GRANPIPE_VERSION_STRING : options.creator_version);
   H5Id box = ensure_group(file_, std::string(h5md_names::kParticles) + "/box");
   {
     H5Id space(H5Screate(H5S_SCALAR));
@@ -73,7 +76,8 @@ H5mdWriter::Element& H5mdWriter::element(const std::string& group_path, DType dt
   auto it = elements_.find(group_path);
   if (it != elements_.end()) {
     if (it->second->dtype != dtype || it->second->inner != inner)
-      throw InputError("h5md: column for '" + group_path + "' changed type or shape between frames");
+      throw InputError("h5md: column for '" + group_path +
+                       "' changed type or shape between frames");
     return *it->second;
   }
   auto e = std::make_unique<Element>();
@@ -97,7 +101,8 @@ H5mdWriter::Element& H5mdWriter::element(const std::string& group_path, DType dt
   const std::int64_t ifill = static_cast<std::int64_t>(fill);
   const std::int32_t ifill32 = static_cast<std::int32_t>(fill);
   const std::uint8_t ufill = 0;
-  const void* fillp = dtype == DType::kFloat64 ? static_cast<const void*>(std::isnan(fill) ? &nan : &fill)
+  const void* fillp = dtype == DType::kFloat64
+                          ? static_cast<const void*>(std::isnan(fill) ? &nan : &fill)
                       : dtype == DType::kInt64 ? static_cast<const void*>(&ifill)
                       : dtype == DType::kInt32 ? static_cast<const void*>(&ifill32)
                                                : static_cast<const void*>(&ufill);
@@ -123,7 +128,8 @@ void H5mdWriter::append_element(Element& e, std::int64_t step, double time, std:
     count.push_back(d);
   }
   auto fail = [&](const char* what) {
-    throw FileIOError(path_, std::string("h5md: cannot ") + what + ": " + hdf5_error_text(), {}, frames_);
+    throw FileIOError(path_, std::string("h5md: cannot ") + what + ": " + hdf5_error_text(), {},
+                      frames_);
   };
   if (H5Dset_extent(e.value, dims.data()) < 0) fail("extend value");
   bool empty = false;
@@ -132,7 +138,8 @@ void H5mdWriter::append_element(Element& e, std::int64_t step, double time, std:
     H5Id fspace(H5Dget_space(e.value));
     H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
     H5Id mspace(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
-    if (H5Dwrite(e.value, h5_native_type(e.dtype), mspace, fspace, H5P_DEFAULT, data) < 0) fail("write value");
+    if (H5Dwrite(e.value, h5_native_type(e.dtype), mspace, fspace, H5P_DEFAULT, data) < 0)
+      fail("write value");
   }
   auto put = [&](H5Id& ds, hid_t type, const void* v) {
     hsize_t n = t + 1, s = t, one = 1;
@@ -149,7 +156,8 @@ void H5mdWriter::append_element(Element& e, std::int64_t step, double time, std:
 
 void H5mdWriter::append(const Frame& f) {
   if (f.info.dim != dim_)
-    throw InputError("h5md: frame has dimension " + std::to_string(f.info.dim) + ", file has " + std::to_string(dim_));
+    throw InputError("h5md: frame has dimension " + std::to_string(f.info.dim) + ", file has " +
+                     std::to_string(dim_));
   auto lock = hdf5_lock();
   const auto d = static_cast<hsize_t>(dim_);
   const std::int64_t step = f.info.step;
@@ -163,7 +171,8 @@ void H5mdWriter::append(const Frame& f) {
     H5Tset_size(type, 8);
     H5Id space(H5Screate_simple(1, &n, nullptr));
     char buf[3][8] = {};  // fixed-length, NUL-padded: "periodic" fills all 8
-    for (int a = 0; a < dim_; ++a) std::memcpy(buf[a], f.info.cell.periodic(a) ? "periodic" : "none\0\0\0\0", 8);
+    for (int a = 0; a < dim_; ++a)
+      std::memcpy(buf[a], f.info.cell.periodic(a) ? "periodic" : "none\0\0\0\0", 8);
     H5Id attr(H5Acreate2(box, "boundary", type, space, H5P_DEFAULT, H5P_DEFAULT));
     H5Awrite(attr, type, buf);
   }
@@ -173,18 +182,24 @@ void H5mdWriter::append(const Frame& f) {
     offset[p] = f.info.cell.origin()[p];
     for (int q = 0; q < dim_; ++q) edges[p * d + q] = f.info.cell.h()(q, p);
   }
-  append_element(element(P + "/box/edges", DType::kFloat64, false, {d, d}, 0.0), step, time, 0, edges.data());
-  append_element(element(P + "/box/offset", DType::kFloat64, false, {d}, 0.0), step, time, 0, offset.data());
+  append_element(element(P + "/box/edges", DType::kFloat64, false, {d, d}, 0.0), step, time, 0,
+                 edges.data());
+  append_element(element(P + "/box/offset", DType::kFloat64, false, {d}, 0.0), step, time, 0,
+                 offset.data());
 
   const std::size_t n = f.particles.rows();
-  if (!f.particles.has(particle_col::kId)) throw InputError("h5md: the particle table has no 'id' column");
+  if (!f.particles.has(particle_col::kId))
+    throw InputError("h5md: the particle table has no 'id' column");
   for (const auto& c : f.particles.columns()) {
     std::vector<hsize_t> inner;
-    if (c.components() > 1 || c.shape() == Shape::kVector) inner.push_back(static_cast<hsize_t>(c.components()));
+    if (c.components() > 1 || c.shape() == Shape::kVector)
+      inner.push_back(static_cast<hsize_t>(c.components()));
     if (c.shape() == Shape::kTensor) inner = {d, d};
-    const double fill = c.name() == particle_col::kId ? -1.0 : std::numeric_limits<double>::quiet_NaN();
-    auto& e = element(P + "/" + c.name(), c.dtype(), true, inner,
-                      c.dtype() == DType::kFloat64 ? fill : (c.name() == particle_col::kId ? -1.0 : 0.0), n);
+    const double fill =
+        c.name() == particle_col::kId ? -1.0 : std::numeric_limits<double>::quiet_NaN();
+    auto& e = element(
+        P + "/" + c.name(), c.dtype(), true, inner,
+        c.dtype() == DType::kFloat64 ? fill : (c.name() == particle_col::kId ? -1.0 : 0.0), n);
     append_element(e, step, time, n, c.data());
   }
 
@@ -197,8 +212,10 @@ void H5mdWriter::append(const Frame& f) {
     const auto cj = ct.column(contact_col::kJ).values<std::int64_t>();
     std::vector<std::int64_t> pairs(2 * m);
     for (std::size_t k = 0; k < m; ++k) {
-      if (ci[k] < 0 || cj[k] < 0 || static_cast<std::size_t>(ci[k]) >= n || static_cast<std::size_t>(cj[k]) >= n)
-        throw InputError("h5md: contact " + std::to_string(k) + " names a particle row outside the frame");
+      if (ci[k] < 0 || cj[k] < 0 || static_cast<std::size_t>(ci[k]) >= n ||
+          static_cast<std::size_t>(cj[k]) >= n)
+        throw InputError("h5md: contact " + std::to_string(k) +
+                         " names a particle row outside the frame");
       pairs[2 * k] = ids[ci[k]];
       pairs[2 * k + 1] = ids[cj[k]];
     }
@@ -207,10 +224,12 @@ void H5mdWriter::append(const Frame& f) {
     for (const auto& c : ct.columns()) {
       if (c.name() == contact_col::kI || c.name() == contact_col::kJ) continue;
       std::vector<hsize_t> inner;
-      if (c.components() > 1 || c.shape() == Shape::kVector) inner.push_back(static_cast<hsize_t>(c.components()));
+      if (c.components() > 1 || c.shape() == Shape::kVector)
+        inner.push_back(static_cast<hsize_t>(c.components()));
       if (c.shape() == Shape::kTensor) inner = {d, d};
-      auto& e = element(C + "_" + c.name(), c.dtype(), true, inner,
-                        c.dtype() == DType::kFloat64 ? std::numeric_limits<double>::quiet_NaN() : 0.0, m);
+      auto& e =
+          element(C + "_" + c.name(), c.dtype(), true, inner,
+                  c.dtype() == DType::kFloat64 ? std::numeric_limits<double>::quiet_NaN() : 0.0, m);
       append_element(e, step, time, m, c.data());
     }
   }
@@ -218,14 +237,16 @@ void H5mdWriter::append(const Frame& f) {
     std::vector<double> l(d * d);
     for (int p = 0; p < dim_; ++p)
       for (int q = 0; q < dim_; ++q) l[p * d + q] = (*f.info.cell_velocity_gradient)(p, q);
-    append_element(element(h5md_names::kCellVelocityGradient, DType::kFloat64, false, {d, d}, 0.0), step, time, 0, l.data());
+    append_element(element(h5md_names::kCellVelocityGradient, DType::kFloat64, false, {d, d}, 0.0),
+                   step, time, 0, l.data());
   }
   ++frames_;
 }
 
 void H5mdWriter::flush() {
   auto lock = hdf5_lock();
-  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) throw FileIOError(path_, "cannot flush: " + hdf5_error_text());
+  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0)
+    throw FileIOError(path_, "cannot flush: " + hdf5_error_text());
 }
 
 }  // namespace granpipe::io

@@ -14,14 +14,29 @@ std::unique_lock<std::recursive_mutex> hdf5_lock() {
 void H5Id::reset() {
   if (id_ < 0) return;
   switch (H5Iget_type(id_)) {
-    case H5I_FILE: H5Fclose(id_); break;
-    case H5I_GROUP: H5Gclose(id_); break;
-    case H5I_DATASET: H5Dclose(id_); break;
-    case H5I_DATASPACE: H5Sclose(id_); break;
-    case H5I_DATATYPE: H5Tclose(id_); break;
-    case H5I_ATTR: H5Aclose(id_); break;
-    case H5I_GENPROP_LST: H5Pclose(id_); break;
-    default: break;
+    case H5I_FILE:
+      H5Fclose(id_);
+      break;
+    case H5I_GROUP:
+      H5Gclose(id_);
+      break;
+    case H5I_DATASET:
+      H5Dclose(id_);
+      break;
+    case H5I_DATASPACE:
+      H5Sclose(id_);
+      break;
+    case H5I_DATATYPE:
+      H5Tclose(id_);
+      break;
+    case H5I_ATTR:
+      H5Aclose(id_);
+      break;
+    case H5I_GENPROP_LST:
+      H5Pclose(id_);
+      break;
+    default:
+      break;
   }
   id_ = H5I_INVALID_HID;
 }
@@ -41,14 +56,20 @@ std::string hdf5_error_text() {
   return s.empty() ? "HDF5 error" : s;
 }
 
-void hdf5_quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+void hdf5_quiet() {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
 
 hid_t h5_native_type(DType t) {
   switch (t) {
-    case DType::kFloat64: return H5T_NATIVE_DOUBLE;
-    case DType::kInt32: return H5T_NATIVE_INT32;
-    case DType::kInt64: return H5T_NATIVE_INT64;
-    case DType::kUInt8: return H5T_NATIVE_UINT8;
+    case DType::kFloat64:
+      return H5T_NATIVE_DOUBLE;
+    case DType::kInt32:
+      return H5T_NATIVE_INT32;
+    case DType::kInt64:
+      return H5T_NATIVE_INT64;
+    case DType::kUInt8:
+      return H5T_NATIVE_UINT8;
   }
   throw InternalError("hdf5: unknown dtype");
 }
@@ -62,9 +83,12 @@ bool dtype_from_h5(hid_t type, DType& out) {
   }
   if (c == H5T_INTEGER) {
     const bool is_signed = H5Tget_sign(type) == H5T_SGN_2;
-    if (size == 1 && !is_signed) out = DType::kUInt8;
-    else if (size <= 4) out = DType::kInt32;
-    else out = DType::kInt64;
+    if (size == 1 && !is_signed)
+      out = DType::kUInt8;
+    else if (size <= 4)
+      out = DType::kInt32;
+    else
+      out = DType::kInt64;
     return true;
   }
   return false;
@@ -76,7 +100,8 @@ bool h5_exists(hid_t loc, const std::string& path) {
   size_t start = 0;
   while (start <= path.size()) {
     const size_t slash = path.find('/', start);
-    const std::string part = path.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
+    const std::string part =
+        path.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
     if (!part.empty()) {
       prefix += (prefix.empty() ? "" : "/") + part;
       if (H5Lexists(loc, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
@@ -158,7 +183,8 @@ H5Id ensure_group(hid_t loc, const std::string& path) {
       prefix += (prefix.empty() ? "" : "/") + part;
       if (H5Lexists(loc, prefix.c_str(), H5P_DEFAULT) <= 0) {
         H5Id g(H5Gcreate2(loc, prefix.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-        if (!g.valid()) throw Error("hdf5: cannot create group '" + prefix + "': " + hdf5_error_text());
+        if (!g.valid())
+          throw Error("hdf5: cannot create group '" + prefix + "': " + hdf5_error_text());
       }
     }
     start = slash + 1;
@@ -190,7 +216,8 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
   H5Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
   H5Pset_obj_track_times(dcpl, false);
   H5Id ds(H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT));
-  if (!ds.valid() || H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, value.empty() ? "" : value.data()) < 0)
+  if (!ds.valid() ||
+      H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, value.empty() ? "" : value.data()) < 0)
     throw Error("hdf5: cannot write dataset '" + name + "': " + hdf5_error_text());
 }
 

@@ -17,16 +17,29 @@ MeasureSpec Coordination::spec() {
   s.author = "granpipe";
   s.summary = "Coordination number n^k and the attached (load-bearing) particle graph";
   s.doc =
-      "n^k = number of contacts of particle k (a contact with its own periodic image counts on both "
-      "sides, so 2). Particles with fewer than min_contacts contacts are removed iteratively (rattlers "
+      "n^k = number of contacts of particle k (a contact with its own periodic image counts on "
+      "both "
+      "sides, so 2). Particles with fewer than min_contacts contacts are removed iteratively "
+      "(rattlers "
       "and dangling chains); the rest are 'attached' and their contacts among themselves form the "
-      "particle graph. n_mean = 2 N_c / N over all particles; n_eff_mean = 2 N_c,eff / N_eff over the "
-      "attached ones (paper: 3.95 and 4.14 for the initial packing). Duplicate contact rows (the same "
+      "particle graph. n_mean = 2 N_c / N over all particles; n_eff_mean = 2 N_c,eff / N_eff over "
+      "the "
+      "attached ones (paper: 3.95 and 4.14 for the initial packing). Duplicate contact rows (the "
+      "same "
       "pair and image, in either order) count once and are reported as 'duplicates'.";
-  s.params = {{"min_contacts", ParamType::kInt, std::int64_t{0}, "contacts", 0.0, 1000.0, {},
+  s.params = {{"min_contacts",
+               ParamType::kInt,
+               std::int64_t{0},
+               "contacts",
+               0.0,
+               1000.0,
+               {},
                "particles with fewer contacts are removed, iteratively; 0 = 2 in 2D, 3 in 3D"}};
   s.inputs = {
-      {"particles", RowKind::kParticle, {{"id", DType::kInt64, Shape::kScalar, "", "particle id"}}, "the frame's particles"},
+      {"particles",
+       RowKind::kParticle,
+       {{"id", DType::kInt64, Shape::kScalar, "", "particle id"}},
+       "the frame's particles"},
       {"contacts",
        RowKind::kContact,
        {{"i", DType::kInt64, Shape::kScalar, "", "particle row"},
@@ -38,27 +51,35 @@ MeasureSpec Coordination::spec() {
       {"particles",
        RowKind::kParticle,
        {{"n", DType::kInt32, Shape::kScalar, "contacts", "contacts of the particle (all)"},
-        {"n_eff", DType::kInt32, Shape::kScalar, "contacts", "contacts within the attached graph (0 if removed)"},
-        {"attached", DType::kUInt8, Shape::kScalar, "", "1 if the particle survives the iterative removal"}},
+        {"n_eff", DType::kInt32, Shape::kScalar, "contacts",
+         "contacts within the attached graph (0 if removed)"},
+        {"attached", DType::kUInt8, Shape::kScalar, "",
+         "1 if the particle survives the iterative removal"}},
        "per-particle coordination, in the frame's particle order"},
       {"graph",
        RowKind::kEdge,
        {{"src", DType::kInt64, Shape::kScalar, "", "particle row"},
         {"dst", DType::kInt64, Shape::kScalar, "", "particle row"},
-        {"shift", DType::kInt32, Shape::kVector, "", "image of dst as src sees it: x_dst + h shift"},
+        {"shift", DType::kInt32, Shape::kVector, "",
+         "image of dst as src sees it: x_dst + h shift"},
         {"contact", DType::kInt64, Shape::kScalar, "", "row in the frame's contact table"}},
-       "the attached particle graph: each contact as two directed edges, sorted by src (CSR order)"},
+       "the attached particle graph: each contact as two directed edges, sorted by src (CSR "
+       "order)"},
       {"scalars",
        RowKind::kFrame,
        {{"n_mean", DType::kFloat64, Shape::kScalar, "contacts", "2 N_c / N over all particles"},
-        {"n_eff_mean", DType::kFloat64, Shape::kScalar, "contacts", "Mean(n^k) over attached particles"},
-        {"n_eff_std", DType::kFloat64, Shape::kScalar, "contacts", "Std(n^k) over attached particles (population)"},
-        {"n_eff_cov", DType::kFloat64, Shape::kScalar, "1", "Cov(n^k) = Std/Mean over attached particles"},
+        {"n_eff_mean", DType::kFloat64, Shape::kScalar, "contacts",
+         "Mean(n^k) over attached particles"},
+        {"n_eff_std", DType::kFloat64, Shape::kScalar, "contacts",
+         "Std(n^k) over attached particles (population)"},
+        {"n_eff_cov", DType::kFloat64, Shape::kScalar, "1",
+         "Cov(n^k) = Std/Mean over attached particles"},
         {"particles", DType::kFloat64, Shape::kScalar, "", "N"},
         {"attached", DType::kFloat64, Shape::kScalar, "", "N_eff"},
         {"rattlers", DType::kFloat64, Shape::kScalar, "", "N - N_eff"},
         {"contacts", DType::kFloat64, Shape::kScalar, "", "N_c, distinct contacts"},
-        {"contacts_eff", DType::kFloat64, Shape::kScalar, "", "contacts between attached particles"},
+        {"contacts_eff", DType::kFloat64, Shape::kScalar, "",
+         "contacts between attached particles"},
         {"duplicates", DType::kFloat64, Shape::kScalar, "", "contact rows dropped as duplicates"}},
        "per-frame statistics"},
       {"histogram",
@@ -74,10 +95,12 @@ MeasureSpec Coordination::spec() {
 Coordination::Coordination(const ParamValues& params)
     : min_contacts_(static_cast<int>(params.get_int("min_contacts"))) {
   if (min_contacts_ < 0)
-    throw InputError("coordination: min_contacts must be >= 0 (got " + std::to_string(min_contacts_) + ")");
+    throw InputError("coordination: min_contacts must be >= 0 (got " +
+                     std::to_string(min_contacts_) + ")");
 }
 
-void Coordination::compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) {
+void Coordination::compute(const FrameInfo& frame, const InputTables& inputs,
+                           OutputTables& outputs) {
   const int d = frame.dim;
   const Table& particles = inputs.get("particles");
   const Table& contacts = inputs.get("contacts");
@@ -98,15 +121,16 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs, Ou
     Edge e{ci[k], cj[k], {0, 0, 0}, static_cast<std::int64_t>(k)};
     if (e.a < 0 || e.a >= n_part || e.b < 0 || e.b >= n_part)
       throw InputError("coordination: contact " + std::to_string(k) + " names particle row " +
-                       std::to_string(e.a < 0 || e.a >= n_part ? e.a : e.b) + ", the frame has " + std::to_string(n_part));
+                       std::to_string(e.a < 0 || e.a >= n_part ? e.a : e.b) + ", the frame has " +
+                       std::to_string(n_part));
     for (int q = 0; q < std::min(sc, 3); ++q) e.shift[q] = shifts[k * sc + q];
     if (e.a > e.b || (e.a == e.b && e.shift < std::array<std::int32_t, 3>{0, 0, 0})) {
       std::swap(e.a, e.b);
       for (auto& s : e.shift) s = -s;
     }
     if (e.a == e.b && e.shift == std::array<std::int32_t, 3>{0, 0, 0})
-      throw InputError("coordination: contact " + std::to_string(k) + " joins particle row " + std::to_string(e.a) +
-                       " to itself with no periodic image shift");
+      throw InputError("coordination: contact " + std::to_string(k) + " joins particle row " +
+                       std::to_string(e.a) + " to itself with no periodic image shift");
     raw[k] = e;
     ++bucket[e.a + 1];
   }
@@ -232,18 +256,20 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs, Ou
   const double N = static_cast<double>(n_part);
   outputs.set("particles", std::move(pt));
   outputs.set("graph", std::move(gt));
-  outputs.set("scalars", make_frame_scalars({
-                             {"n_mean", n_part > 0 ? 2.0 * static_cast<double>(edges.size()) / N : stats::kNaN},
-                             {"n_eff_mean", neff_stats.mean()},
-                             {"n_eff_std", neff_stats.std()},
-                             {"n_eff_cov", neff_stats.cov()},
-                             {"particles", N},
-                             {"attached", static_cast<double>(n_attached)},
-                             {"rattlers", N - static_cast<double>(n_attached)},
-                             {"contacts", static_cast<double>(edges.size())},
-                             {"contacts_eff", static_cast<double>(alive)},
-                             {"duplicates", static_cast<double>(duplicates)},
-                         }));
+  outputs.set(
+      "scalars",
+      make_frame_scalars({
+          {"n_mean", n_part > 0 ? 2.0 * static_cast<double>(edges.size()) / N : stats::kNaN},
+          {"n_eff_mean", neff_stats.mean()},
+          {"n_eff_std", neff_stats.std()},
+          {"n_eff_cov", neff_stats.cov()},
+          {"particles", N},
+          {"attached", static_cast<double>(n_attached)},
+          {"rattlers", N - static_cast<double>(n_attached)},
+          {"contacts", static_cast<double>(edges.size())},
+          {"contacts_eff", static_cast<double>(alive)},
+          {"duplicates", static_cast<double>(duplicates)},
+      }));
 
   // Histogram of n over all particles and of n_eff over attached ones.
   const auto all_counts = stats::integer_histogram(n_out);

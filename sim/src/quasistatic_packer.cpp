@@ -17,7 +17,8 @@ using Vec = Eigen::Vector2d;
 class Packing {
  public:
   Packing(const PackerOptions& o) : o_(o) {
-    if (o.particles < 1) throw InputError("packer: particles must be >= 1 (got " + std::to_string(o.particles) + ")");
+    if (o.particles < 1)
+      throw InputError("packer: particles must be >= 1 (got " + std::to_string(o.particles) + ")");
     if (!(o.d_max >= o.d_min && o.d_min > 0)) throw InputError("packer: need 0 < d_min <= d_max");
     std::mt19937_64 rng(o.seed);
     std::uniform_real_distribution<double> ud(o.d_min, o.d_max), u01(0.0, 1.0);
@@ -67,7 +68,9 @@ class Packing {
       for (const auto& f : f_) fmax = std::max(fmax, f.norm());
       // Relative to the target contact force p D-bar (D-bar = 1), not the current mean force:
       // an unjamming state's mean force tends to 0 and would never meet a relative bound.
-      if (contacts_ == 0 || fmax < tol * std::max(mean_contact_force_, o_.target_mean_stress * o_.kn)) break;
+      if (contacts_ == 0 ||
+          fmax < tol * std::max(mean_contact_force_, o_.target_mean_stress * o_.kn))
+        break;
       double P = 0, vn = 0, fn = 0;
       for (size_t k = 0; k < x_.size(); ++k) {
         P += f_[k].dot(v_[k]);
@@ -77,7 +80,8 @@ class Packing {
       vn = std::sqrt(vn);
       fn = std::sqrt(fn);
       if (P > 0) {
-        for (size_t k = 0; k < x_.size(); ++k) v_[k] = (1 - alpha) * v_[k] + alpha * vn / fn * f_[k];
+        for (size_t k = 0; k < x_.size(); ++k)
+          v_[k] = (1 - alpha) * v_[k] + alpha * vn / fn * f_[k];
         if (++since_neg > nmin) {
           dt = std::min(dt * finc, dtmax);
           alpha *= fa;
@@ -114,7 +118,8 @@ class Packing {
     fr.info.step = step;
     fr.info.time = time;
     fr.info.dim = 2;
-    fr.info.cell = Cell::orthogonal(2, Eigen::Vector3d::Zero(), Eigen::Vector3d(L_[0], L_[1], 1.0), {true, true, false});
+    fr.info.cell = Cell::orthogonal(2, Eigen::Vector3d::Zero(), Eigen::Vector3d(L_[0], L_[1], 1.0),
+                                    {true, true, false});
     Eigen::Matrix3d l = Eigen::Matrix3d::Zero();
     l(0, 0) = rate11;
     l(1, 1) = rate22;
@@ -153,7 +158,8 @@ class Packing {
     Table ct(RowKind::kContact, ij.size(), 2);
     auto ci = ct.add_values<std::int64_t>(contact_col::kI);
     auto cj = ct.add_values<std::int64_t>(contact_col::kJ);
-    auto cs = ct.add_raw(contact_col::kShift, DType::kInt32, Shape::kVector, 2).values<std::int32_t>();
+    auto cs =
+        ct.add_raw(contact_col::kShift, DType::kInt32, Shape::kVector, 2).values<std::int32_t>();
     auto cfo = ct.add_values<double>(contact_col::kForce, Shape::kVector);
     for (size_t k = 0; k < ij.size(); ++k) {
       ci[k] = ij[k][0];
@@ -178,7 +184,8 @@ class Packing {
     wrap();
     pairs_.clear();
     const double reach = 2 * rmax_ + skin_;
-    const int nx = std::max(1, static_cast<int>(L_[0] / reach)), ny = std::max(1, static_cast<int>(L_[1] / reach));
+    const int nx = std::max(1, static_cast<int>(L_[0] / reach)),
+              ny = std::max(1, static_cast<int>(L_[1] / reach));
     const size_t n = x_.size();
     auto consider = [&](size_t a, size_t b) {
       Vec d = x_[b] - x_[a];

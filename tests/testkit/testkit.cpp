@@ -17,25 +17,43 @@ class Probe final : public Measure {
     s.version = "0.1.0";
     s.author = "granpipe tests";
     s.summary = "Counts particles; can fail or sleep on purpose";
-    s.params = {{"fail_at", ParamType::kInt, std::int64_t{-1}, "", -1.0, {}, {}, "frame index to throw on (-1: never)"},
-                {"sleep_ms", ParamType::kInt, std::int64_t{0}, "ms", 0.0, 60000.0, {}, "sleep per frame"},
-                {"scale", ParamType::kFloat, 1.0, "", 0.0, 10.0, {}, "multiplies the count"},
-                {"label", ParamType::kString, std::string("a"), "", {}, {}, {"a", "b"}, "a choice"}};
+    s.params = {
+        {"fail_at",
+         ParamType::kInt,
+         std::int64_t{-1},
+         "",
+         -1.0,
+         {},
+         {},
+         "frame index to throw on (-1: never)"},
+        {"sleep_ms", ParamType::kInt, std::int64_t{0}, "ms", 0.0, 60000.0, {}, "sleep per frame"},
+        {"scale", ParamType::kFloat, 1.0, "", 0.0, 10.0, {}, "multiplies the count"},
+        {"label", ParamType::kString, std::string("a"), "", {}, {}, {"a", "b"}, "a choice"}};
     s.inputs = {{"particles", RowKind::kParticle, {{"id", DType::kInt64, Shape::kScalar}}, ""}};
-    s.outputs = {{"scalars", RowKind::kFrame,
-                  {{"particles", DType::kFloat64, Shape::kScalar}, {"frame", DType::kFloat64, Shape::kScalar}}, ""}};
-    s.summary_outputs = {{"total", RowKind::kFrame,
-                          {{"particles", DType::kFloat64, Shape::kScalar}, {"frames", DType::kFloat64, Shape::kScalar}}, ""}};
+    s.outputs = {{"scalars",
+                  RowKind::kFrame,
+                  {{"particles", DType::kFloat64, Shape::kScalar},
+                   {"frame", DType::kFloat64, Shape::kScalar}},
+                  ""}};
+    s.summary_outputs = {{"total",
+                          RowKind::kFrame,
+                          {{"particles", DType::kFloat64, Shape::kScalar},
+                           {"frames", DType::kFloat64, Shape::kScalar}},
+                          ""}};
     return s;
   }
   explicit Probe(const ParamValues& p)
-      : fail_at_(p.get_int("fail_at")), sleep_ms_(p.get_int("sleep_ms")), scale_(p.get_float("scale")) {}
+      : fail_at_(p.get_int("fail_at")),
+        sleep_ms_(p.get_int("sleep_ms")),
+        scale_(p.get_float("scale")) {}
   void compute(const FrameInfo& f, const InputTables& in, OutputTables& out) override {
     if (sleep_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms_));
-    if (f.index == fail_at_) throw ComputeError("probe: failing on purpose at frame " + std::to_string(f.index));
+    if (f.index == fail_at_)
+      throw ComputeError("probe: failing on purpose at frame " + std::to_string(f.index));
     log_debug("probe: frame " + std::to_string(f.index));
-    out.set("scalars", make_frame_scalars({{"particles", scale_ * static_cast<double>(in.get("particles").rows())},
-                                           {"frame", static_cast<double>(f.index)}}));
+    out.set("scalars", make_frame_scalars(
+                           {{"particles", scale_ * static_cast<double>(in.get("particles").rows())},
+                            {"frame", static_cast<double>(f.index)}}));
   }
   struct Sum final : Reduction {
     double particles = 0, frames = 0;
@@ -88,13 +106,17 @@ class EdgeCount final : public Measure {
     s.id = "edge_count";
     s.version = "0.1.0";
     s.summary = "Counts the edges of a graph";
-    s.inputs = {{"graph", RowKind::kEdge, {{"src", DType::kInt64, Shape::kScalar}, {"dst", DType::kInt64, Shape::kScalar}}, ""}};
+    s.inputs = {{"graph",
+                 RowKind::kEdge,
+                 {{"src", DType::kInt64, Shape::kScalar}, {"dst", DType::kInt64, Shape::kScalar}},
+                 ""}};
     s.outputs = {{"scalars", RowKind::kFrame, {{"edges", DType::kFloat64, Shape::kScalar}}, ""}};
     return s;
   }
   explicit EdgeCount(const ParamValues&) {}
   void compute(const FrameInfo&, const InputTables& in, OutputTables& out) override {
-    out.set("scalars", make_frame_scalars({{"edges", static_cast<double>(in.get("graph").rows())}}));
+    out.set("scalars",
+            make_frame_scalars({{"edges", static_cast<double>(in.get("graph").rows())}}));
   }
 };
 }  // namespace testkit

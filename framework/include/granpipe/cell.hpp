@@ -26,7 +26,8 @@ class Cell {
   /// @throws InputError if dim is not 2 or 3 or h is singular.
   Cell(int dim, const Mat& h, const Vec& origin, std::array<bool, 3> periodic)
       : dim_(dim), h_(h), origin_(origin), periodic_(periodic) {
-    if (dim != 2 && dim != 3) throw InputError("cell: dimension must be 2 or 3 (got " + std::to_string(dim) + ")");
+    if (dim != 2 && dim != 3)
+      throw InputError("cell: dimension must be 2 or 3 (got " + std::to_string(dim) + ")");
     if (dim == 2) {
       h_.row(2).setZero();
       h_.col(2).setZero();
@@ -36,7 +37,8 @@ class Cell {
     }
     const double det = h_.determinant();
     if (!(std::abs(det) > 0.0) || !std::isfinite(det))
-      throw InputError("cell: cell matrix is singular or not finite (det = " + std::to_string(det) + ")");
+      throw InputError("cell: cell matrix is singular or not finite (det = " + std::to_string(det) +
+                       ")");
     hinv_ = h_.inverse();
   }
 

@@ -60,10 +60,14 @@ inline std::string_view shape_name(Shape s) {
 /// Components of one row for a shape in dimension d.
 inline int shape_components(Shape s, int d) {
   switch (s) {
-    case Shape::kScalar: return 1;
-    case Shape::kVector: return d;
-    case Shape::kTensor: return d * d;
-    case Shape::kAxial: return d == 2 ? 1 : 3;
+    case Shape::kScalar:
+      return 1;
+    case Shape::kVector:
+      return d;
+    case Shape::kTensor:
+      return d * d;
+    case Shape::kAxial:
+      return d == 2 ? 1 : 3;
   }
   return 1;
 }
@@ -71,11 +75,16 @@ inline int shape_components(Shape s, int d) {
 /// The DType of a C++ element type; a compile error for anything else.
 template <class T>
 constexpr DType dtype_of() {
-  if constexpr (std::is_same_v<T, double>) return DType::kFloat64;
-  else if constexpr (std::is_same_v<T, std::int32_t>) return DType::kInt32;
-  else if constexpr (std::is_same_v<T, std::int64_t>) return DType::kInt64;
-  else if constexpr (std::is_same_v<T, std::uint8_t>) return DType::kUInt8;
-  else static_assert(sizeof(T) == 0, "unsupported column element type");
+  if constexpr (std::is_same_v<T, double>)
+    return DType::kFloat64;
+  else if constexpr (std::is_same_v<T, std::int32_t>)
+    return DType::kInt32;
+  else if constexpr (std::is_same_v<T, std::int64_t>)
+    return DType::kInt64;
+  else if constexpr (std::is_same_v<T, std::uint8_t>)
+    return DType::kUInt8;
+  else
+    static_assert(sizeof(T) == 0, "unsupported column element type");
 }
 
 }  // namespace granpipe

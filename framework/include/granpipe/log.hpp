@@ -36,8 +36,14 @@ inline void log(LogLevel level, const std::string& message) {
   auto& s = detail::log_sink();
   if (auto cb = s.callback.load()) cb(s.ctx.load(), static_cast<int>(level), message.c_str());
 }
-inline void log_debug(const std::string& m) { log(LogLevel::kDebug, m); }
-inline void log_info(const std::string& m) { log(LogLevel::kInfo, m); }
-inline void log_warn(const std::string& m) { log(LogLevel::kWarn, m); }
+inline void log_debug(const std::string& m) {
+  log(LogLevel::kDebug, m);
+}
+inline void log_info(const std::string& m) {
+  log(LogLevel::kInfo, m);
+}
+inline void log_warn(const std::string& m) {
+  log(LogLevel::kWarn, m);
+}
 
 }  // namespace granpipe

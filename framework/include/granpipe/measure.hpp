@@ -27,8 +27,8 @@ struct MeasureSpec {
   std::string summary;  ///< one line
   std::string doc;      ///< a paragraph: formula, paper equation, edge cases
   std::vector<ParamSpec> params;
-  std::vector<TableSpec> inputs;   ///< ports fed from the frame or other nodes' outputs
-  std::vector<TableSpec> outputs;  ///< per-frame output tables
+  std::vector<TableSpec> inputs;           ///< ports fed from the frame or other nodes' outputs
+  std::vector<TableSpec> outputs;          ///< per-frame output tables
   std::vector<TableSpec> summary_outputs;  ///< tables the Reduction's finish() returns
 };
 

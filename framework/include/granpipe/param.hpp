@@ -20,10 +20,14 @@ enum class ParamType : int { kBool = 0, kInt = 1, kFloat = 2, kString = 3 };
 
 inline const char* param_type_name(ParamType t) {
   switch (t) {
-    case ParamType::kBool: return "bool";
-    case ParamType::kInt: return "int";
-    case ParamType::kFloat: return "float";
-    case ParamType::kString: return "string";
+    case ParamType::kBool:
+      return "bool";
+    case ParamType::kInt:
+      return "int";
+    case ParamType::kFloat:
+      return "float";
+    case ParamType::kString:
+      return "string";
   }
   return "?";
 }
@@ -91,7 +95,8 @@ inline std::string check_param(const ParamSpec& spec, const ParamValue& v) {
   };
   switch (spec.type) {
     case ParamType::kBool:
-      return std::holds_alternative<bool>(v) ? "" : "must be a bool (got " + param_value_text(v) + ")";
+      return std::holds_alternative<bool>(v) ? ""
+                                             : "must be a bool (got " + param_value_text(v) + ")";
     case ParamType::kInt:
       if (auto* i = std::get_if<std::int64_t>(&v)) return num(static_cast<double>(*i));
       return "must be an integer (got " + param_value_text(v) + ")";

@@ -116,14 +116,12 @@ struct Trampolines {
     });
   }
   static int32_t merge(void* r, const void* later, gp_status* st) {
-    return guarded(st, [&] {
-      static_cast<Reduction*>(r)->merge(*static_cast<const Reduction*>(later));
-    });
+    return guarded(
+        st, [&] { static_cast<Reduction*>(r)->merge(*static_cast<const Reduction*>(later)); });
   }
   static int32_t finish(const void* r, void* out, gp_status* st) {
-    return guarded(st, [&] {
-      *static_cast<OutputTables*>(out) = static_cast<const Reduction*>(r)->finish();
-    });
+    return guarded(
+        st, [&] { *static_cast<OutputTables*>(out) = static_cast<const Reduction*>(r)->finish(); });
   }
 };
 
@@ -233,9 +231,9 @@ DescriptorHolder* make_descriptor(const char* library_name) {
 }  // namespace granpipe
 
 /// Defines the plugin's one exported entry symbol for the Measure classes listed.
-#define GRANPIPE_PLUGIN(LIBRARY_NAME, ...)                                                   \
-  extern "C" GRANPIPE_EXPORT const gp_plugin_descriptor* granpipe_plugin_entry_v1(void) {    \
-    static const ::granpipe::detail::DescriptorHolder* holder =                              \
-        ::granpipe::detail::make_descriptor<__VA_ARGS__>(LIBRARY_NAME);                       \
-    return &holder->descriptor;                                                              \
+#define GRANPIPE_PLUGIN(LIBRARY_NAME, ...)                                                \
+  extern "C" GRANPIPE_EXPORT const gp_plugin_descriptor* granpipe_plugin_entry_v1(void) { \
+    static const ::granpipe::detail::DescriptorHolder* holder =                           \
+        ::granpipe::detail::make_descriptor<__VA_ARGS__>(LIBRARY_NAME);                   \
+    return &holder->descriptor;                                                           \
   }

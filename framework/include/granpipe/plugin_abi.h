@@ -28,11 +28,11 @@ extern "C" {
 /* What the plugin was built with. Compared field by field by the host. */
 typedef struct gp_build_tag {
   uint32_t struct_size;
-  char cxx_abi[16];    /* "itanium" */
-  char stdlib[16];     /* "libstdc++" or "libc++" */
-  int32_t cxx11_abi;   /* _GLIBCXX_USE_CXX11_ABI, -1 when not libstdc++ */
-  int32_t index_bits;  /* 8 * sizeof(size_t) */
-  int32_t real_bits;   /* 8 * sizeof(double) */
+  char cxx_abi[16];   /* "itanium" */
+  char stdlib[16];    /* "libstdc++" or "libc++" */
+  int32_t cxx11_abi;  /* _GLIBCXX_USE_CXX11_ABI, -1 when not libstdc++ */
+  int32_t index_bits; /* 8 * sizeof(size_t) */
+  int32_t real_bits;  /* 8 * sizeof(double) */
   int32_t granpipe_major;
   int32_t granpipe_minor;
 } gp_build_tag;

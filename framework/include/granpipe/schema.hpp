@@ -22,13 +22,20 @@ enum class RowKind : int {
 
 inline std::string_view row_kind_name(RowKind k) {
   switch (k) {
-    case RowKind::kParticle: return "particle";
-    case RowKind::kContact: return "contact";
-    case RowKind::kPair: return "pair";
-    case RowKind::kCell: return "cell";
-    case RowKind::kFrame: return "frame";
-    case RowKind::kEdge: return "edge";
-    case RowKind::kBin: return "bin";
+    case RowKind::kParticle:
+      return "particle";
+    case RowKind::kContact:
+      return "contact";
+    case RowKind::kPair:
+      return "pair";
+    case RowKind::kCell:
+      return "cell";
+    case RowKind::kFrame:
+      return "frame";
+    case RowKind::kEdge:
+      return "edge";
+    case RowKind::kBin:
+      return "bin";
   }
   return "?";
 }

@@ -79,7 +79,9 @@ double alignment(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar
 }
 
 /// Scalar forms: a/abar, 0, sgn(a abar).
-inline double participation(double a, double abar) { return abar != 0.0 ? a / abar : kNaN; }
+inline double participation(double a, double abar) {
+  return abar != 0.0 ? a / abar : kNaN;
+}
 inline double nonconformity(double a, double abar) {
   (void)a;
   return abar != 0.0 ? 0.0 : kNaN;
@@ -151,14 +153,16 @@ inline RunningStats summarize(std::span<const double> xs) {
 class Histogram {
  public:
   Histogram(double lo, double hi, int bins) : lo_(lo), hi_(hi), counts_(bins > 0 ? bins : 0) {
-    if (!(bins > 0)) throw InputError("histogram: bins must be >= 1 (got " + std::to_string(bins) + ")");
+    if (!(bins > 0))
+      throw InputError("histogram: bins must be >= 1 (got " + std::to_string(bins) + ")");
     if (!(hi > lo)) throw InputError("histogram: hi must exceed lo");
   }
   void add(double x) {
     if (std::isnan(x)) return void(++nan_);
     if (x < lo_) return void(++under_);
     if (x > hi_) return void(++over_);
-    auto b = static_cast<std::size_t>((x - lo_) / (hi_ - lo_) * static_cast<double>(counts_.size()));
+    auto b =
+        static_cast<std::size_t>((x - lo_) / (hi_ - lo_) * static_cast<double>(counts_.size()));
     ++counts_[std::min(b, counts_.size() - 1)];
   }
   const std::vector<std::int64_t>& counts() const { return counts_; }
@@ -208,7 +212,8 @@ struct RankedBins {
 };
 
 inline RankedBins ranked_bins(std::vector<double> xs, int bins) {
-  if (bins < 1) throw InputError("ranked_bins: bins must be >= 1 (got " + std::to_string(bins) + ")");
+  if (bins < 1)
+    throw InputError("ranked_bins: bins must be >= 1 (got " + std::to_string(bins) + ")");
   xs.erase(std::remove_if(xs.begin(), xs.end(), [](double x) { return std::isnan(x); }), xs.end());
   std::sort(xs.begin(), xs.end(), std::greater<>());
   RankedBins r;

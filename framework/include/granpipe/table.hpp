@@ -23,8 +23,12 @@ namespace granpipe {
 class Column {
  public:
   Column(std::string name, DType dtype, Shape shape, int components, std::size_t rows)
-      : name_(std::move(name)), dtype_(dtype), shape_(shape), components_(components),
-        rows_(rows), data_(rows * components * dtype_size(dtype)) {}
+      : name_(std::move(name)),
+        dtype_(dtype),
+        shape_(shape),
+        components_(components),
+        rows_(rows),
+        data_(rows * components * dtype_size(dtype)) {}
 
   const std::string& name() const { return name_; }
   DType dtype() const { return dtype_; }
@@ -50,7 +54,8 @@ class Column {
   /// Row r as a C-components Eigen vector map (C = Eigen::Dynamic allowed).
   template <class T, int C = Eigen::Dynamic>
   Eigen::Map<const Eigen::Matrix<T, C, 1>> row(std::size_t r) const {
-    return Eigen::Map<const Eigen::Matrix<T, C, 1>>(values<T>().data() + r * components_, components_);
+    return Eigen::Map<const Eigen::Matrix<T, C, 1>>(values<T>().data() + r * components_,
+                                                    components_);
   }
   template <class T, int C = Eigen::Dynamic>
   Eigen::Map<Eigen::Matrix<T, C, 1>> row(std::size_t r) {

@@ -30,6 +30,9 @@ class H5mdReader final : public TrajectorySource {
   std::int64_t sample_of(const Element& e, std::int64_t frame) const;
   void read_row(const Element& e, std::int64_t sample, std::int64_t frame, void* out,
                 std::size_t rows_wanted) const;
+  /// Reads rows [0, span) of a sample and keeps those at `slots` (present particles), in order.
+  void read_slots(const Element& e, std::int64_t sample, std::int64_t frame,
+                  const std::vector<std::size_t>& slots, std::size_t span, Column& col) const;
   [[noreturn]] void fail(const std::string& what, std::int64_t frame = -1) const;
 
   std::string path_;

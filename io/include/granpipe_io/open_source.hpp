@@ -11,6 +11,7 @@ namespace granpipe::io {
 
 /// Formats: "h5md". "auto" picks by extension (.h5, .h5md, .hdf5 => h5md).
 /// @throws FileIOError when the file cannot be opened; InputError for an unknown format.
-std::unique_ptr<TrajectorySource> open_source(const std::string& format, const std::filesystem::path& path);
+std::unique_ptr<TrajectorySource> open_source(const std::string& format,
+                                              const std::filesystem::path& path);
 
 }  // namespace granpipe::io

@@ -18,7 +18,7 @@ struct ColumnRequest {
   bool all = true;
   std::set<std::string> particle_columns;  ///< "id" is always read (rows are keyed by id)
   bool contacts = false;
-  std::set<std::string> contact_columns;   ///< "i", "j", "shift" always come with contacts
+  std::set<std::string> contact_columns;  ///< "i", "j", "shift" always come with contacts
 };
 
 /// What a source holds, learned without reading every frame.

@@ -18,7 +18,8 @@ struct Contact {
 Table particle_table(std::size_t n, int d) {
   Table t(RowKind::kParticle, n, d);
   auto id = t.add_values<std::int64_t>("id");
-  for (std::size_t k = 0; k < n; ++k) id[k] = static_cast<std::int64_t>(100 + 3 * k);  // non-contiguous ids
+  for (std::size_t k = 0; k < n; ++k)
+    id[k] = static_cast<std::int64_t>(100 + 3 * k);  // non-contiguous ids
   return t;
 }
 
@@ -35,7 +36,8 @@ Table contact_table(const std::vector<Contact>& cs, int d) {
   return t;
 }
 
-OutputTables run(std::size_t n, const std::vector<Contact>& cs, int d, std::int64_t min_contacts = 0) {
+OutputTables run(std::size_t n, const std::vector<Contact>& cs, int d,
+                 std::int64_t min_contacts = 0) {
   ParamValues p;
   p.set("min_contacts", min_contacts);
   Coordination c(p);
@@ -50,10 +52,13 @@ OutputTables run(std::size_t n, const std::vector<Contact>& cs, int d, std::int6
   return out;
 }
 
-double scalar(const OutputTables& out, const char* name) { return out.find("scalars")->column(name).values<double>()[0]; }
+double scalar(const OutputTables& out, const char* name) {
+  return out.find("scalars")->column(name).values<double>()[0];
+}
 
 /// Contacts of a periodic lattice by brute force over images: pairs closer than cutoff.
-std::vector<Contact> lattice_contacts(const std::vector<Eigen::Vector2d>& x, double lx, double ly, double cutoff) {
+std::vector<Contact> lattice_contacts(const std::vector<Eigen::Vector2d>& x, double lx, double ly,
+                                      double cutoff) {
   std::vector<Contact> cs;
   for (std::size_t a = 0; a < x.size(); ++a)
     for (std::size_t b = a; b < x.size(); ++b)
@@ -61,7 +66,8 @@ std::vector<Contact> lattice_contacts(const std::vector<Eigen::Vector2d>& x, dou
         for (int sy = -1; sy <= 1; ++sy) {
           if (a == b && (sx < 0 || (sx == 0 && sy <= 0))) continue;  // each own-image pair once
           const Eigen::Vector2d d = x[b] + Eigen::Vector2d(sx * lx, sy * ly) - x[a];
-          if (d.norm() < cutoff) cs.push_back({static_cast<std::int64_t>(a), static_cast<std::int64_t>(b), {sx, sy, 0}});
+          if (d.norm() < cutoff)
+            cs.push_back({static_cast<std::int64_t>(a), static_cast<std::int64_t>(b), {sx, sy, 0}});
         }
   return cs;
 }
@@ -141,7 +147,8 @@ TEST(CoordinationTest, ThreeDimensionalDefaultNeedsThreeContacts) {
   EXPECT_DOUBLE_EQ(scalar(run(4, ring, 3), "attached"), 0.0);
   EXPECT_TRUE(std::isnan(scalar(run(4, ring, 3), "n_eff_mean")));
   // Tetrahedron: 3 each, survives.
-  EXPECT_DOUBLE_EQ(scalar(run(4, {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}}, 3), "attached"), 4.0);
+  EXPECT_DOUBLE_EQ(scalar(run(4, {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}}, 3), "attached"),
+                   4.0);
 }
 
 TEST(CoordinationTest, EmptyFrameGivesNaNMeansAndZeroCounts) {
