@@ -8,7 +8,9 @@ packages=(
   build-essential cmake pkg-config              # toolchain
   libeigen3-dev libhdf5-dev libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev
   libgtest-dev googletest                       # tests
+  zlib1g-dev                                    # .gz dumps
   python3 python3-h5py python3-mdanalysis       # outside readers the tests compare with
+  lammps                                        # real LAMMPS output for the reader tests
 )
 missing=()
 for p in "${packages[@]}"; do

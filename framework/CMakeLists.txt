@@ -19,7 +19,8 @@ add_library(granpipe_core STATIC
   src/frame_record.cpp
   src/runner.cpp
   src/progress.cpp
-  src/sha256.cpp)
+  src/sha256.cpp
+  src/source_factory.cpp)
 target_include_directories(granpipe_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(granpipe_core PUBLIC granpipe_sdk granpipe_io yaml-cpp spdlog::spdlog Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(granpipe_core PRIVATE GRANPIPE_INSTALL_PLUGIN_DIR="${GRANPIPE_INSTALL_PLUGIN_DIR}")

@@ -2,8 +2,14 @@ add_library(granpipe_io STATIC
   src/hdf5_util.cpp
   src/h5md_writer.cpp
   src/h5md_reader.cpp
-  src/open_source.cpp)
+  src/open_source.cpp
+  src/contact_detection.cpp
+  src/lammps/text_file.cpp
+  src/lammps/dump_index.cpp
+  src/lammps/dump_frame.cpp
+  src/lammps/lammps_source.cpp)
+find_package(ZLIB REQUIRED)
 target_include_directories(granpipe_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${HDF5_INCLUDE_DIRS})
-target_link_libraries(granpipe_io PUBLIC granpipe_sdk ${HDF5_C_LIBRARIES})
+target_link_libraries(granpipe_io PUBLIC granpipe_sdk ${HDF5_C_LIBRARIES} PRIVATE ZLIB::ZLIB spdlog::spdlog)
 target_compile_definitions(granpipe_io PUBLIC ${HDF5_DEFINITIONS})
 granpipe_warnings(granpipe_io)

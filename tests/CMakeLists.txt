@@ -73,3 +73,13 @@ add_test(NAME out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/out_of_tree)
 set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 600)
+
+# Real LAMMPS output: the scenes are run once (Debian's lmp), then read by the tests.
+set(LAMMPS_SCENES_DIR ${CMAKE_CURRENT_BINARY_DIR}/lammps_scenes)
+add_test(NAME lammps_make_scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lammps/make_scenes.sh ${LAMMPS_SCENES_DIR})
+set_tests_properties(lammps_make_scenes PROPERTIES FIXTURES_SETUP lammps_scenes TIMEOUT 300)
+add_executable(lammps_real_test lammps_real_test.cpp ${CMAKE_SOURCE_DIR}/plugins/coordination/coordination.cpp)
+target_link_libraries(lammps_real_test PRIVATE granpipe_io GTest::gtest_main)
+target_compile_definitions(lammps_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}")
+granpipe_warnings(lammps_real_test)
+gtest_discover_tests(lammps_real_test PROPERTIES FIXTURES_REQUIRED lammps_scenes)

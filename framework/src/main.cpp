@@ -10,6 +10,7 @@
 #include "pipeline_graph.hpp"
 #include "plugin_loader.hpp"
 #include "runner.hpp"
+#include "source_factory.hpp"
 
 namespace fs = std::filesystem;
 using namespace granpipe;
@@ -39,7 +40,7 @@ int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume
     PluginRegistry registry;
     registry.load_directories(plugin_search_path(spec.plugin_path));
     build_dag(spec, registry, nullptr);  // structural errors first: nothing is opened yet
-    auto source = io::open_source(spec.source.format, spec.source.path);
+    auto source = open_pipeline_source(spec);
     const Dag dag = build_dag(spec, registry, &source->info());
     for (const auto& p : dag.pruned)
       spdlog::info("node '{}' is not needed by output.want; not run", p);

@@ -85,10 +85,16 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
   if (src["format"]) spec.source.format = c.scalar(src["format"], "source.format");
   if (spec.source.format == "h5md") {
     c.check_keys(src, "source (format h5md)", {"format", "path", "frames"});
+    if (!src["path"]) c.fail(src, "source: missing required key 'path'");
+  } else if (spec.source.format == "lammps" || spec.source.format == "liggghts") {
+    // The values are checked where the source is built (source_factory.cpp).
+    c.check_keys(src, "source (format " + spec.source.format + ")",
+                 {"format", "atoms", "contacts", "dimension", "timestep", "velocity", "columns",
+                  "contact_columns", "contact_tolerance", "detect_contacts", "frames"});
+    if (!src["atoms"]) c.fail(src, "source: missing required key 'atoms' (a dump file or pattern)");
+  } else {
+    c.fail(src["format"], "source.format must be h5md, lammps or liggghts (got '" + spec.source.format + "')");
   }
-  // Other formats validate their own keys where their source is built.
-  if (!src["path"] && spec.source.format == "h5md")
-    c.fail(src, "source: missing required key 'path'");
   if (src["path"]) spec.source.path = base / c.scalar(src["path"], "source.path");
   if (const YAML::Node fr = src["frames"]) {
     c.check_keys(fr, "source.frames", {"start", "stop", "step"});

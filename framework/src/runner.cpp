@@ -38,14 +38,16 @@ std::string hostname() {
   return buf;
 }
 
-/// Identifies a run for --resume: the pipeline text, the input's path, size and mtime.
-std::string run_id(const PipelineSpec& spec) {
-  std::string key = spec.text + "\n" + spec.source.path.string();
+/// Identifies a run for --resume: the pipeline text and each input's path, size and mtime.
+std::string run_id(const PipelineSpec& spec, const io::SourceInfo& info) {
+  std::string key = spec.text;
   std::error_code ec;
-  if (fs::exists(spec.source.path, ec)) {
-    key += "\n" + std::to_string(fs::file_size(spec.source.path, ec));
-    key +=
-        "\n" + std::to_string(fs::last_write_time(spec.source.path, ec).time_since_epoch().count());
+  for (const auto& p : info.inputs) {
+    key += "\n" + p;
+    if (fs::exists(p, ec)) {
+      key += "\n" + std::to_string(fs::file_size(p, ec));
+      key += "\n" + std::to_string(fs::last_write_time(p, ec).time_since_epoch().count());
+    }
   }
   return sha256_hex(key);
 }
@@ -100,7 +102,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   report.frames_total = static_cast<std::int64_t>(selection.size());
 
   const fs::path out_dir = options.out_dir.empty() ? spec.output.dir : options.out_dir;
-  ResultsStore store(out_dir, run_id(spec), options.resume);
+  ResultsStore store(out_dir, run_id(spec, info), options.resume);
   const auto already = store.finished();
 
   // What each node stores per frame: its written outputs, plus all outputs when it has a
@@ -303,13 +305,13 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   prov.attrs["source_format"] = info.format;
   prov.attrs["frames_selected"] = std::to_string(report.frames_total);
   prov.pipeline_text = spec.text;
-  {
+  for (const auto& path : info.inputs) {
     Provenance::Input in;
-    in.path = fs::absolute(spec.source.path).string();
+    in.path = fs::absolute(path).string();
     std::error_code ec;
-    in.size = fs::file_size(spec.source.path, ec);
+    in.size = fs::file_size(path, ec);
     try {
-      in.sha256 = sha256_file(spec.source.path);
+      in.sha256 = sha256_file(path);
     } catch (const std::exception&) {
       in.sha256 = "unreadable";
     }

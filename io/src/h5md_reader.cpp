@@ -71,6 +71,7 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
     }
   }
   info_.path = path;
+  info_.inputs = {path};
   info_.format = "h5md";
 
   // Discover elements: time-dependent groups (value/step) or plain datasets.

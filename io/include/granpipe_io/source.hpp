@@ -23,7 +23,8 @@ struct ColumnRequest {
 
 /// What a source holds, learned without reading every frame.
 struct SourceInfo {
-  std::string path;
+  std::string path;                 ///< the main file, for messages
+  std::vector<std::string> inputs;  ///< every file the source reads (provenance, resume key)
   std::string format;
   std::int64_t frames = 0;
   int dim = 3;

@@ -1,0 +1,105 @@
+#include "source_factory.hpp"
+
+#include "granpipe_io/lammps_source.hpp"
+#include "granpipe_io/open_source.hpp"
+#include "plugin_loader.hpp"  // nearest_name
+
+namespace granpipe {
+
+namespace {
+
+std::vector<std::string> strings(const YAML::Node& n, const PipelineSpec& spec, const std::string& what) {
+  std::vector<std::string> out;
+  if (n.IsScalar()) out.push_back(n.as<std::string>());
+  else if (n.IsSequence())
+    for (const auto& e : n) {
+      if (!e.IsScalar()) pipeline_error(spec.file, mark_of(e), what + ": each entry must be a string");
+      out.push_back(e.as<std::string>());
+    }
+  else pipeline_error(spec.file, mark_of(n), what + " must be a string or a list of strings");
+  return out;
+}
+
+template <class T>
+T scalar(const YAML::Node& n, const PipelineSpec& spec, const std::string& what, const char* expected) {
+  try {
+    if (n.IsScalar()) return n.as<T>();
+  } catch (const YAML::Exception&) {
+  }
+  pipeline_error(spec.file, mark_of(n), what + " must be " + expected);
+}
+
+io::LammpsSourceOptions lammps_options(const PipelineSpec& spec) {
+  const YAML::Node& s = spec.source.raw;
+  io::LammpsSourceOptions o;
+  o.format = spec.source.format;
+  o.base_dir = spec.file.has_parent_path() ? spec.file.parent_path().string() : ".";
+  o.atoms = strings(s["atoms"], spec, "source.atoms");
+  if (s["contacts"]) o.contacts = strings(s["contacts"], spec, "source.contacts");
+  if (s["dimension"]) {
+    o.dimension = scalar<int>(s["dimension"], spec, "source.dimension", "2 or 3");
+    if (o.dimension != 2 && o.dimension != 3) pipeline_error(spec.file, mark_of(s["dimension"]), "source.dimension must be 2 or 3");
+  }
+  if (s["timestep"]) {
+    o.timestep = scalar<double>(s["timestep"], spec, "source.timestep", "a positive number (time per step)");
+    if (!(o.timestep > 0)) pipeline_error(spec.file, mark_of(s["timestep"]), "source.timestep must be > 0");
+  }
+  if (s["velocity"]) {
+    o.velocity = scalar<std::string>(s["velocity"], spec, "source.velocity", "total or peculiar");
+    if (o.velocity != "total" && o.velocity != "peculiar")
+      pipeline_error(spec.file, mark_of(s["velocity"]), "source.velocity must be total or peculiar (got '" + o.velocity + "')");
+  }
+  if (s["contact_tolerance"]) {
+    o.contact_tolerance = scalar<double>(s["contact_tolerance"], spec, "source.contact_tolerance", "a number >= 0");
+    if (!(o.contact_tolerance >= 0)) pipeline_error(spec.file, mark_of(s["contact_tolerance"]), "source.contact_tolerance must be >= 0");
+  }
+  if (s["detect_contacts"]) o.detect_contacts = scalar<bool>(s["detect_contacts"], spec, "source.detect_contacts", "true or false");
+  if (const YAML::Node cols = s["columns"]) {
+    if (!cols.IsMap()) pipeline_error(spec.file, mark_of(cols), "source.columns must map granpipe names to dump columns");
+    for (const auto& kv : cols) {
+      const std::string key = kv.first.as<std::string>();
+      static const std::vector<std::string> known = {"id", "radius", "position", "velocity", "angular_velocity", "force", "image", "torque"};
+      if (std::find(known.begin(), known.end(), key) == known.end()) {
+        const std::string near = nearest_name(key, known);
+        pipeline_error(spec.file, mark_of(kv.first), "source.columns: unknown granpipe column '" + key + "'" +
+                                                         (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+      }
+      o.columns[key] = strings(kv.second, spec, "source.columns." + key);
+    }
+  }
+  if (const YAML::Node cc = s["contact_columns"]) {
+    if (!cc.IsMap()) pipeline_error(spec.file, mark_of(cc), "source.contact_columns must be a mapping");
+    for (const auto& kv : cc) {
+      const std::string key = kv.first.as<std::string>();
+      static const std::vector<std::string> known = {"id1", "id2", "force", "force_on", "point", "overlap"};
+      if (std::find(known.begin(), known.end(), key) == known.end()) {
+        const std::string near = nearest_name(key, known);
+        pipeline_error(spec.file, mark_of(kv.first), "source.contact_columns: unknown key '" + key + "'" +
+                                                         (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+      }
+    }
+    o.has_contact_columns = true;
+    auto& c = o.contact_columns;
+    if (!cc["id1"] || !cc["id2"]) pipeline_error(spec.file, mark_of(cc), "source.contact_columns needs id1 and id2");
+    c.id1 = scalar<std::string>(cc["id1"], spec, "contact_columns.id1", "a dump column name");
+    c.id2 = scalar<std::string>(cc["id2"], spec, "contact_columns.id2", "a dump column name");
+    if (cc["force"]) c.force = strings(cc["force"], spec, "contact_columns.force");
+    if (cc["point"]) c.point = strings(cc["point"], spec, "contact_columns.point");
+    if (cc["overlap"]) c.overlap = scalar<std::string>(cc["overlap"], spec, "contact_columns.overlap", "a dump column");
+    if (cc["force_on"]) {
+      c.force_on = scalar<std::string>(cc["force_on"], spec, "contact_columns.force_on", "id1 or id2");
+      if (c.force_on != "id1" && c.force_on != "id2")
+        pipeline_error(spec.file, mark_of(cc["force_on"]), "contact_columns.force_on must be id1 or id2 (got '" + c.force_on + "')");
+    }
+  }
+  return o;
+}
+
+}  // namespace
+
+std::unique_ptr<io::TrajectorySource> open_pipeline_source(const PipelineSpec& spec) {
+  if (spec.source.format == "lammps" || spec.source.format == "liggghts") return io::open_lammps(lammps_options(spec));
+  return io::open_source(spec.source.format, spec.source.path);
+}
+
+}  // namespace granpipe

@@ -1,0 +1,41 @@
+// Reading LAMMPS and LIGGGHTS text dumps (dump custom / dump atom, dump local contacts).
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "granpipe_io/source.hpp"
+
+namespace granpipe::io {
+
+/// How a contact dump's columns become granpipe's contact columns. Each entry is a dump
+/// column name; a vector is a list (one per component); "a+b" sums columns.
+struct ContactColumns {
+  std::string id1, id2;
+  std::vector<std::string> force;  ///< empty: no force
+  std::string force_on = "id1";    ///< the listed force acts on id1 (LAMMPS pair/local) or id2
+  std::vector<std::string> point;
+  std::string overlap;
+};
+
+struct LammpsSourceOptions {
+  std::string format = "lammps";       ///< "lammps" or "liggghts"
+  std::vector<std::string> atoms;      ///< files, globs or LAMMPS '*' patterns; ordered by timestep
+  std::vector<std::string> contacts;   ///< dump local files (same forms), joined by timestep
+  int dimension = 0;                   ///< 2, 3, or 0 = detect from the first frame
+  double timestep = 0.0;               ///< time per step; 0 = unknown (time is then the step)
+  std::string velocity = "total";      ///< "total" or "peculiar" (affine part added back)
+  std::map<std::string, std::vector<std::string>> columns;  ///< granpipe name -> dump column(s)
+  bool has_contact_columns = false;
+  ContactColumns contact_columns;
+  double contact_tolerance = 0.0;      ///< for contacts detected from geometry, x mean diameter
+  bool detect_contacts = true;         ///< detect contacts when no contact dump is given
+  std::string base_dir;                ///< relative paths resolve against it
+};
+
+/// @throws FileIOError / InputError naming the file, frame, line and what was expected.
+std::unique_ptr<TrajectorySource> open_lammps(const LammpsSourceOptions& options);
+
+}  // namespace granpipe::io

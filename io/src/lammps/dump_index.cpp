@@ -1,0 +1,279 @@
+#include "dump_index.hpp"
+
+#include <sys/stat.h>
+
+#include <charconv>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "text_file.hpp"
+
+namespace granpipe::io::lammps {
+
+namespace {
+
+bool starts_with(const char* p, std::size_t n, const char* prefix) {
+  const std::size_t k = std::strlen(prefix);
+  return n >= k && std::memcmp(p, prefix, k) == 0;
+}
+
+bool blank_or_comment(const char* p, std::size_t n) {
+  std::size_t k = 0;
+  while (k < n && (p[k] == ' ' || p[k] == '\t' || p[k] == '\r')) ++k;
+  return k == n || p[k] == '#';
+}
+
+bool parse_int(const char* p, std::size_t n, std::int64_t& out) {
+  while (n && (*p == ' ' || *p == '\t')) ++p, --n;
+  while (n && (p[n - 1] == ' ' || p[n - 1] == '\t' || p[n - 1] == '\r')) --n;
+  const auto r = std::from_chars(p, p + n, out);
+  return r.ec == std::errc() && r.ptr == p + n && n > 0;
+}
+
+std::string preview(const char* p, std::size_t n) {
+  std::string s(p, std::min<std::size_t>(n, 60));
+  while (!s.empty() && (s.back() == '\r')) s.pop_back();
+  return s;
+}
+
+/// The scan as a line-driven state machine.
+class Scanner {
+ public:
+  DumpIndex index;
+
+  // Returns false to stop (damage recorded).
+  bool line(const char* p, std::size_t n, std::uint64_t offset, std::int64_t lineno) {
+    switch (state_) {
+      case State::kData:
+        if (blank_or_comment(p, n)) return true;  // tolerated between data lines
+        if (starts_with(p, n, "ITEM:")) {
+          return damage(offset, lineno, frame_text() + ": " + std::to_string(seen_) + " of " +
+                                            std::to_string(cur_.rows) + " " + kind_ + " lines, then '" +
+                                            preview(p, n) + "'");
+        }
+        if (++seen_ == cur_.rows) finish_frame(offset + n + 1);
+        return true;
+      case State::kValue:
+        return value(p, n, offset, lineno);
+      case State::kBox:
+        if (blank_or_comment(p, n)) return true;
+        if (--box_lines_ == 0) state_ = State::kHeader;
+        return true;
+      case State::kHeader:
+        break;
+    }
+    if (blank_or_comment(p, n)) return true;
+    if (!starts_with(p, n, "ITEM:"))
+      return damage(offset, lineno, "expected an 'ITEM:' line, got '" + preview(p, n) + "'");
+    if (!in_frame_) {
+      in_frame_ = true;
+      cur_ = DumpFrame{};
+      cur_.offset = offset;
+      cur_.line = lineno;
+      has_step_ = has_rows_ = false;
+    }
+    if (starts_with(p, n, "ITEM: TIMESTEP")) return expect(Value::kStep);
+    if (starts_with(p, n, "ITEM: NUMBER OF ATOMS") || starts_with(p, n, "ITEM: NUMBER OF ENTRIES")) {
+      kind_ = starts_with(p, n, "ITEM: NUMBER OF ATOMS") ? "atom" : "entry";
+      return expect(Value::kRows);
+    }
+    if (starts_with(p, n, "ITEM: UNITS") || starts_with(p, n, "ITEM: TIME")) return expect(Value::kSkip);
+    if (starts_with(p, n, "ITEM: BOX BOUNDS")) {
+      state_ = State::kBox;
+      box_lines_ = 3;
+      return true;
+    }
+    if (starts_with(p, n, "ITEM: ATOMS") || starts_with(p, n, "ITEM: ENTRIES")) {
+      if (!has_step_ || !has_rows_)
+        return damage(offset, lineno, "'" + preview(p, n) + "' before ITEM: TIMESTEP and ITEM: NUMBER OF ...");
+      seen_ = 0;
+      if (cur_.rows == 0) {
+        finish_frame(offset + n + 1);
+        return true;
+      }
+      state_ = State::kData;
+      return true;
+    }
+    return true;  // an ITEM this scan does not need (it is parsed with the frame)
+  }
+
+  void end(std::uint64_t offset, std::int64_t lineno) {
+    if (index.damage || !in_frame_) return;
+    if (state_ == State::kData)
+      damage(offset, lineno, frame_text() + ": " + std::to_string(seen_) + " of " + std::to_string(cur_.rows) +
+                                 " " + kind_ + " lines, then end of file (truncated?)");
+    else
+      damage(offset, lineno, frame_text() + ": header cut short by the end of the file (truncated?)");
+  }
+
+ private:
+  enum class State { kHeader, kValue, kBox, kData };
+  enum class Value { kStep, kRows, kSkip };
+
+  bool expect(Value v) {
+    value_ = v;
+    state_ = State::kValue;
+    return true;
+  }
+  bool value(const char* p, std::size_t n, std::uint64_t offset, std::int64_t lineno) {
+    state_ = State::kHeader;
+    if (value_ == Value::kSkip) return true;
+    std::int64_t v = 0;
+    if (!parse_int(p, n, v) || v < 0)
+      return damage(offset, lineno, std::string("expected ") + (value_ == Value::kStep ? "a timestep" : "a row count") +
+                                        " (a non-negative integer), got '" + preview(p, n) + "'");
+    if (value_ == Value::kStep) {
+      cur_.step = v;
+      has_step_ = true;
+    } else {
+      cur_.rows = v;
+      has_rows_ = true;
+    }
+    return true;
+  }
+  void finish_frame(std::uint64_t end_offset) {
+    cur_.length = end_offset - cur_.offset;
+    index.frames.push_back(cur_);
+    in_frame_ = false;
+    state_ = State::kHeader;
+  }
+  std::string frame_text() const {
+    return "frame " + std::to_string(index.frames.size()) + " (step " + std::to_string(cur_.step) + ")";
+  }
+  bool damage(std::uint64_t offset, std::int64_t lineno, std::string what) {
+    index.damage = DumpDamage{offset, lineno, std::move(what)};
+    return false;
+  }
+
+  State state_ = State::kHeader;
+  Value value_ = Value::kSkip;
+  DumpFrame cur_;
+  bool in_frame_ = false, has_step_ = false, has_rows_ = false;
+  std::int64_t seen_ = 0;
+  int box_lines_ = 0;
+  std::string kind_ = "atom";
+};
+
+DumpIndex scan(const std::string& path) {
+  TextFile f(path);
+  Scanner sc;
+  std::string buf(4 << 20, '\0');
+  std::string carry;
+  std::uint64_t base = 0;  // offset of buf[0] (after carry)
+  std::int64_t lineno = 0;
+  while (true) {
+    const std::size_t got = f.read(buf.data(), buf.size());
+    if (got == 0) break;
+    const char* p = buf.data();
+    const char* end = p + got;
+    if (!carry.empty()) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', got));
+      if (!nl) {
+        carry.append(p, got);
+        base += got;
+        continue;
+      }
+      carry.append(p, nl);
+      const std::uint64_t off = base - (carry.size() - (nl - p));
+      if (!sc.line(carry.data(), carry.size(), off, ++lineno)) return sc.index;
+      carry.clear();
+      p = nl + 1;
+    }
+    while (p < end) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
+      if (!nl) {
+        carry.assign(p, end);
+        break;
+      }
+      if (!sc.line(p, nl - p, base + (p - buf.data()), ++lineno)) return sc.index;
+      p = nl + 1;
+    }
+    base += got;
+  }
+  if (!carry.empty() && !sc.line(carry.data(), carry.size(), base - carry.size(), ++lineno)) return sc.index;
+  sc.end(base, lineno);
+  return sc.index;
+}
+
+constexpr char kMagic[8] = {'G', 'P', 'I', 'D', 'X', '0', '0', '1'};
+
+struct Stamp {
+  std::uint64_t size = 0;
+  std::int64_t mtime_ns = 0;
+};
+
+Stamp stamp_of(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return {};
+  return {static_cast<std::uint64_t>(st.st_size), st.st_mtim.tv_sec * 1000000000LL + st.st_mtim.tv_nsec};
+}
+
+std::optional<DumpIndex> load(const std::string& idx, const Stamp& s) {
+  std::ifstream in(idx, std::ios::binary);
+  if (!in) return std::nullopt;
+  char magic[8];
+  Stamp old;
+  std::uint64_t n = 0;
+  in.read(magic, 8);
+  in.read(reinterpret_cast<char*>(&old), sizeof old);
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!in || std::memcmp(magic, kMagic, 8) != 0 || old.size != s.size || old.mtime_ns != s.mtime_ns) return std::nullopt;
+  DumpIndex d;
+  d.frames.resize(n);
+  in.read(reinterpret_cast<char*>(d.frames.data()), static_cast<std::streamsize>(n * sizeof(DumpFrame)));
+  std::uint8_t has_damage = 0;
+  in.read(reinterpret_cast<char*>(&has_damage), 1);
+  if (has_damage) {
+    DumpDamage dd;
+    std::uint64_t len = 0;
+    in.read(reinterpret_cast<char*>(&dd.offset), sizeof dd.offset);
+    in.read(reinterpret_cast<char*>(&dd.line), sizeof dd.line);
+    in.read(reinterpret_cast<char*>(&len), sizeof len);
+    if (!in || len > (1u << 20)) return std::nullopt;
+    dd.what.resize(len);
+    in.read(dd.what.data(), static_cast<std::streamsize>(len));
+    d.damage = dd;
+  }
+  if (!in) return std::nullopt;
+  return d;
+}
+
+void save(const std::string& idx, const Stamp& s, const DumpIndex& d) {
+  const std::string tmp = idx + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return;  // read-only folder: the index is an optimisation, not a requirement
+    const std::uint64_t n = d.frames.size();
+    out.write(kMagic, 8);
+    out.write(reinterpret_cast<const char*>(&s), sizeof s);
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    out.write(reinterpret_cast<const char*>(d.frames.data()), static_cast<std::streamsize>(n * sizeof(DumpFrame)));
+    const std::uint8_t has_damage = d.damage ? 1 : 0;
+    out.write(reinterpret_cast<const char*>(&has_damage), 1);
+    if (d.damage) {
+      const std::uint64_t len = d.damage->what.size();
+      out.write(reinterpret_cast<const char*>(&d.damage->offset), sizeof d.damage->offset);
+      out.write(reinterpret_cast<const char*>(&d.damage->line), sizeof d.damage->line);
+      out.write(reinterpret_cast<const char*>(&len), sizeof len);
+      out.write(d.damage->what.data(), static_cast<std::streamsize>(len));
+    }
+    if (!out) return;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, idx, ec);
+}
+
+}  // namespace
+
+DumpIndex index_dump(const std::string& path, bool persist) {
+  const Stamp s = stamp_of(path);
+  const std::string idx = path + ".gpidx";
+  if (persist)
+    if (auto d = load(idx, s)) return *d;
+  DumpIndex d = scan(path);
+  if (persist) save(idx, s, d);
+  return d;
+}
+
+}  // namespace granpipe::io::lammps

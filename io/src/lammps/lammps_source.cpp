@@ -1,0 +1,636 @@
+// TrajectorySource over LAMMPS / LIGGGHTS text dumps. See io/LAMMPS_DUMPS.md.
+#include <glob.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+#include <set>
+
+#include "dump_frame.hpp"
+#include "dump_index.hpp"
+#include "granpipe/error.hpp"
+#include "granpipe_io/contact_detection.hpp"
+#include "granpipe_io/lammps_source.hpp"
+#include "text_file.hpp"
+
+namespace fs = std::filesystem;
+
+namespace granpipe::io {
+
+namespace {
+
+using lammps::DumpHeader;
+using lammps::DumpIndex;
+using lammps::FrameOrigin;
+
+struct DumpFile {
+  std::string path;
+  DumpIndex index;
+  std::unique_ptr<lammps::TextFile> file;
+};
+
+/// Files named by paths, globs or LAMMPS '*' patterns, in timestep order.
+std::vector<DumpFile> expand(const std::vector<std::string>& patterns, const std::string& base, const char* what) {
+  std::vector<DumpFile> files;
+  for (const auto& pat : patterns) {
+    const std::string full = fs::path(pat).is_absolute() || base.empty() ? pat : (fs::path(base) / pat).string();
+    std::vector<std::string> paths;
+    if (full.find_first_of("*?[") != std::string::npos) {
+      glob_t g{};
+      if (::glob(full.c_str(), 0, nullptr, &g) == 0)
+        for (size_t k = 0; k < g.gl_pathc; ++k) {
+          const std::string p = g.gl_pathv[k];
+          if (p.size() < 6 || p.compare(p.size() - 6, 6, ".gpidx") != 0) paths.push_back(p);
+        }
+      globfree(&g);
+      if (paths.empty()) throw FileIOError(full, std::string("no ") + what + " file matches this pattern");
+    } else {
+      paths.push_back(full);
+    }
+    for (const auto& p : paths) {
+      DumpFile f;
+      f.path = p;
+      f.file = std::make_unique<lammps::TextFile>(p);
+      f.index = lammps::index_dump(p);
+      files.push_back(std::move(f));
+    }
+  }
+  // Ordered by first timestep (LAMMPS's '*' is the step, not sortable as text).
+  std::stable_sort(files.begin(), files.end(), [](const DumpFile& a, const DumpFile& b) {
+    const auto first = [](const DumpFile& f) { return f.index.frames.empty() ? INT64_MAX : f.index.frames[0].step; };
+    return first(a) < first(b);
+  });
+  return files;
+}
+
+int find_col(const DumpHeader& h, const std::string& name) {
+  auto it = std::find(h.columns.begin(), h.columns.end(), name);
+  return it == h.columns.end() ? -1 : static_cast<int>(it - h.columns.begin());
+}
+
+/// Where each granpipe particle column comes from in one frame's columns.
+struct AtomMap {
+  enum class Pos { kWrapped, kUnwrapped, kScaled, kScaledUnwrapped };
+  int id = -1, radius = -1, type = -1;
+  bool diameter = false;
+  std::vector<int> pos, image, vel, omega, force, torque;
+  Pos pos_kind = Pos::kWrapped;
+  std::vector<std::pair<std::string, int>> extras;  // scalar float columns kept by name
+};
+
+AtomMap map_atoms(const DumpHeader& h, int dim, const std::map<std::string, std::vector<std::string>>& user,
+                  const FrameOrigin& at) {
+  AtomMap m;
+  std::set<int> used;
+  const char* axes = "xyz";
+  auto need = [&](const std::string& name) {
+    const int c = find_col(h, name);
+    if (c < 0)
+      throw FileIOError(at.path, "the columns: mapping names dump column '" + name + "', which ITEM: ATOMS lacks", h.data_line - 1, at.frame);
+    used.insert(c);
+    return c;
+  };
+  auto vec = [&](const std::string& granpipe, const std::vector<std::string>& names, int comps) {
+    std::vector<int> out;
+    if (auto u = user.find(granpipe); u != user.end()) {
+      if (static_cast<int>(u->second.size()) != comps)
+        throw InputError("lammps: columns." + granpipe + " needs " + std::to_string(comps) + " dump columns (got " +
+                         std::to_string(u->second.size()) + ")");
+      for (const auto& n : u->second) out.push_back(need(n));
+      return out;
+    }
+    for (const auto& n : names) {
+      const int c = find_col(h, n);
+      if (c < 0) return std::vector<int>{};
+      out.push_back(c);
+    }
+    for (int c : out) used.insert(c);
+    return out;
+  };
+  auto axis_names = [&](const std::string& prefix, const std::string& suffix, int comps) {
+    std::vector<std::string> v;
+    for (int a = 0; a < comps; ++a) v.push_back(prefix + axes[a] + suffix);
+    return v;
+  };
+  if (auto u = user.find("id"); u != user.end()) m.id = need(u->second.at(0));
+  else if ((m.id = find_col(h, "id")) >= 0) used.insert(m.id);
+  if (auto u = user.find("radius"); u != user.end()) m.radius = need(u->second.at(0));
+  else if ((m.radius = find_col(h, "radius")) >= 0) used.insert(m.radius);
+  else if ((m.radius = find_col(h, "diameter")) >= 0) {
+    m.diameter = true;
+    used.insert(m.radius);
+  }
+  if ((m.type = find_col(h, "type")) >= 0) used.insert(m.type);
+  m.pos = vec("position", axis_names("", "", dim), dim);
+  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "u", dim), dim)).empty()) m.pos_kind = AtomMap::Pos::kUnwrapped;
+  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "s", dim), dim)).empty()) m.pos_kind = AtomMap::Pos::kScaled;
+  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "su", dim), dim)).empty()) m.pos_kind = AtomMap::Pos::kScaledUnwrapped;
+  m.image = vec("image", axis_names("i", "", dim), dim);
+  m.vel = vec("velocity", axis_names("v", "", dim), dim);
+  m.force = vec("force", axis_names("f", "", dim), dim);
+  m.omega = dim == 2 ? vec("angular_velocity", {"omegaz"}, 1) : vec("angular_velocity", axis_names("omega", "", 3), 3);
+  m.torque = dim == 2 ? vec("torque", {"tqz"}, 1) : vec("torque", axis_names("tq", "", 3), 3);
+  // Everything else is kept under its own name (c_*, f_*, v_*, the z of a 2D run, ...).
+  for (std::size_t c = 0; c < h.columns.size(); ++c)
+    if (!used.count(static_cast<int>(c))) m.extras.emplace_back(h.columns[c], static_cast<int>(c));
+  if (m.id < 0) throw FileIOError(at.path, "ITEM: ATOMS has no 'id' column (map one with columns: {id: NAME})", h.data_line - 1, at.frame);
+  if (m.pos.empty())
+    throw FileIOError(at.path, "ITEM: ATOMS has no position columns (x y[ z], xu.., xs.., or xsu..)", h.data_line - 1, at.frame);
+  return m;
+}
+
+/// A sum of dump columns, e.g. "c_pl[3]+c_pl[6]".
+std::vector<int> expr_columns(const DumpHeader& h, const std::string& expr, const FrameOrigin& at) {
+  std::vector<int> cols;
+  std::size_t start = 0;
+  while (start <= expr.size()) {
+    std::size_t plus = expr.find('+', start);
+    if (plus == std::string::npos) plus = expr.size();
+    std::string name = expr.substr(start, plus - start);
+    name.erase(0, name.find_first_not_of(' '));
+    name.erase(name.find_last_not_of(' ') + 1);
+    const int c = find_col(h, name);
+    if (c < 0) {
+      std::string have;
+      for (const auto& n : h.columns) have += (have.empty() ? "" : " ") + n;
+      throw FileIOError(at.path, "contact_columns names '" + name + "', which ITEM: ENTRIES lacks (it has: " + have + ")",
+                        h.data_line - 1, at.frame);
+    }
+    cols.push_back(c);
+    start = plus + 1;
+  }
+  return cols;
+}
+
+/// LIGGGHTS compute pair/gran/local writes a fixed column order whatever order its keywords
+/// have: pos1(3) pos2(3) id1 id2 periodic force(3) force_normal(3) force_tangential(3)
+/// torque(3) [history] contactArea delta heatFlux contactPoint(3), each group only when its
+/// keyword is on. With the default keywords (pos id force), the ids are columns 7 and 8 and
+/// the force (on particle 1) columns 10-12.
+ContactColumns liggghts_default(const DumpHeader& h) {
+  ContactColumns c;
+  const std::size_t n = h.columns.size();
+  auto name = [&](std::size_t k) { return k < n ? h.columns[k] : std::string(); };
+  c.id1 = name(6);
+  c.id2 = name(7);
+  if (n >= 12) c.force = {name(9), name(10), name(11)};
+  c.force_on = "id1";
+  return c;
+}
+
+class LammpsSource final : public TrajectorySource {
+ public:
+  explicit LammpsSource(const LammpsSourceOptions& o) : opt_(o) {
+    if (o.atoms.empty()) throw InputError("source: 'atoms' names no dump file");
+    if (o.velocity != "total" && o.velocity != "peculiar")
+      throw InputError("source: velocity must be total or peculiar (got " + o.velocity + ")");
+    atoms_ = expand(o.atoms, o.base_dir, "atom dump");
+    for (std::size_t f = 0; f < atoms_.size(); ++f) {
+      for (std::size_t k = 0; k < atoms_[f].index.frames.size(); ++k) frames_.push_back({f, k});
+      if (atoms_[f].index.damage) {
+        damaged_ = f;
+        break;  // frames after damage are not trusted
+      }
+    }
+    if (!o.contacts.empty()) {
+      contacts_ = expand(o.contacts, o.base_dir, "contact dump");
+      for (std::size_t f = 0; f < contacts_.size(); ++f)
+        for (std::size_t k = 0; k < contacts_[f].index.frames.size(); ++k)
+          contact_steps_[contacts_[f].index.frames[k].step] = {f, k};
+    }
+    info_.path = atoms_.front().path;
+    for (const auto& f : atoms_) info_.inputs.push_back(f.path);
+    for (const auto& f : contacts_) info_.inputs.push_back(f.path);
+    info_.format = o.format;
+    info_.frames = static_cast<std::int64_t>(frames_.size()) + (damaged_ ? 1 : 0);
+    if (frames_.empty()) {
+      if (damaged_) {
+        info_.dim = o.dimension ? o.dimension : 3;
+        return;
+      }
+      throw FileIOError(info_.path, "no frame in the dump (empty file?)");
+    }
+    // Dimension and columns from the first frame.
+    const std::string text = frame_text(0);
+    const FrameOrigin at = origin(0);
+    const DumpHeader h = lammps::parse_header(text, at);
+    info_.dim = o.dimension ? o.dimension : detect_dimension(text, h, at);
+    const AtomMap m = map_atoms(h, info_.dim, o.columns, at);
+    auto col = [&](const char* name, DType t, Shape s) { info_.particle_columns.push_back({name, t, s}); };
+    col(particle_col::kId, DType::kInt64, Shape::kScalar);
+    if (m.radius >= 0) col(particle_col::kRadius, DType::kFloat64, Shape::kScalar);
+    col(particle_col::kPosition, DType::kFloat64, Shape::kVector);
+    if (!m.image.empty()) col("image", DType::kInt32, Shape::kVector);
+    if (!m.vel.empty()) col(particle_col::kVelocity, DType::kFloat64, Shape::kVector);
+    if (!m.omega.empty()) col(particle_col::kAngularVelocity, DType::kFloat64, Shape::kAxial);
+    if (!m.force.empty()) col(particle_col::kForce, DType::kFloat64, Shape::kVector);
+    if (!m.torque.empty()) col("torque", DType::kFloat64, Shape::kAxial);
+    if (m.type >= 0) col("type", DType::kInt32, Shape::kScalar);
+    for (const auto& [name, c] : m.extras) info_.particle_columns.push_back({name, DType::kFloat64, Shape::kScalar});
+    if (!contacts_.empty()) {
+      info_.has_contacts = true;
+      info_.contact_columns.push_back({contact_col::kShift, DType::kInt32, Shape::kVector});
+      const ContactColumns cc = contact_map_for(contacts_.front(), 0);
+      if (!cc.force.empty()) info_.contact_columns.push_back({contact_col::kForce, DType::kFloat64, Shape::kVector});
+      if (!cc.point.empty()) info_.contact_columns.push_back({contact_col::kPoint, DType::kFloat64, Shape::kVector});
+      if (!cc.overlap.empty()) info_.contact_columns.push_back({"overlap", DType::kFloat64, Shape::kScalar});
+    } else if (o.detect_contacts && m.radius >= 0) {
+      info_.has_contacts = true;  // from geometry
+      info_.contact_columns = {{contact_col::kShift, DType::kInt32, Shape::kVector}, {"overlap", DType::kFloat64, Shape::kScalar}};
+    }
+    info_.has_cell_velocity_gradient = box_changes();
+  }
+
+  const SourceInfo& info() const override { return info_; }
+
+  FrameInfo read_info(std::int64_t index) override { return frame_info(index, nullptr); }
+
+  Frame read(std::int64_t index, const ColumnRequest& req) override {
+    Frame f;
+    DumpHeader h;
+    f.info = frame_info(index, &h);
+    const std::string text = frame_text(index);
+    const FrameOrigin at = origin(index);
+    const int d = info_.dim;
+    const AtomMap m = map_atoms(h, d, opt_.columns, at);
+    const bool want_contacts = info_.has_contacts && (req.all || req.contacts);
+    auto wanted = [&](const std::string& n) {
+      return req.all || req.particle_columns.count(n) ||
+             (want_contacts && (n == particle_col::kPosition || n == particle_col::kRadius));
+    };
+    std::vector<std::size_t> fl, in, fin;
+    auto add = [&](const std::vector<int>& cols, std::vector<std::size_t>& to, bool finite) {
+      for (int c : cols) {
+        to.push_back(static_cast<std::size_t>(c));
+        if (finite) fin.push_back(static_cast<std::size_t>(c));
+      }
+    };
+    add({m.id}, in, false);
+    const bool peculiar = opt_.velocity == "peculiar" && f.info.cell_velocity_gradient;
+    if (wanted(particle_col::kPosition) || (peculiar && wanted(particle_col::kVelocity))) add(m.pos, fl, true);
+    if (m.radius >= 0 && wanted(particle_col::kRadius)) add({m.radius}, fl, true);
+    if (wanted("image")) add(m.image, in, false);
+    if (wanted(particle_col::kVelocity)) add(m.vel, fl, true);
+    if (wanted(particle_col::kAngularVelocity)) add(m.omega, fl, true);
+    if (wanted(particle_col::kForce)) add(m.force, fl, true);
+    if (wanted("torque")) add(m.torque, fl, true);
+    if (m.type >= 0 && wanted("type")) add({m.type}, in, false);
+    for (const auto& [name, c] : m.extras)
+      if (wanted(name)) add({c}, fl, false);
+    const lammps::DumpData data = lammps::parse_data(text, h, at, fl, in, fin);
+    if (index == 0) warn_precision(data, m.pos, "positions", "atom");
+
+    // Rows sorted by id: any atom order in the file gives the same frame.
+    const auto& ids = data.ints.at(m.id);
+    const std::size_t n = ids.size();
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
+    for (std::size_t r = 1; r < n; ++r)
+      if (ids[order[r]] == ids[order[r - 1]])
+        throw FileIOError(at.path, "duplicate atom id " + std::to_string(ids[order[r]]), at.line, index);
+    f.particles = Table(RowKind::kParticle, n, d);
+    auto idc = f.particles.add_values<std::int64_t>(particle_col::kId);
+    for (std::size_t r = 0; r < n; ++r) idc[r] = ids[order[r]];
+    auto put_vec = [&](const char* name, const std::vector<int>& cols, Shape shape, double scale = 1.0) {
+      if (cols.empty() || !data.values.count(static_cast<std::size_t>(cols[0]))) return static_cast<Column*>(nullptr);
+      Column& c = f.particles.add_raw(name, DType::kFloat64, shape, static_cast<int>(cols.size()));
+      auto v = c.values<double>();
+      for (std::size_t q = 0; q < cols.size(); ++q) {
+        const auto& src = data.values.at(static_cast<std::size_t>(cols[q]));
+        for (std::size_t r = 0; r < n; ++r) v[r * cols.size() + q] = scale * src[order[r]];
+      }
+      return &c;
+    };
+    put_vec(particle_col::kRadius, m.radius >= 0 ? std::vector<int>{m.radius} : std::vector<int>{}, Shape::kScalar,
+            m.diameter ? 0.5 : 1.0);
+    if (Column* pc = put_vec(particle_col::kPosition, m.pos, Shape::kVector)) {
+      if (m.pos_kind == AtomMap::Pos::kScaled || m.pos_kind == AtomMap::Pos::kScaledUnwrapped) {
+        auto v = pc->values<double>();
+        for (std::size_t r = 0; r < n; ++r) {
+          Eigen::Map<Eigen::VectorXd> x(v.data() + r * d, d);
+          const Eigen::VectorXd s = x;
+          x = f.info.cell.origin().head(d) + f.info.cell.h().topLeftCorner(d, d) * s;
+        }
+      }
+    }
+    if (!m.image.empty() && data.ints.count(static_cast<std::size_t>(m.image[0]))) {
+      auto v = f.particles.add_raw("image", DType::kInt32, Shape::kVector, d).values<std::int32_t>();
+      for (int q = 0; q < d; ++q)
+        for (std::size_t r = 0; r < n; ++r) v[r * d + q] = static_cast<std::int32_t>(data.ints.at(m.image[q])[order[r]]);
+    }
+    if (Column* vc = put_vec(particle_col::kVelocity, m.vel, Shape::kVector); vc && peculiar) {
+      // Peculiar velocities (fix deform remap x): add the cell's affine field back.
+      const Eigen::MatrixXd L = f.info.cell_velocity_gradient->topLeftCorner(d, d);
+      const auto x = f.particles.column(particle_col::kPosition).values<double>();
+      auto v = vc->values<double>();
+      for (std::size_t r = 0; r < n; ++r) {
+        Eigen::Map<const Eigen::VectorXd> xr(x.data() + r * d, d);
+        Eigen::Map<Eigen::VectorXd> vr(v.data() + r * d, d);
+        vr += L * (xr - f.info.cell.origin().head(d)) + origin_rate_.head(d);
+      }
+    }
+    put_vec(particle_col::kAngularVelocity, m.omega, Shape::kAxial);
+    put_vec(particle_col::kForce, m.force, Shape::kVector);
+    put_vec("torque", m.torque, Shape::kAxial);
+    if (m.type >= 0 && data.ints.count(static_cast<std::size_t>(m.type))) {
+      auto v = f.particles.add_values<std::int32_t>("type");
+      for (std::size_t r = 0; r < n; ++r) v[r] = static_cast<std::int32_t>(data.ints.at(m.type)[order[r]]);
+    }
+    for (const auto& [name, c] : m.extras)
+      if (data.values.count(static_cast<std::size_t>(c))) put_vec(name.c_str(), {c}, Shape::kScalar);
+
+    if (want_contacts) f.contacts = contacts_.empty() ? detected(f) : joined(f, index);
+    return f;
+  }
+
+ private:
+  struct Ref {
+    std::size_t file, frame;
+  };
+
+  FrameOrigin origin(std::int64_t index) const {
+    const Ref r = frames_[index];
+    const auto& fr = atoms_[r.file].index.frames[r.frame];
+    return {atoms_[r.file].path, index, fr.offset, fr.line};
+  }
+
+  void check_index(std::int64_t index) const {
+    if (index < 0 || index >= info_.frames)
+      throw FileIOError(info_.path, "frame " + std::to_string(index) + " out of range (" + std::to_string(info_.frames) + " frames)");
+    if (index == static_cast<std::int64_t>(frames_.size())) {
+      const auto& f = atoms_[*damaged_];
+      const auto& dmg = *f.index.damage;
+      throw FileIOError(f.path, dmg.what + " (byte " + std::to_string(dmg.offset) + "); the frames before it are complete",
+                        dmg.line, index);
+    }
+  }
+
+  std::string frame_text(std::int64_t index) const {
+    check_index(index);
+    const Ref r = frames_[index];
+    const auto& fr = atoms_[r.file].index.frames[r.frame];
+    return atoms_[r.file].file->read_range(fr.offset, fr.length);
+  }
+
+  DumpHeader header(std::int64_t index) const {
+    check_index(index);
+    const Ref r = frames_[index];
+    const auto& fr = atoms_[r.file].index.frames[r.frame];
+    // The header sits in the first few KiB; parse_header stops at ITEM: ATOMS.
+    return lammps::parse_header(atoms_[r.file].file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
+                                origin(index));
+  }
+
+  double time_of(const DumpHeader& h) const {
+    if (h.time) return *h.time;
+    return opt_.timestep > 0 ? opt_.timestep * static_cast<double>(h.step) : static_cast<double>(h.step);
+  }
+
+  Cell cell_of(const DumpHeader& h, const FrameOrigin& at) {
+    if (!h.box.has_flags && !warned_flags_) {
+      spdlog::warn("{}: ITEM: BOX BOUNDS has no boundary flags (an old dump); assuming periodic on every axis", at.path);
+      warned_flags_ = true;
+    }
+    try {
+      return Cell(info_.dim, h.box.h, h.box.origin, h.box.periodic);
+    } catch (const InputError& e) {
+      throw FileIOError(at.path, std::string("box: ") + e.what(), at.line, at.frame);
+    }
+  }
+
+  FrameInfo frame_info(std::int64_t index, DumpHeader* out) {
+    const DumpHeader h = header(index);
+    FrameInfo fi;
+    fi.index = index;
+    fi.step = h.step;
+    fi.time = time_of(h);
+    fi.dim = info_.dim;
+    fi.cell = cell_of(h, origin(index));
+    // The cell's velocity gradient from the box change (central difference; one-sided at the
+    // ends), only when the box does change: a fixed box has no cell-derived mean field.
+    if (info_.has_cell_velocity_gradient && frames_.size() > 1) {
+      const std::int64_t a = std::max<std::int64_t>(0, index - 1);
+      const std::int64_t b = std::min<std::int64_t>(static_cast<std::int64_t>(frames_.size()) - 1, index + 1);
+      const DumpHeader ha = a == index ? h : header(a), hb = b == index ? h : header(b);
+      const double dt = time_of(hb) - time_of(ha);
+      if (dt > 0) {
+        const Eigen::Matrix3d hdot = (hb.box.h - ha.box.h) / dt;
+        Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
+        L.topLeftCorner(info_.dim, info_.dim) =
+            hdot.topLeftCorner(info_.dim, info_.dim) * h.box.h.topLeftCorner(info_.dim, info_.dim).inverse();
+        fi.cell_velocity_gradient = L;
+        origin_rate_ = (hb.box.origin - ha.box.origin) / dt;
+      }
+    }
+    if (out) *out = h;
+    return fi;
+  }
+
+  bool box_changes() {
+    if (frames_.size() < 2) return false;
+    const Eigen::Matrix3d h0 = header(0).box.h;
+    return header(static_cast<std::int64_t>(frames_.size()) - 1).box.h != h0 ||
+           (frames_.size() > 2 && header(1).box.h != h0);
+  }
+
+  int detect_dimension(const std::string& text, const DumpHeader& h, const FrameOrigin& at) {
+    std::vector<std::size_t> cols;
+    for (const char* n : {"z", "zu", "zs", "zsu", "vz"})
+      if (find_col(h, n) >= 0) cols.push_back(static_cast<std::size_t>(find_col(h, n)));
+    if (cols.empty()) return 2;  // no z at all
+    const auto data = lammps::parse_data(text, h, at, cols, {}, {});
+    for (const auto& [c, v] : data.values) {
+      if (v.empty()) continue;
+      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+      if (*lo != *hi || (h.columns[c] == "vz" && *lo != 0)) return 3;
+    }
+    spdlog::info("{}: every z (and vz) is the same in the first frame: reading as 2D (declare dimension: 3 to override)", at.path);
+    return 2;
+  }
+
+  void warn_precision(const lammps::DumpData& data, const std::vector<int>& cols, const char* what, const char* dump) {
+    int digits = 0;
+    for (int c : cols)
+      if (auto it = data.digits.find(static_cast<std::size_t>(c)); it != data.digits.end()) digits = std::max(digits, it->second);
+    if (digits == 6)  // %g leaves exactly 6 in a sample of rounded values; fewer means exact values
+      spdlog::warn("{}: {} have at most {} significant digits (LAMMPS writes %g by default), about the size of DEM "
+                   "overlaps; for full precision add to the {} dump: dump_modify ID format float %.16g",
+                   info_.path, what, digits, dump);
+  }
+
+  ContactColumns contact_map_for(const DumpFile& cf, std::size_t frame) {
+    if (opt_.has_contact_columns) return opt_.contact_columns;
+    const auto& fr = cf.index.frames.at(frame);
+    const DumpHeader h = lammps::parse_header(cf.file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
+                                              {cf.path, 0, fr.offset, fr.line});
+    if (opt_.format == "liggghts") return liggghts_default(h);
+    throw InputError("source: a LAMMPS contact dump needs contact_columns (id1, id2, force, force_on): its columns (" +
+                     [&] {
+                       std::string s;
+                       for (const auto& c : h.columns) s += (s.empty() ? "" : " ") + c;
+                       return s;
+                     }() +
+                     ") do not say which is which");
+  }
+
+  Table detected(const Frame& f) {
+    double dsum = 0;
+    const auto r = f.particles.column(particle_col::kRadius).values<double>();
+    for (double x : r) dsum += 2 * x;
+    const double dmean = r.empty() ? 0.0 : dsum / static_cast<double>(r.size());
+    return detect_contacts(f.particles, f.info.cell, opt_.contact_tolerance * dmean);
+  }
+
+  Table joined(const Frame& f, std::int64_t index) {
+    const int d = info_.dim;
+    auto it = contact_steps_.find(f.info.step);
+    if (it == contact_steps_.end()) {
+      std::string range = contact_steps_.empty() ? "none" : std::to_string(contact_steps_.begin()->first) + " ... " +
+                                                                 std::to_string(contact_steps_.rbegin()->first);
+      throw FileIOError(contacts_.front().path,
+                        "has no frame at step " + std::to_string(f.info.step) + " (atom frame " + std::to_string(index) +
+                            "); its steps: " + range, {}, index);
+    }
+    const DumpFile& cf = contacts_[it->second.first];
+    const auto& fr = cf.index.frames[it->second.second];
+    const std::string text = cf.file->read_range(fr.offset, fr.length);
+    const FrameOrigin at{cf.path, index, fr.offset, fr.line};
+    const DumpHeader h = lammps::parse_header(text, at);
+    const ContactColumns cc = contact_map_for(cf, it->second.second);
+    const std::vector<int> c1 = expr_columns(h, cc.id1, at), c2 = expr_columns(h, cc.id2, at);
+    std::vector<std::vector<int>> force, point;
+    for (const auto& e : cc.force) force.push_back(expr_columns(h, e, at));
+    for (const auto& e : cc.point) point.push_back(expr_columns(h, e, at));
+    if (!force.empty() && static_cast<int>(force.size()) != d && !(d == 2 && force.size() == 3))
+      throw InputError("source: contact_columns.force needs " + std::to_string(d) + " components");
+    std::vector<int> overlap = cc.overlap.empty() ? std::vector<int>{} : expr_columns(h, cc.overlap, at);
+    std::vector<std::size_t> fl;
+    for (const auto& v : force)
+      for (int c : v) fl.push_back(static_cast<std::size_t>(c));
+    for (const auto& v : point)
+      for (int c : v) fl.push_back(static_cast<std::size_t>(c));
+    for (int c : overlap) fl.push_back(static_cast<std::size_t>(c));
+    std::sort(fl.begin(), fl.end());
+    fl.erase(std::unique(fl.begin(), fl.end()), fl.end());
+    const std::vector<std::size_t> in{static_cast<std::size_t>(c1.at(0)), static_cast<std::size_t>(c2.at(0))};
+    const lammps::DumpData data = lammps::parse_data(text, h, at, fl, in, fl);
+    if (index == 0 && !force.empty()) warn_precision(data, force[0], "contact forces", "local");
+    const auto& id1 = data.ints.at(in[0]);
+    const auto& id2 = data.ints.at(in[1]);
+    const std::size_t m = id1.size();
+
+    const auto ids = f.particles.column(particle_col::kId).values<std::int64_t>();  // sorted
+    auto row_of = [&](std::int64_t id, std::int64_t other) {
+      auto p = std::lower_bound(ids.begin(), ids.end(), id);
+      if (p == ids.end() || *p != id)
+        throw FileIOError(cf.path, "a contact of atoms " + std::to_string(id) + " and " + std::to_string(other) +
+                                       " at step " + std::to_string(f.info.step) + ": atom " + std::to_string(id) +
+                                       " is not in the atom dump's frame", fr.line, index);
+      return static_cast<std::int64_t>(p - ids.begin());
+    };
+    // Which entries are contacts. LAMMPS compute pair/local with a granular pair style lists
+    // every neighbour pair within the cutoff (2 r_max), touching or not; the ones that do not
+    // touch carry zero force and are dropped. One that does not touch but carries a force
+    // means the two dumps disagree, and is refused.
+    auto sum_cols = [&](const std::vector<int>& cols, std::size_t row) {
+      double s = 0;
+      for (int c : cols) s += data.values.at(static_cast<std::size_t>(c))[row];
+      return s;
+    };
+    const Column* pos = f.particles.find(particle_col::kPosition);
+    const Column* rad = f.particles.find(particle_col::kRadius);
+    const double slack = 1e-5 * f.info.cell.h().topLeftCorner(d, d).colwise().norm().maxCoeff();
+    std::vector<std::int64_t> ri, rj;
+    std::vector<std::int32_t> rs;
+    std::vector<std::size_t> kept;
+    std::size_t dropped = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::int64_t a = row_of(id1[k], id2[k]), b = row_of(id2[k], id1[k]);
+      std::vector<std::int32_t> shift(d, 0);
+      if (pos) {
+        // The periodic image from geometry (dumps carry none).
+        Eigen::VectorXd dx = pos->row<double>(b) - pos->row<double>(a);
+        const Eigen::VectorXd sfrac = f.info.cell.h_inverse().topLeftCorner(d, d) * dx;
+        for (int q = 0; q < d; ++q) {
+          shift[q] = f.info.cell.periodic(q) ? -static_cast<std::int32_t>(std::nearbyint(sfrac[q])) : 0;
+          dx += f.info.cell.h().topLeftCorner(d, d).col(q) * shift[q];
+        }
+        if (rad) {
+          const double sum = rad->values<double>()[a] + rad->values<double>()[b];
+          double fmag = 0;
+          for (const auto& cols : force) fmag += std::abs(sum_cols(cols, k));
+          // With forces, a forceless entry beyond the radii sum is a neighbour, not a contact;
+          // without them, geometry alone decides (to the dump's precision).
+          if (!force.empty() && fmag == 0.0 && dx.norm() >= sum) {
+            ++dropped;
+            continue;
+          }
+          if (dx.norm() > sum * (1 + 1e-9) + slack) {
+            if (force.empty()) {
+              ++dropped;
+              continue;
+            }
+            throw FileIOError(cf.path, "contact of atoms " + std::to_string(id1[k]) + " and " + std::to_string(id2[k]) +
+                                           " at step " + std::to_string(f.info.step) + " carries a force, but their nearest images are " +
+                                           std::to_string(dx.norm()) + " apart, more than the radii sum " + std::to_string(sum) +
+                                           " (do the atom and contact dumps describe the same state?)", fr.line, index);
+          }
+        }
+      }
+      ri.push_back(a);
+      rj.push_back(b);
+      rs.insert(rs.end(), shift.begin(), shift.end());
+      kept.push_back(k);
+    }
+    if (dropped && !warned_dropped_) {
+      spdlog::info("{}: {} of {} entries at step {} are neighbour pairs that do not touch (zero force; LAMMPS pair/local "
+                   "lists every pair within the cutoff): not contacts", cf.path, dropped, m, f.info.step);
+      warned_dropped_ = true;
+    }
+    Table t(RowKind::kContact, kept.size(), d);
+    auto ti = t.add_values<std::int64_t>(contact_col::kI);
+    auto tj = t.add_values<std::int64_t>(contact_col::kJ);
+    auto ts = t.add_raw(contact_col::kShift, DType::kInt32, Shape::kVector, d).values<std::int32_t>();
+    std::copy(ri.begin(), ri.end(), ti.begin());
+    std::copy(rj.begin(), rj.end(), tj.begin());
+    std::copy(rs.begin(), rs.end(), ts.begin());
+    if (!force.empty()) {
+      // granpipe's contact force is the force i exerts on j; LAMMPS pair/local and LIGGGHTS
+      // pair/gran/local list the force on the first atom (force_on: id1).
+      const double sign = cc.force_on == "id2" ? 1.0 : -1.0;
+      auto v = t.add_values<double>(contact_col::kForce, Shape::kVector);
+      for (std::size_t r = 0; r < kept.size(); ++r)
+        for (int a = 0; a < d; ++a) v[r * d + a] = sign * sum_cols(force[a], kept[r]);
+    }
+    if (!point.empty()) {
+      auto v = t.add_values<double>(contact_col::kPoint, Shape::kVector);
+      for (std::size_t r = 0; r < kept.size(); ++r)
+        for (int a = 0; a < d; ++a) v[r * d + a] = sum_cols(point[a], kept[r]);
+    }
+    if (!overlap.empty()) {
+      auto v = t.add_values<double>("overlap");
+      for (std::size_t r = 0; r < kept.size(); ++r) v[r] = sum_cols(overlap, kept[r]);
+    }
+    return t;
+  }
+
+  LammpsSourceOptions opt_;
+  std::vector<DumpFile> atoms_, contacts_;
+  std::vector<Ref> frames_;
+  std::optional<std::size_t> damaged_;
+  std::map<std::int64_t, std::pair<std::size_t, std::size_t>> contact_steps_;
+  SourceInfo info_;
+  Eigen::Vector3d origin_rate_ = Eigen::Vector3d::Zero();
+  bool warned_flags_ = false, warned_dropped_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<TrajectorySource> open_lammps(const LammpsSourceOptions& options) {
+  return std::make_unique<LammpsSource>(options);
+}
+
+}  // namespace granpipe::io

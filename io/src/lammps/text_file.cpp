@@ -1,0 +1,71 @@
+#include "text_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "granpipe/error.hpp"
+
+namespace granpipe::io::lammps {
+
+TextFile::TextFile(std::string path) : path_(std::move(path)) {
+  const bool gz = path_.size() > 3 && path_.compare(path_.size() - 3, 3, ".gz") == 0;
+  fd_ = ::open(path_.c_str(), O_RDONLY);
+  if (fd_ < 0) throw FileIOError(path_, std::string("cannot open: ") + std::strerror(errno));
+  if (gz) {
+    gz_ = gzdopen(fd_, "rb");
+    if (!gz_) throw FileIOError(path_, "cannot open as gzip");
+    gzbuffer(static_cast<gzFile>(gz_), 1 << 20);
+    fd_ = -1;  // owned by zlib now
+  }
+}
+
+TextFile::~TextFile() {
+  if (gz_) gzclose(static_cast<gzFile>(gz_));
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::size_t TextFile::read(char* out, std::size_t n) {
+  if (gz_) {
+    const int got = gzread(static_cast<gzFile>(gz_), out, static_cast<unsigned>(n));
+    if (got < 0) {
+      int err = 0;
+      const char* msg = gzerror(static_cast<gzFile>(gz_), &err);
+      throw FileIOError(path_, std::string("gzip stream is damaged: ") + (msg ? msg : "?"));
+    }
+    return static_cast<std::size_t>(got);
+  }
+  std::size_t total = 0;
+  while (total < n) {
+    const ssize_t got = ::read(fd_, out + total, n - total);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      throw FileIOError(path_, std::string("read failed: ") + std::strerror(errno));
+    }
+    if (got == 0) break;
+    total += static_cast<std::size_t>(got);
+  }
+  return total;
+}
+
+void TextFile::seek(std::uint64_t offset) {
+  if (gz_) {
+    if (gzseek(static_cast<gzFile>(gz_), static_cast<z_off_t>(offset), SEEK_SET) < 0)
+      throw FileIOError(path_, "cannot seek to byte " + std::to_string(offset) + " of the gzip stream");
+    return;
+  }
+  if (::lseek(fd_, static_cast<off_t>(offset), SEEK_SET) < 0)
+    throw FileIOError(path_, "cannot seek to byte " + std::to_string(offset));
+}
+
+std::string TextFile::read_range(std::uint64_t offset, std::size_t n) {
+  seek(offset);
+  std::string s(n, '\0');
+  s.resize(read(s.data(), n));
+  return s;
+}
+
+}  // namespace granpipe::io::lammps

@@ -1,0 +1,33 @@
+// Byte access to a text file that may be gzip-compressed, with seek to an (uncompressed)
+// offset. Plain files seek directly; .gz files seek by decompressing (zlib's gzseek), so
+// random access into a .gz is O(offset) while streaming through it is not.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace granpipe::io::lammps {
+
+class TextFile {
+ public:
+  /// @throws FileIOError when the file cannot be opened.
+  explicit TextFile(std::string path);
+  ~TextFile();
+  TextFile(const TextFile&) = delete;
+  TextFile& operator=(const TextFile&) = delete;
+
+  const std::string& path() const { return path_; }
+  bool compressed() const { return gz_ != nullptr; }
+  /// Reads up to n bytes at the current offset; returns the count (0 at the end).
+  std::size_t read(char* out, std::size_t n);
+  void seek(std::uint64_t offset);
+  /// Reads [offset, offset + n) (fewer at the end of the file).
+  std::string read_range(std::uint64_t offset, std::size_t n);
+
+ private:
+  std::string path_;
+  void* gz_ = nullptr;  // gzFile
+  int fd_ = -1;
+};
+
+}  // namespace granpipe::io::lammps
