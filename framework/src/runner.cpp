@@ -126,7 +126,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   std::mutex mu;
   std::map<std::int64_t, std::vector<std::unique_ptr<ReductionHandle>>> reductions;
   std::vector<std::string> failures;
-  std::atomic<bool> stop_flag{false};
+  std::atomic<bool> stop_reading{false};
   std::atomic<std::int64_t> done{static_cast<std::int64_t>(0)};
 
   for (auto pos : already) {
@@ -176,7 +176,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
         queue.pop_front();
       }
       cv_space.notify_one();
-      if (stop_flag) continue;
+      // Frames already read are computed even after a failure: they are independent, and
+      // every finished frame is kept. The failure only stops the reading of new frames.
       std::vector<OutputTables> outs(dag.nodes.size());
       std::vector<std::unique_ptr<ReductionHandle>> reds(dag.nodes.size());
       size_t k = 0;
@@ -220,7 +221,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
             std::to_string(task.frame.info.step) + ") of " + info.path + ": " + e.what();
         std::lock_guard<std::mutex> lk(mu);
         failures.push_back(msg);
-        stop_flag = true;
+        stop_reading = true;
       }
       ++done;
     }
@@ -229,14 +230,14 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   std::vector<std::thread> threads;
   for (int t = 0; t < jobs; ++t) threads.emplace_back(worker);
   std::optional<std::string> read_error;
-  for (std::int64_t pos = 0; pos < report.frames_total && !stop_flag; ++pos) {
+  for (std::int64_t pos = 0; pos < report.frames_total && !stop_reading; ++pos) {
     if (already.count(pos)) continue;
     Task task{pos, {}};
     try {
       task.frame = source.read(selection[pos], dag.columns);
     } catch (const std::exception& e) {
       read_error = e.what();
-      stop_flag = true;
+      stop_reading = true;
       break;
     }
     std::unique_lock<std::mutex> lk(mu);

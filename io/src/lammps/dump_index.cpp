@@ -48,9 +48,10 @@ class Scanner {
       case State::kData:
         if (blank_or_comment(p, n)) return true;  // tolerated between data lines
         if (starts_with(p, n, "ITEM:")) {
-          return damage(offset, lineno, frame_text() + ": " + std::to_string(seen_) + " of " +
-                                            std::to_string(cur_.rows) + " " + kind_ + " lines, then '" +
-                                            preview(p, n) + "'");
+          return damage(offset, lineno,
+                        frame_text() + ": " + std::to_string(seen_) + " of " +
+                            std::to_string(cur_.rows) + " " + kind_ + " lines, then '" +
+                            preview(p, n) + "'");
         }
         if (++seen_ == cur_.rows) finish_frame(offset + n + 1);
         return true;
@@ -74,11 +75,13 @@ class Scanner {
       has_step_ = has_rows_ = false;
     }
     if (starts_with(p, n, "ITEM: TIMESTEP")) return expect(Value::kStep);
-    if (starts_with(p, n, "ITEM: NUMBER OF ATOMS") || starts_with(p, n, "ITEM: NUMBER OF ENTRIES")) {
+    if (starts_with(p, n, "ITEM: NUMBER OF ATOMS") ||
+        starts_with(p, n, "ITEM: NUMBER OF ENTRIES")) {
       kind_ = starts_with(p, n, "ITEM: NUMBER OF ATOMS") ? "atom" : "entry";
       return expect(Value::kRows);
     }
-    if (starts_with(p, n, "ITEM: UNITS") || starts_with(p, n, "ITEM: TIME")) return expect(Value::kSkip);
+    if (starts_with(p, n, "ITEM: UNITS") || starts_with(p, n, "ITEM: TIME"))
+      return expect(Value::kSkip);
     if (starts_with(p, n, "ITEM: BOX BOUNDS")) {
       state_ = State::kBox;
       box_lines_ = 3;
@@ -86,7 +89,8 @@ class Scanner {
     }
     if (starts_with(p, n, "ITEM: ATOMS") || starts_with(p, n, "ITEM: ENTRIES")) {
       if (!has_step_ || !has_rows_)
-        return damage(offset, lineno, "'" + preview(p, n) + "' before ITEM: TIMESTEP and ITEM: NUMBER OF ...");
+        return damage(offset, lineno,
+                      "'" + preview(p, n) + "' before ITEM: TIMESTEP and ITEM: NUMBER OF ...");
       seen_ = 0;
       if (cur_.rows == 0) {
         finish_frame(offset + n + 1);
@@ -101,10 +105,12 @@ class Scanner {
   void end(std::uint64_t offset, std::int64_t lineno) {
     if (index.damage || !in_frame_) return;
     if (state_ == State::kData)
-      damage(offset, lineno, frame_text() + ": " + std::to_string(seen_) + " of " + std::to_string(cur_.rows) +
-                                 " " + kind_ + " lines, then end of file (truncated?)");
+      damage(offset, lineno,
+             frame_text() + ": " + std::to_string(seen_) + " of " + std::to_string(cur_.rows) +
+                 " " + kind_ + " lines, then end of file (truncated?)");
     else
-      damage(offset, lineno, frame_text() + ": header cut short by the end of the file (truncated?)");
+      damage(offset, lineno,
+             frame_text() + ": header cut short by the end of the file (truncated?)");
   }
 
  private:
@@ -121,8 +127,10 @@ class Scanner {
     if (value_ == Value::kSkip) return true;
     std::int64_t v = 0;
     if (!parse_int(p, n, v) || v < 0)
-      return damage(offset, lineno, std::string("expected ") + (value_ == Value::kStep ? "a timestep" : "a row count") +
-                                        " (a non-negative integer), got '" + preview(p, n) + "'");
+      return damage(offset, lineno,
+                    std::string("expected ") +
+                        (value_ == Value::kStep ? "a timestep" : "a row count") +
+                        " (a non-negative integer), got '" + preview(p, n) + "'");
     if (value_ == Value::kStep) {
       cur_.step = v;
       has_step_ = true;
@@ -139,7 +147,8 @@ class Scanner {
     state_ = State::kHeader;
   }
   std::string frame_text() const {
-    return "frame " + std::to_string(index.frames.size()) + " (step " + std::to_string(cur_.step) + ")";
+    return "frame " + std::to_string(index.frames.size()) + " (step " + std::to_string(cur_.step) +
+           ")";
   }
   bool damage(std::uint64_t offset, std::int64_t lineno, std::string what) {
     index.damage = DumpDamage{offset, lineno, std::move(what)};
@@ -191,7 +200,23 @@ DumpIndex scan(const std::string& path) {
     }
     base += got;
   }
-  if (!carry.empty() && !sc.line(carry.data(), carry.size(), base - carry.size(), ++lineno)) return sc.index;
+  if (!carry.empty()) {
+    // No final newline: LAMMPS ends every line with one, so the last line was cut (a number
+    // like "1.23" may have become "1.2"). A frame that ends with it is not trusted.
+    const std::uint64_t off = base - carry.size();
+    if (!sc.line(carry.data(), carry.size(), off, ++lineno)) return sc.index;
+    if (!sc.index.frames.empty() &&
+        sc.index.frames.back().offset + sc.index.frames.back().length > off) {
+      const DumpFrame last = sc.index.frames.back();
+      sc.index.frames.pop_back();
+      sc.index.damage =
+          DumpDamage{off, lineno,
+                     "frame " + std::to_string(sc.index.frames.size()) + " (step " +
+                         std::to_string(last.step) +
+                         "): the file ends inside its last line (no final newline: truncated?)"};
+      return sc.index;
+    }
+  }
   sc.end(base, lineno);
   return sc.index;
 }
@@ -206,7 +231,8 @@ struct Stamp {
 Stamp stamp_of(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return {};
-  return {static_cast<std::uint64_t>(st.st_size), st.st_mtim.tv_sec * 1000000000LL + st.st_mtim.tv_nsec};
+  return {static_cast<std::uint64_t>(st.st_size),
+          st.st_mtim.tv_sec * 1000000000LL + st.st_mtim.tv_nsec};
 }
 
 std::optional<DumpIndex> load(const std::string& idx, const Stamp& s) {
@@ -218,10 +244,12 @@ std::optional<DumpIndex> load(const std::string& idx, const Stamp& s) {
   in.read(magic, 8);
   in.read(reinterpret_cast<char*>(&old), sizeof old);
   in.read(reinterpret_cast<char*>(&n), sizeof n);
-  if (!in || std::memcmp(magic, kMagic, 8) != 0 || old.size != s.size || old.mtime_ns != s.mtime_ns) return std::nullopt;
+  if (!in || std::memcmp(magic, kMagic, 8) != 0 || old.size != s.size || old.mtime_ns != s.mtime_ns)
+    return std::nullopt;
   DumpIndex d;
   d.frames.resize(n);
-  in.read(reinterpret_cast<char*>(d.frames.data()), static_cast<std::streamsize>(n * sizeof(DumpFrame)));
+  in.read(reinterpret_cast<char*>(d.frames.data()),
+          static_cast<std::streamsize>(n * sizeof(DumpFrame)));
   std::uint8_t has_damage = 0;
   in.read(reinterpret_cast<char*>(&has_damage), 1);
   if (has_damage) {
@@ -248,7 +276,8 @@ void save(const std::string& idx, const Stamp& s, const DumpIndex& d) {
     out.write(kMagic, 8);
     out.write(reinterpret_cast<const char*>(&s), sizeof s);
     out.write(reinterpret_cast<const char*>(&n), sizeof n);
-    out.write(reinterpret_cast<const char*>(d.frames.data()), static_cast<std::streamsize>(n * sizeof(DumpFrame)));
+    out.write(reinterpret_cast<const char*>(d.frames.data()),
+              static_cast<std::streamsize>(n * sizeof(DumpFrame)));
     const std::uint8_t has_damage = d.damage ? 1 : 0;
     out.write(reinterpret_cast<const char*>(&has_damage), 1);
     if (d.damage) {

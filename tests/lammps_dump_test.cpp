@@ -1,0 +1,268 @@
+// LAMMPS dump reading on synthetic files: every variant and every kind of damage, with
+// answers known by construction.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "granpipe_io/lammps_source.hpp"
+
+using namespace granpipe;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path dir() {
+  static const fs::path d = [] {
+    const fs::path p =
+        fs::temp_directory_path() / ("granpipe_dump_test_" + std::to_string(getpid()));
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+/// A 3D dump: `frames` frames of n atoms, ids 10, 20, ... in reversed order, positions
+/// x = id/10 + 0.25 frame, y = 2, z = 3 (+ a tilt line when triclinic).
+std::string make_dump(int frames, int n, bool tilt = false, const std::string& sep = "\n") {
+  std::ostringstream s;
+  s.precision(17);
+  for (int f = 0; f < frames; ++f) {
+    s << "ITEM: TIMESTEP" << sep << (3000000000LL + 100 * f) << sep << "ITEM: NUMBER OF ATOMS"
+      << sep << n << sep;
+    if (tilt)
+      s << "ITEM: BOX BOUNDS xy xz yz pp pp ff" << sep << "-1 101 -1" << sep << "0 50 0" << sep
+        << "0 50 0" << sep;
+    else
+      s << "ITEM: BOX BOUNDS pp pp pp" << sep << "0 100" << sep << "0 50" << sep << "0 50" << sep;
+    s << "ITEM: ATOMS id type radius x y z vx c_extra" << sep;
+    for (int k = n - 1; k >= 0; --k) {
+      const int id = 10 * (k + 1);
+      s << id << " 1 0.5 " << (id / 10.0 + 0.25 * f) << " 2 3 " << (0.1 * id) << " " << (7 * id)
+        << sep;
+    }
+  }
+  return s.str();
+}
+
+fs::path write(const std::string& name, const std::string& text) {
+  const fs::path p = dir() / name;
+  std::ofstream(p, std::ios::binary) << text;
+  fs::remove(p.string() + ".gpidx");
+  return p;
+}
+
+std::unique_ptr<io::TrajectorySource> open(const fs::path& p, int dim = 3) {
+  io::LammpsSourceOptions o;
+  o.atoms = {p.string()};
+  o.dimension = dim;
+  o.detect_contacts = false;
+  return io::open_lammps(o);
+}
+
+std::string error_reading(const fs::path& p, std::int64_t frame) {
+  try {
+    auto s = open(p);
+    s->read(frame, {});
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(LammpsDumpTest, ReadsSortedByIdWithExtrasAndBigTimesteps) {
+  auto s = open(write("basic.dump", make_dump(3, 5)));
+  ASSERT_EQ(s->info().frames, 3);
+  const Frame f = s->read(2, {});
+  EXPECT_EQ(f.info.step, 3000000200LL);  // above 2^31
+  const auto id = f.particles.column("id").values<std::int64_t>();
+  EXPECT_EQ(std::vector<std::int64_t>(id.begin(), id.end()),
+            (std::vector<std::int64_t>{10, 20, 30, 40, 50}));
+  EXPECT_DOUBLE_EQ(f.particles.column("position").values<double>()[3 * 4], 5.5);
+  EXPECT_DOUBLE_EQ(f.particles.column("c_extra").values<double>()[1], 140.0);
+  EXPECT_EQ(f.particles.column("type").values<std::int32_t>()[0], 1);
+  EXPECT_TRUE(fs::exists(dir() / "basic.dump.gpidx")) << "the index is persisted";
+  // The persisted index is used again, and rebuilt when the file changes.
+  EXPECT_EQ(open(dir() / "basic.dump")->info().frames, 3);
+  { std::ofstream(dir() / "basic.dump", std::ios::app) << make_dump(1, 5); }
+  EXPECT_EQ(open(dir() / "basic.dump")->info().frames, 4);
+}
+
+TEST(LammpsDumpTest, AnyAtomOrderGivesTheSameFrame) {
+  const std::string text = make_dump(1, 50);
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  std::mt19937 rng(4);
+  std::shuffle(lines.begin() + 9, lines.end(), rng);
+  std::string shuffled;
+  for (const auto& l : lines) shuffled += l + "\n";
+  const Frame a = open(write("ordered.dump", text))->read(0, {});
+  const Frame b = open(write("shuffled.dump", shuffled))->read(0, {});
+  for (const char* c :
+       {"id", "position", "vx", "c_extra"})  // vx alone is no velocity vector: kept by name
+    EXPECT_EQ(0, std::memcmp(a.particles.column(c).data(), b.particles.column(c).data(),
+                             a.particles.column(c).size_bytes()))
+        << c;
+}
+
+TEST(LammpsDumpTest, RestrictedTriclinicBoundsBecomeTheBox) {
+  // Bounding box x [-1, 101] with xy = -1, xz = 0: xlo = -1 - min(0,-1) = 0, xhi = 101 - 0.
+  const Frame f = open(write("tri.dump", make_dump(1, 2, true)))->read(0, {});
+  EXPECT_DOUBLE_EQ(f.info.cell.h()(0, 0), 101.0);
+  EXPECT_DOUBLE_EQ(f.info.cell.h()(0, 1), -1.0);
+  EXPECT_DOUBLE_EQ(f.info.cell.origin()[0], 0.0);
+  EXPECT_FALSE(f.info.cell.periodic(2)) << "ff is not periodic";
+}
+
+TEST(LammpsDumpTest, GeneralTriclinicAbcOriginAndOldBoxesWithoutFlags) {
+  const std::string abc =
+      "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS abc origin pp pp pp\n"
+      "10 0 0 1\n2 9 0 2\n1 1 8 3\nITEM: ATOMS id xs ys zs\n1 0.5 0.5 0.5\n";
+  const Frame f = open(write("abc.dump", abc))->read(0, {});
+  EXPECT_DOUBLE_EQ(f.info.cell.h()(0, 1), 2.0);  // b = (2, 9, 0) is the second column
+  EXPECT_DOUBLE_EQ(f.info.cell.h()(2, 2), 8.0);
+  const auto x = f.particles.column("position").values<double>();
+  EXPECT_DOUBLE_EQ(x[0], 1 + 0.5 * (10 + 2 + 1));  // origin + h s
+  EXPECT_DOUBLE_EQ(x[1], 2 + 0.5 * (0 + 9 + 1));
+  const std::string old =
+      "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS\n0 1\n0 1\n0 1\nITEM: ATOMS "
+      "id x y z\n1 0.5 0.5 0.5\n";
+  EXPECT_TRUE(open(write("old.dump", old))->read(0, {}).info.cell.periodic(0));
+}
+
+TEST(LammpsDumpTest, UnitsTimeBlankCommentAndCrlfLinesAreTolerated) {
+  std::string text = make_dump(2, 3);
+  text = "ITEM: UNITS\nlj\nITEM: TIME\n12.5\n" + text;
+  // A blank line and a comment inside the atoms block of frame 0.
+  text.insert(text.find("\n", text.find("ITEM: ATOMS")) + 1, "\n# a comment\n");
+  auto s = open(write("tolerant.dump", text));
+  ASSERT_EQ(s->info().frames, 2);
+  EXPECT_DOUBLE_EQ(s->read(0, {}).info.time, 12.5);
+  EXPECT_EQ(s->read(0, {}).particles.rows(), 3u);
+  auto c = open(write("crlf.dump", make_dump(2, 3, false, "\r\n")));
+  ASSERT_EQ(c->info().frames, 2);
+  EXPECT_DOUBLE_EQ(c->read(1, {}).particles.column("c_extra").values<double>()[2], 210.0);
+}
+
+TEST(LammpsDumpTest, ACutAtAnyByteYieldsEveryCompleteFrameAndNamesTheDamage) {
+  const std::string text = make_dump(4, 6);
+  auto whole = open(write("whole.dump", text));
+  std::vector<std::size_t> frame_ends;
+  for (std::size_t p = text.find("ITEM: TIMESTEP", 1); p != std::string::npos;
+       p = text.find("ITEM: TIMESTEP", p + 1))
+    frame_ends.push_back(p);
+  frame_ends.push_back(text.size());
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<std::size_t> cut(1, text.size() - 1);
+  for (int trial = 0; trial < 60; ++trial) {
+    const std::size_t at = cut(rng);
+    const fs::path p = write("cut.dump", text.substr(0, at));
+    std::size_t complete = 0;
+    while (complete < frame_ends.size() && frame_ends[complete] <= at) ++complete;
+    const bool exact_boundary =
+        std::find(frame_ends.begin(), frame_ends.end(), at) != frame_ends.end();
+    auto s = open(p);
+    ASSERT_EQ(s->info().frames, static_cast<std::int64_t>(complete + (exact_boundary ? 0 : 1)))
+        << "cut at " << at;
+    for (std::size_t k = 0; k < complete; ++k) {
+      const Frame a = s->read(static_cast<std::int64_t>(k), {}),
+                  b = whole->read(static_cast<std::int64_t>(k), {});
+      ASSERT_EQ(0, std::memcmp(a.particles.column("position").data(),
+                               b.particles.column("position").data(),
+                               b.particles.column("position").size_bytes()))
+          << "cut at " << at << " frame " << k;
+    }
+    if (!exact_boundary) {
+      const std::string e = error_reading(p, static_cast<std::int64_t>(complete));
+      EXPECT_NE(e.find("cut.dump:"), std::string::npos) << e;  // file and line
+      EXPECT_NE(e.find("(frame " + std::to_string(complete) + ")"), std::string::npos)
+          << e;                                            // frame
+      EXPECT_NE(e.find("byte "), std::string::npos) << e;  // byte offset
+      EXPECT_TRUE(e.find("truncated") != std::string::npos ||
+                  e.find("expected") != std::string::npos)
+          << e;
+    }
+  }
+}
+
+TEST(LammpsDumpTest, MalformedLinesNameFileLineColumnAndWhatWasExpected) {
+  const std::string good = make_dump(3, 4);
+  auto with = [&](const std::string& from, const std::string& to, std::size_t nth = 1) {
+    std::string t = good;
+    std::size_t p = 0;
+    for (std::size_t k = 0; k < nth; ++k) p = t.find(from, k ? p + 1 : 0);
+    return t.replace(p, from.size(), to);
+  };
+  // Frame 0's first atom line (id 40) is line 10, after 9 header lines.
+  std::string e = error_reading(write("token.dump", with("40 1 0.5", "40 1 abc", 1)), 0);
+  EXPECT_NE(e.find("token.dump:10 (frame 0)"), std::string::npos) << e;
+  EXPECT_NE(e.find("column 'radius': expected a number, got 'abc'"), std::string::npos) << e;
+  auto s = open(dir() / "token.dump");
+  EXPECT_NO_THROW(s->read(1, {})) << "a bad frame does not shift or spoil the next";
+  e = error_reading(write("count.dump", with(" 2 3 ", " 2 ", 6)), 1);
+  EXPECT_NE(e.find("values, the header names 8 columns"), std::string::npos) << e;
+  EXPECT_NE(e.find("(frame 1)"), std::string::npos) << e;
+  e = error_reading(write("nan.dump", with(" 2 3 ", " nan 3 ", 2)), 0);
+  EXPECT_NE(e.find("column 'y' is not finite ('nan')"), std::string::npos) << e;
+  e = error_reading(write("inf.dump", with(" 2 3 ", " 2 inf ", 2)), 0);
+  EXPECT_NE(e.find("column 'z' is not finite"), std::string::npos) << e;
+  e = error_reading(write("dup.dump", with("\n30 1", "\n20 1")), 0);
+  EXPECT_NE(e.find("duplicate atom id 20"), std::string::npos) << e;
+  e = error_reading(write("noid.dump", with("ITEM: ATOMS id type", "ITEM: ATOMS ident type", 1)),
+                    0);
+  EXPECT_NE(e.find("no 'id' column"), std::string::npos) << e;
+  e = error_reading(write("box.dump", with("0 100", "0 lots")), 0);
+  EXPECT_NE(e.find("expected a number for a box bound, got 'lots'"), std::string::npos) << e;
+  e = error_reading(write("empty.dump", ""), 0);
+  EXPECT_NE(e.find("no frame in the dump"), std::string::npos) << e;
+  e = error_reading(write("garbage.dump", "hello world\n"), 0);
+  EXPECT_NE(e.find("expected an 'ITEM:' line, got 'hello world'"), std::string::npos) << e;
+}
+
+TEST(LammpsDumpTest, ContactDumpsMustShareTheAtomDumpsSteps) {
+  const fs::path atoms = write("join.atoms.dump", make_dump(2, 3));
+  const std::string contacts =
+      "ITEM: TIMESTEP\n3000000000\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS pp pp pp\n0 100\n0 "
+      "50\n0 50\n"
+      "ITEM: ENTRIES c_1 c_2 c_f\n10 20 -1.5\n";
+  const fs::path c = write("join.contacts.dump", contacts);
+  io::LammpsSourceOptions o;
+  o.atoms = {atoms.string()};
+  o.contacts = {c.string()};
+  o.dimension = 3;
+  o.has_contact_columns = true;
+  o.contact_columns.id1 = "c_1";
+  o.contact_columns.id2 = "c_2";
+  auto s = io::open_lammps(o);
+  const Frame f0 = s->read(0, {});
+  ASSERT_TRUE(f0.contacts);
+  EXPECT_EQ(f0.contacts->rows(), 1u);
+  EXPECT_EQ(f0.contacts->column("j").values<std::int64_t>()[0], 1);  // id 20 is row 1
+  try {
+    s->read(1, {});
+    FAIL() << "step 3000000100 has no contact frame";
+  } catch (const FileIOError& e) {
+    EXPECT_NE(std::string(e.what()).find("has no frame at step 3000000100"), std::string::npos)
+        << e.what();
+  }
+  // A contact naming an atom the frame lacks.
+  std::string bad_text = contacts;
+  bad_text.replace(bad_text.find("10 20 -1.5"), 10, "10 99 -1.5");
+  const fs::path bad = write("bad.contacts.dump", bad_text);
+  o.contacts = {bad.string()};
+  try {
+    io::open_lammps(o)->read(0, {});
+    FAIL();
+  } catch (const FileIOError& e) {
+    EXPECT_NE(std::string(e.what()).find("atoms 99 and 10 at step 3000000000: atom 99 is not in"),
+              std::string::npos)
+        << e.what();
+  }
+}
