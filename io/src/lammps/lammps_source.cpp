@@ -164,22 +164,6 @@ std::vector<int> expr_columns(const DumpHeader& h, const std::string& expr, cons
   return cols;
 }
 
-/// LIGGGHTS compute pair/gran/local writes a fixed column order whatever order its keywords
-/// have: pos1(3) pos2(3) id1 id2 periodic force(3) force_normal(3) force_tangential(3)
-/// torque(3) [history] contactArea delta heatFlux contactPoint(3), each group only when its
-/// keyword is on. With the default keywords (pos id force), the ids are columns 7 and 8 and
-/// the force (on particle 1) columns 10-12.
-ContactColumns liggghts_default(const DumpHeader& h) {
-  ContactColumns c;
-  const std::size_t n = h.columns.size();
-  auto name = [&](std::size_t k) { return k < n ? h.columns[k] : std::string(); };
-  c.id1 = name(6);
-  c.id2 = name(7);
-  if (n >= 12) c.force = {name(9), name(10), name(11)};
-  c.force_on = "id1";
-  return c;
-}
-
 class LammpsSource final : public TrajectorySource {
  public:
   explicit LammpsSource(const LammpsSourceOptions& o) : opt_(o) {
@@ -466,13 +450,11 @@ class LammpsSource final : public TrajectorySource {
     const auto& fr = cf.index.frames.at(frame);
     const DumpHeader h = lammps::parse_header(cf.file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
                                               {cf.path, 0, fr.offset, fr.line});
-    if (opt_.format == "liggghts") return liggghts_default(h);
-    throw InputError("source: a LAMMPS contact dump needs contact_columns (id1, id2, force, force_on): its columns (" +
-                     [&] {
-                       std::string s;
-                       for (const auto& c : h.columns) s += (s.empty() ? "" : " ") + c;
-                       return s;
-                     }() +
+    // No default mapping (for LIGGGHTS pair/gran/local either): its column order has not been
+    // checked against real output here, and a guessed order would misread silently.
+    std::string have;
+    for (const auto& c : h.columns) have += (have.empty() ? "" : " ") + c;
+    throw InputError("source: a contact dump needs contact_columns (id1, id2, force, force_on): its columns (" + have +
                      ") do not say which is which");
   }
 
