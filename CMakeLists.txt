@@ -16,6 +16,7 @@ string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" GRANPIPE_TOP_
 option(GRANPIPE_BUILD_TESTS "Build the tests" ${GRANPIPE_TOP_LEVEL})
 option(GRANPIPE_BUILD_BENCH "Build the benchmarks" ${GRANPIPE_TOP_LEVEL})
 option(GRANPIPE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GRANPIPE_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -59,6 +60,10 @@ if(GRANPIPE_BUILD_TESTS)
 endif()
 if(GRANPIPE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(GRANPIPE_FUZZ)
+  find_package(ZLIB REQUIRED)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # The CMake package: find_package(granpipe) + granpipe_add_plugin(NAME SOURCES ...).

@@ -9,3 +9,7 @@ target_link_libraries(bench_framework PRIVATE granpipe_core)
 target_compile_definitions(bench_framework PRIVATE BENCH_PLUGIN_DIR="${BENCH_PLUGIN_DIR}")
 add_dependencies(bench_framework bench_trivial)
 granpipe_warnings(bench_framework)
+
+add_executable(bench_dump_ingest bench_dump_ingest.cpp)
+target_link_libraries(bench_dump_ingest PRIVATE granpipe_io spdlog::spdlog)
+granpipe_warnings(bench_dump_ingest)

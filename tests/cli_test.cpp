@@ -5,7 +5,9 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -212,7 +214,16 @@ TEST(CliTest, ANodeFailingOnAFrameKeepsEveryFinishedFrame) {
   EXPECT_NE(r.out.find("failing on purpose at frame 4"), std::string::npos) << r.out;
   ASSERT_TRUE(fs::exists(d / "out/results.h5"));
   const auto ds = datasets(d / "out/results.h5", {"/frames", "/failures"});
-  EXPECT_EQ(ds.at("/frames/index").size(), 4 * sizeof(std::int64_t));  // frames 0..3 kept
+  // Frames 0..3 are kept; frame 4 failed; frames already read when it failed (up to two
+  // with -j 1) are still computed and kept: nothing finished is lost.
+  const std::string& raw = ds.at("/frames/index");
+  std::vector<std::int64_t> kept(raw.size() / sizeof(std::int64_t));
+  std::memcpy(kept.data(), raw.data(), raw.size());
+  ASSERT_GE(kept.size(), 4u);
+  EXPECT_EQ(std::vector<std::int64_t>(kept.begin(), kept.begin() + 4),
+            (std::vector<std::int64_t>{0, 1, 2, 3}));
+  EXPECT_EQ(std::count(kept.begin(), kept.end(), 4), 0) << "the failed frame has no results";
+  EXPECT_LE(kept.size(), 6u);
   EXPECT_TRUE(ds.count("/failures/0"));
   // The failed frame is retried by --resume; with the fault gone the run completes.
   const auto again =

@@ -46,11 +46,13 @@ bool blank_or_comment(const char* p, std::size_t n) {
   return k == n || p[k] == '#';
 }
 
-[[noreturn]] void fail(const FrameOrigin& at, std::int64_t line, std::uint64_t byte, const std::string& what) {
+[[noreturn]] void fail(const FrameOrigin& at, std::int64_t line, std::uint64_t byte,
+                       const std::string& what) {
   throw FileIOError(at.path, what + " (byte " + std::to_string(byte) + ")", line, at.frame);
 }
 
-double to_double(const std::string& t, const FrameOrigin& at, std::int64_t line, std::uint64_t byte, const char* what) {
+double to_double(const std::string& t, const FrameOrigin& at, std::int64_t line, std::uint64_t byte,
+                 const char* what) {
   double v = 0;
   const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
   if (r.ec != std::errc() || r.ptr != t.data() + t.size())
@@ -98,11 +100,13 @@ DumpHeader parse_header(const std::string& text, const FrameOrigin& at) {
       const auto t = split(v.data(), v.size());
       const auto r = t.empty() ? std::from_chars_result{nullptr, std::errc::invalid_argument}
                                : std::from_chars(t[0].data(), t[0].data() + t[0].size(), h.step);
-      if (r.ec != std::errc()) fail(at, line_no(), byte_of(b), "expected a timestep, got '" + v + "'");
+      if (r.ec != std::errc())
+        fail(at, line_no(), byte_of(b), "expected a timestep, got '" + v + "'");
       have_step = true;
     } else if (line.rfind("ITEM: TIME", 0) == 0) {
       const std::string v = value_line("ITEM: TIME");
-      h.time = to_double(split(v.data(), v.size()).empty() ? v : split(v.data(), v.size())[0], at, line_no(), byte_of(b), "ITEM: TIME");
+      h.time = to_double(split(v.data(), v.size()).empty() ? v : split(v.data(), v.size())[0], at,
+                         line_no(), byte_of(b), "ITEM: TIME");
     } else if (line.rfind("ITEM: UNITS", 0) == 0) {
       h.units = value_line("ITEM: UNITS");
     } else if (line.rfind("ITEM: NUMBER OF", 0) == 0) {
@@ -110,7 +114,8 @@ DumpHeader parse_header(const std::string& text, const FrameOrigin& at) {
       const auto t = split(v.data(), v.size());
       const auto r = t.empty() ? std::from_chars_result{nullptr, std::errc::invalid_argument}
                                : std::from_chars(t[0].data(), t[0].data() + t[0].size(), h.rows);
-      if (r.ec != std::errc() || h.rows < 0) fail(at, line_no(), byte_of(b), "expected a row count, got '" + v + "'");
+      if (r.ec != std::errc() || h.rows < 0)
+        fail(at, line_no(), byte_of(b), "expected a row count, got '" + v + "'");
       have_rows = true;
     } else if (line.rfind("ITEM: BOX BOUNDS", 0) == 0) {
       const auto words = split(p + 16, n - 16);
@@ -118,8 +123,10 @@ DumpHeader parse_header(const std::string& text, const FrameOrigin& at) {
       std::vector<std::string> flags;
       bool tilt = false, abc = false;
       for (const auto& w : words) {
-        if (w == "xy" || w == "xz" || w == "yz") tilt = true;
-        else if (w == "abc") abc = true;
+        if (w == "xy" || w == "xz" || w == "yz")
+          tilt = true;
+        else if (w == "abc")
+          abc = true;
         else if (w == "origin") {
         } else if (w.size() == 2 && std::string("pfsm").find(w[0]) != std::string::npos &&
                    std::string("pfsm").find(w[1]) != std::string::npos)
@@ -137,11 +144,13 @@ DumpHeader parse_header(const std::string& text, const FrameOrigin& at) {
         const std::string l = value_line("ITEM: BOX BOUNDS");
         const auto t = split(l.data(), l.size());
         if (static_cast<int>(t.size()) < want)
-          fail(at, line_no(), byte_of(b), "box line " + std::to_string(a + 1) + " needs " + std::to_string(want) +
-                                              " numbers, got '" + l + "'");
+          fail(at, line_no(), byte_of(b),
+               "box line " + std::to_string(a + 1) + " needs " + std::to_string(want) +
+                   " numbers, got '" + l + "'");
         for (int k = 0; k < want; ++k) {
           v[a][k] = to_double(t[k], at, line_no(), byte_of(b), "a box bound");
-          if (!std::isfinite(v[a][k])) fail(at, line_no(), byte_of(b), "box bound is not finite: '" + l + "'");
+          if (!std::isfinite(v[a][k]))
+            fail(at, line_no(), byte_of(b), "box bound is not finite: '" + l + "'");
         }
       }
       box.h.setZero();
@@ -173,11 +182,13 @@ DumpHeader parse_header(const std::string& text, const FrameOrigin& at) {
       const std::size_t skip = line.rfind("ITEM: ATOMS", 0) == 0 ? 11 : 13;
       h.columns = split(p + skip, n - skip);
       if (!have_step || !have_rows)
-        fail(at, line_no(), byte_of(b), "'" + line.substr(0, 20) + "' comes before ITEM: TIMESTEP / NUMBER OF");
+        fail(at, line_no(), byte_of(b),
+             "'" + line.substr(0, 20) + "' comes before ITEM: TIMESTEP / NUMBER OF");
       if (h.columns.empty()) fail(at, line_no(), byte_of(b), "'" + line + "' names no columns");
       std::set<std::string> seen;
       for (const auto& c : h.columns)
-        if (!seen.insert(c).second) fail(at, line_no(), byte_of(b), "column '" + c + "' appears twice");
+        if (!seen.insert(c).second)
+          fail(at, line_no(), byte_of(b), "column '" + c + "' appears twice");
       h.data_offset = in.pos;
       h.data_line = line_no() + 1;
       if (!have_box) h.box.has_flags = false;
@@ -192,9 +203,26 @@ DumpHeader parse_header(const std::string& text, const FrameOrigin& at) {
 }
 
 DumpData parse_data(const std::string& text, const DumpHeader& h, const FrameOrigin& at,
-                    const std::vector<std::size_t>& float_cols, const std::vector<std::size_t>& int_cols,
+                    const std::vector<std::size_t>& float_cols,
+                    const std::vector<std::size_t>& int_cols,
                     const std::vector<std::size_t>& finite_cols) {
   DumpData d;
+  parse_data(text, h, at, float_cols, int_cols, finite_cols, d);
+  return d;
+}
+
+void parse_data(const std::string& text, const DumpHeader& h, const FrameOrigin& at,
+                const std::vector<std::size_t>& float_cols,
+                const std::vector<std::size_t>& int_cols,
+                const std::vector<std::size_t>& finite_cols, DumpData& d) {
+  // Keep the vectors of the columns asked for again (their storage is reused), drop others.
+  std::erase_if(d.values, [&](const auto& kv) {
+    return std::find(float_cols.begin(), float_cols.end(), kv.first) == float_cols.end();
+  });
+  std::erase_if(d.ints, [&](const auto& kv) {
+    return std::find(int_cols.begin(), int_cols.end(), kv.first) == int_cols.end();
+  });
+  d.digits.clear();
   const std::size_t ncols = h.columns.size();
   // role[c]: 0 skip, 1 float, 2 int
   std::vector<std::uint8_t> role(ncols, 0), finite(ncols, 0);
@@ -222,7 +250,8 @@ DumpData parse_data(const std::string& text, const DumpHeader& h, const FrameOri
   while (row < h.rows) {
     if (p >= end)
       fail(at, line, at.offset + (p - text.data()),
-           "expected " + std::to_string(h.rows) + " data lines, the frame ends after " + std::to_string(row));
+           "expected " + std::to_string(h.rows) + " data lines, the frame ends after " +
+               std::to_string(row));
     const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
     const char* le = nl ? nl : end;
     ++line;
@@ -245,9 +274,12 @@ DumpData parse_data(const std::string& text, const DumpHeader& h, const FrameOri
         double v;
         const auto r = std::from_chars(tb, q, v);
         if (r.ec != std::errc() || r.ptr != q)
-          fail(at, line, line_byte, "column '" + h.columns[c] + "': expected a number, got '" + std::string(tb, q) + "'");
+          fail(
+              at, line, line_byte,
+              "column '" + h.columns[c] + "': expected a number, got '" + std::string(tb, q) + "'");
         if (finite[c] && !std::isfinite(v))
-          fail(at, line, line_byte, "column '" + h.columns[c] + "' is not finite ('" + std::string(tb, q) + "')");
+          fail(at, line, line_byte,
+               "column '" + h.columns[c] + "' is not finite ('" + std::string(tb, q) + "')");
         (*fout[c])[row] = v;
         if (row < 64) *dig[c] = std::max(*dig[c], significant_digits(tb, q));  // a sample is enough
       } else if (role[c] == 2) {
@@ -257,8 +289,11 @@ DumpData parse_data(const std::string& text, const DumpHeader& h, const FrameOri
           // Some writers print integer columns as floats ("3.0"): accept exact integers.
           double dv;
           const auto rd = std::from_chars(tb, q, dv);
-          if (rd.ec != std::errc() || rd.ptr != q || dv != std::floor(dv) || std::abs(dv) > 9.007199254740992e15)
-            fail(at, line, line_byte, "column '" + h.columns[c] + "': expected an integer, got '" + std::string(tb, q) + "'");
+          if (rd.ec != std::errc() || rd.ptr != q || dv != std::floor(dv) ||
+              std::abs(dv) > 9.007199254740992e15)
+            fail(at, line, line_byte,
+                 "column '" + h.columns[c] + "': expected an integer, got '" + std::string(tb, q) +
+                     "'");
           v = static_cast<std::int64_t>(dv);
         }
         (*iout[c])[row] = v;
@@ -266,11 +301,12 @@ DumpData parse_data(const std::string& text, const DumpHeader& h, const FrameOri
       ++c;
     }
     if (c != ncols)
-      fail(at, line, line_byte, "line has " + std::string(c > ncols ? "more than " + std::to_string(ncols) : std::to_string(c)) +
-                                    " values, the header names " + std::to_string(ncols) + " columns");
+      fail(at, line, line_byte,
+           "line has " +
+               std::string(c > ncols ? "more than " + std::to_string(ncols) : std::to_string(c)) +
+               " values, the header names " + std::to_string(ncols) + " columns");
     ++row;
   }
-  return d;
 }
 
 }  // namespace granpipe::io::lammps

@@ -17,9 +17,9 @@ struct DumpBox {
   Eigen::Matrix3d h = Eigen::Matrix3d::Identity();  ///< cell vectors as columns
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   std::array<bool, 3> periodic{true, true, true};
-  bool has_flags = true;   ///< false for old dumps without boundary flags
+  bool has_flags = true;  ///< false for old dumps without boundary flags
   bool triclinic = false;
-  bool general = false;    ///< "abc origin" form: coordinates are in the general frame
+  bool general = false;  ///< "abc origin" form: coordinates are in the general frame
 };
 
 struct DumpHeader {
@@ -36,9 +36,9 @@ struct DumpHeader {
 /// Where the frame's text came from, for messages.
 struct FrameOrigin {
   std::string path;
-  std::int64_t frame = 0;        ///< index within the source
-  std::uint64_t offset = 0;      ///< byte offset of the frame in the file
-  std::int64_t line = 0;         ///< line number of the frame's first line
+  std::int64_t frame = 0;    ///< index within the source
+  std::uint64_t offset = 0;  ///< byte offset of the frame in the file
+  std::int64_t line = 0;     ///< line number of the frame's first line
 };
 
 /// @throws FileIOError naming file, frame, line and byte offset.
@@ -57,7 +57,14 @@ struct DumpData {
 /// @throws FileIOError: wrong token count, non-numeric token, non-finite value in a column
 ///         listed in `finite_cols`, each naming the line, byte offset and column.
 DumpData parse_data(const std::string& text, const DumpHeader& h, const FrameOrigin& at,
-                    const std::vector<std::size_t>& float_cols, const std::vector<std::size_t>& int_cols,
+                    const std::vector<std::size_t>& float_cols,
+                    const std::vector<std::size_t>& int_cols,
                     const std::vector<std::size_t>& finite_cols);
+/// The same into `d`, reusing its vectors' storage across frames (columns not asked for are
+/// dropped from it).
+void parse_data(const std::string& text, const DumpHeader& h, const FrameOrigin& at,
+                const std::vector<std::size_t>& float_cols,
+                const std::vector<std::size_t>& int_cols,
+                const std::vector<std::size_t>& finite_cols, DumpData& d);
 
 }  // namespace granpipe::io::lammps

@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cstring>
 #include <filesystem>
@@ -167,7 +168,14 @@ class Scanner {
 DumpIndex scan(const std::string& path) {
   TextFile f(path);
   Scanner sc;
-  std::string buf(4 << 20, '\0');
+  // 4 MiB chunks, or the whole file when it is smaller (many small dumps, the fuzzer).
+  std::size_t chunk = 4 << 20;
+  if (!f.compressed()) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) == 0)
+      chunk = std::clamp<std::size_t>(static_cast<std::size_t>(st.st_size) + 1, 4096, chunk);
+  }
+  std::string buf(chunk, '\0');
   std::string carry;
   std::uint64_t base = 0;  // offset of buf[0] (after carry)
   std::int64_t lineno = 0;

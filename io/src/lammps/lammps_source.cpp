@@ -32,10 +32,12 @@ struct DumpFile {
 };
 
 /// Files named by paths, globs or LAMMPS '*' patterns, in timestep order.
-std::vector<DumpFile> expand(const std::vector<std::string>& patterns, const std::string& base, const char* what) {
+std::vector<DumpFile> expand(const std::vector<std::string>& patterns, const std::string& base,
+                             const char* what) {
   std::vector<DumpFile> files;
   for (const auto& pat : patterns) {
-    const std::string full = fs::path(pat).is_absolute() || base.empty() ? pat : (fs::path(base) / pat).string();
+    const std::string full =
+        fs::path(pat).is_absolute() || base.empty() ? pat : (fs::path(base) / pat).string();
     std::vector<std::string> paths;
     if (full.find_first_of("*?[") != std::string::npos) {
       glob_t g{};
@@ -45,7 +47,8 @@ std::vector<DumpFile> expand(const std::vector<std::string>& patterns, const std
           if (p.size() < 6 || p.compare(p.size() - 6, 6, ".gpidx") != 0) paths.push_back(p);
         }
       globfree(&g);
-      if (paths.empty()) throw FileIOError(full, std::string("no ") + what + " file matches this pattern");
+      if (paths.empty())
+        throw FileIOError(full, std::string("no ") + what + " file matches this pattern");
     } else {
       paths.push_back(full);
     }
@@ -59,7 +62,9 @@ std::vector<DumpFile> expand(const std::vector<std::string>& patterns, const std
   }
   // Ordered by first timestep (LAMMPS's '*' is the step, not sortable as text).
   std::stable_sort(files.begin(), files.end(), [](const DumpFile& a, const DumpFile& b) {
-    const auto first = [](const DumpFile& f) { return f.index.frames.empty() ? INT64_MAX : f.index.frames[0].step; };
+    const auto first = [](const DumpFile& f) {
+      return f.index.frames.empty() ? INT64_MAX : f.index.frames[0].step;
+    };
     return first(a) < first(b);
   });
   return files;
@@ -80,7 +85,8 @@ struct AtomMap {
   std::vector<std::pair<std::string, int>> extras;  // scalar float columns kept by name
 };
 
-AtomMap map_atoms(const DumpHeader& h, int dim, const std::map<std::string, std::vector<std::string>>& user,
+AtomMap map_atoms(const DumpHeader& h, int dim,
+                  const std::map<std::string, std::vector<std::string>>& user,
                   const FrameOrigin& at) {
   AtomMap m;
   std::set<int> used;
@@ -88,7 +94,9 @@ AtomMap map_atoms(const DumpHeader& h, int dim, const std::map<std::string, std:
   auto need = [&](const std::string& name) {
     const int c = find_col(h, name);
     if (c < 0)
-      throw FileIOError(at.path, "the columns: mapping names dump column '" + name + "', which ITEM: ATOMS lacks", h.data_line - 1, at.frame);
+      throw FileIOError(
+          at.path, "the columns: mapping names dump column '" + name + "', which ITEM: ATOMS lacks",
+          h.data_line - 1, at.frame);
     used.insert(c);
     return c;
   };
@@ -96,8 +104,8 @@ AtomMap map_atoms(const DumpHeader& h, int dim, const std::map<std::string, std:
     std::vector<int> out;
     if (auto u = user.find(granpipe); u != user.end()) {
       if (static_cast<int>(u->second.size()) != comps)
-        throw InputError("lammps: columns." + granpipe + " needs " + std::to_string(comps) + " dump columns (got " +
-                         std::to_string(u->second.size()) + ")");
+        throw InputError("lammps: columns." + granpipe + " needs " + std::to_string(comps) +
+                         " dump columns (got " + std::to_string(u->second.size()) + ")");
       for (const auto& n : u->second) out.push_back(need(n));
       return out;
     }
@@ -114,30 +122,42 @@ AtomMap map_atoms(const DumpHeader& h, int dim, const std::map<std::string, std:
     for (int a = 0; a < comps; ++a) v.push_back(prefix + axes[a] + suffix);
     return v;
   };
-  if (auto u = user.find("id"); u != user.end()) m.id = need(u->second.at(0));
-  else if ((m.id = find_col(h, "id")) >= 0) used.insert(m.id);
-  if (auto u = user.find("radius"); u != user.end()) m.radius = need(u->second.at(0));
-  else if ((m.radius = find_col(h, "radius")) >= 0) used.insert(m.radius);
+  if (auto u = user.find("id"); u != user.end())
+    m.id = need(u->second.at(0));
+  else if ((m.id = find_col(h, "id")) >= 0)
+    used.insert(m.id);
+  if (auto u = user.find("radius"); u != user.end())
+    m.radius = need(u->second.at(0));
+  else if ((m.radius = find_col(h, "radius")) >= 0)
+    used.insert(m.radius);
   else if ((m.radius = find_col(h, "diameter")) >= 0) {
     m.diameter = true;
     used.insert(m.radius);
   }
   if ((m.type = find_col(h, "type")) >= 0) used.insert(m.type);
   m.pos = vec("position", axis_names("", "", dim), dim);
-  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "u", dim), dim)).empty()) m.pos_kind = AtomMap::Pos::kUnwrapped;
-  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "s", dim), dim)).empty()) m.pos_kind = AtomMap::Pos::kScaled;
-  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "su", dim), dim)).empty()) m.pos_kind = AtomMap::Pos::kScaledUnwrapped;
+  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "u", dim), dim)).empty())
+    m.pos_kind = AtomMap::Pos::kUnwrapped;
+  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "s", dim), dim)).empty())
+    m.pos_kind = AtomMap::Pos::kScaled;
+  if (m.pos.empty() && !(m.pos = vec("", axis_names("", "su", dim), dim)).empty())
+    m.pos_kind = AtomMap::Pos::kScaledUnwrapped;
   m.image = vec("image", axis_names("i", "", dim), dim);
   m.vel = vec("velocity", axis_names("v", "", dim), dim);
   m.force = vec("force", axis_names("f", "", dim), dim);
-  m.omega = dim == 2 ? vec("angular_velocity", {"omegaz"}, 1) : vec("angular_velocity", axis_names("omega", "", 3), 3);
+  m.omega = dim == 2 ? vec("angular_velocity", {"omegaz"}, 1)
+                     : vec("angular_velocity", axis_names("omega", "", 3), 3);
   m.torque = dim == 2 ? vec("torque", {"tqz"}, 1) : vec("torque", axis_names("tq", "", 3), 3);
   // Everything else is kept under its own name (c_*, f_*, v_*, the z of a 2D run, ...).
   for (std::size_t c = 0; c < h.columns.size(); ++c)
     if (!used.count(static_cast<int>(c))) m.extras.emplace_back(h.columns[c], static_cast<int>(c));
-  if (m.id < 0) throw FileIOError(at.path, "ITEM: ATOMS has no 'id' column (map one with columns: {id: NAME})", h.data_line - 1, at.frame);
+  if (m.id < 0)
+    throw FileIOError(at.path, "ITEM: ATOMS has no 'id' column (map one with columns: {id: NAME})",
+                      h.data_line - 1, at.frame);
   if (m.pos.empty())
-    throw FileIOError(at.path, "ITEM: ATOMS has no position columns (x y[ z], xu.., xs.., or xsu..)", h.data_line - 1, at.frame);
+    throw FileIOError(at.path,
+                      "ITEM: ATOMS has no position columns (x y[ z], xu.., xs.., or xsu..)",
+                      h.data_line - 1, at.frame);
   return m;
 }
 
@@ -155,8 +175,10 @@ std::vector<int> expr_columns(const DumpHeader& h, const std::string& expr, cons
     if (c < 0) {
       std::string have;
       for (const auto& n : h.columns) have += (have.empty() ? "" : " ") + n;
-      throw FileIOError(at.path, "contact_columns names '" + name + "', which ITEM: ENTRIES lacks (it has: " + have + ")",
-                        h.data_line - 1, at.frame);
+      throw FileIOError(
+          at.path,
+          "contact_columns names '" + name + "', which ITEM: ENTRIES lacks (it has: " + have + ")",
+          h.data_line - 1, at.frame);
     }
     cols.push_back(c);
     start = plus + 1;
@@ -202,7 +224,9 @@ class LammpsSource final : public TrajectorySource {
     const DumpHeader h = lammps::parse_header(text, at);
     info_.dim = o.dimension ? o.dimension : detect_dimension(text, h, at);
     const AtomMap m = map_atoms(h, info_.dim, o.columns, at);
-    auto col = [&](const char* name, DType t, Shape s) { info_.particle_columns.push_back({name, t, s}); };
+    auto col = [&](const char* name, DType t, Shape s) {
+      info_.particle_columns.push_back({name, t, s});
+    };
     col(particle_col::kId, DType::kInt64, Shape::kScalar);
     if (m.radius >= 0) col(particle_col::kRadius, DType::kFloat64, Shape::kScalar);
     col(particle_col::kPosition, DType::kFloat64, Shape::kVector);
@@ -212,17 +236,22 @@ class LammpsSource final : public TrajectorySource {
     if (!m.force.empty()) col(particle_col::kForce, DType::kFloat64, Shape::kVector);
     if (!m.torque.empty()) col("torque", DType::kFloat64, Shape::kAxial);
     if (m.type >= 0) col("type", DType::kInt32, Shape::kScalar);
-    for (const auto& [name, c] : m.extras) info_.particle_columns.push_back({name, DType::kFloat64, Shape::kScalar});
+    for (const auto& [name, c] : m.extras)
+      info_.particle_columns.push_back({name, DType::kFloat64, Shape::kScalar});
     if (!contacts_.empty()) {
       info_.has_contacts = true;
       info_.contact_columns.push_back({contact_col::kShift, DType::kInt32, Shape::kVector});
       const ContactColumns cc = contact_map_for(contacts_.front(), 0);
-      if (!cc.force.empty()) info_.contact_columns.push_back({contact_col::kForce, DType::kFloat64, Shape::kVector});
-      if (!cc.point.empty()) info_.contact_columns.push_back({contact_col::kPoint, DType::kFloat64, Shape::kVector});
-      if (!cc.overlap.empty()) info_.contact_columns.push_back({"overlap", DType::kFloat64, Shape::kScalar});
+      if (!cc.force.empty())
+        info_.contact_columns.push_back({contact_col::kForce, DType::kFloat64, Shape::kVector});
+      if (!cc.point.empty())
+        info_.contact_columns.push_back({contact_col::kPoint, DType::kFloat64, Shape::kVector});
+      if (!cc.overlap.empty())
+        info_.contact_columns.push_back({"overlap", DType::kFloat64, Shape::kScalar});
     } else if (o.detect_contacts && m.radius >= 0) {
       info_.has_contacts = true;  // from geometry
-      info_.contact_columns = {{contact_col::kShift, DType::kInt32, Shape::kVector}, {"overlap", DType::kFloat64, Shape::kScalar}};
+      info_.contact_columns = {{contact_col::kShift, DType::kInt32, Shape::kVector},
+                               {"overlap", DType::kFloat64, Shape::kScalar}};
     }
     info_.has_cell_velocity_gradient = box_changes();
   }
@@ -235,7 +264,8 @@ class LammpsSource final : public TrajectorySource {
     Frame f;
     DumpHeader h;
     f.info = frame_info(index, &h);
-    const std::string text = frame_text(index);
+    std::string& text = text_;  // reused across frames: one frame's text in memory
+    frame_text(index, text);
     const FrameOrigin at = origin(index);
     const int d = info_.dim;
     const AtomMap m = map_atoms(h, d, opt_.columns, at);
@@ -253,7 +283,8 @@ class LammpsSource final : public TrajectorySource {
     };
     add({m.id}, in, false);
     const bool peculiar = opt_.velocity == "peculiar" && f.info.cell_velocity_gradient;
-    if (wanted(particle_col::kPosition) || (peculiar && wanted(particle_col::kVelocity))) add(m.pos, fl, true);
+    if (wanted(particle_col::kPosition) || (peculiar && wanted(particle_col::kVelocity)))
+      add(m.pos, fl, true);
     if (m.radius >= 0 && wanted(particle_col::kRadius)) add({m.radius}, fl, true);
     if (wanted("image")) add(m.image, in, false);
     if (wanted(particle_col::kVelocity)) add(m.vel, fl, true);
@@ -263,7 +294,8 @@ class LammpsSource final : public TrajectorySource {
     if (m.type >= 0 && wanted("type")) add({m.type}, in, false);
     for (const auto& [name, c] : m.extras)
       if (wanted(name)) add({c}, fl, false);
-    const lammps::DumpData data = lammps::parse_data(text, h, at, fl, in, fin);
+    lammps::DumpData& data = data_;
+    lammps::parse_data(text, h, at, fl, in, fin, data);
     if (index == 0) warn_precision(data, m.pos, "positions", "atom");
 
     // Rows sorted by id: any atom order in the file gives the same frame.
@@ -271,15 +303,19 @@ class LammpsSource final : public TrajectorySource {
     const std::size_t n = ids.size();
     std::vector<std::size_t> order(n);
     std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
     for (std::size_t r = 1; r < n; ++r)
       if (ids[order[r]] == ids[order[r - 1]])
-        throw FileIOError(at.path, "duplicate atom id " + std::to_string(ids[order[r]]), at.line, index);
+        throw FileIOError(at.path, "duplicate atom id " + std::to_string(ids[order[r]]), at.line,
+                          index);
     f.particles = Table(RowKind::kParticle, n, d);
     auto idc = f.particles.add_values<std::int64_t>(particle_col::kId);
     for (std::size_t r = 0; r < n; ++r) idc[r] = ids[order[r]];
-    auto put_vec = [&](const char* name, const std::vector<int>& cols, Shape shape, double scale = 1.0) {
-      if (cols.empty() || !data.values.count(static_cast<std::size_t>(cols[0]))) return static_cast<Column*>(nullptr);
+    auto put_vec = [&](const char* name, const std::vector<int>& cols, Shape shape,
+                       double scale = 1.0) {
+      if (cols.empty() || !data.values.count(static_cast<std::size_t>(cols[0])))
+        return static_cast<Column*>(nullptr);
       Column& c = f.particles.add_raw(name, DType::kFloat64, shape, static_cast<int>(cols.size()));
       auto v = c.values<double>();
       for (std::size_t q = 0; q < cols.size(); ++q) {
@@ -288,8 +324,8 @@ class LammpsSource final : public TrajectorySource {
       }
       return &c;
     };
-    put_vec(particle_col::kRadius, m.radius >= 0 ? std::vector<int>{m.radius} : std::vector<int>{}, Shape::kScalar,
-            m.diameter ? 0.5 : 1.0);
+    put_vec(particle_col::kRadius, m.radius >= 0 ? std::vector<int>{m.radius} : std::vector<int>{},
+            Shape::kScalar, m.diameter ? 0.5 : 1.0);
     if (Column* pc = put_vec(particle_col::kPosition, m.pos, Shape::kVector)) {
       if (m.pos_kind == AtomMap::Pos::kScaled || m.pos_kind == AtomMap::Pos::kScaledUnwrapped) {
         auto v = pc->values<double>();
@@ -301,9 +337,11 @@ class LammpsSource final : public TrajectorySource {
       }
     }
     if (!m.image.empty() && data.ints.count(static_cast<std::size_t>(m.image[0]))) {
-      auto v = f.particles.add_raw("image", DType::kInt32, Shape::kVector, d).values<std::int32_t>();
+      auto v =
+          f.particles.add_raw("image", DType::kInt32, Shape::kVector, d).values<std::int32_t>();
       for (int q = 0; q < d; ++q)
-        for (std::size_t r = 0; r < n; ++r) v[r * d + q] = static_cast<std::int32_t>(data.ints.at(m.image[q])[order[r]]);
+        for (std::size_t r = 0; r < n; ++r)
+          v[r * d + q] = static_cast<std::int32_t>(data.ints.at(m.image[q])[order[r]]);
     }
     if (Column* vc = put_vec(particle_col::kVelocity, m.vel, Shape::kVector); vc && peculiar) {
       // Peculiar velocities (fix deform remap x): add the cell's affine field back.
@@ -321,10 +359,12 @@ class LammpsSource final : public TrajectorySource {
     put_vec("torque", m.torque, Shape::kAxial);
     if (m.type >= 0 && data.ints.count(static_cast<std::size_t>(m.type))) {
       auto v = f.particles.add_values<std::int32_t>("type");
-      for (std::size_t r = 0; r < n; ++r) v[r] = static_cast<std::int32_t>(data.ints.at(m.type)[order[r]]);
+      for (std::size_t r = 0; r < n; ++r)
+        v[r] = static_cast<std::int32_t>(data.ints.at(m.type)[order[r]]);
     }
     for (const auto& [name, c] : m.extras)
-      if (data.values.count(static_cast<std::size_t>(c))) put_vec(name.c_str(), {c}, Shape::kScalar);
+      if (data.values.count(static_cast<std::size_t>(c)))
+        put_vec(name.c_str(), {c}, Shape::kScalar);
 
     if (want_contacts) f.contacts = contacts_.empty() ? detected(f) : joined(f, index);
     return f;
@@ -343,20 +383,28 @@ class LammpsSource final : public TrajectorySource {
 
   void check_index(std::int64_t index) const {
     if (index < 0 || index >= info_.frames)
-      throw FileIOError(info_.path, "frame " + std::to_string(index) + " out of range (" + std::to_string(info_.frames) + " frames)");
+      throw FileIOError(info_.path, "frame " + std::to_string(index) + " out of range (" +
+                                        std::to_string(info_.frames) + " frames)");
     if (index == static_cast<std::int64_t>(frames_.size())) {
       const auto& f = atoms_[*damaged_];
       const auto& dmg = *f.index.damage;
-      throw FileIOError(f.path, dmg.what + " (byte " + std::to_string(dmg.offset) + "); the frames before it are complete",
+      throw FileIOError(f.path,
+                        dmg.what + " (byte " + std::to_string(dmg.offset) +
+                            "); the frames before it are complete",
                         dmg.line, index);
     }
   }
 
   std::string frame_text(std::int64_t index) const {
+    std::string s;
+    frame_text(index, s);
+    return s;
+  }
+  void frame_text(std::int64_t index, std::string& out) const {
     check_index(index);
     const Ref r = frames_[index];
     const auto& fr = atoms_[r.file].index.frames[r.frame];
-    return atoms_[r.file].file->read_range(fr.offset, fr.length);
+    atoms_[r.file].file->read_range(fr.offset, fr.length, out);
   }
 
   DumpHeader header(std::int64_t index) const {
@@ -364,18 +412,23 @@ class LammpsSource final : public TrajectorySource {
     const Ref r = frames_[index];
     const auto& fr = atoms_[r.file].index.frames[r.frame];
     // The header sits in the first few KiB; parse_header stops at ITEM: ATOMS.
-    return lammps::parse_header(atoms_[r.file].file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
-                                origin(index));
+    return lammps::parse_header(
+        atoms_[r.file].file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
+        origin(index));
   }
 
   double time_of(const DumpHeader& h) const {
     if (h.time) return *h.time;
-    return opt_.timestep > 0 ? opt_.timestep * static_cast<double>(h.step) : static_cast<double>(h.step);
+    return opt_.timestep > 0 ? opt_.timestep * static_cast<double>(h.step)
+                             : static_cast<double>(h.step);
   }
 
   Cell cell_of(const DumpHeader& h, const FrameOrigin& at) {
     if (!h.box.has_flags && !warned_flags_) {
-      spdlog::warn("{}: ITEM: BOX BOUNDS has no boundary flags (an old dump); assuming periodic on every axis", at.path);
+      spdlog::warn(
+          "{}: ITEM: BOX BOUNDS has no boundary flags (an old dump); assuming periodic on every "
+          "axis",
+          at.path);
       warned_flags_ = true;
     }
     try {
@@ -397,14 +450,16 @@ class LammpsSource final : public TrajectorySource {
     // ends), only when the box does change: a fixed box has no cell-derived mean field.
     if (info_.has_cell_velocity_gradient && frames_.size() > 1) {
       const std::int64_t a = std::max<std::int64_t>(0, index - 1);
-      const std::int64_t b = std::min<std::int64_t>(static_cast<std::int64_t>(frames_.size()) - 1, index + 1);
+      const std::int64_t b =
+          std::min<std::int64_t>(static_cast<std::int64_t>(frames_.size()) - 1, index + 1);
       const DumpHeader ha = a == index ? h : header(a), hb = b == index ? h : header(b);
       const double dt = time_of(hb) - time_of(ha);
       if (dt > 0) {
         const Eigen::Matrix3d hdot = (hb.box.h - ha.box.h) / dt;
         Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
         L.topLeftCorner(info_.dim, info_.dim) =
-            hdot.topLeftCorner(info_.dim, info_.dim) * h.box.h.topLeftCorner(info_.dim, info_.dim).inverse();
+            hdot.topLeftCorner(info_.dim, info_.dim) *
+            h.box.h.topLeftCorner(info_.dim, info_.dim).inverse();
         fi.cell_velocity_gradient = L;
         origin_rate_ = (hb.box.origin - ha.box.origin) / dt;
       }
@@ -431,31 +486,40 @@ class LammpsSource final : public TrajectorySource {
       const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
       if (*lo != *hi || (h.columns[c] == "vz" && *lo != 0)) return 3;
     }
-    spdlog::info("{}: every z (and vz) is the same in the first frame: reading as 2D (declare dimension: 3 to override)", at.path);
+    spdlog::info(
+        "{}: every z (and vz) is the same in the first frame: reading as 2D (declare dimension: 3 "
+        "to override)",
+        at.path);
     return 2;
   }
 
-  void warn_precision(const lammps::DumpData& data, const std::vector<int>& cols, const char* what, const char* dump) {
+  void warn_precision(const lammps::DumpData& data, const std::vector<int>& cols, const char* what,
+                      const char* dump) {
     int digits = 0;
     for (int c : cols)
-      if (auto it = data.digits.find(static_cast<std::size_t>(c)); it != data.digits.end()) digits = std::max(digits, it->second);
+      if (auto it = data.digits.find(static_cast<std::size_t>(c)); it != data.digits.end())
+        digits = std::max(digits, it->second);
     if (digits == 6)  // %g leaves exactly 6 in a sample of rounded values; fewer means exact values
-      spdlog::warn("{}: {} have at most {} significant digits (LAMMPS writes %g by default), about the size of DEM "
-                   "overlaps; for full precision add to the {} dump: dump_modify ID format float %.16g",
-                   info_.path, what, digits, dump);
+      spdlog::warn(
+          "{}: {} have at most {} significant digits (LAMMPS writes %g by default), about the size "
+          "of DEM "
+          "overlaps; for full precision add to the {} dump: dump_modify ID format float %.16g",
+          info_.path, what, digits, dump);
   }
 
   ContactColumns contact_map_for(const DumpFile& cf, std::size_t frame) {
     if (opt_.has_contact_columns) return opt_.contact_columns;
     const auto& fr = cf.index.frames.at(frame);
-    const DumpHeader h = lammps::parse_header(cf.file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
-                                              {cf.path, 0, fr.offset, fr.line});
+    const DumpHeader h = lammps::parse_header(
+        cf.file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
+        {cf.path, 0, fr.offset, fr.line});
     // No default mapping (for LIGGGHTS pair/gran/local either): its column order has not been
     // checked against real output here, and a guessed order would misread silently.
     std::string have;
     for (const auto& c : h.columns) have += (have.empty() ? "" : " ") + c;
-    throw InputError("source: a contact dump needs contact_columns (id1, id2, force, force_on): its columns (" + have +
-                     ") do not say which is which");
+    throw InputError(
+        "source: a contact dump needs contact_columns (id1, id2, force, force_on): its columns (" +
+        have + ") do not say which is which");
   }
 
   Table detected(const Frame& f) {
@@ -470,11 +534,14 @@ class LammpsSource final : public TrajectorySource {
     const int d = info_.dim;
     auto it = contact_steps_.find(f.info.step);
     if (it == contact_steps_.end()) {
-      std::string range = contact_steps_.empty() ? "none" : std::to_string(contact_steps_.begin()->first) + " ... " +
-                                                                 std::to_string(contact_steps_.rbegin()->first);
+      std::string range = contact_steps_.empty()
+                              ? "none"
+                              : std::to_string(contact_steps_.begin()->first) + " ... " +
+                                    std::to_string(contact_steps_.rbegin()->first);
       throw FileIOError(contacts_.front().path,
-                        "has no frame at step " + std::to_string(f.info.step) + " (atom frame " + std::to_string(index) +
-                            "); its steps: " + range, {}, index);
+                        "has no frame at step " + std::to_string(f.info.step) + " (atom frame " +
+                            std::to_string(index) + "); its steps: " + range,
+                        {}, index);
     }
     const DumpFile& cf = contacts_[it->second.first];
     const auto& fr = cf.index.frames[it->second.second];
@@ -488,7 +555,8 @@ class LammpsSource final : public TrajectorySource {
     for (const auto& e : cc.point) point.push_back(expr_columns(h, e, at));
     if (!force.empty() && static_cast<int>(force.size()) != d && !(d == 2 && force.size() == 3))
       throw InputError("source: contact_columns.force needs " + std::to_string(d) + " components");
-    std::vector<int> overlap = cc.overlap.empty() ? std::vector<int>{} : expr_columns(h, cc.overlap, at);
+    std::vector<int> overlap =
+        cc.overlap.empty() ? std::vector<int>{} : expr_columns(h, cc.overlap, at);
     std::vector<std::size_t> fl;
     for (const auto& v : force)
       for (int c : v) fl.push_back(static_cast<std::size_t>(c));
@@ -497,7 +565,8 @@ class LammpsSource final : public TrajectorySource {
     for (int c : overlap) fl.push_back(static_cast<std::size_t>(c));
     std::sort(fl.begin(), fl.end());
     fl.erase(std::unique(fl.begin(), fl.end()), fl.end());
-    const std::vector<std::size_t> in{static_cast<std::size_t>(c1.at(0)), static_cast<std::size_t>(c2.at(0))};
+    const std::vector<std::size_t> in{static_cast<std::size_t>(c1.at(0)),
+                                      static_cast<std::size_t>(c2.at(0))};
     const lammps::DumpData data = lammps::parse_data(text, h, at, fl, in, fl);
     if (index == 0 && !force.empty()) warn_precision(data, force[0], "contact forces", "local");
     const auto& id1 = data.ints.at(in[0]);
@@ -508,9 +577,11 @@ class LammpsSource final : public TrajectorySource {
     auto row_of = [&](std::int64_t id, std::int64_t other) {
       auto p = std::lower_bound(ids.begin(), ids.end(), id);
       if (p == ids.end() || *p != id)
-        throw FileIOError(cf.path, "a contact of atoms " + std::to_string(id) + " and " + std::to_string(other) +
-                                       " at step " + std::to_string(f.info.step) + ": atom " + std::to_string(id) +
-                                       " is not in the atom dump's frame", fr.line, index);
+        throw FileIOError(cf.path,
+                          "a contact of atoms " + std::to_string(id) + " and " +
+                              std::to_string(other) + " at step " + std::to_string(f.info.step) +
+                              ": atom " + std::to_string(id) + " is not in the atom dump's frame",
+                          fr.line, index);
       return static_cast<std::int64_t>(p - ids.begin());
     };
     // Which entries are contacts. LAMMPS compute pair/local with a granular pair style lists
@@ -537,7 +608,8 @@ class LammpsSource final : public TrajectorySource {
         Eigen::VectorXd dx = pos->row<double>(b) - pos->row<double>(a);
         const Eigen::VectorXd sfrac = f.info.cell.h_inverse().topLeftCorner(d, d) * dx;
         for (int q = 0; q < d; ++q) {
-          shift[q] = f.info.cell.periodic(q) ? -static_cast<std::int32_t>(std::nearbyint(sfrac[q])) : 0;
+          shift[q] =
+              f.info.cell.periodic(q) ? -static_cast<std::int32_t>(std::nearbyint(sfrac[q])) : 0;
           dx += f.info.cell.h().topLeftCorner(d, d).col(q) * shift[q];
         }
         if (rad) {
@@ -555,10 +627,14 @@ class LammpsSource final : public TrajectorySource {
               ++dropped;
               continue;
             }
-            throw FileIOError(cf.path, "contact of atoms " + std::to_string(id1[k]) + " and " + std::to_string(id2[k]) +
-                                           " at step " + std::to_string(f.info.step) + " carries a force, but their nearest images are " +
-                                           std::to_string(dx.norm()) + " apart, more than the radii sum " + std::to_string(sum) +
-                                           " (do the atom and contact dumps describe the same state?)", fr.line, index);
+            throw FileIOError(
+                cf.path,
+                "contact of atoms " + std::to_string(id1[k]) + " and " + std::to_string(id2[k]) +
+                    " at step " + std::to_string(f.info.step) +
+                    " carries a force, but their nearest images are " + std::to_string(dx.norm()) +
+                    " apart, more than the radii sum " + std::to_string(sum) +
+                    " (do the atom and contact dumps describe the same state?)",
+                fr.line, index);
           }
         }
       }
@@ -568,14 +644,18 @@ class LammpsSource final : public TrajectorySource {
       kept.push_back(k);
     }
     if (dropped && !warned_dropped_) {
-      spdlog::info("{}: {} of {} entries at step {} are neighbour pairs that do not touch (zero force; LAMMPS pair/local "
-                   "lists every pair within the cutoff): not contacts", cf.path, dropped, m, f.info.step);
+      spdlog::info(
+          "{}: {} of {} entries at step {} are neighbour pairs that do not touch (zero force; "
+          "LAMMPS pair/local "
+          "lists every pair within the cutoff): not contacts",
+          cf.path, dropped, m, f.info.step);
       warned_dropped_ = true;
     }
     Table t(RowKind::kContact, kept.size(), d);
     auto ti = t.add_values<std::int64_t>(contact_col::kI);
     auto tj = t.add_values<std::int64_t>(contact_col::kJ);
-    auto ts = t.add_raw(contact_col::kShift, DType::kInt32, Shape::kVector, d).values<std::int32_t>();
+    auto ts =
+        t.add_raw(contact_col::kShift, DType::kInt32, Shape::kVector, d).values<std::int32_t>();
     std::copy(ri.begin(), ri.end(), ti.begin());
     std::copy(rj.begin(), rj.end(), tj.begin());
     std::copy(rs.begin(), rs.end(), ts.begin());
@@ -606,6 +686,9 @@ class LammpsSource final : public TrajectorySource {
   std::map<std::int64_t, std::pair<std::size_t, std::size_t>> contact_steps_;
   SourceInfo info_;
   Eigen::Vector3d origin_rate_ = Eigen::Vector3d::Zero();
+  // Reused across frames (the source reads one frame at a time, on one thread).
+  std::string text_;
+  lammps::DumpData data_;
   bool warned_flags_ = false, warned_dropped_ = false;
 };
 

@@ -54,7 +54,8 @@ std::size_t TextFile::read(char* out, std::size_t n) {
 void TextFile::seek(std::uint64_t offset) {
   if (gz_) {
     if (gzseek(static_cast<gzFile>(gz_), static_cast<z_off_t>(offset), SEEK_SET) < 0)
-      throw FileIOError(path_, "cannot seek to byte " + std::to_string(offset) + " of the gzip stream");
+      throw FileIOError(path_,
+                        "cannot seek to byte " + std::to_string(offset) + " of the gzip stream");
     return;
   }
   if (::lseek(fd_, static_cast<off_t>(offset), SEEK_SET) < 0)
@@ -62,10 +63,15 @@ void TextFile::seek(std::uint64_t offset) {
 }
 
 std::string TextFile::read_range(std::uint64_t offset, std::size_t n) {
-  seek(offset);
-  std::string s(n, '\0');
-  s.resize(read(s.data(), n));
+  std::string s;
+  read_range(offset, n, s);
   return s;
+}
+
+void TextFile::read_range(std::uint64_t offset, std::size_t n, std::string& out) {
+  seek(offset);
+  out.resize(n);
+  out.resize(read(out.data(), n));
 }
 
 }  // namespace granpipe::io::lammps

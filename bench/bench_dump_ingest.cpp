@@ -1,0 +1,143 @@
+// Dump ingest throughput (issue "Reanalyze LAMMPS and LIGGGHTS dumps"): a generated
+// dump custom of 10^6-particle frames with 12 columns, read by granpipe (one core, warm cache),
+// side by side in the same run with `wc -l` (the floor) and MDAnalysis's LAMMPSDUMP reader.
+// Peak memory is measured for half and for all the frames (separate processes).
+// Usage: bench_dump_ingest [--mb SIZE] [--particles N] [--no-mdanalysis]
+#include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include "granpipe_io/lammps_source.hpp"
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+double run_seconds(const std::string& cmd) {
+  const auto t0 = Clock::now();
+  const int rc = std::system(cmd.c_str());
+  const double s = since(t0);
+  return rc == 0 ? s : -1.0;
+}
+
+/// granpipe reads frames [0, frames) with every column; returns (seconds, peak RSS MiB).
+std::pair<double, double> granpipe_read(const fs::path& dump, std::int64_t frames,
+                                        std::int64_t& particles, bool cold) {
+  int fds[2];
+  if (pipe(fds) != 0) return {-1, -1};
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fds[0]);
+    if (cold) fs::remove(dump.string() + ".gpidx");  // cold: the index build is in the time
+    const auto t0 = Clock::now();
+    granpipe::io::LammpsSourceOptions o;
+    o.atoms = {dump.string()};
+    o.dimension = 3;
+    o.detect_contacts = false;
+    auto src = granpipe::io::open_lammps(o);
+    std::int64_t n = 0;
+    for (std::int64_t k = 0; k < std::min(frames, src->info().frames); ++k)
+      n += static_cast<std::int64_t>(src->read(k, {}).particles.rows());
+    const double s = since(t0);
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    const double out[3] = {s, u.ru_maxrss / 1024.0, static_cast<double>(n)};
+    (void)!write(fds[1], out, sizeof out);
+    _exit(0);
+  }
+  close(fds[1]);
+  double in[3] = {-1, -1, 0};
+  (void)!read(fds[0], in, sizeof in);
+  close(fds[0]);
+  waitpid(pid, nullptr, 0);
+  particles = static_cast<std::int64_t>(in[2]);
+  return {in[0], in[1]};
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  double mb = 1024;
+  long n = 1000000;
+  bool mdanalysis = true;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--mb" && k + 1 < argc)
+      mb = std::stod(argv[++k]);
+    else if (a == "--particles" && k + 1 < argc)
+      n = std::stol(argv[++k]);
+    else if (a == "--no-mdanalysis")
+      mdanalysis = false;
+  }
+  spdlog::set_level(spdlog::level::warn);
+  const fs::path dir = fs::temp_directory_path() / ("granpipe_ingest_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const fs::path dump = dir / "big.dump";
+  {
+    std::FILE* f = std::fopen(dump.c_str(), "w");
+    std::mt19937_64 rng(1);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::int64_t frames = 0;
+    for (; static_cast<double>(fs::exists(dump) ? std::ftell(f) : 0) < mb * 1048576.0; ++frames) {
+      std::fprintf(f,
+                   "ITEM: TIMESTEP\n%lld\nITEM: NUMBER OF ATOMS\n%ld\nITEM: BOX BOUNDS pp pp pp\n0 "
+                   "100\n0 100\n0 100\n"
+                   "ITEM: ATOMS id type x y z vx vy vz fx fy fz radius\n",
+                   static_cast<long long>(1000 * frames), n);
+      for (long k = 0; k < n; ++k)
+        std::fprintf(f, "%ld 1 %.8g %.8g %.8g %.6g %.6g %.6g %.6g %.6g %.6g %.6g\n", k + 1,
+                     100 * u(rng), 100 * u(rng), 100 * u(rng), u(rng) - 0.5, u(rng) - 0.5,
+                     u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, 0.5 + 0.1 * u(rng));
+    }
+    std::fclose(f);
+  }
+  const double size_mb = static_cast<double>(fs::file_size(dump)) / 1048576.0;
+  run_seconds("cat " + dump.string() + " > /dev/null");  // warm the page cache
+  const double wc = run_seconds("wc -l " + dump.string() + " > /dev/null");
+  std::int64_t particles = 0, half_particles = 0;
+  const auto [gp, rss] = granpipe_read(dump, INT64_MAX, particles, true);
+  const auto [gp_warm, rss_warm] = granpipe_read(dump, INT64_MAX, particles, false);
+  const std::int64_t frames = particles / n;
+  const auto [gp_half, rss_half] =
+      granpipe_read(dump, std::max<std::int64_t>(1, frames / 2), half_particles, false);
+  std::printf("dump: %.0f MiB, %lld frames of %ld particles, 12 columns\n", size_mb,
+              static_cast<long long>(frames), n);
+  std::printf("wc -l        : %.2f s = %.0f MiB/s\n", wc, size_mb / wc);
+  std::printf(
+      "granpipe     : %.2f s = %.0f MiB/s, %.3g particles/s (index + parse, all columns, one "
+      "core); %.2fx wc -l\n",
+      gp, size_mb / gp, particles / gp, gp / wc);
+  std::printf(
+      "granpipe     : %.2f s = %.0f MiB/s with the index already built (FILE.gpidx); %.2fx wc -l\n",
+      gp_warm, size_mb / gp_warm, gp_warm / wc);
+  (void)rss_warm;
+  std::printf("peak memory  : %.0f MiB reading %lld frames, %.0f MiB reading %lld frames\n", rss,
+              static_cast<long long>(frames), rss_half,
+              static_cast<long long>(std::max<std::int64_t>(1, frames / 2)));
+  if (mdanalysis) {
+    const std::string py =
+        "/usr/bin/python3 -W ignore -c \"import MDAnalysis as mda; u = mda.Universe('" +
+        dump.string() +
+        "', topology_format='LAMMPSDUMP', format='LAMMPSDUMP'); [ts.frame for ts in "
+        "u.trajectory]\"";
+    const double md = run_seconds(py + " 2>/dev/null");
+    if (md > 0)
+      std::printf("MDAnalysis   : %.2f s = %.0f MiB/s; granpipe is %.1fx faster\n", md,
+                  size_mb / md, md / gp);
+    else
+      std::printf("MDAnalysis   : failed to read the file\n");
+  }
+  fs::remove_all(dir);
+  return 0;
+}
