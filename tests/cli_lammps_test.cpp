@@ -6,30 +6,17 @@
 #include <fstream>
 #include <sstream>
 
+#include "shell.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 const std::string kBin = std::string(GRANPIPE_BINARY_DIR) + "/granpipe";
 const fs::path kScenes = LAMMPS_SCENES_DIR;
 
-struct Result {
-  int code;
-  std::string out;
-};
-Result sh(const std::string& cmd) {
-  std::string out;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using granpipe::test::sh;
 fs::path work(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("granpipe_cli_lammps_" + std::to_string(getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return granpipe::test::scratch("granpipe_cli_lammps", name);
 }
 std::string pipeline(const fs::path& dir, const std::string& source) {
   const fs::path p = dir / "pipeline.yaml";

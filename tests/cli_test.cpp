@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "granpipe_io/h5md_reader.hpp"
+#include "shell.hpp"
 
 extern char** environ;
 namespace fs = std::filesystem;
@@ -24,26 +25,9 @@ namespace {
 
 const std::string kBin = std::string(GRANPIPE_BINARY_DIR) + "/granpipe";
 
-struct Result {
-  int code;
-  std::string out;
-};
-
-Result sh(const std::string& cmd) {
-  std::string out;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
-
+using test::sh;
 fs::path workdir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("granpipe_cli_" + std::to_string(getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return test::scratch("granpipe_cli", name);
 }
 
 /// A small real trajectory (200 disks, 7 frames), made once by granpipe-pack.
