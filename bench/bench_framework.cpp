@@ -1,6 +1,7 @@
 // Benchmarks of the framework (issue "Framework foundation"): figures, not pass/fail.
 //  1. runner overhead per frame: a trivial measure over many small frames, -j 1 and -j 2;
-//  2. coordination throughput (particles/s) and peak memory at 10^4 and 10^6 particles.
+//  2. coordination throughput (particles/s) and peak memory at 10^4 and 10^6 particles;
+//  3. contact detection from geometry (io/) at 10^4 and 10^6 disks and 10^5 spheres.
 // Usage: bench_framework [--quick]
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
@@ -14,6 +15,7 @@
 #include <random>
 
 #include "../plugins/coordination/coordination.hpp"
+#include "granpipe_io/contact_detection.hpp"
 #include "granpipe_io/h5md_reader.hpp"
 #include "granpipe_io/h5md_writer.hpp"
 #include "pipeline_graph.hpp"
@@ -146,6 +148,45 @@ void coordination_throughput(int side, int reps) {
       peak_rss_kib() / 1024.0, rss_input / 1024.0, n_eff);
 }
 
+/// Contact detection from geometry: a jittered triangular packing of side^2 disks (radii
+/// 0.5 +- 5%, spacing 0.98: about six contacts each) in a periodic cell, 2D; and a jittered
+/// cubic packing in 3D.
+void detection_throughput(int side, int dim) {
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const std::int64_t n = dim == 2 ? static_cast<std::int64_t>(side) * side
+                                  : static_cast<std::int64_t>(side) * side * side;
+  Table p(RowKind::kParticle, n, dim);
+  auto r = p.add_values<double>("radius");
+  auto x = p.add_values<double>("position", Shape::kVector);
+  const double a = 0.98;
+  for (std::int64_t k = 0; k < n; ++k) {
+    r[k] = 0.5 * (1 + 0.05 * u(rng));
+    if (dim == 2) {
+      const int row = static_cast<int>(k / side), col = static_cast<int>(k % side);
+      x[2 * k] = a * (col + 0.5 * (row % 2)) + 0.01 * u(rng);
+      x[2 * k + 1] = a * row * std::sqrt(3.0) / 2 + 0.01 * u(rng);
+    } else {
+      const std::int64_t i = k % side, j = (k / side) % side,
+                         l = k / (static_cast<std::int64_t>(side) * side);
+      x[3 * k] = a * i + 0.01 * u(rng);
+      x[3 * k + 1] = a * j + 0.01 * u(rng);
+      x[3 * k + 2] = a * l + 0.01 * u(rng);
+    }
+  }
+  const Eigen::Vector3d hi = dim == 2 ? Eigen::Vector3d(a * side, a * side * std::sqrt(3.0) / 2, 1)
+                                      : Eigen::Vector3d::Constant(a * side);
+  const Cell cell = Cell::orthogonal(dim, Eigen::Vector3d::Zero(), hi, {true, true, dim == 3});
+  const auto t0 = Clock::now();
+  const Table c = io::detect_contacts(p, cell, 0.0);
+  const double s = seconds_since(t0);
+  std::printf(
+      "contact detection %dD N = %9lld: %.3f s, %9zu contacts (%.2f per particle), %.3g "
+      "particles/s, peak RSS %.0f MiB\n",
+      dim, static_cast<long long>(n), s, c.rows(), 2.0 * c.rows() / n, n / s,
+      peak_rss_kib() / 1024.0);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -160,6 +201,18 @@ int main(int argc, char** argv) {
     const pid_t pid = fork();
     if (pid == 0) {
       coordination_throughput(side, side > 300 ? 5 : 50);
+      std::fflush(stdout);
+      _exit(0);
+    }
+    int st = 0;
+    waitpid(pid, &st, 0);
+  }
+  for (const auto& [side, dim] :
+       std::vector<std::pair<int, int>>{{100, 2}, {quick ? 300 : 1000, 2}, {quick ? 20 : 47, 3}}) {
+    std::fflush(stdout);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      detection_throughput(side, dim);
       std::fflush(stdout);
       _exit(0);
     }
