@@ -90,3 +90,4 @@ target_compile_definitions(cli_lammps_test PRIVATE ${TEST_DEFS} LAMMPS_SCENES_DI
 target_include_directories(cli_lammps_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(cli_lammps_test granpipe coordination)
 gtest_discover_tests(cli_lammps_test PROPERTIES FIXTURES_REQUIRED lammps_scenes)
+granpipe_test(contact_detection_test SOURCES contact_detection_test.cpp LIBS granpipe_io)

@@ -266,3 +266,33 @@ TEST(LammpsDumpTest, ContactDumpsMustShareTheAtomDumpsSteps) {
         << e.what();
   }
 }
+
+TEST(LammpsDumpTest, PeculiarVelocitiesGetTheCellsAffineFieldBack) {
+  // The box [0, Lx(t)] x [0, 10] x [0, 10] grows linearly, Lx = 10 (1 + 0.01 t) with t = 0.1
+  // per 100 steps; a particle at x with zero peculiar velocity moves with the field:
+  // v = L x, L_xx = Ldot_x / Lx.
+  std::string text;
+  for (int f = 0; f < 3; ++f) {
+    const double t = 0.1 * f, lx = 10 * (1 + 0.01 * t);
+    text += "ITEM: TIMESTEP\n" + std::to_string(100 * f) +
+            "\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS pp pp pp\n0 " + std::to_string(lx) +
+            "\n0 10\n0 10\nITEM: ATOMS id x y z vx vy vz\n1 4 5 5 0 0.25 0\n";
+  }
+  io::LammpsSourceOptions o;
+  o.atoms = {write("peculiar.dump", text).string()};
+  o.dimension = 3;
+  o.timestep = 0.001;
+  o.velocity = "peculiar";
+  o.detect_contacts = false;
+  auto s = io::open_lammps(o);
+  ASSERT_TRUE(s->info().has_cell_velocity_gradient);
+  const Frame f = s->read(1, {});
+  const double lx = 10 * (1 + 0.01 * 0.1), ldot = 10 * 0.01;
+  const auto v = f.particles.column("velocity").values<double>();
+  EXPECT_NEAR(v[0], ldot / lx * 4, 1e-6);  // std::to_string keeps 6 decimals of the box
+  EXPECT_NEAR(v[1], 0.25, 1e-12);
+  EXPECT_NEAR(v[2], 0.0, 1e-12);
+  o.velocity = "total";
+  EXPECT_DOUBLE_EQ(io::open_lammps(o)->read(1, {}).particles.column("velocity").values<double>()[0],
+                   0.0);
+}

@@ -61,7 +61,6 @@ class ResultsStore {
   /// throws InputError: the pipeline or input changed); without, clears it.
   ResultsStore(std::filesystem::path dir, const std::string& run_id, bool resume);
 
-  const std::filesystem::path& dir() const { return dir_; }
   std::set<std::int64_t> finished() const;
   /// Writes one frame's outputs atomically. Thread-safe (distinct files, no shared state).
   void write_frame(const FrameRecord& frame, const std::vector<NodeOutputs>& outputs) const;

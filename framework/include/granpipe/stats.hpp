@@ -141,13 +141,6 @@ class RunningStats {
   double mean_ = 0.0, m2_ = 0.0;
 };
 
-/// RunningStats over a span.
-inline RunningStats summarize(std::span<const double> xs) {
-  RunningStats s;
-  for (double x : xs) s.add(x);
-  return s;
-}
-
 /// Fixed-width histogram over [lo, hi) with `bins` bins; values outside go to underflow or
 /// overflow (hi itself goes to the last bin, so [lo, hi] is covered); NaN is counted apart.
 class Histogram {

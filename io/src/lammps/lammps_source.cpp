@@ -258,15 +258,16 @@ class LammpsSource final : public TrajectorySource {
 
   const SourceInfo& info() const override { return info_; }
 
-  FrameInfo read_info(std::int64_t index) override { return frame_info(index, nullptr); }
+  FrameInfo read_info(std::int64_t index) override { return frame_info(index, header(index)); }
 
   Frame read(std::int64_t index, const ColumnRequest& req) override {
     Frame f;
-    DumpHeader h;
-    f.info = frame_info(index, &h);
     std::string& text = text_;  // reused across frames: one frame's text in memory
     frame_text(index, text);
     const FrameOrigin at = origin(index);
+    const DumpHeader h = lammps::parse_header(text, at);  // from the text: no second read
+    Eigen::Vector3d origin_rate = Eigen::Vector3d::Zero();
+    f.info = frame_info(index, h, &origin_rate);
     const int d = info_.dim;
     const AtomMap m = map_atoms(h, d, opt_.columns, at);
     const bool want_contacts = info_.has_contacts && (req.all || req.contacts);
@@ -351,7 +352,7 @@ class LammpsSource final : public TrajectorySource {
       for (std::size_t r = 0; r < n; ++r) {
         Eigen::Map<const Eigen::VectorXd> xr(x.data() + r * d, d);
         Eigen::Map<Eigen::VectorXd> vr(v.data() + r * d, d);
-        vr += L * (xr - f.info.cell.origin().head(d)) + origin_rate_.head(d);
+        vr += L * (xr - f.info.cell.origin().head(d)) + origin_rate.head(d);
       }
     }
     put_vec(particle_col::kAngularVelocity, m.omega, Shape::kAxial);
@@ -438,8 +439,10 @@ class LammpsSource final : public TrajectorySource {
     }
   }
 
-  FrameInfo frame_info(std::int64_t index, DumpHeader* out) {
-    const DumpHeader h = header(index);
+  /// Frame metadata from its parsed header; `origin_rate` receives the cell origin's velocity
+  /// when the box changes (for peculiar velocities).
+  FrameInfo frame_info(std::int64_t index, const DumpHeader& h,
+                       Eigen::Vector3d* origin_rate = nullptr) {
     FrameInfo fi;
     fi.index = index;
     fi.step = h.step;
@@ -461,10 +464,9 @@ class LammpsSource final : public TrajectorySource {
             hdot.topLeftCorner(info_.dim, info_.dim) *
             h.box.h.topLeftCorner(info_.dim, info_.dim).inverse();
         fi.cell_velocity_gradient = L;
-        origin_rate_ = (hb.box.origin - ha.box.origin) / dt;
+        if (origin_rate) *origin_rate = (hb.box.origin - ha.box.origin) / dt;
       }
     }
-    if (out) *out = h;
     return fi;
   }
 
@@ -685,7 +687,6 @@ class LammpsSource final : public TrajectorySource {
   std::optional<std::size_t> damaged_;
   std::map<std::int64_t, std::pair<std::size_t, std::size_t>> contact_steps_;
   SourceInfo info_;
-  Eigen::Vector3d origin_rate_ = Eigen::Vector3d::Zero();
   // Reused across frames (the source reads one frame at a time, on one thread).
   std::string text_;
   lammps::DumpData data_;
