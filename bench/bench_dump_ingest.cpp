@@ -2,18 +2,24 @@
 // dump custom of 10^6-particle frames with 12 columns, read by granpipe (one core, warm cache),
 // side by side in the same run with `wc -l` (the floor) and MDAnalysis's LAMMPSDUMP reader.
 // Peak memory is measured for half and for all the frames (separate processes).
-// Usage: bench_dump_ingest [--mb SIZE] [--particles N] [--no-mdanalysis]
+// Usage: bench_dump_ingest [--mb SIZE] [--particles N] [--shuffled] [--no-mdanalysis]
+//                          [--dump FILE]   (FILE instead of a generated dump; 3D)
+// --shuffled writes each frame's atoms in a random order (LAMMPS's default without
+// dump_modify sort id), which costs granpipe a sort and a permutation per frame.
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <numeric>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "granpipe_io/lammps_source.hpp"
 
@@ -70,7 +76,8 @@ std::pair<double, double> granpipe_read(const fs::path& dump, std::int64_t frame
 int main(int argc, char** argv) {
   double mb = 1024;
   long n = 1000000;
-  bool mdanalysis = true;
+  bool mdanalysis = true, shuffled = false;
+  std::string given;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--mb" && k + 1 < argc)
@@ -79,12 +86,16 @@ int main(int argc, char** argv) {
       n = std::stol(argv[++k]);
     else if (a == "--no-mdanalysis")
       mdanalysis = false;
+    else if (a == "--shuffled")
+      shuffled = true;
+    else if (a == "--dump" && k + 1 < argc)
+      given = argv[++k];
   }
   spdlog::set_level(spdlog::level::warn);
   const fs::path dir = fs::temp_directory_path() / ("granpipe_ingest_" + std::to_string(getpid()));
   fs::create_directories(dir);
-  const fs::path dump = dir / "big.dump";
-  {
+  const fs::path dump = given.empty() ? dir / "big.dump" : fs::path(given);
+  if (given.empty()) {
     std::FILE* f = std::fopen(dump.c_str(), "w");
     std::mt19937_64 rng(1);
     std::uniform_real_distribution<double> u(0, 1);
@@ -95,8 +106,11 @@ int main(int argc, char** argv) {
                    "100\n0 100\n0 100\n"
                    "ITEM: ATOMS id type x y z vx vy vz fx fy fz radius\n",
                    static_cast<long long>(1000 * frames), n);
+      std::vector<long> ids(n);
+      std::iota(ids.begin(), ids.end(), 1L);
+      if (shuffled) std::shuffle(ids.begin(), ids.end(), rng);
       for (long k = 0; k < n; ++k)
-        std::fprintf(f, "%ld 1 %.8g %.8g %.8g %.6g %.6g %.6g %.6g %.6g %.6g %.6g\n", k + 1,
+        std::fprintf(f, "%ld 1 %.8g %.8g %.8g %.6g %.6g %.6g %.6g %.6g %.6g %.6g\n", ids[k],
                      100 * u(rng), 100 * u(rng), 100 * u(rng), u(rng) - 0.5, u(rng) - 0.5,
                      u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, 0.5 + 0.1 * u(rng));
     }
@@ -108,11 +122,17 @@ int main(int argc, char** argv) {
   std::int64_t particles = 0, half_particles = 0;
   const auto [gp, rss] = granpipe_read(dump, INT64_MAX, particles, true);
   const auto [gp_warm, rss_warm] = granpipe_read(dump, INT64_MAX, particles, false);
-  const std::int64_t frames = particles / n;
+  std::int64_t frames = particles / n;
+  if (!given.empty()) {
+    granpipe::io::LammpsSourceOptions o;
+    o.atoms = {dump.string()};
+    frames = granpipe::io::open_lammps(o)->info().frames;
+    n = static_cast<long>(particles / std::max<std::int64_t>(1, frames));
+  }
   const auto [gp_half, rss_half] =
       granpipe_read(dump, std::max<std::int64_t>(1, frames / 2), half_particles, false);
-  std::printf("dump: %.0f MiB, %lld frames of %ld particles, 12 columns\n", size_mb,
-              static_cast<long long>(frames), n);
+  std::printf("dump: %.0f MiB, %lld frames of %ld particles, 12 columns%s\n", size_mb,
+              static_cast<long long>(frames), n, shuffled ? ", atoms in random order" : "");
   std::printf("wc -l        : %.2f s = %.0f MiB/s\n", wc, size_mb / wc);
   std::printf(
       "granpipe     : %.2f s = %.0f MiB/s, %.3g particles/s (index + parse, all columns, one "

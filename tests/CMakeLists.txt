@@ -84,6 +84,8 @@ target_compile_definitions(lammps_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS_
 granpipe_warnings(lammps_real_test)
 gtest_discover_tests(lammps_real_test PROPERTIES FIXTURES_REQUIRED lammps_scenes)
 granpipe_test(lammps_dump_test SOURCES lammps_dump_test.cpp LIBS granpipe_io)
+# The reader's internals (the decimal fast path) are tested directly.
+target_include_directories(lammps_dump_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
 add_executable(cli_lammps_test cli_lammps_test.cpp)
 target_link_libraries(cli_lammps_test PRIVATE GTest::gtest_main)
 target_compile_definitions(cli_lammps_test PRIVATE ${TEST_DEFS} LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}")

@@ -3,13 +3,18 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <bit>
+#include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
 
 #include "granpipe_io/lammps_source.hpp"
+#include "lammps/decimal.hpp"
 
 using namespace granpipe;
 namespace fs = std::filesystem;
@@ -215,6 +220,12 @@ TEST(LammpsDumpTest, MalformedLinesNameFileLineColumnAndWhatWasExpected) {
   EXPECT_NE(e.find("column 'z' is not finite"), std::string::npos) << e;
   e = error_reading(write("dup.dump", with("\n30 1", "\n20 1")), 0);
   EXPECT_NE(e.find("duplicate atom id 20"), std::string::npos) << e;
+  // The same in a dump already in id order (the reader's no-sort path).
+  e = error_reading(write("dup_sorted.dump",
+                          "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: BOX BOUNDS pp pp pp\n"
+                          "0 9\n0 9\n0 9\nITEM: ATOMS id x y z\n1 1 1 1\n2 2 2 2\n2 3 3 3\n"),
+                    0);
+  EXPECT_NE(e.find("duplicate atom id 2"), std::string::npos) << e;
   e = error_reading(write("noid.dump", with("ITEM: ATOMS id type", "ITEM: ATOMS ident type", 1)),
                     0);
   EXPECT_NE(e.find("no 'id' column"), std::string::npos) << e;
@@ -295,4 +306,40 @@ TEST(LammpsDumpTest, PeculiarVelocitiesGetTheCellsAffineFieldBack) {
   o.velocity = "total";
   EXPECT_DOUBLE_EQ(io::open_lammps(o)->read(1, {}).particles.column("velocity").values<double>()[0],
                    0.0);
+}
+
+// The fast decimal path must give the very double from_chars gives, or decline.
+TEST(Decimal, FastPathAgreesWithFromCharsBitForBit) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> mant(-1, 1);
+  std::uniform_int_distribution<int> ex(-30, 30), prec(1, 17);
+  std::size_t fast = 0;
+  for (int k = 0; k < 200000; ++k) {
+    char buf[64];
+    const double x = mant(rng) * std::pow(10.0, ex(rng));
+    const int n = std::snprintf(buf, sizeof buf, (k % 3 == 0) ? "%.*e" : "%.*g", prec(rng), x);
+    double a = 0, b = 0;
+    const char* end = granpipe::io::lammps::fast_double(buf, buf + n, a);
+    const auto r = std::from_chars(buf, buf + n, b);
+    ASSERT_EQ(r.ec, std::errc()) << buf;
+    if (!end) continue;
+    ++fast;
+    ASSERT_EQ(end, buf + n) << buf;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(a), std::bit_cast<std::uint64_t>(b)) << buf;
+  }
+  EXPECT_GT(fast, 100000u);  // most %g output takes the fast path
+  for (const char* s : {"0", "-0", "1.", ".5", "007.25", "1e+05", "1E-22", "9007199254740992",
+                        "-12.345678", "0.0000000000000001234"}) {
+    double a = 0, b = 0;
+    const char* e = s + std::strlen(s);
+    ASSERT_EQ(granpipe::io::lammps::fast_double(s, e, a), e) << s;
+    std::from_chars(s, e, b);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a), std::bit_cast<std::uint64_t>(b)) << s;
+  }
+  // Declined: left to from_chars (which accepts or refuses them).
+  for (const char* s : {"inf", "nan", "", "-", ".", "1e", "1e400", "9007199254740993",
+                        "12345678901234567890", "1e23", "0.000000000000000000001234"}) {
+    double a = 0;
+    EXPECT_EQ(granpipe::io::lammps::fast_double(s, s + std::strlen(s), a), nullptr) << s;
+  }
 }

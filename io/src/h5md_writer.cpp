@@ -170,8 +170,8 @@ void H5mdWriter::append(const Frame& f) {
     H5Id type(H5Tcopy(H5T_C_S1));
     H5Tset_size(type, 8);
     H5Id space(H5Screate_simple(1, &n, nullptr));
-    char buf[3][8] = {};  // fixed-length, NUL-padded: "periodic" fills all 8
-    for (int a = 0; a < dim_; ++a)
+    char buf[3][8] = {};                         // fixed-length, NUL-padded: "periodic" fills all 8
+    for (int a = 0; a < std::min(dim_, 3); ++a)  // dim_ is 2 or 3; the bound tells GCC so
       std::memcpy(buf[a], f.info.cell.periodic(a) ? "periodic" : "none\0\0\0\0", 8);
     H5Id attr(H5Acreate2(box, "boundary", type, space, H5P_DEFAULT, H5P_DEFAULT));
     H5Awrite(attr, type, buf);

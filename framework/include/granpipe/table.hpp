@@ -2,13 +2,19 @@
 #pragma once
 
 #include <Eigen/Core>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <new>
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "granpipe/dtype.hpp"
@@ -22,7 +28,60 @@ namespace granpipe {
 /// components, dtype) with no conversion.
 class Column {
  public:
+  /// Storage whose elements are left uninitialised unless a value is given: a reader that
+  /// writes every element should not pay for zeroing (and touching) a large buffer first.
+  /// Large buffers (a column of 10^6 vectors is 24 MB) are placed on 2 MiB boundaries and
+  /// offered to the kernel as transparent huge pages: first touching them then costs one page
+  /// fault per 2 MiB rather than per 4 KiB, which was half the time of reading a dump frame.
+  template <class T>
+  struct DefaultInitAllocator : std::allocator<T> {
+    template <class U>
+    struct rebind {
+      using other = DefaultInitAllocator<U>;
+    };
+    using std::allocator<T>::allocator;
+    static constexpr std::size_t kHugePage = std::size_t{2} << 20;
+    static constexpr std::size_t kHugeFrom = std::size_t{4} << 20;
+    static std::size_t huge_bytes(std::size_t n) {
+      return (n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
+    }
+    T* allocate(std::size_t n) {
+      if (n * sizeof(T) < kHugeFrom) return std::allocator<T>::allocate(n);
+      void* p = std::aligned_alloc(kHugePage, huge_bytes(n));
+      if (!p) throw std::bad_alloc();
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+      ::madvise(p, huge_bytes(n), MADV_HUGEPAGE);  // advice only: failure changes nothing
+#endif
+      return static_cast<T*>(p);
+    }
+    void deallocate(T* p, std::size_t n) noexcept {
+      if (n * sizeof(T) < kHugeFrom)
+        std::allocator<T>::deallocate(p, n);
+      else
+        std::free(p);
+    }
+    template <class U>
+    void construct(U* p) noexcept {
+      ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... A>
+    void construct(U* p, A&&... a) {
+      ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+    }
+  };
+  struct Uninitialized {};
+
+  /// A zero-filled column.
   Column(std::string name, DType dtype, Shape shape, int components, std::size_t rows)
+      : name_(std::move(name)),
+        dtype_(dtype),
+        shape_(shape),
+        components_(components),
+        rows_(rows),
+        data_(rows * components * dtype_size(dtype), std::byte{0}) {}
+  /// A column whose values are unspecified until written.
+  Column(std::string name, DType dtype, Shape shape, int components, std::size_t rows,
+         Uninitialized)
       : name_(std::move(name)),
         dtype_(dtype),
         shape_(shape),
@@ -30,14 +89,30 @@ class Column {
         rows_(rows),
         data_(rows * components * dtype_size(dtype)) {}
 
-  const std::string& name() const { return name_; }
-  DType dtype() const { return dtype_; }
-  Shape shape() const { return shape_; }
-  int components() const { return components_; }
-  std::size_t rows() const { return rows_; }
-  std::size_t size_bytes() const { return data_.size(); }
-  const void* data() const { return data_.data(); }
-  void* data() { return data_.data(); }
+  const std::string& name() const {
+    return name_;
+  }
+  DType dtype() const {
+    return dtype_;
+  }
+  Shape shape() const {
+    return shape_;
+  }
+  int components() const {
+    return components_;
+  }
+  std::size_t rows() const {
+    return rows_;
+  }
+  std::size_t size_bytes() const {
+    return data_.size();
+  }
+  const void* data() const {
+    return data_.data();
+  }
+  void* data() {
+    return data_.data();
+  }
 
   /// Typed access; throws InternalError on a dtype mismatch (a wrong cast is a bug).
   template <class T>
@@ -65,7 +140,7 @@ class Column {
   /// Resizes to `rows` rows, keeping the leading rows.
   void resize(std::size_t rows) {
     rows_ = rows;
-    data_.resize(rows * components_ * dtype_size(dtype_));
+    data_.resize(rows * components_ * dtype_size(dtype_), std::byte{0});
   }
 
  private:
@@ -80,7 +155,7 @@ class Column {
   Shape shape_;
   int components_;
   std::size_t rows_;
-  std::vector<std::byte> data_;
+  std::vector<std::byte, DefaultInitAllocator<std::byte>> data_;
 };
 
 /// A row kind, a row count and named columns, all of that row count. Columns keep their
@@ -130,6 +205,13 @@ class Table {
       return *c;
     }
     columns_.emplace_back(std::move(name), dtype, shape, components, rows_);
+    return columns_.back();
+  }
+  /// Adds (or replaces) a column whose values the caller must write, every one of them.
+  Column& add_uninitialized(std::string name, DType dtype, Shape shape, int components) {
+    Column c(name, dtype, shape, components, rows_, Column::Uninitialized{});
+    if (auto* old = find(name)) return *old = std::move(c);
+    columns_.push_back(std::move(c));
     return columns_.back();
   }
   /// Typed convenience: adds a column and returns its values.

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <set>
 
+#include "decimal.hpp"
 #include "granpipe/error.hpp"
 
 namespace granpipe::io::lammps {
@@ -13,16 +14,16 @@ namespace granpipe::io::lammps {
 namespace {
 
 struct Lines {
-  const std::string& s;
+  std::string_view s;
   std::size_t pos = 0;
   std::int64_t line = 0;  // line number of the last line returned
   bool next(std::size_t& begin, std::size_t& len) {
     if (pos >= s.size()) return false;
     const std::size_t nl = s.find('\n', pos);
     begin = pos;
-    len = (nl == std::string::npos ? s.size() : nl) - pos;
+    len = (nl == std::string_view::npos ? s.size() : nl) - pos;
     if (len && s[begin + len - 1] == '\r') --len;  // CRLF
-    pos = nl == std::string::npos ? s.size() : nl + 1;
+    pos = nl == std::string_view::npos ? s.size() : nl + 1;
     ++line;
     return true;
   }
@@ -79,7 +80,7 @@ int significant_digits(const char* p, const char* end) {
 
 }  // namespace
 
-DumpHeader parse_header(const std::string& text, const FrameOrigin& at) {
+DumpHeader parse_header(std::string_view text, const FrameOrigin& at) {
   DumpHeader h;
   Lines in{text};
   std::size_t b = 0, n = 0;
@@ -202,111 +203,132 @@ DumpHeader parse_header(const std::string& text, const FrameOrigin& at) {
   fail(at, line_no(), byte_of(text.size()), "frame has no ITEM: ATOMS / ITEM: ENTRIES line");
 }
 
-DumpData parse_data(const std::string& text, const DumpHeader& h, const FrameOrigin& at,
+namespace {
+
+bool is_space(char c) {
+  return c == ' ' || c == '\t';
+}
+
+bool ends_token(const char* p, const char* end) {
+  return p == end || *p == ' ' || *p == '\t' || *p == '\n' || *p == '\r';
+}
+
+}  // namespace
+
+void parse_rows(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
+                std::span<const ColumnSink> sinks) {
+  const std::size_t ncols = h.columns.size();
+  if (sinks.size() != ncols)
+    throw InternalError("parse_rows: " + std::to_string(sinks.size()) + " sinks for " +
+                        std::to_string(ncols) + " columns");
+  const char* const begin = text.data();
+  const char* const end = begin + text.size();
+  const char* p = begin + h.data_offset;
+  std::int64_t line = h.data_line - 1;
+  const char* line_start = p;
+  auto here = [&] { return at.offset + static_cast<std::uint64_t>(line_start - begin); };
+  // The token starting at tb, for messages.
+  auto token = [&](const char* tb) {
+    const char* te = tb;
+    while (!ends_token(te, end)) ++te;
+    return std::string(tb, te);
+  };
+  auto count_error = [&](std::size_t got) {
+    fail(at, line, here(),
+         "line has " +
+             std::string(got > ncols ? "more than " + std::to_string(ncols) : std::to_string(got)) +
+             " values, the header names " + std::to_string(ncols) + " columns");
+  };
+  // One pass over the bytes: each number is converted where it starts and from_chars finds its
+  // end, so a line is not scanned once for its end and again for its tokens.
+  for (std::int64_t row = 0; row < h.rows;) {
+    if (p >= end)
+      fail(at, line + 1, at.offset + (p - begin),
+           "expected " + std::to_string(h.rows) + " data lines, the frame ends after " +
+               std::to_string(row));
+    ++line;
+    line_start = p;
+    while (p < end && is_space(*p)) ++p;
+    if (p == end || *p == '\n' || *p == '\r' || *p == '#') {  // blank or comment line
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
+      p = nl ? nl + 1 : end;
+      continue;
+    }
+    for (std::size_t c = 0; c < ncols; ++c) {
+      while (p < end && is_space(*p)) ++p;
+      if (ends_token(p, end)) count_error(c);  // end of the line
+      const ColumnSink& s = sinks[c];
+      const char* tb = p;
+      if (s.kind == ColumnSink::Kind::kSkip) {
+        while (!ends_token(p, end)) ++p;
+      } else if (s.kind == ColumnSink::Kind::kF64) {
+        double v;
+        std::from_chars_result r{fast_double(tb, end, v), std::errc()};
+        if (!r.ptr) r = std::from_chars(tb, end, v);
+        if (r.ec != std::errc() || !ends_token(r.ptr, end))
+          fail(at, line, here(),
+               "column '" + h.columns[c] + "': expected a number, got '" + token(tb) + "'");
+        if (s.finite && !std::isfinite(v))
+          fail(at, line, here(),
+               "column '" + h.columns[c] + "' is not finite ('" + token(tb) + "')");
+        static_cast<double*>(s.base)[row * s.stride] = v;
+        if (s.digits && row < 64)  // a sample is enough to tell %g output
+          *s.digits = std::max(*s.digits, significant_digits(tb, r.ptr));
+        p = r.ptr;
+      } else {
+        std::int64_t v;
+        auto r = std::from_chars(tb, end, v);
+        if (r.ec != std::errc() || !ends_token(r.ptr, end)) {
+          // Some writers print integer columns as floats ("3.0"): accept exact integers.
+          double dv;
+          const auto rd = std::from_chars(tb, end, dv);
+          if (rd.ec != std::errc() || !ends_token(rd.ptr, end) || dv != std::floor(dv) ||
+              std::abs(dv) > 9.007199254740992e15)
+            fail(at, line, here(),
+                 "column '" + h.columns[c] + "': expected an integer, got '" + token(tb) + "'");
+          v = static_cast<std::int64_t>(dv);
+          r.ptr = rd.ptr;
+        }
+        if (s.kind == ColumnSink::Kind::kI64) {
+          static_cast<std::int64_t*>(s.base)[row * s.stride] = v;
+        } else {
+          if (v < INT32_MIN || v > INT32_MAX)
+            fail(at, line, here(),
+                 "column '" + h.columns[c] + "': " + token(tb) + " does not fit 32 bits");
+          static_cast<std::int32_t*>(s.base)[row * s.stride] = static_cast<std::int32_t>(v);
+        }
+        p = r.ptr;
+      }
+    }
+    while (p < end && (is_space(*p) || *p == '\r')) ++p;
+    if (p < end && *p != '\n') count_error(ncols + 1);
+    if (p < end) ++p;
+    ++row;
+  }
+}
+
+DumpData parse_data(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
                     const std::vector<std::size_t>& float_cols,
                     const std::vector<std::size_t>& int_cols,
                     const std::vector<std::size_t>& finite_cols) {
   DumpData d;
-  parse_data(text, h, at, float_cols, int_cols, finite_cols, d);
-  return d;
-}
-
-void parse_data(const std::string& text, const DumpHeader& h, const FrameOrigin& at,
-                const std::vector<std::size_t>& float_cols,
-                const std::vector<std::size_t>& int_cols,
-                const std::vector<std::size_t>& finite_cols, DumpData& d) {
-  // Keep the vectors of the columns asked for again (their storage is reused), drop others.
-  std::erase_if(d.values, [&](const auto& kv) {
-    return std::find(float_cols.begin(), float_cols.end(), kv.first) == float_cols.end();
-  });
-  std::erase_if(d.ints, [&](const auto& kv) {
-    return std::find(int_cols.begin(), int_cols.end(), kv.first) == int_cols.end();
-  });
-  d.digits.clear();
-  const std::size_t ncols = h.columns.size();
-  // role[c]: 0 skip, 1 float, 2 int
-  std::vector<std::uint8_t> role(ncols, 0), finite(ncols, 0);
+  std::vector<ColumnSink> sinks(h.columns.size());
   for (auto c : float_cols) {
-    role[c] = 1;
-    d.values[c].resize(h.rows);
-    d.digits[c] = 0;
+    auto& v = d.values[c];
+    v.resize(h.rows);
+    sinks[c].kind = ColumnSink::Kind::kF64;
+    sinks[c].base = v.data();
+    sinks[c].digits = &d.digits[c];
   }
   for (auto c : int_cols) {
-    role[c] = 2;
-    d.ints[c].resize(h.rows);
+    auto& v = d.ints[c];
+    v.resize(h.rows);
+    sinks[c].kind = ColumnSink::Kind::kI64;
+    sinks[c].base = v.data();
   }
-  for (auto c : finite_cols) finite[c] = 1;
-  std::vector<std::vector<double>*> fout(ncols, nullptr);
-  std::vector<std::vector<std::int64_t>*> iout(ncols, nullptr);
-  std::vector<int*> dig(ncols, nullptr);
-  for (auto& [c, v] : d.values) fout[c] = &v;
-  for (auto& [c, v] : d.ints) iout[c] = &v;
-  for (auto& [c, v] : d.digits) dig[c] = &v;
-
-  const char* p = text.data() + h.data_offset;
-  const char* end = text.data() + text.size();
-  std::int64_t line = h.data_line - 1;
-  std::int64_t row = 0;
-  while (row < h.rows) {
-    if (p >= end)
-      fail(at, line, at.offset + (p - text.data()),
-           "expected " + std::to_string(h.rows) + " data lines, the frame ends after " +
-               std::to_string(row));
-    const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
-    const char* le = nl ? nl : end;
-    ++line;
-    const char* q = p;
-    const std::uint64_t line_byte = at.offset + (p - text.data());
-    p = nl ? nl + 1 : end;
-    if (le > q && le[-1] == '\r') --le;
-    if (blank_or_comment(q, le - q)) continue;
-    std::size_t c = 0;
-    while (true) {
-      while (q < le && (*q == ' ' || *q == '\t')) ++q;
-      if (q >= le) break;
-      const char* tb = q;
-      while (q < le && *q != ' ' && *q != '\t') ++q;
-      if (c >= ncols) {
-        c = ncols + 1;
-        break;
-      }
-      if (role[c] == 1) {
-        double v;
-        const auto r = std::from_chars(tb, q, v);
-        if (r.ec != std::errc() || r.ptr != q)
-          fail(
-              at, line, line_byte,
-              "column '" + h.columns[c] + "': expected a number, got '" + std::string(tb, q) + "'");
-        if (finite[c] && !std::isfinite(v))
-          fail(at, line, line_byte,
-               "column '" + h.columns[c] + "' is not finite ('" + std::string(tb, q) + "')");
-        (*fout[c])[row] = v;
-        if (row < 64) *dig[c] = std::max(*dig[c], significant_digits(tb, q));  // a sample is enough
-      } else if (role[c] == 2) {
-        std::int64_t v;
-        auto r = std::from_chars(tb, q, v);
-        if (r.ec != std::errc() || r.ptr != q) {
-          // Some writers print integer columns as floats ("3.0"): accept exact integers.
-          double dv;
-          const auto rd = std::from_chars(tb, q, dv);
-          if (rd.ec != std::errc() || rd.ptr != q || dv != std::floor(dv) ||
-              std::abs(dv) > 9.007199254740992e15)
-            fail(at, line, line_byte,
-                 "column '" + h.columns[c] + "': expected an integer, got '" + std::string(tb, q) +
-                     "'");
-          v = static_cast<std::int64_t>(dv);
-        }
-        (*iout[c])[row] = v;
-      }
-      ++c;
-    }
-    if (c != ncols)
-      fail(at, line, line_byte,
-           "line has " +
-               std::string(c > ncols ? "more than " + std::to_string(ncols) : std::to_string(c)) +
-               " values, the header names " + std::to_string(ncols) + " columns");
-    ++row;
-  }
+  for (auto c : finite_cols) sinks[c].finite = true;
+  parse_rows(text, h, at, sinks);
+  return d;
 }
 
 }  // namespace granpipe::io::lammps

@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace granpipe::io::lammps {
@@ -42,10 +44,28 @@ struct FrameOrigin {
 };
 
 /// @throws FileIOError naming file, frame, line and byte offset.
-DumpHeader parse_header(const std::string& text, const FrameOrigin& at);
+DumpHeader parse_header(std::string_view text, const FrameOrigin& at);
+
+/// Where the values of one dump column go: row r is written to base[r * stride], so a sink
+/// can be one component of an interleaved vector column. Kind kSkip columns are not converted.
+struct ColumnSink {
+  enum class Kind : std::uint8_t { kSkip, kF64, kI64, kI32 };
+  Kind kind = Kind::kSkip;
+  void* base = nullptr;
+  std::size_t stride = 1;
+  bool finite = false;    ///< NaN and inf are refused
+  int* digits = nullptr;  ///< receives the max significant digits of the first rows
+};
+
+/// Converts every data row of the frame into the sinks (one per header column), in the file's
+/// row order. Integer columns accept exact integers written as floats ("3.0").
+/// @throws FileIOError: wrong token count, non-numeric token, a value that does not fit,
+///         each naming the line, byte offset and column.
+void parse_rows(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
+                std::span<const ColumnSink> sinks);
 
 /// The data as numbers: for each wanted column index, rows values (row order of the file).
-/// Integer-looking columns parse exactly up to 2^53; ids and flags use parse_int_columns.
+/// Integer-looking columns parse exactly up to 2^53.
 struct DumpData {
   std::map<std::size_t, std::vector<double>> values;
   std::map<std::size_t, std::vector<std::int64_t>> ints;
@@ -53,18 +73,12 @@ struct DumpData {
   std::map<std::size_t, int> digits;
 };
 
+/// parse_rows into freshly allocated vectors.
 /// @param float_cols, int_cols  column indices to convert (others are skipped)
-/// @throws FileIOError: wrong token count, non-numeric token, non-finite value in a column
-///         listed in `finite_cols`, each naming the line, byte offset and column.
-DumpData parse_data(const std::string& text, const DumpHeader& h, const FrameOrigin& at,
+/// @param finite_cols  columns where NaN and inf are refused
+DumpData parse_data(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
                     const std::vector<std::size_t>& float_cols,
                     const std::vector<std::size_t>& int_cols,
                     const std::vector<std::size_t>& finite_cols);
-/// The same into `d`, reusing its vectors' storage across frames (columns not asked for are
-/// dropped from it).
-void parse_data(const std::string& text, const DumpHeader& h, const FrameOrigin& at,
-                const std::vector<std::size_t>& float_cols,
-                const std::vector<std::size_t>& int_cols,
-                const std::vector<std::size_t>& finite_cols, DumpData& d);
 
 }  // namespace granpipe::io::lammps

@@ -16,7 +16,7 @@ struct DumpFrame {
   std::uint64_t length = 0;  ///< bytes up to the next frame (or the end)
   std::int64_t line = 0;     ///< 1-based line number of that first line
   std::int64_t step = 0;
-  std::int64_t rows = 0;     ///< NUMBER OF ATOMS or NUMBER OF ENTRIES
+  std::int64_t rows = 0;  ///< NUMBER OF ATOMS or NUMBER OF ENTRIES
 };
 
 /// Where and why the scan stopped early; frames before it are complete.

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <numeric>
 #include <set>
@@ -219,7 +220,7 @@ class LammpsSource final : public TrajectorySource {
       throw FileIOError(info_.path, "no frame in the dump (empty file?)");
     }
     // Dimension and columns from the first frame.
-    const std::string text = frame_text(0);
+    const std::string_view text = frame_view(0);
     const FrameOrigin at = origin(0);
     const DumpHeader h = lammps::parse_header(text, at);
     info_.dim = o.dimension ? o.dimension : detect_dimension(text, h, at);
@@ -262,8 +263,7 @@ class LammpsSource final : public TrajectorySource {
 
   Frame read(std::int64_t index, const ColumnRequest& req) override {
     Frame f;
-    std::string& text = text_;  // reused across frames: one frame's text in memory
-    frame_text(index, text);
+    const std::string_view text = frame_view(index);
     const FrameOrigin at = origin(index);
     const DumpHeader h = lammps::parse_header(text, at);  // from the text: no second read
     Eigen::Vector3d origin_rate = Eigen::Vector3d::Zero();
@@ -275,79 +275,72 @@ class LammpsSource final : public TrajectorySource {
       return req.all || req.particle_columns.count(n) ||
              (want_contacts && (n == particle_col::kPosition || n == particle_col::kRadius));
     };
-    std::vector<std::size_t> fl, in, fin;
-    auto add = [&](const std::vector<int>& cols, std::vector<std::size_t>& to, bool finite) {
-      for (int c : cols) {
-        to.push_back(static_cast<std::size_t>(c));
-        if (finite) fin.push_back(static_cast<std::size_t>(c));
-      }
-    };
-    add({m.id}, in, false);
     const bool peculiar = opt_.velocity == "peculiar" && f.info.cell_velocity_gradient;
-    if (wanted(particle_col::kPosition) || (peculiar && wanted(particle_col::kVelocity)))
-      add(m.pos, fl, true);
-    if (m.radius >= 0 && wanted(particle_col::kRadius)) add({m.radius}, fl, true);
-    if (wanted("image")) add(m.image, in, false);
-    if (wanted(particle_col::kVelocity)) add(m.vel, fl, true);
-    if (wanted(particle_col::kAngularVelocity)) add(m.omega, fl, true);
-    if (wanted(particle_col::kForce)) add(m.force, fl, true);
-    if (wanted("torque")) add(m.torque, fl, true);
-    if (m.type >= 0 && wanted("type")) add({m.type}, in, false);
-    for (const auto& [name, c] : m.extras)
-      if (wanted(name)) add({c}, fl, false);
-    lammps::DumpData& data = data_;
-    lammps::parse_data(text, h, at, fl, in, fin, data);
-    if (index == 0) warn_precision(data, m.pos, "positions", "atom");
 
-    // Rows sorted by id: any atom order in the file gives the same frame.
-    const auto& ids = data.ints.at(m.id);
-    const std::size_t n = ids.size();
-    std::vector<std::size_t> order(n);
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(),
-              [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
-    for (std::size_t r = 1; r < n; ++r)
-      if (ids[order[r]] == ids[order[r - 1]])
-        throw FileIOError(at.path, "duplicate atom id " + std::to_string(ids[order[r]]), at.line,
-                          index);
+    // The dump's columns are parsed straight into the frame's columns (no intermediate copy),
+    // in the file's row order; rows are put in id order afterwards only if they are not.
+    const std::size_t n = static_cast<std::size_t>(h.rows);
     f.particles = Table(RowKind::kParticle, n, d);
-    auto idc = f.particles.add_values<std::int64_t>(particle_col::kId);
-    for (std::size_t r = 0; r < n; ++r) idc[r] = ids[order[r]];
-    auto put_vec = [&](const char* name, const std::vector<int>& cols, Shape shape,
-                       double scale = 1.0) {
-      if (cols.empty() || !data.values.count(static_cast<std::size_t>(cols[0])))
-        return static_cast<Column*>(nullptr);
-      Column& c = f.particles.add_raw(name, DType::kFloat64, shape, static_cast<int>(cols.size()));
-      auto v = c.values<double>();
+    Table& t = f.particles;
+    std::vector<lammps::ColumnSink> sinks(h.columns.size());
+    int pos_digits = 0;
+    auto add = [&](const char* name, const std::vector<int>& cols, DType dtype, Shape shape,
+                   bool finite) {
+      using Kind = lammps::ColumnSink::Kind;
+      const Kind kind = dtype == DType::kFloat64 ? Kind::kF64
+                        : dtype == DType::kInt64 ? Kind::kI64
+                                                 : Kind::kI32;
+      auto* base = static_cast<std::byte*>(
+          t.add_uninitialized(name, dtype, shape, static_cast<int>(cols.size())).data());
       for (std::size_t q = 0; q < cols.size(); ++q) {
-        const auto& src = data.values.at(static_cast<std::size_t>(cols[q]));
-        for (std::size_t r = 0; r < n; ++r) v[r * cols.size() + q] = scale * src[order[r]];
+        lammps::ColumnSink& s = sinks[static_cast<std::size_t>(cols[q])];
+        s.kind = kind;
+        s.base = base + q * dtype_size(dtype);
+        s.stride = cols.size();
+        s.finite = finite;
       }
-      return &c;
     };
-    put_vec(particle_col::kRadius, m.radius >= 0 ? std::vector<int>{m.radius} : std::vector<int>{},
-            Shape::kScalar, m.diameter ? 0.5 : 1.0);
-    if (Column* pc = put_vec(particle_col::kPosition, m.pos, Shape::kVector)) {
-      if (m.pos_kind == AtomMap::Pos::kScaled || m.pos_kind == AtomMap::Pos::kScaledUnwrapped) {
-        auto v = pc->values<double>();
-        for (std::size_t r = 0; r < n; ++r) {
-          Eigen::Map<Eigen::VectorXd> x(v.data() + r * d, d);
-          const Eigen::VectorXd s = x;
-          x = f.info.cell.origin().head(d) + f.info.cell.h().topLeftCorner(d, d) * s;
-        }
+    add(particle_col::kId, {m.id}, DType::kInt64, Shape::kScalar, false);
+    if (m.radius >= 0 && wanted(particle_col::kRadius))
+      add(particle_col::kRadius, {m.radius}, DType::kFloat64, Shape::kScalar, true);
+    if (wanted(particle_col::kPosition) || (peculiar && wanted(particle_col::kVelocity))) {
+      add(particle_col::kPosition, m.pos, DType::kFloat64, Shape::kVector, true);
+      if (index == 0)
+        for (int c : m.pos) sinks[static_cast<std::size_t>(c)].digits = &pos_digits;
+    }
+    if (!m.image.empty() && wanted("image"))
+      add("image", m.image, DType::kInt32, Shape::kVector, false);
+    if (!m.vel.empty() && wanted(particle_col::kVelocity))
+      add(particle_col::kVelocity, m.vel, DType::kFloat64, Shape::kVector, true);
+    if (!m.omega.empty() && wanted(particle_col::kAngularVelocity))
+      add(particle_col::kAngularVelocity, m.omega, DType::kFloat64, Shape::kAxial, true);
+    if (!m.force.empty() && wanted(particle_col::kForce))
+      add(particle_col::kForce, m.force, DType::kFloat64, Shape::kVector, true);
+    if (!m.torque.empty() && wanted("torque"))
+      add("torque", m.torque, DType::kFloat64, Shape::kAxial, true);
+    if (m.type >= 0 && wanted("type")) add("type", {m.type}, DType::kInt32, Shape::kScalar, false);
+    for (const auto& [name, c] : m.extras)
+      if (wanted(name)) add(name.c_str(), {c}, DType::kFloat64, Shape::kScalar, false);
+    lammps::parse_rows(text, h, at, sinks);
+    if (index == 0) warn_precision(pos_digits, "positions", "atom");
+
+    if (m.diameter && t.has(particle_col::kRadius))
+      for (double& r : t.column(particle_col::kRadius).values<double>()) r *= 0.5;
+    sort_by_id(t, at, index);
+    if (Column* pc = t.find(particle_col::kPosition);
+        pc &&
+        (m.pos_kind == AtomMap::Pos::kScaled || m.pos_kind == AtomMap::Pos::kScaledUnwrapped)) {
+      auto v = pc->values<double>();
+      for (std::size_t r = 0; r < n; ++r) {
+        Eigen::Map<Eigen::VectorXd> x(v.data() + r * d, d);
+        const Eigen::VectorXd s = x;
+        x = f.info.cell.origin().head(d) + f.info.cell.h().topLeftCorner(d, d) * s;
       }
     }
-    if (!m.image.empty() && data.ints.count(static_cast<std::size_t>(m.image[0]))) {
-      auto v =
-          f.particles.add_raw("image", DType::kInt32, Shape::kVector, d).values<std::int32_t>();
-      for (int q = 0; q < d; ++q)
-        for (std::size_t r = 0; r < n; ++r)
-          v[r * d + q] = static_cast<std::int32_t>(data.ints.at(m.image[q])[order[r]]);
-    }
-    if (Column* vc = put_vec(particle_col::kVelocity, m.vel, Shape::kVector); vc && peculiar) {
+    if (Column* vc = t.find(particle_col::kVelocity); vc && peculiar) {
       // Peculiar velocities (fix deform remap x): add the cell's affine field back.
       const Eigen::MatrixXd L = f.info.cell_velocity_gradient->topLeftCorner(d, d);
-      const auto x = f.particles.column(particle_col::kPosition).values<double>();
+      const auto x = t.column(particle_col::kPosition).values<double>();
       auto v = vc->values<double>();
       for (std::size_t r = 0; r < n; ++r) {
         Eigen::Map<const Eigen::VectorXd> xr(x.data() + r * d, d);
@@ -355,17 +348,6 @@ class LammpsSource final : public TrajectorySource {
         vr += L * (xr - f.info.cell.origin().head(d)) + origin_rate.head(d);
       }
     }
-    put_vec(particle_col::kAngularVelocity, m.omega, Shape::kAxial);
-    put_vec(particle_col::kForce, m.force, Shape::kVector);
-    put_vec("torque", m.torque, Shape::kAxial);
-    if (m.type >= 0 && data.ints.count(static_cast<std::size_t>(m.type))) {
-      auto v = f.particles.add_values<std::int32_t>("type");
-      for (std::size_t r = 0; r < n; ++r)
-        v[r] = static_cast<std::int32_t>(data.ints.at(m.type)[order[r]]);
-    }
-    for (const auto& [name, c] : m.extras)
-      if (data.values.count(static_cast<std::size_t>(c)))
-        put_vec(name.c_str(), {c}, Shape::kScalar);
 
     if (want_contacts) f.contacts = contacts_.empty() ? detected(f) : joined(f, index);
     return f;
@@ -396,16 +378,42 @@ class LammpsSource final : public TrajectorySource {
     }
   }
 
-  std::string frame_text(std::int64_t index) const {
-    std::string s;
-    frame_text(index, s);
-    return s;
-  }
-  void frame_text(std::int64_t index, std::string& out) const {
+  /// The frame's bytes: a view into the mapped file, or into text_ for a .gz. Valid until the
+  /// next call.
+  std::string_view frame_view(std::int64_t index) {
     check_index(index);
     const Ref r = frames_[index];
     const auto& fr = atoms_[r.file].index.frames[r.frame];
-    atoms_[r.file].file->read_range(fr.offset, fr.length, out);
+    return atoms_[r.file].file->view(fr.offset, fr.length, text_);
+  }
+
+  /// Rows in id order, so that any atom order in the file gives the same frame. A dump already
+  /// in id order (dump_modify sort id) costs one pass over the ids; others are permuted
+  /// column by column through one reused buffer.
+  void sort_by_id(Table& t, const FrameOrigin& at, std::int64_t index) {
+    const auto ids = t.column(particle_col::kId).values<std::int64_t>();
+    const std::size_t n = ids.size();
+    auto duplicate = [&](std::int64_t id) {
+      return FileIOError(at.path, "duplicate atom id " + std::to_string(id), at.line, index);
+    };
+    std::size_t r = 1;
+    while (r < n && ids[r - 1] < ids[r]) ++r;
+    if (r >= n) return;
+    if (ids[r - 1] == ids[r]) throw duplicate(ids[r]);
+    order_.resize(n);
+    std::iota(order_.begin(), order_.end(), 0);
+    std::sort(order_.begin(), order_.end(),
+              [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
+    for (std::size_t k = 1; k < n; ++k)
+      if (ids[order_[k]] == ids[order_[k - 1]]) throw duplicate(ids[order_[k]]);
+    for (Column& c : t.columns()) {
+      const std::size_t row_bytes = c.size_bytes() / n;
+      scratch_.resize(c.size_bytes());
+      const auto* src = static_cast<const std::byte*>(c.data());
+      for (std::size_t k = 0; k < n; ++k)
+        std::memcpy(scratch_.data() + k * row_bytes, src + order_[k] * row_bytes, row_bytes);
+      std::memcpy(c.data(), scratch_.data(), c.size_bytes());
+    }
   }
 
   DumpHeader header(std::int64_t index) const {
@@ -477,7 +485,7 @@ class LammpsSource final : public TrajectorySource {
            (frames_.size() > 2 && header(1).box.h != h0);
   }
 
-  int detect_dimension(const std::string& text, const DumpHeader& h, const FrameOrigin& at) {
+  int detect_dimension(std::string_view text, const DumpHeader& h, const FrameOrigin& at) {
     std::vector<std::size_t> cols;
     for (const char* n : {"z", "zu", "zs", "zsu", "vz"})
       if (find_col(h, n) >= 0) cols.push_back(static_cast<std::size_t>(find_col(h, n)));
@@ -495,12 +503,7 @@ class LammpsSource final : public TrajectorySource {
     return 2;
   }
 
-  void warn_precision(const lammps::DumpData& data, const std::vector<int>& cols, const char* what,
-                      const char* dump) {
-    int digits = 0;
-    for (int c : cols)
-      if (auto it = data.digits.find(static_cast<std::size_t>(c)); it != data.digits.end())
-        digits = std::max(digits, it->second);
+  void warn_precision(int digits, const char* what, const char* dump) {
     if (digits == 6)  // %g leaves exactly 6 in a sample of rounded values; fewer means exact values
       spdlog::warn(
           "{}: {} have at most {} significant digits (LAMMPS writes %g by default), about the size "
@@ -570,7 +573,11 @@ class LammpsSource final : public TrajectorySource {
     const std::vector<std::size_t> in{static_cast<std::size_t>(c1.at(0)),
                                       static_cast<std::size_t>(c2.at(0))};
     const lammps::DumpData data = lammps::parse_data(text, h, at, fl, in, fl);
-    if (index == 0 && !force.empty()) warn_precision(data, force[0], "contact forces", "local");
+    if (index == 0 && !force.empty()) {
+      int digits = 0;
+      for (int c : force[0]) digits = std::max(digits, data.digits.at(static_cast<std::size_t>(c)));
+      warn_precision(digits, "contact forces", "local");
+    }
     const auto& id1 = data.ints.at(in[0]);
     const auto& id2 = data.ints.at(in[1]);
     const std::size_t m = id1.size();
@@ -689,7 +696,8 @@ class LammpsSource final : public TrajectorySource {
   SourceInfo info_;
   // Reused across frames (the source reads one frame at a time, on one thread).
   std::string text_;
-  lammps::DumpData data_;
+  std::vector<std::size_t> order_;
+  std::vector<std::byte> scratch_;
   bool warned_flags_ = false, warned_dropped_ = false;
 };
 
