@@ -2,9 +2,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -19,6 +16,7 @@
 
 #include "granpipe/dtype.hpp"
 #include "granpipe/error.hpp"
+#include "granpipe/large_buffer.hpp"
 #include "granpipe/schema.hpp"
 
 namespace granpipe {
@@ -30,9 +28,7 @@ class Column {
  public:
   /// Storage whose elements are left uninitialised unless a value is given: a reader that
   /// writes every element should not pay for zeroing (and touching) a large buffer first.
-  /// Large buffers (a column of 10^6 vectors is 24 MB) are placed on 2 MiB boundaries and
-  /// offered to the kernel as transparent huge pages: first touching them then costs one page
-  /// fault per 2 MiB rather than per 4 KiB, which was half the time of reading a dump frame.
+  /// Large buffers come from large_buffer.hpp (huge pages, recycled between frames).
   template <class T>
   struct DefaultInitAllocator : std::allocator<T> {
     template <class U>
@@ -40,25 +36,15 @@ class Column {
       using other = DefaultInitAllocator<U>;
     };
     using std::allocator<T>::allocator;
-    static constexpr std::size_t kHugePage = std::size_t{2} << 20;
-    static constexpr std::size_t kHugeFrom = std::size_t{4} << 20;
-    static std::size_t huge_bytes(std::size_t n) {
-      return (n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
-    }
     T* allocate(std::size_t n) {
-      if (n * sizeof(T) < kHugeFrom) return std::allocator<T>::allocate(n);
-      void* p = std::aligned_alloc(kHugePage, huge_bytes(n));
-      if (!p) throw std::bad_alloc();
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-      ::madvise(p, huge_bytes(n), MADV_HUGEPAGE);  // advice only: failure changes nothing
-#endif
-      return static_cast<T*>(p);
+      if (n * sizeof(T) < large_buffer::kFrom) return std::allocator<T>::allocate(n);
+      return static_cast<T*>(large_buffer::allocate(n * sizeof(T)));
     }
     void deallocate(T* p, std::size_t n) noexcept {
-      if (n * sizeof(T) < kHugeFrom)
+      if (n * sizeof(T) < large_buffer::kFrom)
         std::allocator<T>::deallocate(p, n);
       else
-        std::free(p);
+        large_buffer::deallocate(p, n * sizeof(T));
     }
     template <class U>
     void construct(U* p) noexcept {
@@ -89,30 +75,14 @@ class Column {
         rows_(rows),
         data_(rows * components * dtype_size(dtype)) {}
 
-  const std::string& name() const {
-    return name_;
-  }
-  DType dtype() const {
-    return dtype_;
-  }
-  Shape shape() const {
-    return shape_;
-  }
-  int components() const {
-    return components_;
-  }
-  std::size_t rows() const {
-    return rows_;
-  }
-  std::size_t size_bytes() const {
-    return data_.size();
-  }
-  const void* data() const {
-    return data_.data();
-  }
-  void* data() {
-    return data_.data();
-  }
+  const std::string& name() const { return name_; }
+  DType dtype() const { return dtype_; }
+  Shape shape() const { return shape_; }
+  int components() const { return components_; }
+  std::size_t rows() const { return rows_; }
+  std::size_t size_bytes() const { return data_.size(); }
+  const void* data() const { return data_.data(); }
+  void* data() { return data_.data(); }
 
   /// Typed access; throws InternalError on a dtype mismatch (a wrong cast is a bug).
   template <class T>
