@@ -4,6 +4,7 @@ add_library(granpipe_io STATIC
   src/h5md_reader.cpp
   src/open_source.cpp
   src/contact_detection.cpp
+  src/kinematics.cpp
   src/lammps/text_file.cpp
   src/lammps/dump_index.cpp
   src/lammps/dump_frame.cpp

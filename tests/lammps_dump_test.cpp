@@ -343,3 +343,49 @@ TEST(Decimal, FastPathAgreesWithFromCharsBitForBit) {
     EXPECT_EQ(granpipe::io::lammps::fast_double(s, s + std::strlen(s), a), nullptr) << s;
   }
 }
+
+// rates: finite_difference pairs each frame with the one rate_interval steps later; the
+// frames of make_dump are 100 steps apart and move x by 0.25 per frame.
+TEST(LammpsDumpTest, FiniteDifferenceRatesPairFramesByStep) {
+  const fs::path p = write("pairs.dump", make_dump(4, 3));
+  io::LammpsSourceOptions o;
+  o.atoms = {p.string()};
+  o.timestep = 0.01;
+  o.rates = "finite_difference";
+  o.rate_interval = 200;  // frames 0-2 and 1-3
+  auto s = io::open_lammps(o);
+  ASSERT_EQ(s->info().frames, 2);
+  for (std::int64_t k = 0; k < 2; ++k) {
+    const Frame f = s->read(k, {});
+    EXPECT_EQ(f.info.step, 3000000000LL + 100 * k);
+    EXPECT_EQ(s->read_info(k).step, f.info.step);
+    EXPECT_EQ(f.info.rates, RateSource::kFiniteDifference);
+    EXPECT_EQ(f.info.rate_steps, 200);
+    const auto v = f.particles.column("velocity").values<double>();
+    ASSERT_EQ(f.info.dim, 2);  // every z is 3: read as 2D
+    for (std::size_t r = 0; r < f.particles.rows(); ++r) {
+      EXPECT_NEAR(v[2 * r], 0.5 / 2.0, 1e-12);  // 0.5 in 200 steps of 0.01
+      EXPECT_EQ(v[2 * r + 1], 0.0);
+    }
+    // A fixed box would have its mean field fitted to the velocities, but these particles lie
+    // on one line (y = 2), across which no gradient can be known.
+    EXPECT_EQ(f.info.mean_field, MeanFieldSource::kNone);
+    EXPECT_FALSE(f.info.mean_velocity_gradient);
+  }
+  o.rate_interval = 150;
+  try {
+    io::open_lammps(o);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no frame has such a partner; the dump's steps: "
+                                         "3000000000 3000000100"),
+              std::string::npos)
+        << e.what();
+  }
+  o.rates = "velocity";
+  auto plain = io::open_lammps(o);
+  EXPECT_EQ(plain->info().frames, 4);
+  // make_dump writes vx alone: no velocity vector, so no rates without finite differences.
+  EXPECT_EQ(plain->read(0, {}).info.rates, RateSource::kNone);
+  EXPECT_EQ(plain->info().rates, "none");
+}

@@ -1,6 +1,8 @@
 // Real LAMMPS output (made by tests/lammps/make_scenes.sh with Debian's lmp): granpipe's
 // reading checked against LAMMPS's own numbers.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <fstream>
@@ -97,7 +99,8 @@ std::vector<int> brute_force_contacts(const Frame& f) {
   const Eigen::MatrixXd h = f.info.cell.h().topLeftCorner(d, d);
   for (std::size_t a = 0; a < n; ++a)
     for (std::size_t b = a + 1; b < n; ++b) {
-      Eigen::VectorXd dx = Eigen::Map<const Eigen::VectorXd>(x.data() + b * d, d) - Eigen::Map<const Eigen::VectorXd>(x.data() + a * d, d);
+      Eigen::VectorXd dx = Eigen::Map<const Eigen::VectorXd>(x.data() + b * d, d) -
+                           Eigen::Map<const Eigen::VectorXd>(x.data() + a * d, d);
       Eigen::VectorXd s = f.info.cell.h_inverse().topLeftCorner(d, d) * dx;
       for (int q = 0; q < d; ++q) s[q] -= std::nearbyint(s[q]);
       if ((h * s).norm() < r[a] + r[b]) ++count[a], ++count[b];
@@ -109,21 +112,24 @@ std::vector<int> brute_force_contacts(const Frame& f) {
 // computed, so forces that pair/local evaluates at dump time differ from the per-atom f.
 TEST(LammpsRealTest, ContactForcesSumToTheAtomForces) {
   for (const char* scene : {"gran2d", "gran3d"}) {
-    auto src = io::open_lammps(options(std::string(scene) + ".static.atoms.dump", std::string(scene) + ".static.contacts.dump"));
+    auto src = io::open_lammps(options(std::string(scene) + ".static.atoms.dump",
+                                       std::string(scene) + ".static.contacts.dump"));
     int checked = 0;
     // From frame 1: frame 0 is written in the second run's setup, where this LAMMPS's
     // pair/local lists only a few of the contacts (contact/atom there is right).
     for (std::int64_t k = 1; k < src->info().frames; ++k) {
       const Frame f = src->read(k, {});
       const Eigen::MatrixXd sums = force_sums(f);
-      ASSERT_EQ(contacts_per_particle(f), brute_force_contacts(f)) << scene << ": pair/local lists every contact";
+      ASSERT_EQ(contacts_per_particle(f), brute_force_contacts(f))
+          << scene << ": pair/local lists every contact";
       const auto F = f.particles.column("force").values<double>();
       const int d = f.info.dim;
       double scale = 0;
       for (double x : F) scale = std::max(scale, std::abs(x));
       for (std::size_t r = 0; r < f.particles.rows(); ++r)
         for (int a = 0; a < d; ++a) {
-          ASSERT_NEAR(sums(a, r), F[r * d + a], 1e-9 * scale) << scene << " frame " << k << " row " << r << " axis " << a;
+          ASSERT_NEAR(sums(a, r), F[r * d + a], 1e-9 * scale)
+              << scene << " frame " << k << " row " << r << " axis " << a;
           ++checked;
         }
     }
@@ -185,7 +191,8 @@ TEST(LammpsRealTest, CoordinateConventionsAgree) {
   const auto ys = f.particles.column("ys").values<double>();
   const auto zs = f.particles.column("zs").values<double>();
   for (std::size_t r = 0; r < id.size(); ++r) {
-    const Eigen::Vector3d expect = f.info.cell.origin() + f.info.cell.h() * Eigen::Vector3d(xs[r], ys[r], zs[r]);
+    const Eigen::Vector3d expect =
+        f.info.cell.origin() + f.info.cell.h() * Eigen::Vector3d(xs[r], ys[r], zs[r]);
     for (int a = 0; a < 3; ++a) ASSERT_NEAR(x[3 * r + a], expect[a], 1e-9);
   }
   // 2D: unwrapped xu = x + h image.
@@ -196,7 +203,8 @@ TEST(LammpsRealTest, CoordinateConventionsAgree) {
   const auto xu = g.particles.column("xu").values<double>();
   int crossed = 0;
   for (std::size_t r = 0; r < g.particles.rows(); ++r) {
-    const double expect = gx[2 * r] + g.info.cell.h()(0, 0) * img[2 * r] + g.info.cell.h()(0, 1) * img[2 * r + 1];
+    const double expect =
+        gx[2 * r] + g.info.cell.h()(0, 0) * img[2 * r] + g.info.cell.h()(0, 1) * img[2 * r + 1];
     ASSERT_NEAR(xu[r], expect, 1e-9);
     crossed += img[2 * r] != 0;
   }
@@ -206,7 +214,8 @@ TEST(LammpsRealTest, CoordinateConventionsAgree) {
   const Frame a = s3->read(5, {});
   const auto ax = a.particles.column("position").values<double>();
   ASSERT_EQ(a.particles.rows(), g.particles.rows());
-  for (std::size_t k = 0; k < ax.size(); ++k) ASSERT_NEAR(ax[k], gx[k], 2e-5 * g.info.cell.h()(0, 0));
+  for (std::size_t k = 0; k < ax.size(); ++k)
+    ASSERT_NEAR(ax[k], gx[k], 2e-5 * g.info.cell.h()(0, 0));
 }
 
 TEST(LammpsRealTest, CellVelocityGradientFromTheBoxChange) {
@@ -217,7 +226,8 @@ TEST(LammpsRealTest, CellVelocityGradientFromTheBoxChange) {
     const FrameInfo fi = src->read_info(k);
     ASSERT_TRUE(fi.cell_velocity_gradient);
     const double t = fi.step * 0.001;
-    EXPECT_NEAR((*fi.cell_velocity_gradient)(0, 0) * 1000.0, -0.03 / (1 - 0.03 * t), 1e-9) << "per step";
+    EXPECT_NEAR((*fi.cell_velocity_gradient)(0, 0) * 1000.0, -0.03 / (1 - 0.03 * t), 1e-9)
+        << "per step";
     EXPECT_NEAR((*fi.cell_velocity_gradient)(1, 1) * 1000.0, -0.02 / (1 - 0.02 * t), 1e-9);
     EXPECT_NEAR((*fi.cell_velocity_gradient)(0, 1), 0.0, 1e-15);
   }
@@ -234,7 +244,8 @@ TEST(LammpsRealTest, ContactsDetectedFromGeometryMatchBruteForceAndContactAtom) 
       const auto cn = f.particles.column("c_cn").values<double>();
       for (std::size_t r = 0; r < n.size(); ++r) {
         ASSERT_EQ(n[r], ref[r]) << scene << " frame " << k << " row " << r;
-        ASSERT_EQ(n[r], static_cast<int>(cn[r])) << scene << " frame " << k << " row " << r << " (compute contact/atom)";
+        ASSERT_EQ(n[r], static_cast<int>(cn[r]))
+            << scene << " frame " << k << " row " << r << " (compute contact/atom)";
       }
     }
   }
@@ -251,12 +262,87 @@ TEST(LammpsRealTest, GzipSequencesAndSingleFilesGiveTheSameFrames) {
     EXPECT_EQ(0, std::memcmp(pa.data(), b.particles.column("position").data(), pa.size_bytes()));
   }
   auto one = io::open_lammps(options("gran2d.atoms.dump"));
-  auto seq = io::open_lammps(options("seq.*.dump"));  // LAMMPS's '*' = the timestep: 0, 400, ..., 2000
+  auto seq =
+      io::open_lammps(options("seq.*.dump"));  // LAMMPS's '*' = the timestep: 0, 400, ..., 2000
   ASSERT_EQ(seq->info().frames, one->info().frames);
   for (std::int64_t k = 0; k < one->info().frames; ++k) {
     const Frame a = one->read(k, {}), b = seq->read(k, {});
     EXPECT_EQ(a.info.step, b.info.step) << "ordered by timestep, not by file name";
-    EXPECT_EQ(0, std::memcmp(a.particles.column("position").data(), b.particles.column("position").data(),
-                             a.particles.column("position").size_bytes()));
+    EXPECT_EQ(
+        0, std::memcmp(a.particles.column("position").data(), b.particles.column("position").data(),
+                       a.particles.column("position").size_bytes()));
   }
+}
+
+// Rates by finite differences on a real fix deform ... remap x run dumped every step. LAMMPS's
+// velocity Verlet moves an atom by (v + f dt / 2m) dt in a step, and fix deform then maps it
+// affinely into the new box, so the one-step finite difference must equal the total velocity
+// (peculiar columns + the box's affine field) plus f dt / 2m, to O(L dt) of the velocity.
+TEST(LammpsReal, FiniteDifferenceRatesMatchVerletStepsOfTheVelocityColumns) {
+  auto fd_opt = options("gran2d.every_step.dump");
+  fd_opt.timestep = 0.001;
+  fd_opt.velocity = "peculiar";
+  fd_opt.rates = "finite_difference";
+  fd_opt.rate_interval = 1;
+  auto col_opt = fd_opt;
+  col_opt.rates = "velocity";
+  auto fd = io::open_lammps(fd_opt);
+  auto cols = io::open_lammps(col_opt);
+  ASSERT_EQ(cols->info().frames, 7);
+  ASSERT_EQ(fd->info().frames, 6) << "the last frame has no partner one step later";
+  EXPECT_NE(fd->info().rates.find("finite differences"), std::string::npos);
+  EXPECT_NE(fd->info().mean_field.find("cell"), std::string::npos);
+  double worst = 0, vmax = 0;
+  for (std::int64_t k = 0; k < fd->info().frames; ++k) {
+    const Frame a = fd->read(k, {});
+    const Frame b = cols->read(k, {});
+    ASSERT_EQ(a.info.step, b.info.step);
+    EXPECT_EQ(a.info.rates, RateSource::kFiniteDifference);
+    EXPECT_EQ(a.info.rate_steps, 1);
+    EXPECT_EQ(b.info.rates, RateSource::kVelocity);
+    ASSERT_EQ(a.info.mean_field, MeanFieldSource::kCell);
+    // fix deform erate: L = diag(erate / (1 + erate t)) exactly, from the forward box change.
+    const double t = 0.001 * static_cast<double>(a.info.step - 2400);  // the fix starts at 2400
+    EXPECT_NEAR((*a.info.mean_velocity_gradient)(0, 0), -0.03 / (1 - 0.03 * t), 1e-9);
+    EXPECT_NEAR((*a.info.mean_velocity_gradient)(1, 1), -0.02 / (1 - 0.02 * t), 1e-9);
+    const auto vfd = a.particles.column("velocity").values<double>();
+    const auto v = b.particles.column("velocity").values<double>();  // total (converted)
+    const auto f = b.particles.column("force").values<double>();
+    const auto m = b.particles.column("mass").values<double>();
+    for (std::size_t r = 0; r < b.particles.rows(); ++r)
+      for (int q = 0; q < 2; ++q) {
+        const double expect = v[r * 2 + q] + f[r * 2 + q] * 0.001 / (2 * m[r]);
+        worst = std::max(worst, std::abs(vfd[r * 2 + q] - expect));
+        vmax = std::max(vmax, std::abs(expect));
+      }
+  }
+  EXPECT_GT(vmax, 0.1);
+  EXPECT_LT(worst, 1e-4 * vmax) << "largest |v_fd - (v + f dt/2m)| " << worst;
+}
+
+// The trap: declaring these peculiar velocities total is caught from the positions.
+TEST(LammpsReal, PeculiarVelocitiesDeclaredTotalAreWarnedAbout) {
+  auto messages = std::make_shared<std::ostringstream>();
+  auto logger = std::make_shared<spdlog::logger>(
+      "capture", std::make_shared<spdlog::sinks::ostream_sink_mt>(*messages));
+  auto previous = spdlog::default_logger();
+  spdlog::set_default_logger(logger);
+  logger->set_level(spdlog::level::debug);
+  auto read_first = [&](const std::string& velocity, const std::string& file) {
+    messages->str("");
+    auto o = options(file);
+    o.timestep = 0.001;
+    o.velocity = velocity;
+    io::open_lammps(o)->read(0, {});
+    return messages->str();
+  };
+  // Frames one step apart, and the same run's frames 400 steps apart (thermal motion and
+  // collisions in between: the fit must still tell).
+  for (const char* file : {"gran2d.every_step.dump", "gran2d.atoms.dump"}) {
+    const std::string as_total = read_first("total", file);
+    const std::string as_peculiar = read_first("peculiar", file);
+    EXPECT_NE(as_total.find("set velocity: peculiar"), std::string::npos) << as_total;
+    EXPECT_EQ(as_peculiar.find("set velocity:"), std::string::npos) << as_peculiar;
+  }
+  spdlog::set_default_logger(previous);
 }

@@ -89,8 +89,9 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
   } else if (spec.source.format == "lammps" || spec.source.format == "liggghts") {
     // The values are checked where the source is built (source_factory.cpp).
     c.check_keys(src, "source (format " + spec.source.format + ")",
-                 {"format", "atoms", "contacts", "dimension", "timestep", "velocity", "columns",
-                  "contact_columns", "contact_tolerance", "detect_contacts", "frames"});
+                 {"format", "atoms", "contacts", "dimension", "timestep", "velocity", "rates",
+                  "rate_interval", "columns", "contact_columns", "contact_tolerance",
+                  "detect_contacts", "frames"});
     if (!src["atoms"]) c.fail(src, "source: missing required key 'atoms' (a dump file or pattern)");
   } else {
     c.fail(src["format"], "source.format must be h5md, lammps or liggghts (got '" + spec.source.format + "')");

@@ -304,6 +304,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   prov.attrs["pipeline_file"] = spec.file.string();
   prov.attrs["command_line"] = options.command_line;
   prov.attrs["source_format"] = info.format;
+  prov.attrs["rates"] = info.rates;
+  prov.attrs["mean_field"] = info.mean_field;
   prov.attrs["frames_selected"] = std::to_string(report.frames_total);
   prov.pipeline_text = spec.text;
   for (const auto& path : info.inputs) {

@@ -49,6 +49,17 @@ io::LammpsSourceOptions lammps_options(const PipelineSpec& spec) {
     if (o.velocity != "total" && o.velocity != "peculiar")
       pipeline_error(spec.file, mark_of(s["velocity"]), "source.velocity must be total or peculiar (got '" + o.velocity + "')");
   }
+  if (s["rates"]) {
+    o.rates = scalar<std::string>(s["rates"], spec, "source.rates", "velocity or finite_difference");
+    if (o.rates != "velocity" && o.rates != "finite_difference")
+      pipeline_error(spec.file, mark_of(s["rates"]), "source.rates must be velocity or finite_difference (got '" + o.rates + "')");
+  }
+  if (s["rate_interval"]) {
+    o.rate_interval = scalar<std::int64_t>(s["rate_interval"], spec, "source.rate_interval", "a positive number of steps");
+    if (o.rate_interval <= 0) pipeline_error(spec.file, mark_of(s["rate_interval"]), "source.rate_interval must be a positive number of steps");
+    if (!s["rates"] || o.rates != "finite_difference")
+      pipeline_error(spec.file, mark_of(s["rate_interval"]), "source.rate_interval applies to rates: finite_difference only");
+  }
   if (s["contact_tolerance"]) {
     o.contact_tolerance = scalar<double>(s["contact_tolerance"], spec, "source.contact_tolerance", "a number >= 0");
     if (!(o.contact_tolerance >= 0)) pipeline_error(spec.file, mark_of(s["contact_tolerance"]), "source.contact_tolerance must be >= 0");

@@ -6,6 +6,7 @@
 
 #include "granpipe/error.hpp"
 #include "granpipe_io/h5md_names.hpp"
+#include "granpipe_io/kinematics.hpp"
 
 namespace granpipe::io {
 
@@ -208,6 +209,12 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
       }
   }
   info_.has_cell_velocity_gradient = find(h5md_names::kCellVelocityGradient) != nullptr;
+  const bool velocities = find(std::string(h5md_names::kParticles) + "/velocity") != nullptr;
+  if (velocities) info_.rates = "velocity (H5MD particles velocity element)";
+  if (info_.has_cell_velocity_gradient)
+    info_.mean_field = "cell: the file's cell velocity gradient";
+  else if (velocities)
+    info_.mean_field = "least-squares fit to particle velocities (no cell velocity gradient)";
 }
 
 H5mdReader::~H5mdReader() {
@@ -465,6 +472,8 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
       fail("element '" + C + "' has no sample at step " + std::to_string(f.info.step), index);
     }
   }
+  if (f.particles.has(particle_col::kVelocity)) f.info.rates = RateSource::kVelocity;
+  set_mean_field(f);
   return f;
 }
 

@@ -40,6 +40,19 @@ inline constexpr const char* kForce = "force";
 inline constexpr const char* kPoint = "point";
 }  // namespace contact_col
 
+/// How the particle table's velocity column was obtained.
+enum class RateSource : std::uint8_t {
+  kNone,              ///< no velocity column
+  kVelocity,          ///< the source's own velocities (instantaneous)
+  kFiniteDifference,  ///< (x(t + dt) - x(t)) / dt against a paired state rate_steps later
+};
+/// Where the mean field (the velocity gradient relative motion is compared with) came from.
+enum class MeanFieldSource : std::uint8_t {
+  kNone,  ///< unknown (no deforming cell and no velocities to fit)
+  kCell,  ///< the deforming periodic cell: hdot h^-1
+  kFit,   ///< a least-squares fit v = L x + c to the particle velocities (fixed box)
+};
+
 /// Frame metadata every measure sees, beside its declared input tables.
 struct FrameInfo {
   std::int64_t index = 0;  ///< position of the frame in the source (0-based)
@@ -50,6 +63,11 @@ struct FrameInfo {
   /// The cell's velocity gradient L = hdot h^-1 (row p, column q: dv_p/dx_q), when the source
   /// knows it (a deforming periodic cell). Only the top-left dim x dim block is meaningful.
   std::optional<Eigen::Matrix3d> cell_velocity_gradient;
+  RateSource rates = RateSource::kNone;
+  std::int64_t rate_steps = 0;  ///< finite differences: steps between the state and its pair
+  /// The mean field L-bar (same layout as cell_velocity_gradient) and where it came from.
+  std::optional<Eigen::Matrix3d> mean_velocity_gradient;
+  MeanFieldSource mean_field = MeanFieldSource::kNone;
 };
 
 /// A frame: metadata, the particle table, and the contact table when the source has one.

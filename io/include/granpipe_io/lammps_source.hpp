@@ -21,18 +21,22 @@ struct ContactColumns {
 };
 
 struct LammpsSourceOptions {
-  std::string format = "lammps";       ///< "lammps" or "liggghts"
-  std::vector<std::string> atoms;      ///< files, globs or LAMMPS '*' patterns; ordered by timestep
-  std::vector<std::string> contacts;   ///< dump local files (same forms), joined by timestep
-  int dimension = 0;                   ///< 2, 3, or 0 = detect from the first frame
-  double timestep = 0.0;               ///< time per step; 0 = unknown (time is then the step)
-  std::string velocity = "total";      ///< "total" or "peculiar" (affine part added back)
+  std::string format = "lammps";      ///< "lammps" or "liggghts"
+  std::vector<std::string> atoms;     ///< files, globs or LAMMPS '*' patterns; ordered by timestep
+  std::vector<std::string> contacts;  ///< dump local files (same forms), joined by timestep
+  int dimension = 0;                  ///< 2, 3, or 0 = detect from the first frame
+  double timestep = 0.0;              ///< time per step; 0 = unknown (time is then the step)
+  std::string velocity = "total";     ///< "total" or "peculiar" (affine part added back)
+  /// "velocity" (the velocity columns) or "finite_difference" (positions of frame pairs
+  /// rate_interval steps apart; only frames with such a partner are source frames)
+  std::string rates = "velocity";
+  std::int64_t rate_interval = 100;
   std::map<std::string, std::vector<std::string>> columns;  ///< granpipe name -> dump column(s)
   bool has_contact_columns = false;
   ContactColumns contact_columns;
-  double contact_tolerance = 0.0;      ///< for contacts detected from geometry, x mean diameter
-  bool detect_contacts = true;         ///< detect contacts when no contact dump is given
-  std::string base_dir;                ///< relative paths resolve against it
+  double contact_tolerance = 0.0;  ///< for contacts detected from geometry, x mean diameter
+  bool detect_contacts = true;     ///< detect contacts when no contact dump is given
+  std::string base_dir;            ///< relative paths resolve against it
 };
 
 /// @throws FileIOError / InputError naming the file, frame, line and what was expected.

@@ -32,6 +32,9 @@ struct SourceInfo {
   bool has_contacts = false;
   std::vector<ColumnSpec> contact_columns;
   bool has_cell_velocity_gradient = false;
+  /// For provenance, in words: where velocities and the mean field come from.
+  std::string rates = "none";
+  std::string mean_field = "none";
 };
 
 class TrajectorySource {

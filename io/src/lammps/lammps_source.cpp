@@ -13,6 +13,7 @@
 #include "dump_index.hpp"
 #include "granpipe/error.hpp"
 #include "granpipe_io/contact_detection.hpp"
+#include "granpipe_io/kinematics.hpp"
 #include "granpipe_io/lammps_source.hpp"
 #include "text_file.hpp"
 
@@ -193,6 +194,10 @@ class LammpsSource final : public TrajectorySource {
     if (o.atoms.empty()) throw InputError("source: 'atoms' names no dump file");
     if (o.velocity != "total" && o.velocity != "peculiar")
       throw InputError("source: velocity must be total or peculiar (got " + o.velocity + ")");
+    if (o.rates != "velocity" && o.rates != "finite_difference")
+      throw InputError("source: rates must be velocity or finite_difference (got " + o.rates + ")");
+    if (o.rates == "finite_difference" && o.rate_interval <= 0)
+      throw InputError("source: rate_interval must be a positive number of steps");
     atoms_ = expand(o.atoms, o.base_dir, "atom dump");
     for (std::size_t f = 0; f < atoms_.size(); ++f) {
       for (std::size_t k = 0; k < atoms_[f].index.frames.size(); ++k) frames_.push_back({f, k});
@@ -211,7 +216,8 @@ class LammpsSource final : public TrajectorySource {
     for (const auto& f : atoms_) info_.inputs.push_back(f.path);
     for (const auto& f : contacts_) info_.inputs.push_back(f.path);
     info_.format = o.format;
-    info_.frames = static_cast<std::int64_t>(frames_.size()) + (damaged_ ? 1 : 0);
+    pair_frames();
+    info_.frames = static_cast<std::int64_t>(analysis_.size()) + (damaged_ ? 1 : 0);
     if (frames_.empty()) {
       if (damaged_) {
         info_.dim = o.dimension ? o.dimension : 3;
@@ -225,6 +231,7 @@ class LammpsSource final : public TrajectorySource {
     const DumpHeader h = lammps::parse_header(text, at);
     info_.dim = o.dimension ? o.dimension : detect_dimension(text, h, at);
     const AtomMap m = map_atoms(h, info_.dim, o.columns, at);
+    atom_map_wrapped_ = m.pos_kind == AtomMap::Pos::kWrapped || m.pos_kind == AtomMap::Pos::kScaled;
     auto col = [&](const char* name, DType t, Shape s) {
       info_.particle_columns.push_back({name, t, s});
     };
@@ -232,7 +239,7 @@ class LammpsSource final : public TrajectorySource {
     if (m.radius >= 0) col(particle_col::kRadius, DType::kFloat64, Shape::kScalar);
     col(particle_col::kPosition, DType::kFloat64, Shape::kVector);
     if (!m.image.empty()) col("image", DType::kInt32, Shape::kVector);
-    if (!m.vel.empty()) col(particle_col::kVelocity, DType::kFloat64, Shape::kVector);
+    if (!m.vel.empty() || fd_) col(particle_col::kVelocity, DType::kFloat64, Shape::kVector);
     if (!m.omega.empty()) col(particle_col::kAngularVelocity, DType::kFloat64, Shape::kAxial);
     if (!m.force.empty()) col(particle_col::kForce, DType::kFloat64, Shape::kVector);
     if (!m.torque.empty()) col("torque", DType::kFloat64, Shape::kAxial);
@@ -255,33 +262,83 @@ class LammpsSource final : public TrajectorySource {
                                {"overlap", DType::kFloat64, Shape::kScalar}};
     }
     info_.has_cell_velocity_gradient = box_changes();
+    // Provenance: where rates and the mean field come from.
+    if (fd_)
+      info_.rates = "finite differences of positions over " + std::to_string(opt_.rate_interval) +
+                    " steps (frames paired with the frame that many steps later)";
+    else if (!m.vel.empty())
+      info_.rates = "velocity columns (" + opt_.velocity + ")";
+    if (info_.has_cell_velocity_gradient)
+      info_.mean_field = fd_ ? "cell: box change over each frame pair"
+                             : "cell: box change between neighbouring frames";
+    else if (!m.vel.empty() || fd_)
+      info_.mean_field = "least-squares fit to particle velocities (fixed box)";
   }
 
   const SourceInfo& info() const override { return info_; }
 
-  FrameInfo read_info(std::int64_t index) override { return frame_info(index, header(index)); }
+  FrameInfo read_info(std::int64_t index) override {
+    const std::int64_t k = dump_of(index);
+    FrameInfo fi = frame_info(k, header(k), fd_ ? partner_[index] : -1);
+    fi.index = index;
+    return fi;
+  }
 
   Frame read(std::int64_t index, const ColumnRequest& req) override {
-    Frame f;
-    const std::string_view text = frame_view(index);
-    const FrameOrigin at = origin(index);
-    const DumpHeader h = lammps::parse_header(text, at);  // from the text: no second read
-    Eigen::Vector3d origin_rate = Eigen::Vector3d::Zero();
-    f.info = frame_info(index, h, &origin_rate);
-    const int d = info_.dim;
-    const AtomMap m = map_atoms(h, d, opt_.columns, at);
+    const std::int64_t k = dump_of(index);
     const bool want_contacts = info_.has_contacts && (req.all || req.contacts);
     auto wanted = [&](const std::string& n) {
       return req.all || req.particle_columns.count(n) ||
              (want_contacts && (n == particle_col::kPosition || n == particle_col::kRadius));
     };
-    const bool peculiar = opt_.velocity == "peculiar" && f.info.cell_velocity_gradient;
+    const bool fd = fd_ && wanted(particle_col::kVelocity);
+    Frame f;
+    f.particles = particles_of(k, fd ? partner_[index] : -1, f.info, [&](const std::string& n) {
+      // With finite differences, velocity comes from positions (read them) not the columns.
+      if (fd) return n == particle_col::kPosition || (n != particle_col::kVelocity && wanted(n));
+      return wanted(n);
+    });
+    f.info.index = index;
+    if (fd) {
+      const std::int64_t k2 = partner_[index];
+      FrameInfo later_info;
+      const Table later = particles_of(k2, -1, later_info, [](const std::string& n) {
+        return n == particle_col::kPosition || n == "image";
+      });
+      finite_difference_velocity(f.particles, f.info.cell, later, later_info.cell,
+                                 later_info.time - f.info.time, atom_map_wrapped_,
+                                 atoms_[frames_[k].file].path + " (steps " +
+                                     std::to_string(f.info.step) + " and " +
+                                     std::to_string(later_info.step) + ")");
+      f.info.rates = RateSource::kFiniteDifference;
+      f.info.rate_steps = later_info.step - f.info.step;
+    } else if (f.particles.has(particle_col::kVelocity)) {
+      f.info.rates = RateSource::kVelocity;
+    }
+    set_mean_field(f);
+    if (index == 0 && !fd && f.particles.has(particle_col::kVelocity)) check_velocity_kind(f);
+    if (want_contacts) f.contacts = contacts_.empty() ? detected(f) : joined(f, index);
+    return f;
+  }
+
+  /// The particle table of dump frame k (rows in id order) and its metadata, reading the
+  /// granpipe columns `wanted` accepts. `partner` >= 0 takes the cell's velocity gradient
+  /// from the box change to that dump frame (finite differences) instead of the neighbours.
+  template <class Wanted>
+  Table particles_of(std::int64_t k, std::int64_t partner, FrameInfo& fi, const Wanted& wanted) {
+    const std::string_view text = frame_view(k);
+    const FrameOrigin at = origin(k);
+    const DumpHeader h = lammps::parse_header(text, at);  // from the text: no second read
+    Eigen::Vector3d origin_rate = Eigen::Vector3d::Zero();
+    fi = frame_info(k, h, partner, &origin_rate);
+    const int d = info_.dim;
+    const AtomMap m = map_atoms(h, d, opt_.columns, at);
+    const bool peculiar = opt_.velocity == "peculiar" && fi.cell_velocity_gradient;
 
     // The dump's columns are parsed straight into the frame's columns (no intermediate copy),
     // in the file's row order; rows are put in id order afterwards only if they are not.
     const std::size_t n = static_cast<std::size_t>(h.rows);
-    f.particles = Table(RowKind::kParticle, n, d);
-    Table& t = f.particles;
+    Table t(RowKind::kParticle, n, d);
     std::vector<lammps::ColumnSink> sinks(h.columns.size());
     int pos_digits = 0;
     auto add = [&](const char* name, const std::vector<int>& cols, DType dtype, Shape shape,
@@ -305,7 +362,7 @@ class LammpsSource final : public TrajectorySource {
       add(particle_col::kRadius, {m.radius}, DType::kFloat64, Shape::kScalar, true);
     if (wanted(particle_col::kPosition) || (peculiar && wanted(particle_col::kVelocity))) {
       add(particle_col::kPosition, m.pos, DType::kFloat64, Shape::kVector, true);
-      if (index == 0)
+      if (k == 0)
         for (int c : m.pos) sinks[static_cast<std::size_t>(c)].digits = &pos_digits;
     }
     if (!m.image.empty() && wanted("image"))
@@ -322,11 +379,14 @@ class LammpsSource final : public TrajectorySource {
     for (const auto& [name, c] : m.extras)
       if (wanted(name)) add(name.c_str(), {c}, DType::kFloat64, Shape::kScalar, false);
     lammps::parse_rows(text, h, at, sinks);
-    if (index == 0) warn_precision(pos_digits, "positions", "atom");
+    if (k == 0 && !warned_precision_) {
+      warn_precision(pos_digits, "positions", "atom");
+      warned_precision_ = true;
+    }
 
     if (m.diameter && t.has(particle_col::kRadius))
       for (double& r : t.column(particle_col::kRadius).values<double>()) r *= 0.5;
-    sort_by_id(t, at, index);
+    sort_by_id(t, at, k);
     if (Column* pc = t.find(particle_col::kPosition);
         pc &&
         (m.pos_kind == AtomMap::Pos::kScaled || m.pos_kind == AtomMap::Pos::kScaledUnwrapped)) {
@@ -334,23 +394,21 @@ class LammpsSource final : public TrajectorySource {
       for (std::size_t r = 0; r < n; ++r) {
         Eigen::Map<Eigen::VectorXd> x(v.data() + r * d, d);
         const Eigen::VectorXd s = x;
-        x = f.info.cell.origin().head(d) + f.info.cell.h().topLeftCorner(d, d) * s;
+        x = fi.cell.origin().head(d) + fi.cell.h().topLeftCorner(d, d) * s;
       }
     }
     if (Column* vc = t.find(particle_col::kVelocity); vc && peculiar) {
       // Peculiar velocities (fix deform remap x): add the cell's affine field back.
-      const Eigen::MatrixXd L = f.info.cell_velocity_gradient->topLeftCorner(d, d);
+      const Eigen::MatrixXd L = fi.cell_velocity_gradient->topLeftCorner(d, d);
       const auto x = t.column(particle_col::kPosition).values<double>();
       auto v = vc->values<double>();
       for (std::size_t r = 0; r < n; ++r) {
         Eigen::Map<const Eigen::VectorXd> xr(x.data() + r * d, d);
         Eigen::Map<Eigen::VectorXd> vr(v.data() + r * d, d);
-        vr += L * (xr - f.info.cell.origin().head(d)) + origin_rate.head(d);
+        vr += L * (xr - fi.cell.origin().head(d)) + origin_rate.head(d);
       }
     }
-
-    if (want_contacts) f.contacts = contacts_.empty() ? detected(f) : joined(f, index);
-    return f;
+    return t;
   }
 
  private:
@@ -364,11 +422,13 @@ class LammpsSource final : public TrajectorySource {
     return {atoms_[r.file].path, index, fr.offset, fr.line};
   }
 
-  void check_index(std::int64_t index) const {
+  /// The dump frame behind source frame `index`; the damage error for the frame after the
+  /// last complete one.
+  std::int64_t dump_of(std::int64_t index) const {
     if (index < 0 || index >= info_.frames)
       throw FileIOError(info_.path, "frame " + std::to_string(index) + " out of range (" +
                                         std::to_string(info_.frames) + " frames)");
-    if (index == static_cast<std::int64_t>(frames_.size())) {
+    if (index == static_cast<std::int64_t>(analysis_.size())) {
       const auto& f = atoms_[*damaged_];
       const auto& dmg = *f.index.damage;
       throw FileIOError(f.path,
@@ -376,13 +436,50 @@ class LammpsSource final : public TrajectorySource {
                             "); the frames before it are complete",
                         dmg.line, index);
     }
+    return analysis_[static_cast<std::size_t>(index)];
+  }
+
+  /// Source frames: every dump frame, or with finite differences every dump frame that has a
+  /// partner exactly rate_interval steps later (the partner supplies the rates; a frame that
+  /// is only a partner is not a source frame itself).
+  void pair_frames() {
+    fd_ = opt_.rates == "finite_difference";
+    std::map<std::int64_t, std::int64_t> by_step;
+    for (std::size_t k = 0; k < frames_.size(); ++k)
+      by_step.emplace(atoms_[frames_[k].file].index.frames[frames_[k].frame].step,
+                      static_cast<std::int64_t>(k));
+    for (std::size_t k = 0; k < frames_.size(); ++k) {
+      if (!fd_) {
+        analysis_.push_back(static_cast<std::int64_t>(k));
+        continue;
+      }
+      const std::int64_t step = atoms_[frames_[k].file].index.frames[frames_[k].frame].step;
+      if (auto it = by_step.find(step + opt_.rate_interval); it != by_step.end()) {
+        analysis_.push_back(static_cast<std::int64_t>(k));
+        partner_.push_back(it->second);
+      }
+    }
+    if (fd_ && analysis_.empty() && !frames_.empty()) {
+      std::string steps;
+      for (const auto& [st, k] : by_step) {
+        if (steps.size() > 80) {
+          steps += " ...";
+          break;
+        }
+        steps += (steps.empty() ? "" : " ") + std::to_string(st);
+      }
+      throw InputError("source: rates: finite_difference needs frames " +
+                       std::to_string(opt_.rate_interval) +
+                       " steps apart (rate_interval), and no frame has such a partner; the "
+                       "dump's steps: " +
+                       steps);
+    }
   }
 
   /// The frame's bytes: a view into the mapped file, or into text_ for a .gz. Valid until the
   /// next call.
-  std::string_view frame_view(std::int64_t index) {
-    check_index(index);
-    const Ref r = frames_[index];
+  std::string_view frame_view(std::int64_t k) {
+    const Ref r = frames_[k];
     const auto& fr = atoms_[r.file].index.frames[r.frame];
     return atoms_[r.file].file->view(fr.offset, fr.length, text_);
   }
@@ -416,14 +513,13 @@ class LammpsSource final : public TrajectorySource {
     }
   }
 
-  DumpHeader header(std::int64_t index) const {
-    check_index(index);
-    const Ref r = frames_[index];
+  DumpHeader header(std::int64_t k) const {
+    const Ref r = frames_[k];
     const auto& fr = atoms_[r.file].index.frames[r.frame];
     // The header sits in the first few KiB; parse_header stops at ITEM: ATOMS.
     return lammps::parse_header(
         atoms_[r.file].file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
-        origin(index));
+        origin(k));
   }
 
   double time_of(const DumpHeader& h) const {
@@ -447,23 +543,25 @@ class LammpsSource final : public TrajectorySource {
     }
   }
 
-  /// Frame metadata from its parsed header; `origin_rate` receives the cell origin's velocity
-  /// when the box changes (for peculiar velocities).
-  FrameInfo frame_info(std::int64_t index, const DumpHeader& h,
+  /// Metadata of dump frame k from its parsed header; `origin_rate` receives the cell
+  /// origin's velocity when the box changes (for peculiar velocities). The cell's velocity
+  /// gradient, only when the box does change (a fixed box has no cell-derived mean field),
+  /// is from the box change to `partner` when it is >= 0 (a forward difference over the same
+  /// interval as the finite-difference rates: exact for fix deform's linear box motion), else
+  /// a central difference over the neighbouring frames (one-sided at the ends).
+  FrameInfo frame_info(std::int64_t k, const DumpHeader& h, std::int64_t partner,
                        Eigen::Vector3d* origin_rate = nullptr) {
     FrameInfo fi;
-    fi.index = index;
+    fi.index = k;
     fi.step = h.step;
     fi.time = time_of(h);
     fi.dim = info_.dim;
-    fi.cell = cell_of(h, origin(index));
-    // The cell's velocity gradient from the box change (central difference; one-sided at the
-    // ends), only when the box does change: a fixed box has no cell-derived mean field.
+    fi.cell = cell_of(h, origin(k));
     if (info_.has_cell_velocity_gradient && frames_.size() > 1) {
-      const std::int64_t a = std::max<std::int64_t>(0, index - 1);
-      const std::int64_t b =
-          std::min<std::int64_t>(static_cast<std::int64_t>(frames_.size()) - 1, index + 1);
-      const DumpHeader ha = a == index ? h : header(a), hb = b == index ? h : header(b);
+      const auto last = static_cast<std::int64_t>(frames_.size()) - 1;
+      const std::int64_t a = partner >= 0 ? k : std::max<std::int64_t>(0, k - 1);
+      const std::int64_t b = partner >= 0 ? partner : std::min<std::int64_t>(last, k + 1);
+      const DumpHeader ha = a == k ? h : header(a), hb = b == k ? h : header(b);
       const double dt = time_of(hb) - time_of(ha);
       if (dt > 0) {
         const Eigen::Matrix3d hdot = (hb.box.h - ha.box.h) / dt;
@@ -476,6 +574,73 @@ class LammpsSource final : public TrajectorySource {
       }
     }
     return fi;
+  }
+
+  /// The trap of fix deform ... remap x: the velocity columns then hold only the motion
+  /// relative to the affine field. Finite differences of the first two frames tell which kind
+  /// the file has: fit v_fd - v_file = a * (L x) + c; a is about 1 for peculiar and 0 for
+  /// total velocities. A declaration that the data contradict is warned about, once.
+  void check_velocity_kind(const Frame& f) {
+    if (!f.info.cell_velocity_gradient || frames_.size() < 2 ||
+        !f.particles.has(particle_col::kPosition))
+      return;
+    const int d = info_.dim;
+    Table now(RowKind::kParticle, f.particles.rows(), d);
+    for (const char* c : {particle_col::kId, particle_col::kPosition, "image"})
+      if (const Column* col = f.particles.find(c)) now.columns().push_back(*col);
+    FrameInfo later_info;
+    const Table later = particles_of(1, -1, later_info, [](const std::string& n) {
+      return n == particle_col::kPosition || n == "image";
+    });
+    try {
+      finite_difference_velocity(now, f.info.cell, later, later_info.cell,
+                                 later_info.time - f.info.time, atom_map_wrapped_, "check");
+    } catch (const InputError&) {
+      return;  // particles come and go: no check
+    }
+    const Eigen::MatrixXd L = f.info.cell_velocity_gradient->topLeftCorner(d, d);
+    const auto x = f.particles.column(particle_col::kPosition).values<double>();
+    const auto v = f.particles.column(particle_col::kVelocity).values<double>();
+    const auto vfd = now.column(particle_col::kVelocity).values<double>();
+    const bool declared_peculiar = opt_.velocity == "peculiar";
+    const std::size_t n = f.particles.rows();
+    // w = v_fd - v_file, u = L (x - o); centred, so the origin's motion drops out.
+    Eigen::VectorXd wm = Eigen::VectorXd::Zero(d), um = Eigen::VectorXd::Zero(d);
+    std::vector<Eigen::VectorXd> w(n), u(n);
+    for (std::size_t r = 0; r < n; ++r) {
+      Eigen::Map<const Eigen::VectorXd> xr(x.data() + r * d, d), vr(v.data() + r * d, d),
+          fr(vfd.data() + r * d, d);
+      u[r] = L * (xr - f.info.cell.origin().head(d));
+      // f's velocities are total already; the file's were total minus u if peculiar.
+      w[r] = fr - (declared_peculiar ? Eigen::VectorXd(vr - u[r]) : Eigen::VectorXd(vr));
+      wm += w[r];
+      um += u[r];
+    }
+    wm /= static_cast<double>(n);
+    um /= static_cast<double>(n);
+    double num = 0, den = 0;
+    for (std::size_t r = 0; r < n; ++r) {
+      num += (w[r] - wm).dot(u[r] - um);
+      den += (u[r] - um).squaredNorm();
+    }
+    if (!(den > 0)) return;
+    const double a = num / den;
+    spdlog::debug(
+        "{}: finite differences of frames 0 and 1 fit the velocity columns as {:.3f} x "
+        "the affine field away from them (1: peculiar, 0: total)",
+        info_.path, a);
+    if (declared_peculiar && a < 0.5)
+      spdlog::warn(
+          "{}: the source declares velocity: peculiar, but positions in frames 0 and 1 move with "
+          "the velocity columns themselves (fit {:.2f}; 1 would be peculiar): the columns look "
+          "like total velocities; set velocity: total",
+          info_.path, a);
+    else if (!declared_peculiar && a > 0.5)
+      spdlog::warn(
+          "{}: the velocity columns miss the box's affine motion (finite differences of frames "
+          "0 and 1 exceed them by {:.2f} x L x; 0 would be total): they look peculiar, as with "
+          "fix deform ... remap x; set velocity: peculiar",
+          info_.path, a);
   }
 
   bool box_changes() {
@@ -698,7 +863,11 @@ class LammpsSource final : public TrajectorySource {
   std::string text_;
   std::vector<std::size_t> order_;
   std::vector<std::byte> scratch_;
-  bool warned_flags_ = false, warned_dropped_ = false;
+  bool warned_flags_ = false, warned_dropped_ = false, warned_precision_ = false;
+  bool fd_ = false;                     // rates by finite differences
+  bool atom_map_wrapped_ = true;        // positions are wrapped (image flags then apply)
+  std::vector<std::int64_t> analysis_;  // source frame -> dump frame
+  std::vector<std::int64_t> partner_;   // source frame -> its finite-difference partner
 };
 
 }  // namespace

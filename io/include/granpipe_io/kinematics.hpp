@@ -1,0 +1,33 @@
+// Rates and the mean field, the same for every source: particle velocities by finite
+// differences between two states, and the mean velocity gradient L-bar (the cell's when it
+// deforms, else a least-squares fit to the velocities). See MEASURES.md, Kinematics.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+
+#include "granpipe/frame.hpp"
+
+namespace granpipe::io {
+
+/// Least-squares L and c in v = L x + c over the particles (positions as stored: a fixed box's
+/// particles do not cross it in a way that matters to a fit of its bulk motion). nullopt when
+/// the positions do not span the dimension (fewer than dim + 1 particles, all on a line, ...).
+std::optional<Eigen::Matrix3d> fit_velocity_gradient(const Table& particles, int dim);
+
+/// Sets f.info.mean_velocity_gradient and mean_field: the cell's gradient when there is one,
+/// else the fit to the velocity column when there is one, else none.
+void set_mean_field(Frame& f);
+
+/// Replaces (or adds) the velocity column of `now` with (x(later) - x(now)) / dt, particle by
+/// particle matched by id (both tables sorted by id). A particle that crossed a periodic
+/// boundary is followed through it: by image flags when the positions are wrapped and both
+/// tables have an "image" column, else by the nearest image in each cell's fractional
+/// coordinates (which needs motion under half a cell between the two states).
+/// @throws InputError naming the id when a particle of `now` is missing from `later`.
+void finite_difference_velocity(Table& now, const Cell& cell_now, const Table& later,
+                                const Cell& cell_later, double dt, bool wrapped,
+                                const std::string& what);
+
+}  // namespace granpipe::io
