@@ -20,7 +20,8 @@ add_library(granpipe_core STATIC
   src/runner.cpp
   src/progress.cpp
   src/sha256.cpp
-  src/source_factory.cpp)
+  src/source_factory.cpp
+  src/convert.cpp)
 target_include_directories(granpipe_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(granpipe_core PUBLIC granpipe_sdk granpipe_io yaml-cpp spdlog::spdlog Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(granpipe_core PRIVATE GRANPIPE_INSTALL_PLUGIN_DIR="${GRANPIPE_INSTALL_PLUGIN_DIR}")

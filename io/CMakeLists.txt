@@ -8,7 +8,8 @@ add_library(granpipe_io STATIC
   src/lammps/text_file.cpp
   src/lammps/dump_index.cpp
   src/lammps/dump_frame.cpp
-  src/lammps/lammps_source.cpp)
+  src/lammps/lammps_source.cpp
+  src/lammps/lammps_writer.cpp)
 find_package(ZLIB REQUIRED)
 target_include_directories(granpipe_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${HDF5_INCLUDE_DIRS})
 target_link_libraries(granpipe_io PUBLIC granpipe_sdk ${HDF5_C_LIBRARIES} PRIVATE ZLIB::ZLIB spdlog::spdlog)

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "convert.hpp"
 #include "granpipe/version.hpp"
 #include "granpipe_io/open_source.hpp"
 #include "pipeline_graph.hpp"
@@ -184,6 +185,18 @@ int cmd_inspect(const fs::path& file, const std::string& format) {
   return kExitOk;
 }
 
+int cmd_convert(const ConvertOptions& o) {
+  try {
+    const ConvertReport r = convert(o);
+    spdlog::info("{} frames written to {}{}", r.frames, o.out.string(),
+                 r.contacts_out.empty() ? "" : " and " + r.contacts_out.string());
+    return kExitOk;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return exit_code_of(e);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -219,6 +232,24 @@ int main(int argc, char** argv) {
   inspect->add_option("file", file, "Trajectory file")->required();
   inspect->add_option("--format", format, "Format (default: from the extension)");
 
+  auto* conv = app.add_subcommand(
+      "convert",
+      "Convert a trajectory: LAMMPS/LIGGGHTS dumps <-> H5MD (by OUT's extension: .h5/.h5md or "
+      ".dump/.lammpstrj)");
+  ConvertOptions copt;
+  std::string conv_in, conv_out, conv_contacts;
+  bool no_contacts = false;
+  conv->add_option("in", conv_in,
+                   "A trajectory file, or a YAML file with a source: block (contact dumps, "
+                   "column maps, frames)")
+      ->required();
+  conv->add_option("out", conv_out, "The file to write")->required();
+  conv->add_option("--contacts-out", conv_contacts,
+                   "LAMMPS output: the dump local for contacts (default: OUT with .contacts "
+                   "before the extension)");
+  conv->add_option("--format", copt.format, "Format of IN (default: from the extension)");
+  conv->add_flag("--no-contacts", no_contacts, "Write particles only");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -232,5 +263,13 @@ int main(int argc, char** argv) {
   if (*plugins) return cmd_plugins(extra_paths);
   if (*describe) return cmd_describe(plugin_id, extra_paths);
   if (*inspect) return cmd_inspect(file, format);
+  if (*conv) {
+    copt.in = conv_in;
+    copt.out = conv_out;
+    copt.contacts_out = conv_contacts;
+    copt.contacts = !no_contacts;
+    copt.progress = !quiet;
+    return cmd_convert(copt);
+  }
   return kExitUsage;
 }

@@ -59,7 +59,8 @@ struct Ctx {
 
 }  // namespace
 
-PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) {
+PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file,
+                                  bool source_only) {
   Ctx c{file};
   PipelineSpec spec;
   spec.file = file;
@@ -120,6 +121,9 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
     else
       c.fail(pp, "'plugin_path' must be a path or a list of paths");
   }
+
+  // A file that only describes a source (granpipe convert) ends here.
+  if (source_only && !root["nodes"] && !root["output"]) return spec;
 
   // nodes
   const YAML::Node nodes = root["nodes"];
@@ -193,12 +197,12 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file) 
   return spec;
 }
 
-PipelineSpec parse_pipeline_file(const fs::path& file) {
+PipelineSpec parse_pipeline_file(const fs::path& file, bool source_only) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw PipelineError(file.string() + ": cannot read the pipeline file");
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_pipeline_text(ss.str(), file);
+  return parse_pipeline_text(ss.str(), file, source_only);
 }
 
 }  // namespace granpipe

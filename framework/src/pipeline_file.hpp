@@ -68,9 +68,11 @@ struct PipelineSpec {
 
 /// Parses and checks the file's structure (keys, types); not its plugins.
 /// @throws PipelineError on syntax errors, unknown or mistyped keys, or an unreadable file.
-PipelineSpec parse_pipeline_file(const std::filesystem::path& file);
+/// With `source_only`, a file holding just a `source:` block is accepted (granpipe convert).
+PipelineSpec parse_pipeline_file(const std::filesystem::path& file, bool source_only = false);
 /// Same, from text (tests); `file` is only used in messages and to resolve relative paths.
-PipelineSpec parse_pipeline_text(const std::string& text, const std::filesystem::path& file);
+PipelineSpec parse_pipeline_text(const std::string& text, const std::filesystem::path& file,
+                                 bool source_only = false);
 
 Mark mark_of(const YAML::Node& n);
 

@@ -262,6 +262,13 @@ class LammpsSource final : public TrajectorySource {
                                {"overlap", DType::kFloat64, Shape::kScalar}};
     }
     info_.has_cell_velocity_gradient = box_changes();
+    // Without the time per step, rates from positions and box changes are per step while the
+    // velocity columns are per time unit: mixing them would be wrong by the step size.
+    times_known_ = opt_.timestep > 0 || h.time.has_value();
+    if (opt_.velocity == "peculiar" && info_.has_cell_velocity_gradient && !times_known_)
+      throw InputError(
+          "source: velocity: peculiar adds the box's motion to the velocity columns, which needs "
+          "the time per step: give timestep (the dump has no ITEM: TIME)");
     // Provenance: where rates and the mean field come from.
     if (fd_)
       info_.rates = "finite differences of positions over " + std::to_string(opt_.rate_interval) +
@@ -581,7 +588,7 @@ class LammpsSource final : public TrajectorySource {
   /// the file has: fit v_fd - v_file = a * (L x) + c; a is about 1 for peculiar and 0 for
   /// total velocities. A declaration that the data contradict is warned about, once.
   void check_velocity_kind(const Frame& f) {
-    if (!f.info.cell_velocity_gradient || frames_.size() < 2 ||
+    if (!times_known_ || !f.info.cell_velocity_gradient || frames_.size() < 2 ||
         !f.particles.has(particle_col::kPosition))
       return;
     const int d = info_.dim;
@@ -637,9 +644,10 @@ class LammpsSource final : public TrajectorySource {
           info_.path, a);
     else if (!declared_peculiar && a > 0.5)
       spdlog::warn(
-          "{}: the velocity columns miss the box's affine motion (finite differences of frames "
-          "0 and 1 exceed them by {:.2f} x L x; 0 would be total): they look peculiar, as with "
-          "fix deform ... remap x; set velocity: peculiar",
+          "{}: the velocity columns miss the box's affine motion: positions in frames 0 and 1 "
+          "move faster than them by {:.2f} x the affine field L x (0 would be total "
+          "velocities); they look peculiar, as fix deform ... remap x leaves them; set "
+          "velocity: peculiar",
           info_.path, a);
   }
 
@@ -864,6 +872,7 @@ class LammpsSource final : public TrajectorySource {
   std::vector<std::size_t> order_;
   std::vector<std::byte> scratch_;
   bool warned_flags_ = false, warned_dropped_ = false, warned_precision_ = false;
+  bool times_known_ = false;  // timestep given or ITEM: TIME: times in time units
   bool fd_ = false;                     // rates by finite differences
   bool atom_map_wrapped_ = true;        // positions are wrapped (image flags then apply)
   std::vector<std::int64_t> analysis_;  // source frame -> dump frame

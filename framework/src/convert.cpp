@@ -1,0 +1,127 @@
+#include "convert.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "granpipe/error.hpp"
+#include "granpipe_io/h5md_writer.hpp"
+#include "granpipe_io/lammps_writer.hpp"
+#include "granpipe_io/open_source.hpp"
+#include "pipeline_file.hpp"
+#include "progress.hpp"
+#include "source_factory.hpp"
+
+namespace fs = std::filesystem;
+
+namespace granpipe {
+
+namespace {
+
+bool ends_with(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+enum class OutFormat { kH5md, kLammps };
+
+OutFormat out_format(const fs::path& out) {
+  const std::string s = out.string();
+  for (const char* e : {".h5", ".h5md", ".hdf5"})
+    if (ends_with(s, e)) return OutFormat::kH5md;
+  for (const char* e : {".dump", ".lammpstrj"})
+    if (ends_with(s, e)) return OutFormat::kLammps;
+  throw InputError("convert: cannot tell the output format of '" + s +
+                   "' (use .h5 or .h5md for H5MD, .dump or .lammpstrj for a LAMMPS dump)");
+}
+
+/// OUT's contact dump: run.dump -> run.contacts.dump.
+fs::path default_contacts(const fs::path& out) {
+  fs::path p = out;
+  return p.replace_extension(".contacts" + out.extension().string());
+}
+
+/// Removes the temporary outputs unless released (a failed conversion leaves nothing).
+struct Partial {
+  std::vector<fs::path> paths;
+  bool keep = false;
+  ~Partial() {
+    if (keep) return;
+    std::error_code ec;
+    for (const auto& p : paths) fs::remove(p, ec);
+  }
+};
+
+}  // namespace
+
+ConvertReport convert(const ConvertOptions& o) {
+  const OutFormat of = out_format(o.out);
+  std::unique_ptr<io::TrajectorySource> src;
+  std::int64_t start = 0, stop = -1, step = 1;
+  const std::string in = o.in.string();
+  if (ends_with(in, ".yaml") || ends_with(in, ".yml")) {
+    const PipelineSpec spec = parse_pipeline_file(o.in, /*source_only=*/true);
+    src = open_pipeline_source(spec);
+    start = spec.source.start;
+    stop = spec.source.stop.value_or(-1);
+    step = spec.source.step;
+  } else {
+    src = io::open_source(o.format, o.in);
+  }
+  const io::SourceInfo& info = src->info();
+  if (stop < 0 || stop > info.frames) stop = info.frames;
+  const bool contacts = o.contacts && info.has_contacts;
+  if (contacts && info.contact_columns.size() <= 2 && info.format != "h5md")
+    spdlog::info("{}: no contact dump: the contacts written are detected from geometry", in);
+
+  ConvertReport report;
+  Partial partial;
+  const fs::path tmp_out = o.out.string() + ".partial";
+  partial.paths.push_back(tmp_out);
+  fs::path contacts_out, tmp_contacts;
+  if (of == OutFormat::kLammps && contacts) {
+    contacts_out = o.contacts_out.empty() ? default_contacts(o.out) : o.contacts_out;
+    tmp_contacts = contacts_out.string() + ".partial";
+    partial.paths.push_back(tmp_contacts);
+  }
+  std::unique_ptr<io::H5mdWriter> h5;
+  std::unique_ptr<io::LammpsDumpWriter> dump;
+  if (of == OutFormat::kH5md) {
+    h5 = std::make_unique<io::H5mdWriter>(tmp_out.string(), info.dim);
+  } else {
+    dump = std::make_unique<io::LammpsDumpWriter>(tmp_out.string(), tmp_contacts.string());
+  }
+  io::ColumnRequest req;  // every column
+  req.all = true;
+  Progress progress("convert", (stop - start + step - 1) / step, o.progress);
+  for (std::int64_t k = start; k < stop; k += step) {
+    Frame f = src->read(k, req);
+    if (!contacts) f.contacts.reset();
+    try {
+      if (h5)
+        h5->append(f);
+      else
+        dump->append(f);
+    } catch (const FileIOError&) {
+      throw;
+    } catch (const Error& e) {
+      throw InputError(in + ": frame " + std::to_string(k) + " (step " +
+                       std::to_string(f.info.step) + "): " + e.what());
+    }
+    ++report.frames;
+    progress.update(report.frames);
+  }
+  progress.finish();
+  if (h5) {
+    h5->flush();
+    h5.reset();
+  } else {
+    dump->close();
+  }
+  fs::rename(tmp_out, o.out);
+  if (!tmp_contacts.empty()) {
+    fs::rename(tmp_contacts, contacts_out);
+    report.contacts_out = contacts_out;
+  }
+  partial.keep = true;
+  return report;
+}
+
+}  // namespace granpipe
