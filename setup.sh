@@ -11,6 +11,7 @@ packages=(
   zlib1g-dev                                    # .gz dumps
   python3 python3-h5py python3-mdanalysis       # outside readers the tests compare with
   lammps                                        # real LAMMPS output for the reader tests
+  liggghts                                      # real LIGGGHTS output for the reader tests
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -102,3 +102,13 @@ target_include_directories(convert_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 granpipe_warnings(convert_test)
 add_dependencies(convert_test granpipe)
 gtest_discover_tests(convert_test PROPERTIES FIXTURES_REQUIRED lammps_scenes)
+
+# Real LIGGGHTS output: the scene is run by Debian's liggghts, then read by the tests.
+set(LIGGGHTS_SCENES_DIR ${CMAKE_CURRENT_BINARY_DIR}/liggghts_scenes)
+add_test(NAME liggghts_make_scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/liggghts/make_scenes.sh ${LIGGGHTS_SCENES_DIR})
+set_tests_properties(liggghts_make_scenes PROPERTIES FIXTURES_SETUP liggghts_scenes TIMEOUT 300)
+add_executable(liggghts_real_test liggghts_real_test.cpp)
+target_link_libraries(liggghts_real_test PRIVATE granpipe_io spdlog::spdlog GTest::gtest_main)
+target_compile_definitions(liggghts_real_test PRIVATE LIGGGHTS_SCENES_DIR="${LIGGGHTS_SCENES_DIR}")
+granpipe_warnings(liggghts_real_test)
+gtest_discover_tests(liggghts_real_test PROPERTIES FIXTURES_REQUIRED liggghts_scenes)

@@ -59,8 +59,7 @@ struct Ctx {
 
 }  // namespace
 
-PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file,
-                                  bool source_only) {
+PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, bool source_only) {
   Ctx c{file};
   PipelineSpec spec;
   spec.file = file;
@@ -91,11 +90,12 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file,
     // The values are checked where the source is built (source_factory.cpp).
     c.check_keys(src, "source (format " + spec.source.format + ")",
                  {"format", "atoms", "contacts", "dimension", "timestep", "velocity", "rates",
-                  "rate_interval", "columns", "contact_columns", "contact_tolerance",
-                  "detect_contacts", "frames"});
+                  "rate_interval", "columns", "contact_columns", "contact_keywords",
+                  "contact_tolerance", "detect_contacts", "frames"});
     if (!src["atoms"]) c.fail(src, "source: missing required key 'atoms' (a dump file or pattern)");
   } else {
-    c.fail(src["format"], "source.format must be h5md, lammps or liggghts (got '" + spec.source.format + "')");
+    c.fail(src["format"],
+           "source.format must be h5md, lammps or liggghts (got '" + spec.source.format + "')");
   }
   if (src["path"]) spec.source.path = base / c.scalar(src["path"], "source.path");
   if (const YAML::Node fr = src["frames"]) {

@@ -78,6 +78,16 @@ io::LammpsSourceOptions lammps_options(const PipelineSpec& spec) {
       o.columns[key] = strings(kv.second, spec, "source.columns." + key);
     }
   }
+  if (const YAML::Node kw = s["contact_keywords"]) {
+    if (s["contact_columns"]) pipeline_error(spec.file, mark_of(kw), "source: give contact_keywords (LIGGGHTS pair/gran/local) or contact_columns, not both");
+    o.contact_keywords = strings(kw, spec, "source.contact_keywords");
+    try {
+      std::size_t n = 0;
+      io::liggghts_contact_columns(o.contact_keywords, "c", n);
+    } catch (const InputError& e) {
+      pipeline_error(spec.file, mark_of(kw), e.what());
+    }
+  }
   if (const YAML::Node cc = s["contact_columns"]) {
     if (!cc.IsMap()) pipeline_error(spec.file, mark_of(cc), "source.contact_columns must be a mapping");
     for (const auto& kv : cc) {

@@ -18,7 +18,21 @@ struct ContactColumns {
   std::string force_on = "id1";    ///< the listed force acts on id1 (LAMMPS pair/local) or id2
   std::vector<std::string> point;
   std::string overlap;
+  /// LIGGGHTS's periodicity flag (1 when the pair meets through a periodic boundary): when
+  /// given, the image resolved from geometry is checked against it.
+  std::string periodic;
 };
+
+/// The columns of a LIGGGHTS `compute pair/gran/local KEYWORDS` dumped whole
+/// (`dump local ... c_ID[1] ... c_ID[N]`). LIGGGHTS writes its values in one fixed order
+/// whatever order the keywords are given in (checked with Debian's LIGGGHTS 3.8.0): pos (6),
+/// vel (6), id (3: id1 id2 periodic), force (3), force_normal (3), force_tangential (3),
+/// torque (3), history (3 for tangential history; "history:N" for other models),
+/// contactArea (1), delta (1), contactPoint (3). `force` is the force on id1.
+/// @param prefix  the dump's column name before "[k]", e.g. "c_cp"
+/// @throws InputError for an unknown keyword.
+ContactColumns liggghts_contact_columns(const std::vector<std::string>& keywords,
+                                        const std::string& prefix, std::size_t& columns);
 
 struct LammpsSourceOptions {
   std::string format = "lammps";      ///< "lammps" or "liggghts"
@@ -34,6 +48,9 @@ struct LammpsSourceOptions {
   std::map<std::string, std::vector<std::string>> columns;  ///< granpipe name -> dump column(s)
   bool has_contact_columns = false;
   ContactColumns contact_columns;
+  /// LIGGGHTS: the keywords of the compute pair/gran/local whose columns the contact dump
+  /// holds (instead of contact_columns); see liggghts_contact_columns.
+  std::vector<std::string> contact_keywords;
   double contact_tolerance = 0.0;  ///< for contacts detected from geometry, x mean diameter
   bool detect_contacts = true;     ///< detect contacts when no contact dump is given
   std::string base_dir;            ///< relative paths resolve against it

@@ -150,6 +150,8 @@ DumpHeader parse_header(std::string_view text, const FrameOrigin& at) {
                    " numbers, got '" + l + "'");
         for (int k = 0; k < want; ++k) {
           v[a][k] = to_double(t[k], at, line_no(), byte_of(b), "a box bound");
+          h.box_digits =
+              std::max(h.box_digits, significant_digits(t[k].data(), t[k].data() + t[k].size()));
           if (!std::isfinite(v[a][k]))
             fail(at, line_no(), byte_of(b), "box bound is not finite: '" + l + "'");
         }

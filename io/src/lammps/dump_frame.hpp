@@ -31,6 +31,7 @@ struct DumpHeader {
   std::int64_t rows = 0;
   DumpBox box;
   std::vector<std::string> columns;  ///< names after ITEM: ATOMS / ITEM: ENTRIES
+  int box_digits = 0;                ///< most significant digits of a box bound (%g: 6)
   std::size_t data_offset = 0;       ///< byte of the first data line within the frame text
   std::int64_t data_line = 0;        ///< its line number in the file
 };

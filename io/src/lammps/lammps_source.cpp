@@ -265,6 +265,7 @@ class LammpsSource final : public TrajectorySource {
     // Without the time per step, rates from positions and box changes are per step while the
     // velocity columns are per time unit: mixing them would be wrong by the step size.
     times_known_ = opt_.timestep > 0 || h.time.has_value();
+
     if (opt_.velocity == "peculiar" && info_.has_cell_velocity_gradient && !times_known_)
       throw InputError(
           "source: velocity: peculiar adds the box's motion to the velocity columns, which needs "
@@ -339,6 +340,15 @@ class LammpsSource final : public TrajectorySource {
     Eigen::Vector3d origin_rate = Eigen::Vector3d::Zero();
     fi = frame_info(k, h, partner, &origin_rate);
     const int d = info_.dim;
+    if (h.box_digits == 6 && !warned_box_) {
+      warned_box_ = true;
+      spdlog::warn(
+          "{}: the box bounds have 6 significant digits ({} writes them with %g): the cell is "
+          "known to about 1e-6 of its size, and periodic branch vectors inherit that; contact "
+          "overlaps are taken from the contact dump (delta / overlap) where it has them, not "
+          "from the positions",
+          info_.path, opt_.format == "liggghts" ? "LIGGGHTS" : "the program");
+    }
     const AtomMap m = map_atoms(h, d, opt_.columns, at);
     const bool peculiar = opt_.velocity == "peculiar" && fi.cell_velocity_gradient;
 
@@ -691,6 +701,27 @@ class LammpsSource final : public TrajectorySource {
     const DumpHeader h = lammps::parse_header(
         cf.file->read_range(fr.offset, std::min<std::uint64_t>(fr.length, 1 << 16)),
         {cf.path, 0, fr.offset, fr.line});
+    if (!opt_.contact_keywords.empty()) {
+      // The dump must hold the compute's columns whole and in order: PREFIX[1] ... PREFIX[N].
+      const std::string first = h.columns.empty() ? "" : h.columns.front();
+      const std::string prefix = first.substr(0, first.rfind('['));
+      std::size_t n = 0;
+      const ContactColumns cc = liggghts_contact_columns(opt_.contact_keywords, prefix, n);
+      bool whole = h.columns.size() == n;
+      for (std::size_t k = 0; whole && k < n; ++k)
+        whole = h.columns[k] == prefix + "[" + std::to_string(k + 1) + "]";
+      if (!whole) {
+        std::string have;
+        for (const auto& c : h.columns) have += (have.empty() ? "" : " ") + c;
+        throw FileIOError(cf.path,
+                          "contact_keywords make " + std::to_string(n) +
+                              " pair/gran/local values, to be dumped whole as " + prefix +
+                              "[1] ... " + prefix + "[" + std::to_string(n) +
+                              "]; ITEM: ENTRIES has: " + have,
+                          fr.line, 0);
+      }
+      return cc;
+    }
     // No default mapping (for LIGGGHTS pair/gran/local either): its column order has not been
     // checked against real output here, and a guessed order would misread silently.
     std::string have;
@@ -735,12 +766,15 @@ class LammpsSource final : public TrajectorySource {
       throw InputError("source: contact_columns.force needs " + std::to_string(d) + " components");
     std::vector<int> overlap =
         cc.overlap.empty() ? std::vector<int>{} : expr_columns(h, cc.overlap, at);
+    const std::vector<int> periodic_flag =
+        cc.periodic.empty() ? std::vector<int>{} : expr_columns(h, cc.periodic, at);
     std::vector<std::size_t> fl;
     for (const auto& v : force)
       for (int c : v) fl.push_back(static_cast<std::size_t>(c));
     for (const auto& v : point)
       for (int c : v) fl.push_back(static_cast<std::size_t>(c));
     for (int c : overlap) fl.push_back(static_cast<std::size_t>(c));
+    for (int c : periodic_flag) fl.push_back(static_cast<std::size_t>(c));
     std::sort(fl.begin(), fl.end());
     fl.erase(std::unique(fl.begin(), fl.end()), fl.end());
     const std::vector<std::size_t> in{static_cast<std::size_t>(c1.at(0)),
@@ -820,6 +854,18 @@ class LammpsSource final : public TrajectorySource {
           }
         }
       }
+      if (!periodic_flag.empty()) {
+        const bool across = std::any_of(shift.begin(), shift.end(), [](int v) { return v != 0; });
+        if (across != (sum_cols(periodic_flag, k) != 0))
+          throw FileIOError(
+              cf.path,
+              "contact of atoms " + std::to_string(id1[k]) + " and " + std::to_string(id2[k]) +
+                  " at step " + std::to_string(f.info.step) +
+                  ": the dump's periodicity flag says " + (across ? "not " : "") +
+                  "across a boundary, the positions say the opposite (do the atom and contact "
+                  "dumps describe the same state?)",
+              fr.line, index);
+      }
       ri.push_back(a);
       rj.push_back(b);
       rs.insert(rs.end(), shift.begin(), shift.end());
@@ -872,7 +918,8 @@ class LammpsSource final : public TrajectorySource {
   std::vector<std::size_t> order_;
   std::vector<std::byte> scratch_;
   bool warned_flags_ = false, warned_dropped_ = false, warned_precision_ = false;
-  bool times_known_ = false;  // timestep given or ITEM: TIME: times in time units
+  bool warned_box_ = false;
+  bool times_known_ = false;            // timestep given or ITEM: TIME: times in time units
   bool fd_ = false;                     // rates by finite differences
   bool atom_map_wrapped_ = true;        // positions are wrapped (image flags then apply)
   std::vector<std::int64_t> analysis_;  // source frame -> dump frame
@@ -880,6 +927,56 @@ class LammpsSource final : public TrajectorySource {
 };
 
 }  // namespace
+
+ContactColumns liggghts_contact_columns(const std::vector<std::string>& keywords,
+                                        const std::string& prefix, std::size_t& columns) {
+  // LIGGGHTS 3.8.0's fixed output order and sizes (tests/liggghts/make_scenes.sh runs it with
+  // the keywords in two orders and compares).
+  static const std::vector<std::pair<std::string, int>> kOrder = {
+      {"pos", 6},    {"vel", 6},          {"id", 3},
+      {"force", 3},  {"force_normal", 3}, {"force_tangential", 3},
+      {"torque", 3}, {"history", 3},      {"contactArea", 1},
+      {"delta", 1},  {"contactPoint", 3}};
+  std::map<std::string, int> given;
+  for (const auto& k : keywords) {
+    const std::string name = k.substr(0, k.find(':'));
+    int size = -1;
+    for (const auto& [n, s] : kOrder)
+      if (n == name) size = s;
+    if (size < 0) {
+      std::string known;
+      for (const auto& [n, s] : kOrder) known += (known.empty() ? "" : ", ") + n;
+      throw InputError("source.contact_keywords: unknown pair/gran/local keyword '" + k +
+                       "' (granpipe knows: " + known + ")");
+    }
+    if (k.find(':') != std::string::npos) size = std::stoi(k.substr(k.find(':') + 1));
+    given[name] = size;
+  }
+  if (!given.count("id"))
+    throw InputError("source.contact_keywords must include id (the atoms of each contact)");
+  ContactColumns cc;
+  std::size_t at = 0;
+  auto col = [&](std::size_t k) { return prefix + "[" + std::to_string(at + k + 1) + "]"; };
+  for (const auto& [name, default_size] : kOrder) {
+    auto it = given.find(name);
+    if (it == given.end()) continue;
+    if (name == "id") {
+      cc.id1 = col(0);
+      cc.id2 = col(1);
+      cc.periodic = col(2);
+    } else if (name == "force") {
+      cc.force = {col(0), col(1), col(2)};
+      cc.force_on = "id1";
+    } else if (name == "delta") {
+      cc.overlap = col(0);
+    } else if (name == "contactPoint") {
+      cc.point = {col(0), col(1), col(2)};
+    }
+    at += static_cast<std::size_t>(it->second);
+  }
+  columns = at;
+  return cc;
+}
 
 std::unique_ptr<TrajectorySource> open_lammps(const LammpsSourceOptions& options) {
   return std::make_unique<LammpsSource>(options);
