@@ -1,6 +1,5 @@
-# sim/: producers of trajectories. For now the quasi-static packer; the DEM core comes with
-# its own issue.
-add_library(granpipe_sim STATIC src/quasistatic_packer.cpp)
+# sim/: producers of trajectories: the quasi-static packer and the DEM core (sim/src/dem).
+add_library(granpipe_sim STATIC src/quasistatic_packer.cpp src/dem/system.cpp)
 target_include_directories(granpipe_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(granpipe_sim PUBLIC granpipe_sdk)
 granpipe_warnings(granpipe_sim)
@@ -10,3 +9,10 @@ target_link_libraries(granpipe-pack PRIVATE granpipe_sim granpipe_io spdlog::spd
 set_target_properties(granpipe-pack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 granpipe_warnings(granpipe-pack)
 install(TARGETS granpipe-pack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(GRANPIPE_BUILD_TESTS)
+  add_executable(dem_test tests/dem_contact_test.cpp tests/dem_system_test.cpp)
+  target_link_libraries(dem_test PRIVATE granpipe_sim GTest::gtest_main)
+  granpipe_warnings(dem_test)
+  gtest_discover_tests(dem_test)
+endif()

@@ -1,0 +1,98 @@
+// The DEM state and its time stepping, for D = 2 (disks) or D = 3 (spheres), in a periodic
+// cell that deforms homogeneously.
+//
+// Kinematics: x are continuous positions (never wrapped) and u the velocities relative to the
+// cell's affine field, so a particle's total velocity is u + L (x - origin), L = hdot h^-1.
+// The image of j displaced by the cell vectors h n moves with u_j + L (x_j + h n - origin):
+// periodic images carry the cell's velocity field. A particle at rest in u is carried
+// affinely; contacts see only relative motion.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "granpipe_sim/dem/contact_law.hpp"
+#include "granpipe_sim/dem/material.hpp"
+#include "granpipe_sim/dem/types.hpp"
+
+namespace granpipe::sim::dem {
+
+/// A pair within the neighbour cutoff: i, j and the image n of j (x_j + h n is i's
+/// neighbour), with the contact's history and last force.
+template <int D>
+struct Pair {
+  std::int32_t i = 0, j = 0;
+  Eigen::Matrix<std::int32_t, D, 1> n = Eigen::Matrix<std::int32_t, D, 1>::Zero();
+  Vec<D> xi = Vec<D>::Zero();     ///< tangential spring displacement
+  Vec<D> force = Vec<D>::Zero();  ///< last force i exerted on j (zero when not touching)
+  double overlap = 0.0;
+};
+
+struct StepCounters {
+  std::int64_t builds = 0;            ///< neighbour-list rebuilds
+  std::int64_t dangerous_builds = 0;  ///< rebuilds that found a contact the old list lacked
+};
+
+template <int D>
+class System {
+ public:
+  /// @param skin  Verlet skin (length): pairs within r_i + r_j + skin are listed, and the list
+  ///              is rebuilt when motion since the last build could have closed the skin
+  System(const Mat<D>& h, const Vec<D>& origin, const Material& material, double skin);
+
+  /// Adds a particle at rest; mass and moment of inertia from the radius and the density
+  /// (disks in 2D: per unit thickness). Returns its index.
+  std::size_t add(std::int64_t id, const Vec<D>& x, double radius);
+
+  /// One step of length dt (leapfrog: kick with the current forces, then drift).
+  void step(double dt);
+  /// Computes forces for the current positions (step() does this; call it once before
+  /// reading forces of a fresh state).
+  void compute_forces();
+
+  // State (public: the producer reads and writes it, tests set it up).
+  std::vector<std::int64_t> id;
+  std::vector<Vec<D>> x, u, f;
+  std::vector<Spin<D>> w, torque;
+  std::vector<double> r, m, inertia;
+  Mat<D> h;
+  Vec<D> origin;
+  Mat<D> L = Mat<D>::Zero();  ///< the cell's velocity gradient: hdot = L h
+  Material material;
+  double skin;
+  double time = 0.0;
+  std::int64_t steps = 0;
+
+  // Derived quantities.
+  double volume() const { return std::abs(h.determinant()); }
+  /// sigma = (1/V) sum over contacts of f (x) l, f the force i exerts on j and l the branch
+  /// from i to j: compression positive.
+  Mat<D> stress() const;
+  /// Mean |sum of forces| on a particle over the mean contact force magnitude (0 when there
+  /// are no contacts).
+  double unbalanced_force_ratio() const;
+  double kinetic_energy() const;  ///< of the motion relative to the cell's field, with rotation
+  double elastic_energy() const;  ///< normal springs only: sum kn delta^2 / 2
+  std::size_t contacts() const;
+  const std::vector<Pair<D>>& pairs() const { return pairs_; }
+  const StepCounters& counters() const { return counters_; }
+  /// The smallest critical time step of the current particles and material.
+  double critical_time_step() const;
+
+ private:
+  void build_pairs();
+  bool needs_rebuild() const;
+
+  std::vector<Pair<D>> pairs_;
+  bool forces_valid_ = false;
+  double last_dt_ = 0.0;  // the step the tangential history integrates over
+  std::vector<Vec<D>> x_at_build_;
+  Mat<D> h_at_build_;
+  bool built_ = false;
+  StepCounters counters_;
+};
+
+extern template class System<2>;
+extern template class System<3>;
+
+}  // namespace granpipe::sim::dem

@@ -1,0 +1,320 @@
+#include "granpipe_sim/dem/system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "granpipe/error.hpp"
+
+namespace granpipe::sim::dem {
+
+namespace {
+
+template <int D>
+using IVec = Eigen::Matrix<std::int32_t, D, 1>;
+
+/// Key of a pair for carrying its history across rebuilds (i, j are stable indices).
+template <int D>
+struct PairKey {
+  std::int32_t i, j;
+  IVec<D> n;
+  bool operator==(const PairKey& o) const { return i == o.i && j == o.j && n == o.n; }
+};
+template <int D>
+struct PairKeyHash {
+  std::size_t operator()(const PairKey<D>& k) const {
+    std::size_t s = static_cast<std::size_t>(k.i) * 0x9E3779B97F4A7C15ull ^
+                    static_cast<std::size_t>(k.j) * 0xC2B2AE3D27D4EB4Full;
+    for (int a = 0; a < D; ++a) s = s * 31 + static_cast<std::size_t>(k.n[a] + 1024);
+    return s;
+  }
+};
+
+constexpr double kPi = 3.14159265358979323846;
+
+}  // namespace
+
+template <int D>
+System<D>::System(const Mat<D>& h0, const Vec<D>& o, const Material& mat, double sk)
+    : h(h0), origin(o), material(mat), skin(sk) {
+  if (!(std::abs(h.determinant()) > 0))
+    throw InputError("dem: the cell matrix is singular (zero volume)");
+  if (!(skin > 0)) throw InputError("dem: the Verlet skin must be > 0");
+}
+
+template <int D>
+std::size_t System<D>::add(std::int64_t pid, const Vec<D>& pos, double radius) {
+  if (!(radius > 0))
+    throw InputError("dem: particle " + std::to_string(pid) + ": radius must be > 0");
+  const double rho = material.density;
+  const double mass =
+      D == 2 ? rho * kPi * radius * radius : rho * 4.0 / 3.0 * kPi * std::pow(radius, 3);
+  id.push_back(pid);
+  x.push_back(pos);
+  u.push_back(Vec<D>::Zero());
+  f.push_back(Vec<D>::Zero());
+  w.push_back(Spin<D>::Zero());
+  torque.push_back(Spin<D>::Zero());
+  r.push_back(radius);
+  m.push_back(mass);
+  inertia.push_back((D == 2 ? 0.5 : 0.4) * mass * radius * radius);
+  built_ = false;
+  forces_valid_ = false;
+  return id.size() - 1;
+}
+
+template <int D>
+double System<D>::critical_time_step() const {
+  double dt = INFINITY;
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    // Sliding with rolling: the tangential spring acts on m and on I through r.
+    const double k_eff =
+        std::max(material.kn, material.kt * (1.0 + m[k] * r[k] * r[k] / inertia[k]));
+    dt = std::min(dt, dem::critical_time_step(k_eff, m[k]));
+  }
+  return dt;
+}
+
+template <int D>
+void System<D>::build_pairs() {
+  const std::size_t N = x.size();
+  double rmax = 0;
+  for (double v : r) rmax = std::max(rmax, v);
+  const double cutoff = 2 * rmax + skin;
+  const Mat<D> hinv = h.inverse();
+  // Wrapped fractional positions and the image each particle's continuous position is in.
+  std::vector<Vec<D>> sw(N);
+  std::vector<IVec<D>> k(N);
+  for (std::size_t p = 0; p < N; ++p) {
+    const Vec<D> s = hinv * (x[p] - origin);
+    for (int a = 0; a < D; ++a) {
+      const double fl = std::floor(s[a]);
+      k[p][a] = static_cast<std::int32_t>(fl);
+      sw[p][a] = s[a] - fl;
+    }
+  }
+  // The old list's histories, to carry over.
+  std::unordered_map<PairKey<D>, Vec<D>, PairKeyHash<D>> old;
+  old.reserve(pairs_.size());
+  for (const auto& pr : pairs_) old.emplace(PairKey<D>{pr.i, pr.j, pr.n}, pr.xi);
+  std::vector<Pair<D>> next;
+  next.reserve(pairs_.size() + N);
+  std::int64_t dangerous = 0;
+  auto consider = [&](std::size_t i, std::size_t j, const IVec<D>& wrap) {
+    const IVec<D> n = wrap + k[i] - k[j];
+    const Vec<D> l = x[j] + h * n.template cast<double>() - x[i];
+    const double reach = r[i] + r[j] + skin;
+    if (l.squaredNorm() >= reach * reach) return;
+    Pair<D> pr;
+    pr.i = static_cast<std::int32_t>(i);
+    pr.j = static_cast<std::int32_t>(j);
+    pr.n = n;
+    if (auto it = old.find(PairKey<D>{pr.i, pr.j, n}); it != old.end())
+      pr.xi = it->second;
+    else if (built_ && l.norm() < r[i] + r[j])
+      ++dangerous;  // touching now, yet not listed last time: the skin was crossed unseen
+    next.push_back(pr);
+  };
+  // Bins of at least the cutoff across every axis: a cell's width along axis a is
+  // 1 / |row a of h^-1|.
+  IVec<D> nb;
+  bool binned = true;
+  for (int a = 0; a < D; ++a) {
+    const double width = 1.0 / hinv.row(a).norm();
+    nb[a] = static_cast<std::int32_t>(std::floor(width / cutoff));
+    binned = binned && nb[a] >= 3;
+  }
+  if (binned) {
+    std::size_t nbins = 1;
+    for (int a = 0; a < D; ++a) nbins *= static_cast<std::size_t>(nb[a]);
+    auto bin_of = [&](const IVec<D>& b) {
+      std::size_t idx = 0;
+      for (int a = D - 1; a >= 0; --a)
+        idx = idx * static_cast<std::size_t>(nb[a]) + static_cast<std::size_t>(b[a]);
+      return idx;
+    };
+    std::vector<IVec<D>> b(N);
+    std::vector<std::size_t> start(nbins + 1, 0), members(N);
+    for (std::size_t p = 0; p < N; ++p) {
+      for (int a = 0; a < D; ++a)
+        b[p][a] = std::min(nb[a] - 1, static_cast<std::int32_t>(sw[p][a] * nb[a]));
+      ++start[bin_of(b[p]) + 1];
+    }
+    for (std::size_t c = 0; c < nbins; ++c) start[c + 1] += start[c];
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t p = 0; p < N; ++p) members[fill[bin_of(b[p])]++] = p;
+    const int offsets = D == 2 ? 9 : 27;
+    for (std::size_t i = 0; i < N; ++i)
+      for (int o = 0; o < offsets; ++o) {
+        IVec<D> c, wrap;
+        int code = o;
+        for (int a = 0; a < D; ++a) {
+          c[a] = b[i][a] + (code % 3) - 1;
+          code /= 3;
+          wrap[a] = c[a] < 0 ? -1 : c[a] >= nb[a] ? 1 : 0;
+          c[a] -= wrap[a] * nb[a];
+        }
+        const std::size_t cb = bin_of(c);
+        for (std::size_t q = start[cb]; q < start[cb + 1]; ++q)
+          if (members[q] > i) consider(i, members[q], wrap);
+      }
+    // Bin order is not index order: sort so that the list (and so the sums) is deterministic.
+    std::sort(next.begin(), next.end(), [](const Pair<D>& a, const Pair<D>& c) {
+      return a.i != c.i ? a.i < c.i : a.j < c.j;
+    });
+  } else {
+    // A cell narrower than three cutoffs: every pair and every image that can reach, including
+    // a particle's own images (each such pair once: the image with its first non-zero
+    // component positive).
+    IVec<D> reach;
+    for (int a = 0; a < D; ++a)
+      reach[a] = static_cast<std::int32_t>(std::ceil(cutoff * hinv.row(a).norm())) + 1;
+    IVec<D> span = 2 * reach + IVec<D>::Ones();
+    std::int64_t images = 1;
+    for (int a = 0; a < D; ++a) images *= span[a];
+    for (std::size_t i = 0; i < N; ++i)
+      for (std::size_t j = i; j < N; ++j)
+        for (std::int64_t code = 0; code < images; ++code) {
+          IVec<D> wrap;
+          std::int64_t c = code;
+          for (int a = 0; a < D; ++a) {
+            wrap[a] = static_cast<std::int32_t>(c % span[a]) - reach[a];
+            c /= span[a];
+          }
+          if (i == j) {
+            int first = 0;
+            for (int a = 0; a < D && first == 0; ++a) first = wrap[a];
+            if (first <= 0) continue;
+          }
+          consider(i, j, wrap);
+        }
+  }
+  pairs_ = std::move(next);
+  x_at_build_ = x;
+  h_at_build_ = h;
+  if (built_) counters_.dangerous_builds += dangerous > 0;
+  built_ = true;
+  ++counters_.builds;
+}
+
+template <int D>
+bool System<D>::needs_rebuild() const {
+  if (!built_ || x_at_build_.size() != x.size()) return true;
+  // Distances change by the motion off the affine map since the build, plus what the cell's
+  // deformation does to a pair at the cutoff.
+  const Mat<D> F = h * h_at_build_.inverse();
+  double worst = 0;
+  for (std::size_t p = 0; p < x.size(); ++p)
+    worst = std::max(worst, (x[p] - origin - F * (x_at_build_[p] - origin)).squaredNorm());
+  double rmax = 0;
+  for (double v : r) rmax = std::max(rmax, v);
+  return 2 * std::sqrt(worst) + (F - Mat<D>::Identity()).norm() * (2 * rmax + skin) >= skin;
+}
+
+template <int D>
+void System<D>::compute_forces() {
+  if (needs_rebuild()) build_pairs();
+  for (auto& v : f) v.setZero();
+  for (auto& v : torque) v.setZero();
+  for (auto& pr : pairs_) {
+    const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
+    ContactKinematics<D> ck;
+    ck.branch = x[j] + h * pr.n.template cast<double>() - x[i];
+    ck.ri = r[i];
+    ck.rj = r[j];
+    const double dist = ck.branch.norm();
+    if (dist >= r[i] + r[j] || dist == 0) {
+      pr.xi.setZero();
+      pr.force.setZero();
+      pr.overlap = 0;
+      continue;
+    }
+    const Vec<D> nrm = ck.branch / dist;
+    // Contact points' velocities; the image of j carries the cell's field L (h n).
+    ck.v_rel = (u[j] + spin_cross(w[j], Vec<D>(-r[j] * nrm))) -
+               (u[i] + spin_cross(w[i], Vec<D>(r[i] * nrm))) + L * ck.branch;
+    ck.m_eff = m[i] * m[j] / (m[i] + m[j]);
+    const ContactForce<D> cf = contact_force(ck, pr.xi, last_dt_, material);
+    pr.force = cf.on_j;
+    pr.overlap = cf.overlap;
+    f[j] += cf.on_j;
+    f[i] -= cf.on_j;
+    torque[i] += torque_of(Vec<D>(r[i] * nrm), Vec<D>(-cf.on_j));
+    torque[j] += torque_of(Vec<D>(-r[j] * nrm), cf.on_j);
+  }
+  forces_valid_ = true;
+}
+
+template <int D>
+void System<D>::step(double dt) {
+  last_dt_ = dt;
+  if (!forces_valid_) compute_forces();
+  const double alpha = material.local_damping;
+  auto damped = [alpha](double force, double vel) {
+    return alpha > 0 && vel != 0 ? force - alpha * std::abs(force) * (vel > 0 ? 1.0 : -1.0) : force;
+  };
+  for (std::size_t p = 0; p < x.size(); ++p) {
+    for (int a = 0; a < D; ++a) u[p][a] += damped(f[p][a], u[p][a]) / m[p] * dt;
+    for (int a = 0; a < w[p].size(); ++a)
+      w[p][a] += damped(torque[p][a], w[p][a]) / inertia[p] * dt;
+  }
+  // Drift: the affine map of the step, then the relative motion.
+  const Mat<D> M = Mat<D>::Identity() + L * dt;
+  for (std::size_t p = 0; p < x.size(); ++p) x[p] = origin + M * (x[p] - origin) + u[p] * dt;
+  h = M * h;
+  time += dt;
+  ++steps;
+  compute_forces();
+}
+
+template <int D>
+Mat<D> System<D>::stress() const {
+  Mat<D> s = Mat<D>::Zero();
+  for (const auto& pr : pairs_) {
+    if (pr.overlap <= 0) continue;
+    const Vec<D> l = x[pr.j] + h * pr.n.template cast<double>() - x[pr.i];
+    s += pr.force * l.transpose();
+  }
+  return s / volume();
+}
+
+template <int D>
+double System<D>::unbalanced_force_ratio() const {
+  double fsum = 0, csum = 0;
+  std::size_t nc = 0;
+  for (const auto& v : f) fsum += v.norm();
+  for (const auto& pr : pairs_)
+    if (pr.overlap > 0) {
+      csum += pr.force.norm();
+      ++nc;
+    }
+  if (nc == 0 || f.empty()) return 0.0;
+  return (fsum / static_cast<double>(f.size())) / (csum / static_cast<double>(nc));
+}
+
+template <int D>
+double System<D>::kinetic_energy() const {
+  double e = 0;
+  for (std::size_t p = 0; p < x.size(); ++p)
+    e += 0.5 * m[p] * u[p].squaredNorm() + 0.5 * inertia[p] * w[p].squaredNorm();
+  return e;
+}
+
+template <int D>
+double System<D>::elastic_energy() const {
+  double e = 0;
+  for (const auto& pr : pairs_)
+    if (pr.overlap > 0) e += 0.5 * material.kn * pr.overlap * pr.overlap;
+  return e;
+}
+
+template <int D>
+std::size_t System<D>::contacts() const {
+  return static_cast<std::size_t>(
+      std::count_if(pairs_.begin(), pairs_.end(), [](const Pair<D>& p) { return p.overlap > 0; }));
+}
+
+template class System<2>;
+template class System<3>;
+
+}  // namespace granpipe::sim::dem

@@ -1,0 +1,199 @@
+// The DEM system: exact cases and extremes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "granpipe/error.hpp"
+#include "granpipe_sim/dem/system.hpp"
+
+using namespace granpipe::sim::dem;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+template <int D>
+Mat<D> cube(double L) {
+  return Mat<D>::Identity() * L;
+}
+
+/// Two particles approaching head-on along x at relative speed v0; returns (contact
+/// duration, rebound speed / v0).
+template <int D>
+std::pair<double, double> collide(double r1, double r2, double zeta, double frac = 0.01) {
+  Material m;
+  m.kn = 1e4;
+  m.kt = 1e4;
+  m.mu = 0.0;
+  m.gn = zeta;
+  System<D> s(cube<D>(100 * (r1 + r2)), Vec<D>::Zero(), m, 0.1 * std::min(r1, r2));
+  Vec<D> a = Vec<D>::Constant(50 * (r1 + r2)), b = a;
+  b[0] += r1 + r2 + 1e-3 * std::min(r1, r2);
+  s.add(1, a, r1);
+  s.add(2, b, r2);
+  const double v0 = 0.01;
+  s.u[0][0] = v0 * s.m[1] / (s.m[0] + s.m[1]);
+  s.u[1][0] = -v0 * s.m[0] / (s.m[0] + s.m[1]);
+  const double dt = frac * s.critical_time_step();
+  s.compute_forces();
+  double t_in = -1, t_out = -1;
+  for (int k = 0; k < 10000000 && t_out < 0; ++k) {
+    s.step(dt);
+    const bool touching = s.contacts() > 0;
+    if (touching && t_in < 0) t_in = s.time;
+    if (!touching && t_in >= 0) t_out = s.time;
+  }
+  return {t_out - t_in, (s.u[1][0] - s.u[0][0]) / v0};  // separation speed over approach
+}
+
+}  // namespace
+
+// The binary collision against the spring-dashpot solution. The overlap obeys
+// m delta'' = -kn delta - c delta' (c = 2 zeta sqrt(kn m), m the reduced mass), so
+// delta = (v0 / w) exp(-a t) sin(w t) with a = zeta w0, w = w0 sqrt(1 - zeta^2). The law's
+// normal force kn delta + c delta' never pulls: it reaches zero while the pair still overlaps,
+// at tan(w t*) = -2 a w / (w0^2 - 2 a^2), and from then on the pair separates freely at
+// -delta'(t*). So restitution e = -delta'(t*) / v0 and the overlap lasts
+// t* + delta(t*) / -delta'(t*). (Undamped: t* = pi / w0, e = 1.) Checked in 2D and 3D, for
+// equal sizes and a size ratio of 10.
+TEST(DemSystem, BinaryCollisionMatchesTheSpringDashpotSolution) {
+  for (double zeta : {0.0, 0.1, 0.5}) {
+    for (double ratio : {1.0, 10.0}) {
+      const double r1 = 0.5, r2 = 0.5 * ratio;
+      auto check = [&](auto dim, double m1, double m2) {
+        constexpr int D = decltype(dim)::value;
+        const auto [duration, e] = collide<D>(r1, r2, zeta);
+        const double meff = m1 * m2 / (m1 + m2), v0 = 0.01;
+        const double w0 = std::sqrt(1e4 / meff), a = zeta * w0, w = w0 * std::sqrt(1 - zeta * zeta);
+        const double ts = (kPi - std::atan2(2 * a * w, w0 * w0 - 2 * a * a)) / w;
+        const double delta = v0 / w * std::exp(-a * ts) * std::sin(w * ts);
+        const double rate =
+            v0 / w * std::exp(-a * ts) * (w * std::cos(w * ts) - a * std::sin(w * ts));
+        const double expect_e = -rate / v0, expect_t = ts + delta / -rate;
+        EXPECT_NEAR(duration, expect_t, 0.01 * expect_t)
+            << D << "D zeta " << zeta << " ratio " << ratio;
+        EXPECT_NEAR(e, expect_e, 0.005) << D << "D zeta " << zeta << " ratio " << ratio;
+      };
+      check(std::integral_constant<int, 2>{}, kPi * r1 * r1, kPi * r2 * r2);
+      check(std::integral_constant<int, 3>{}, 4.0 / 3 * kPi * std::pow(r1, 3),
+            4.0 / 3 * kPi * std::pow(r2, 3));
+    }
+  }
+}
+
+// Without damping or friction, a dense periodic gas conserves energy: the leapfrog's error
+// stays bounded (no drift) over a long run.
+TEST(DemSystem, EnergyIsConservedWithoutDampingOrFriction) {
+  Material m;
+  m.kn = 1e3;
+  m.mu = 0;
+  System<2> s(cube<2>(20), Vec<2>::Zero(), m, 0.2);
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int id = 0;
+  for (int a = 0; a < 10; ++a)
+    for (int b = 0; b < 10; ++b) {
+      const auto k = s.add(++id, Vec<2>(2.0 * a + 1, 2.0 * b + 1), 0.9 + 0.1 * (u(rng) + 1) / 2);
+      s.u[k] = Vec<2>(u(rng), u(rng));
+    }
+  const double dt = 0.02 * s.critical_time_step();
+  // Leapfrog's velocities are half a step off the positions: the energy at step n uses
+  // u(n + 1) = u(n + 1/2) + f(n + 1) dt / 2m.
+  auto energy = [&] {
+    double e = s.elastic_energy();
+    for (std::size_t k = 0; k < s.x.size(); ++k)
+      e += 0.5 * s.m[k] * (s.u[k] + s.f[k] * dt / (2 * s.m[k])).squaredNorm();
+    return e;
+  };
+  s.compute_forces();
+  const double e0 = energy();
+  double worst = 0, early = 0, late = 0;
+  const int steps = 100000;
+  for (int k = 0; k < steps; ++k) {
+    s.step(dt);
+    const double e = energy();
+    worst = std::max(worst, std::abs(e - e0) / e0);
+    if (k < steps / 10) early += e / (steps / 10);
+    if (k >= steps - steps / 10) late += e / (steps / 10);
+  }
+  EXPECT_GT(s.counters().builds, 10);
+  EXPECT_EQ(s.counters().dangerous_builds, 0);
+  EXPECT_LT(worst, 1e-3) << "bounded: O(dt^2), 1.7e-4 here";
+  EXPECT_LT(std::abs(late - early) / e0, 1e-3) << "no drift";
+}
+
+// A contact-free gas at rest in the cell's field deforms affinely and exactly: every
+// particle keeps its fractional position; total velocity L x.
+TEST(DemSystem, ContactFreeGasDeformsAffinely) {
+  Material m;
+  Mat<3> h;
+  h << 10, 2, 0, 0, 10, 1, 0, 0, 10;
+  System<3> s(h, Vec<3>(1, 2, 3), m, 0.1);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Vec<3>> s0;
+  for (int k = 0; k < 20; ++k) {
+    Vec<3> f(u(rng), u(rng), u(rng));
+    s0.push_back(f);
+    s.add(k, s.origin + h * f, 0.05);
+  }
+  s.L << -0.01, 0.02, 0, 0, 0.005, 0, 0, 0, 0;
+  for (int k = 0; k < 1000; ++k) s.step(0.01);
+  for (std::size_t k = 0; k < s0.size(); ++k)
+    EXPECT_LT((s.h.inverse() * (s.x[k] - s.origin) - s0[k]).norm(), 1e-12);
+  EXPECT_EQ(s.contacts(), 0u);
+}
+
+TEST(DemSystem, CriticalTimeStepIsAStabilityLimit) {
+  // A periodic chain of disks, each overlapping both neighbours by 0.02 and nudged by 1e-4, so
+  // that no contact ever opens: a linear chain, whose highest frequency is 2 sqrt(kn / m).
+  // Leapfrog is stable below dt = sqrt(m / kn), the critical step, and unstable above it.
+  auto growth = [](double frac) {
+    Material m;
+    m.kn = 1e3;
+    m.kt = 0;
+    m.mu = 0;
+    const int n = 20;
+    Mat<2> h = Mat<2>::Identity() * 20;
+    h(0, 0) = 0.98 * n;
+    System<2> s(h, Vec<2>::Zero(), m, 0.1);
+    for (int k = 0; k < n; ++k) s.add(k, Vec<2>(0.98 * k + 0.5 + (k % 2 ? 1e-4 : -1e-4), 5), 0.5);
+    const double dt = frac * s.critical_time_step();
+    s.compute_forces();
+    const double e0 = s.elastic_energy();
+    double emax = 0;
+    for (int k = 0; k < 5000; ++k) {
+      s.step(dt);
+      emax = std::max(emax, s.elastic_energy());
+      if (s.contacts() != static_cast<std::size_t>(n)) return 1e300;  // a contact opened
+    }
+    return emax / e0;
+  };
+  EXPECT_LT(growth(0.95), 1.1);
+  EXPECT_GT(growth(1.05), 1e3);
+}
+
+// A cell holding only two particles, narrower than three cutoffs: pairs through every image,
+// including a particle touching its own image (counted once, pushing it both ways).
+TEST(DemSystem, TinyCellsFindContactsThroughEveryImage) {
+  Material m;
+  m.kn = 100;
+  System<2> s(cube<2>(1.9), Vec<2>::Zero(), m, 0.05);
+  s.add(1, Vec<2>(0.5, 0.5), 1.0);  // overlaps its own images: 1.9 < 2
+  s.compute_forces();
+  // Images at +x and +y (and -x, -y seen from the other side): 2 pairs, equal and opposite.
+  EXPECT_EQ(s.contacts(), 2u);
+  EXPECT_LT(s.f[0].norm(), 1e-12);
+  const Mat<2> sigma = s.stress();
+  EXPECT_NEAR(sigma(0, 0), 100 * 0.1 * 1.9 / (1.9 * 1.9), 1e-12);  // kn delta l / V
+  EXPECT_NEAR(sigma(1, 1), sigma(0, 0), 1e-12);
+  EXPECT_NEAR(sigma(0, 1), 0, 1e-12);
+}
+
+TEST(DemSystem, RefusesImpossibleInput) {
+  Material m;
+  EXPECT_THROW(System<2>(Mat<2>::Zero(), Vec<2>::Zero(), m, 0.1), granpipe::InputError);
+  EXPECT_THROW(System<2>(cube<2>(1), Vec<2>::Zero(), m, 0.0), granpipe::InputError);
+  System<2> s(cube<2>(1), Vec<2>::Zero(), m, 0.1);
+  EXPECT_THROW(s.add(1, Vec<2>::Zero(), 0.0), granpipe::InputError);
+}
