@@ -28,7 +28,7 @@ target_compile_definitions(granpipe_core PRIVATE GRANPIPE_INSTALL_PLUGIN_DIR="${
 granpipe_warnings(granpipe_core)
 
 add_executable(granpipe src/main.cpp)
-target_link_libraries(granpipe PRIVATE granpipe_core CLI11::CLI11)
+target_link_libraries(granpipe PRIVATE granpipe_core granpipe_sim CLI11::CLI11)
 set_target_properties(granpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 granpipe_warnings(granpipe)
 install(TARGETS granpipe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,7 +1,8 @@
 # sim/: producers of trajectories: the quasi-static packer and the DEM core (sim/src/dem).
-add_library(granpipe_sim STATIC src/quasistatic_packer.cpp src/dem/system.cpp)
+add_library(granpipe_sim STATIC src/quasistatic_packer.cpp src/dem/system.cpp src/dem/scene_file.cpp
+            src/dem/simulation.cpp)
 target_include_directories(granpipe_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(granpipe_sim PUBLIC granpipe_sdk)
+target_link_libraries(granpipe_sim PUBLIC granpipe_sdk PRIVATE yaml-cpp)
 granpipe_warnings(granpipe_sim)
 
 add_executable(granpipe-pack src/pack_main.cpp)
@@ -11,7 +12,7 @@ granpipe_warnings(granpipe-pack)
 install(TARGETS granpipe-pack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(GRANPIPE_BUILD_TESTS)
-  add_executable(dem_test tests/dem_contact_test.cpp tests/dem_system_test.cpp)
+  add_executable(dem_test tests/dem_contact_test.cpp tests/dem_system_test.cpp tests/dem_scene_test.cpp)
   target_link_libraries(dem_test PRIVATE granpipe_sim GTest::gtest_main)
   granpipe_warnings(dem_test)
   gtest_discover_tests(dem_test)

@@ -7,9 +7,13 @@
 
 #include "convert.hpp"
 #include "granpipe/version.hpp"
+#include "granpipe_io/h5md_writer.hpp"
 #include "granpipe_io/open_source.hpp"
+#include "granpipe_sim/dem/scene.hpp"
+#include "granpipe_sim/dem/simulation.hpp"
 #include "pipeline_graph.hpp"
 #include "plugin_loader.hpp"
+#include "progress.hpp"
 #include "runner.hpp"
 #include "source_factory.hpp"
 
@@ -185,6 +189,58 @@ int cmd_inspect(const fs::path& file, const std::string& format) {
   return kExitOk;
 }
 
+int cmd_simulate(const fs::path& scene_file, const fs::path& out, bool quiet) {
+  try {
+    const sim::dem::Scene scene = sim::dem::parse_scene_file(scene_file);
+    const fs::path dir = out.empty() ? fs::current_path() : out;
+    fs::create_directories(dir);
+    const fs::path traj = dir / scene.trajectory, thermo = dir / scene.thermo;
+    const fs::path traj_tmp = traj.string() + ".partial", thermo_tmp = thermo.string() + ".partial";
+    std::unique_ptr<io::H5mdWriter> writer = std::make_unique<io::H5mdWriter>(
+        traj_tmp.string(), scene.dimension,
+        io::H5mdWriterOptions{"granpipe", "granpipe simulate", ""});
+    std::ofstream csv(thermo_tmp, std::ios::binary);
+    if (!csv) throw FileIOError(thermo_tmp.string(), "cannot create");
+    std::unique_ptr<Progress> bar;
+    std::string bar_stage;
+    sim::dem::SimulationSinks sinks;
+    sinks.frame = [&](const Frame& f) { writer->append(f); };
+    sinks.thermo = [&](const std::string& row) { csv << row; };
+    sinks.progress = [&](const std::string& stage, std::int64_t done, std::int64_t total) {
+      if (stage != bar_stage) {
+        if (bar) bar->finish();
+        bar = std::make_unique<Progress>(stage, total, !quiet);
+        bar_stage = stage;
+      }
+      if (total > 0) bar->update(done);
+    };
+    const sim::dem::SimulationReport r = sim::dem::run_scene(scene, sinks);
+    if (bar) bar->finish();
+    writer->flush();
+    writer.reset();
+    csv.close();
+    if (!csv) throw FileIOError(thermo_tmp.string(), "write failed");
+    fs::rename(traj_tmp, traj);
+    fs::rename(thermo_tmp, thermo);
+    spdlog::info(
+        "time step {:.4g} ({} of the critical {:.4g}); {} steps, {} frames; {} neighbour builds, "
+        "{} dangerous",
+        r.dt, scene.time_step, r.critical_dt, r.steps, r.frames, r.neighbour_builds,
+        r.dangerous_builds);
+    for (const auto& st : r.stages)
+      spdlog::info(
+          "stage {}: {} steps{}, mean stress {:.4g}, unbalanced force ratio {:.3g}, coordination "
+          "{:.3f}, solid fraction {:.4f}",
+          st.name, st.steps, st.converged ? "" : " (did not converge)", st.mean_stress,
+          st.unbalanced, st.coordination, st.solid_fraction);
+    std::cout << traj.string() << "\n" << thermo.string() << "\n";
+    return kExitOk;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return exit_code_of(e);
+  }
+}
+
 int cmd_convert(const ConvertOptions& o) {
   try {
     const ConvertReport r = convert(o);
@@ -232,6 +288,11 @@ int main(int argc, char** argv) {
   inspect->add_option("file", file, "Trajectory file")->required();
   inspect->add_option("--format", format, "Format (default: from the extension)");
 
+  auto* simulate = app.add_subcommand(
+      "simulate", "Run a DEM scene (sim/README.md): writes its H5MD trajectory and thermo CSV");
+  std::string scene_file, sim_out;
+  simulate->add_option("scene", scene_file, "The scene YAML file")->required();
+  simulate->add_option("--out", sim_out, "Folder for the outputs (default: the current one)");
   auto* conv = app.add_subcommand(
       "convert",
       "Convert a trajectory: LAMMPS/LIGGGHTS dumps <-> H5MD (by OUT's extension: .h5/.h5md or "
@@ -263,6 +324,7 @@ int main(int argc, char** argv) {
   if (*plugins) return cmd_plugins(extra_paths);
   if (*describe) return cmd_describe(plugin_id, extra_paths);
   if (*inspect) return cmd_inspect(file, format);
+  if (*simulate) return cmd_simulate(scene_file, sim_out, quiet);
   if (*conv) {
     copt.in = conv_in;
     copt.out = conv_out;

@@ -1,0 +1,14 @@
+# The paper's experiment at full size (../shared/MEASURES.md, "The reference experiment"):
+# 10,816 polydisperse disks (diameters uniform in 0.56-1.7 x the mean) from a random sparse
+# start, frictionless isotropic compaction to a mean stress of 5e-4 kn, then biaxial
+# compression with friction 0.5 and kt = kn: eps_yy = -0.01 in 200,000 steps at constant
+# sigma_xx. A frame every 10,000 steps, each with its rate pair 100 steps later.
+# Run: build/granpipe simulate examples/paper/biaxial.yaml --out results/paper
+particles: {count: 10816, dimension: 2, diameter: {min: 0.56, max: 1.7}, seed: 1, solid_fraction: 0.4}
+material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
+time_step: 0.2
+skin: 0.1
+stages:
+  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4, tolerance: 0.01, unbalanced: 1.0e-4, steps: 2000000}
+  - {name: biaxial, strain: {yy: -0.01}, stress: {xx: initial}, steps: 200000}
+output: {trajectory: biaxial.h5, thermo: biaxial.csv, thermo_every: 1000, frames_every: 10000, rate_interval: 100}

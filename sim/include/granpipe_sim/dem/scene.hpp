@@ -1,0 +1,53 @@
+// A DEM scene: particles, material, cell, protocol stages and output (granpipe simulate).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "granpipe_sim/dem/material.hpp"
+
+namespace granpipe::sim::dem {
+
+/// One protocol stage. Each cell axis is strain-controlled (a rate, from `strain` reached
+/// linearly in log strain over `steps`), stress-controlled (a servo holds sigma_aa at its
+/// target), or fixed. A compaction stage servos every axis to `mean_stress` and ends when the
+/// stress is within `tolerance` and the unbalanced-force ratio below `unbalanced`.
+struct Stage {
+  std::string name;
+  enum class Kind { kCompaction, kLoading } kind = Kind::kLoading;
+  std::optional<double> friction;  ///< overrides the material's mu in this stage
+  double mean_stress = 5e-4;       ///< compaction target, x kn
+  double tolerance = 0.01;         ///< compaction: relative stress error to stop at
+  double unbalanced = 1e-3;        ///< compaction: unbalanced-force ratio to stop at
+  std::int64_t steps = 0;          ///< loading: length; compaction: the most it may take
+  std::map<int, double> strain;    ///< axis -> engineering strain reached at the end
+  std::map<int, std::optional<double>> stress;  ///< axis -> target x kn (nullopt: as it starts)
+  double max_rate = 0.0;  ///< servo's largest strain rate per time (0: from the time step)
+};
+
+struct Scene {
+  std::filesystem::path file;  ///< for messages and relative paths
+  int dimension = 2;
+  std::int64_t particles = 1000;
+  double d_min = 0.56, d_max = 1.7;  ///< diameters uniform in [d_min, d_max], rescaled to mean 1
+  std::uint64_t seed = 1;
+  double solid_fraction = 0.3;  ///< of the random sparse start
+  Material material;
+  double time_step = 0.2;  ///< fraction of the critical step; above 1 is refused
+  double skin = 0.1;       ///< Verlet skin, x mean diameter
+  std::vector<Stage> stages;
+  std::filesystem::path trajectory = "trajectory.h5", thermo = "thermo.csv";
+  std::int64_t thermo_every = 100;
+  std::int64_t frames_every = 1000;  ///< in loading stages; a frame also ends each compaction
+  std::int64_t rate_interval = 100;  ///< each frame's pair this many steps later (0: none)
+};
+
+/// @throws InputError "FILE:LINE:COL: message" for every structural or value error.
+Scene parse_scene_file(const std::filesystem::path& file);
+Scene parse_scene_text(const std::string& text, const std::filesystem::path& file);
+
+}  // namespace granpipe::sim::dem

@@ -1,0 +1,156 @@
+// Scenes: the file's errors, and whole runs (compaction, then biaxial loading) in 2D and 3D.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "granpipe/error.hpp"
+#include "granpipe_sim/dem/scene.hpp"
+#include "granpipe_sim/dem/simulation.hpp"
+
+using namespace granpipe;
+using namespace granpipe::sim::dem;
+
+namespace {
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_scene_text(text, "scene.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const char* kScene2D = R"(
+particles: {count: 120, dimension: 2, seed: 7, solid_fraction: 0.4}
+material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7}
+time_step: 0.2
+stages:
+  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4, tolerance: 0.02, unbalanced: 2.0e-3, steps: 300000}
+  - {name: shear, strain: {yy: -0.01}, stress: {xx: initial}, steps: 6000}
+output: {thermo_every: 200, frames_every: 2000, rate_interval: 100}
+)";
+
+struct SceneRun {
+  SimulationReport report;
+  std::vector<Frame> frames;
+  std::string thermo;
+};
+
+SceneRun run(const std::string& text) {
+  SceneRun r;
+  SimulationSinks sinks;
+  sinks.frame = [&](const Frame& f) { r.frames.push_back(f); };
+  sinks.thermo = [&](const std::string& s) { r.thermo += s; };
+  r.report = run_scene(parse_scene_text(text, "scene.yaml"), sinks);
+  return r;
+}
+
+/// Column k of the thermo rows of a stage.
+std::vector<double> thermo_column(const std::string& csv, const std::string& name,
+                                  const std::string& stage) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  int col = -1, k = 0;
+  std::istringstream h(line);
+  for (std::string c; std::getline(h, c, ','); ++k)
+    if (c == name) col = k;
+  std::vector<double> out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
+    if (cells.at(1) == stage) out.push_back(std::stod(cells.at(static_cast<std::size_t>(col))));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Scene, ErrorsNameTheLineColumnAndWhatWasExpected) {
+  EXPECT_NE(error_of("particles: {count: 10}\nstagez: []\n")
+                .find("scene.yaml:2:1: the scene: unknown key 'stagez'"),
+            std::string::npos);
+  EXPECT_NE(error_of("time_step: 1.5\nstages: [{type: compaction}]\n")
+                .find("scene.yaml:1:12: time_step is a fraction of the critical step"),
+            std::string::npos)
+      << error_of("time_step: 1.5\nstages: [{type: compaction}]\n");
+  EXPECT_NE(
+      error_of("stages: [{steps: 10, strain: {zz: -0.01}}]\n").find("unknown axis 'zz' (xx or yy)"),
+      std::string::npos);
+  EXPECT_NE(error_of("stages: [{strain: {yy: -0.01}}]\n").find("a loading stage needs steps"),
+            std::string::npos);
+  EXPECT_NE(error_of("stages: [{steps: 5, strain: {yy: -0.1}, stress: {yy: 1}}]\n")
+                .find("both strain- and stress-controlled"),
+            std::string::npos);
+  EXPECT_NE(error_of("stages: []\n").find("at least one stage"), std::string::npos);
+  EXPECT_NE(error_of("particles: {count: 0}\nstages: [{type: compaction}]\n")
+                .find("particles.count must be >= 1"),
+            std::string::npos);
+}
+
+// The paper's protocol in small: frictionless compaction to 5e-4 kn, then eps_yy = -0.01 at
+// constant sigma_xx. The servo converges and holds; the strain is reached exactly; frames come
+// with their rate pairs; two runs are identical.
+TEST(Scene, CompactionThenBiaxialLoadingIn2D) {
+  const SceneRun a = run(kScene2D);
+  ASSERT_EQ(a.report.stages.size(), 2u);
+  const StageReport& c = a.report.stages[0];
+  EXPECT_TRUE(c.converged);
+  EXPECT_NEAR(c.mean_stress, 5.0, 0.02 * 5.0);
+  EXPECT_LT(c.unbalanced, 2e-3);
+  EXPECT_GT(c.coordination, 3.0);
+  EXPECT_GT(c.solid_fraction, 0.8);
+  // Loading: sigma_xx held at its initial value, eps_yy reaches -0.01.
+  const auto sxx = thermo_column(a.thermo, "stress_xx", "shear");
+  const auto eyy = thermo_column(a.thermo, "strain_yy", "shear");
+  // The target is sigma_xx as loading starts: the compacted state's, about 5 (isotropic).
+  ASSERT_GT(sxx.size(), 10u);
+  double mean = 0;
+  for (double v : sxx) {
+    EXPECT_NEAR(v, 5.0, 0.1 * 5.0);
+    mean += v / static_cast<double>(sxx.size());
+  }
+  EXPECT_NEAR(mean, 5.0, 0.04 * 5.0);
+  EXPECT_NEAR(eyy.back(), -0.01, 1e-6);
+  const auto syy = thermo_column(a.thermo, "stress_yy", "shear");
+  EXPECT_GT(syy.back(), 1.3 * sxx.back()) << "compression along y loads y";
+  EXPECT_EQ(a.report.dangerous_builds, 0);
+  // Frames, each with its rate pair 100 steps later: the compacted state (0) and its pair (1),
+  // which is also where loading starts, so 1's pair (2); then 2000, 4000 and 6000 steps into
+  // the loading (3, 5, 7) and their pairs.
+  ASSERT_EQ(a.frames.size(), 9u);
+  for (std::size_t k : {0u, 1u, 3u, 5u, 7u})
+    EXPECT_EQ(a.frames[k + 1].info.step, a.frames[k].info.step + 100) << k;
+  EXPECT_EQ(a.frames[7].info.step - a.frames[1].info.step, 6000);
+  const Frame& f = a.frames.back();
+  EXPECT_EQ(f.particles.rows(), 120u);
+  ASSERT_TRUE(f.contacts);
+  EXPECT_GT(f.contacts->rows(), 100u);
+  ASSERT_TRUE(f.info.cell_velocity_gradient);
+  EXPECT_LT((*f.info.cell_velocity_gradient)(1, 1), 0);
+  // Deterministic for a seed.
+  const SceneRun b = run(kScene2D);
+  EXPECT_EQ(a.thermo, b.thermo);
+  const auto xa = a.frames.back().particles.column("position").values<double>();
+  const auto xb = b.frames.back().particles.column("position").values<double>();
+  EXPECT_TRUE(std::equal(xa.begin(), xa.end(), xb.begin(), xb.end()));
+}
+
+TEST(Scene, ThreeDimensionalScene) {
+  const SceneRun a = run(R"(
+particles: {count: 80, dimension: 3, seed: 11, solid_fraction: 0.3}
+material: {kn: 1.0e4, friction: 0.3, local_damping: 0.7}
+stages:
+  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4, tolerance: 0.03, unbalanced: 5.0e-3, steps: 300000}
+  - {name: shear, strain: {zz: -0.01}, stress: {xx: initial, yy: initial}, steps: 3000}
+output: {thermo_every: 100, frames_every: 1000, rate_interval: 50}
+)");
+  EXPECT_TRUE(a.report.stages[0].converged);
+  EXPECT_NEAR(a.report.stages[0].mean_stress, 5.0, 0.03 * 5.0);
+  EXPECT_GT(a.report.stages[0].solid_fraction, 0.5);
+  EXPECT_NEAR(thermo_column(a.thermo, "strain_zz", "shear").back(), -0.01, 1e-6);
+  EXPECT_EQ(a.frames.back().info.dim, 3);
+  EXPECT_EQ(a.frames.back().particles.column("angular_velocity").components(), 3);
+}
