@@ -292,3 +292,42 @@ TEST(CliTest, PluginsDescribeInspectAndVersion) {
   EXPECT_NE(r.out.find("granpipe 0.1.0"), std::string::npos);
   EXPECT_EQ(sh(kBin + " run --help").code, 0);
 }
+
+// granpipe simulate writes a trajectory granpipe analyses: the DEM's own contacts and forces
+// through the coordination plugin; a bad scene is a usage error naming its line.
+TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
+  const fs::path d = workdir("simulate");
+  std::ofstream(d / "scene.yaml")
+      << "particles: {count: 80, dimension: 2, seed: 4, solid_fraction: 0.4}\n"
+      << "material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7}\n"
+      << "stages:\n"
+      << "  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4,"
+      << " tolerance: 0.03, unbalanced: 5.0e-3, steps: 300000}\n"
+      << "  - {name: shear, strain: {yy: -0.005}, stress: {xx: initial}, steps: 2000}\n"
+      << "output: {trajectory: t.h5, thermo: t.csv, frames_every: 1000, rate_interval: 50}\n";
+  auto r =
+      sh(kBin + " -q simulate " + (d / "scene.yaml").string() + " --out " + (d / "o").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(d / "o/t.h5"));
+  EXPECT_FALSE(fs::exists(d / "o/t.h5.partial"));
+  EXPECT_EQ(slurp(d / "o/t.csv").rfind("step,stage,time,strain_xx,strain_yy,stress_xx", 0), 0u);
+  io::H5mdReader h5((d / "o/t.h5").string());
+  EXPECT_EQ(h5.info().frames, 7);  // compaction + pair, its pair, 1000 + pair, 2000 + pair
+  EXPECT_TRUE(h5.info().has_cell_velocity_gradient);
+  std::ofstream(d / "p.yaml") << "source: {format: h5md, path: o/t.h5}\n"
+                              << "nodes: {coordination: {plugin: coordination}}\n"
+                              << "output: {dir: " << (d / "out").string()
+                              << ", want: [coordination]}\n";
+  r = sh(kBin + " run -q " + (d / "p.yaml").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string csv = slurp(d / "out/series/coordination.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8);  // header + 7 frames
+
+  std::ofstream(d / "bad.yaml")
+      << "particles: {count: 10}\ntime_step: 2\nstages: [{type: compaction}]\n";
+  r = sh(kBin + " simulate " + (d / "bad.yaml").string() + " --out " + (d / "o2").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("bad.yaml:2:12: time_step is a fraction of the critical step"),
+            std::string::npos)
+      << r.out;
+}

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <iostream>
 
 #include "convert.hpp"
@@ -206,13 +207,22 @@ int cmd_simulate(const fs::path& scene_file, const fs::path& out, bool quiet) {
     sim::dem::SimulationSinks sinks;
     sinks.frame = [&](const Frame& f) { writer->append(f); };
     sinks.thermo = [&](const std::string& row) { csv << row; };
-    sinks.progress = [&](const std::string& stage, std::int64_t done, std::int64_t total) {
+    auto last_status = std::chrono::steady_clock::now();
+    sinks.progress = [&](const std::string& stage, std::int64_t done, std::int64_t total,
+                         const std::string& status) {
       if (stage != bar_stage) {
         if (bar) bar->finish();
         bar = std::make_unique<Progress>(stage, total, !quiet);
         bar_stage = stage;
       }
-      if (total > 0) bar->update(done);
+      if (total > 0) {
+        bar->update(done);
+      } else if (!quiet &&
+                 std::chrono::steady_clock::now() - last_status > std::chrono::seconds(10)) {
+        // An open-ended stage (compaction): how far from its targets it is.
+        last_status = std::chrono::steady_clock::now();
+        spdlog::info("{}: {} steps; {}", stage, done, status);
+      }
     };
     const sim::dem::SimulationReport r = sim::dem::run_scene(scene, sinks);
     if (bar) bar->finish();

@@ -251,7 +251,13 @@ SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
         advance();
         if (s.steps % scene.thermo_every == 0) {
           thermo_row();
-          if (sinks.progress) sinks.progress(g.name, done + 1, 0);
+          if (sinks.progress) {
+            std::ostringstream st;
+            st.precision(4);
+            st << "mean stress " << p << " (target " << target << "), unbalanced force ratio "
+               << s.unbalanced_force_ratio() << " (target " << g.unbalanced << ")";
+            sinks.progress(g.name, done + 1, 0, st.str());
+          }
         }
       }
       s.L = Mat<D>::Zero();
@@ -280,7 +286,7 @@ SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
         advance();
         if (s.steps % scene.thermo_every == 0) {
           thermo_row();
-          if (sinks.progress) sinks.progress(g.name, done + 1, g.steps);
+          if (sinks.progress) sinks.progress(g.name, done + 1, g.steps, "");
         }
         if ((done + 1) % scene.frames_every == 0 && done + 1 < g.steps) frame_with_pair();
       }

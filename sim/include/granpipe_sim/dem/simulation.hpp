@@ -13,8 +13,9 @@ namespace granpipe::sim::dem {
 struct SimulationSinks {
   std::function<void(const Frame&)> frame;         ///< each output frame, in order
   std::function<void(const std::string&)> thermo;  ///< CSV text: the header line, then rows
-  /// (stage, steps done in it, its planned steps or 0 when open-ended) every thermo row
-  std::function<void(const std::string&, std::int64_t, std::int64_t)> progress;
+  /// (stage, steps done in it, its planned steps or 0 when open-ended, a status line) every
+  /// thermo row
+  std::function<void(const std::string&, std::int64_t, std::int64_t, const std::string&)> progress;
 };
 
 struct StageReport {
