@@ -246,8 +246,12 @@ SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
           sr.converged = true;
           break;
         }
+        // Within tolerance the cell is held still so that the packing can come to rest (a
+        // servo that keeps moving the walls keeps the forces out of balance); outside it the
+        // servo drives the mean stress back.
         s.L = Mat<D>::Zero();
-        for (int a = 0; a < D; ++a) s.L(a, a) = servo(p, target);  // isotropic
+        if (std::abs(p - target) >= g.tolerance * target)
+          for (int a = 0; a < D; ++a) s.L(a, a) = servo(p, target);  // isotropic
         advance();
         if (s.steps % scene.thermo_every == 0) {
           thermo_row();
