@@ -13,3 +13,7 @@ granpipe_warnings(bench_framework)
 add_executable(bench_dump_ingest bench_dump_ingest.cpp)
 target_link_libraries(bench_dump_ingest PRIVATE granpipe_io spdlog::spdlog)
 granpipe_warnings(bench_dump_ingest)
+
+add_executable(bench_dem bench_dem.cpp)
+target_link_libraries(bench_dem PRIVATE granpipe_sim)
+granpipe_warnings(bench_dem)

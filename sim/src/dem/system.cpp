@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
 
 #include "granpipe/error.hpp"
 
@@ -13,24 +12,16 @@ namespace {
 template <int D>
 using IVec = Eigen::Matrix<std::int32_t, D, 1>;
 
-/// Key of a pair for carrying its history across rebuilds (i, j are stable indices).
-template <int D>
-struct PairKey {
-  std::int32_t i, j;
-  IVec<D> n;
-  bool operator==(const PairKey& o) const { return i == o.i && j == o.j && n == o.n; }
-};
-template <int D>
-struct PairKeyHash {
-  std::size_t operator()(const PairKey<D>& k) const {
-    std::size_t s = static_cast<std::size_t>(k.i) * 0x9E3779B97F4A7C15ull ^
-                    static_cast<std::size_t>(k.j) * 0xC2B2AE3D27D4EB4Full;
-    for (int a = 0; a < D; ++a) s = s * 31 + static_cast<std::size_t>(k.n[a] + 1024);
-    return s;
-  }
-};
-
 constexpr double kPi = 3.14159265358979323846;
+
+template <int D>
+bool pair_less(const Pair<D>& a, const Pair<D>& b) {
+  if (a.i != b.i) return a.i < b.i;
+  if (a.j != b.j) return a.j < b.j;
+  for (int q = 0; q < D; ++q)
+    if (a.n[q] != b.n[q]) return a.n[q] < b.n[q];
+  return false;
+}
 
 }  // namespace
 
@@ -93,10 +84,6 @@ void System<D>::build_pairs() {
       sw[p][a] = s[a] - fl;
     }
   }
-  // The old list's histories, to carry over.
-  std::unordered_map<PairKey<D>, Vec<D>, PairKeyHash<D>> old;
-  old.reserve(pairs_.size());
-  for (const auto& pr : pairs_) old.emplace(PairKey<D>{pr.i, pr.j, pr.n}, pr.xi);
   std::vector<Pair<D>> next;
   next.reserve(pairs_.size() + N);
   std::int64_t dangerous = 0;
@@ -109,10 +96,7 @@ void System<D>::build_pairs() {
     pr.i = static_cast<std::int32_t>(i);
     pr.j = static_cast<std::int32_t>(j);
     pr.n = n;
-    if (auto it = old.find(PairKey<D>{pr.i, pr.j, n}); it != old.end())
-      pr.xi = it->second;
-    else if (built_ && l.norm() < r[i] + r[j])
-      ++dangerous;  // touching now, yet not listed last time: the skin was crossed unseen
+    pr.overlap = r[i] + r[j] - l.norm();  // provisional: marks pairs touching at the build
     next.push_back(pr);
   };
   // Bins of at least the cutoff across every axis: a cell's width along axis a is
@@ -158,10 +142,6 @@ void System<D>::build_pairs() {
         for (std::size_t q = start[cb]; q < start[cb + 1]; ++q)
           if (members[q] > i) consider(i, members[q], wrap);
       }
-    // Bin order is not index order: sort so that the list (and so the sums) is deterministic.
-    std::sort(next.begin(), next.end(), [](const Pair<D>& a, const Pair<D>& c) {
-      return a.i != c.i ? a.i < c.i : a.j < c.j;
-    });
   } else {
     // A cell narrower than three cutoffs: every pair and every image that can reach, including
     // a particle's own images (each such pair once: the image with its first non-zero
@@ -188,6 +168,19 @@ void System<D>::build_pairs() {
           }
           consider(i, j, wrap);
         }
+  }
+  // One order for every list (bin order is not index order): the sums are deterministic and
+  // the old list's histories carry over by a merge of the two sorted lists.
+  std::sort(next.begin(), next.end(), pair_less<D>);
+  auto old = pairs_.begin();
+  for (auto& pr : next) {
+    while (old != pairs_.end() && pair_less<D>(*old, pr)) ++old;
+    if (old != pairs_.end() && !pair_less<D>(pr, *old)) {
+      pr.xi = old->xi;
+    } else if (built_ && pr.overlap > 0) {
+      ++dangerous;  // touching now, yet not listed last time: the skin was crossed unseen
+    }
+    pr.overlap = 0;
   }
   pairs_ = std::move(next);
   x_at_build_ = x;
