@@ -224,12 +224,7 @@ SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
     // packing nor overshoots on a stiff one.
     const double gain = g.kind == Stage::Kind::kCompaction ? 0.02 : 0.1;
     auto servo = [&](double sigma, double target) {
-      double k = 0;
-      for (const auto& p : s.pairs())
-        if (p.overlap > 0)
-          k += s.material.kn *
-               (s.x[p.j] + s.h * p.n.template cast<double>() - s.x[p.i]).squaredNorm();
-      k /= D * s.volume();
+      const double k = s.stiffness();
       if (!(k > 0)) return -rmax;  // no contacts yet: compress
       return std::clamp(gain * (sigma - target) / (k * dt), -rmax, rmax);
     };

@@ -209,6 +209,7 @@ void System<D>::compute_forces() {
   if (needs_rebuild()) build_pairs();
   for (auto& v : f) v.setZero();
   for (auto& v : torque) v.setZero();
+  sums_ = ContactSums{};  // the contact sums of these positions, gathered with the forces
   for (auto& pr : pairs_) {
     const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
     ContactKinematics<D> ck;
@@ -230,6 +231,13 @@ void System<D>::compute_forces() {
     const ContactForce<D> cf = contact_force(ck, pr.xi, last_dt_, material);
     pr.force = cf.on_j;
     pr.overlap = cf.overlap;
+    if (cf.overlap > 0) {
+      ++sums_.contacts;
+      sums_.stress += cf.on_j * ck.branch.transpose();
+      sums_.stiffness += material.kn * ck.branch.squaredNorm();
+      sums_.force += cf.on_j.norm();
+      sums_.elastic += 0.5 * material.kn * cf.overlap * cf.overlap;
+    }
     f[j] += cf.on_j;
     f[i] -= cf.on_j;
     torque[i] += torque_of(Vec<D>(r[i] * nrm), Vec<D>(-cf.on_j));
@@ -262,27 +270,21 @@ void System<D>::step(double dt) {
 
 template <int D>
 Mat<D> System<D>::stress() const {
-  Mat<D> s = Mat<D>::Zero();
-  for (const auto& pr : pairs_) {
-    if (pr.overlap <= 0) continue;
-    const Vec<D> l = x[pr.j] + h * pr.n.template cast<double>() - x[pr.i];
-    s += pr.force * l.transpose();
-  }
-  return s / volume();
+  return sums_.stress / volume();
+}
+
+template <int D>
+double System<D>::stiffness() const {
+  return sums_.stiffness / (D * volume());
 }
 
 template <int D>
 double System<D>::unbalanced_force_ratio() const {
-  double fsum = 0, csum = 0;
-  std::size_t nc = 0;
+  if (sums_.contacts == 0 || f.empty()) return 0.0;
+  double fsum = 0;
   for (const auto& v : f) fsum += v.norm();
-  for (const auto& pr : pairs_)
-    if (pr.overlap > 0) {
-      csum += pr.force.norm();
-      ++nc;
-    }
-  if (nc == 0 || f.empty()) return 0.0;
-  return (fsum / static_cast<double>(f.size())) / (csum / static_cast<double>(nc));
+  return (fsum / static_cast<double>(f.size())) /
+         (sums_.force / static_cast<double>(sums_.contacts));
 }
 
 template <int D>
@@ -295,16 +297,12 @@ double System<D>::kinetic_energy() const {
 
 template <int D>
 double System<D>::elastic_energy() const {
-  double e = 0;
-  for (const auto& pr : pairs_)
-    if (pr.overlap > 0) e += 0.5 * material.kn * pr.overlap * pr.overlap;
-  return e;
+  return sums_.elastic;
 }
 
 template <int D>
 std::size_t System<D>::contacts() const {
-  return static_cast<std::size_t>(
-      std::count_if(pairs_.begin(), pairs_.end(), [](const Pair<D>& p) { return p.overlap > 0; }));
+  return sums_.contacts;
 }
 
 template class System<2>;

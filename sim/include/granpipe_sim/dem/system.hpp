@@ -66,11 +66,15 @@ class System {
   // Derived quantities.
   double volume() const { return std::abs(h.determinant()); }
   /// sigma = (1/V) sum over contacts of f (x) l, f the force i exerts on j and l the branch
-  /// from i to j: compression positive.
+  /// from i to j: compression positive. Derived quantities are of the state at the last
+  /// compute_forces (every step() ends with one).
   Mat<D> stress() const;
   /// Mean |sum of forces| on a particle over the mean contact force magnitude (0 when there
   /// are no contacts).
   double unbalanced_force_ratio() const;
+  /// sum over contacts of kn |l|^2 / (D V): about how much a small homogeneous strain e
+  /// changes the stress (by K e); the stress servo's gain.
+  double stiffness() const;
   double kinetic_energy() const;  ///< of the motion relative to the cell's field, with rotation
   double elastic_energy() const;  ///< normal springs only: sum kn delta^2 / 2
   std::size_t contacts() const;
@@ -84,6 +88,13 @@ class System {
   bool needs_rebuild() const;
 
   std::vector<Pair<D>> pairs_;
+  // Sums over the touching pairs, gathered by compute_forces (the loop that visits them
+  // anyway): what stress(), stiffness(), contacts() and the energies read.
+  struct ContactSums {
+    Mat<D> stress = Mat<D>::Zero();
+    double stiffness = 0, force = 0, elastic = 0;
+    std::size_t contacts = 0;
+  } sums_;
   bool forces_valid_ = false;
   double last_dt_ = 0.0;  // the step the tangential history integrates over
   std::vector<Vec<D>> x_at_build_;
