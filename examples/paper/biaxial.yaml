@@ -3,8 +3,8 @@
 # start, frictionless isotropic compaction to a mean stress of 5e-4 kn, then biaxial
 # compression with friction 0.5 and kt = kn: eps_yy = -0.01 in 200,000 steps at constant
 # sigma_xx. A frame every 10,000 steps, each with its rate pair 100 steps later.
-# The compaction stops at an unbalanced-force ratio of 1e-3 (the paper's 1e-4 was not reached
-# by this servo in 2e6 steps here; see sim/README.md).
+# The compaction stops at an unbalanced-force ratio of 1e-3: with the paper's 1e-4 (and a 1%
+# stress tolerance) a first run was still at 0.012 after 170,000 steps.
 # Run: build/granpipe simulate examples/paper/biaxial.yaml --out results/paper
 particles: {count: 10816, dimension: 2, diameter: {min: 0.56, max: 1.7}, seed: 1, solid_fraction: 0.4}
 material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
