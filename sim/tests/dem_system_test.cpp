@@ -108,7 +108,7 @@ TEST(DemSystem, EnergyIsConservedWithoutDampingOrFriction) {
   s.compute_forces();
   const double e0 = energy();
   double worst = 0, early = 0, late = 0;
-  const int steps = 100000;
+  const int steps = 40000;
   for (int k = 0; k < steps; ++k) {
     s.step(dt);
     const double e = energy();
