@@ -70,14 +70,13 @@ struct Cache {
   std::mutex mutex;
   std::vector<Block> blocks;
   std::size_t total = 0;
-  ~Cache() {
-    for (const Block& b : blocks) unmap(b.p, b.bytes);
-  }
 };
 
+/// Never destroyed: a column freed during static destruction (or by a plugin unloading at
+/// exit) must still find it. Its blocks go back to the kernel with the process.
 inline Cache& cache() {
-  static Cache c;
-  return c;
+  static Cache* c = new Cache;
+  return *c;
 }
 
 }  // namespace detail
