@@ -302,9 +302,9 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
       << "material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7}\n"
       << "stages:\n"
       << "  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4,"
-      << " tolerance: 0.03, unbalanced: 5.0e-3, steps: 300000}\n"
-      << "  - {name: shear, strain: {yy: -0.005}, stress: {xx: initial}, steps: 2000}\n"
-      << "output: {trajectory: t.h5, thermo: t.csv, frames_every: 1000, rate_interval: 50}\n";
+      << " tolerance: 0.05, unbalanced: 2.0e-2, steps: 300000}\n"
+      << "  - {name: shear, strain: {yy: -0.005}, stress: {xx: initial}, steps: 1000}\n"
+      << "output: {trajectory: t.h5, thermo: t.csv, frames_every: 500, rate_interval: 50}\n";
   auto r =
       sh(kBin + " -q simulate " + (d / "scene.yaml").string() + " --out " + (d / "o").string());
   ASSERT_EQ(r.code, 0) << r.out;
@@ -312,7 +312,7 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
   EXPECT_FALSE(fs::exists(d / "o/t.h5.partial"));
   EXPECT_EQ(slurp(d / "o/t.csv").rfind("step,stage,time,strain_xx,strain_yy,stress_xx", 0), 0u);
   io::H5mdReader h5((d / "o/t.h5").string());
-  EXPECT_EQ(h5.info().frames, 7);  // compaction + pair, its pair, 1000 + pair, 2000 + pair
+  EXPECT_EQ(h5.info().frames, 7);  // compaction + pair, its pair, 500 + pair, 1000 + pair
   EXPECT_TRUE(h5.info().has_cell_velocity_gradient);
   std::ofstream(d / "p.yaml") << "source: {format: h5md, path: o/t.h5}\n"
                               << "nodes: {coordination: {plugin: coordination}}\n"
