@@ -68,7 +68,7 @@ ConvertReport convert(const ConvertOptions& o) {
   const io::SourceInfo& info = src->info();
   if (stop < 0 || stop > info.frames) stop = info.frames;
   const bool contacts = o.contacts && info.has_contacts;
-  if (contacts && info.contact_columns.size() <= 2 && info.format != "h5md")
+  if (contacts && info.contacts_from_geometry)
     spdlog::info("{}: no contact dump: the contacts written are detected from geometry", in);
 
   ConvertReport report;

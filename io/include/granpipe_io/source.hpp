@@ -32,6 +32,7 @@ struct SourceInfo {
   bool has_contacts = false;
   std::vector<ColumnSpec> contact_columns;
   bool has_cell_velocity_gradient = false;
+  bool contacts_from_geometry = false;  ///< contacts are detected, not read from the file
   /// For provenance, in words: where velocities and the mean field come from.
   std::string rates = "none";
   std::string mean_field = "none";

@@ -257,7 +257,8 @@ class LammpsSource final : public TrajectorySource {
       if (!cc.overlap.empty())
         info_.contact_columns.push_back({"overlap", DType::kFloat64, Shape::kScalar});
     } else if (o.detect_contacts && m.radius >= 0) {
-      info_.has_contacts = true;  // from geometry
+      info_.has_contacts = true;
+      info_.contacts_from_geometry = true;
       info_.contact_columns = {{contact_col::kShift, DType::kInt32, Shape::kVector},
                                {"overlap", DType::kFloat64, Shape::kScalar}};
     }

@@ -77,7 +77,7 @@ System<D> sparse_packing(const Scene& s) {
       }
     }
     if (!ok)
-      throw InputError("simulate: could not place particle " + std::to_string(k + 1) +
+      throw InputError(s.file.string() + ": could not place particle " + std::to_string(k + 1) +
                        " without overlap at solid fraction " + std::to_string(s.solid_fraction) +
                        " (lower particles.solid_fraction)");
   }
@@ -269,8 +269,9 @@ SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
       for (const auto& [a, v] : g.stress) target[a] = v ? *v * kn : sig0(a, a);
       for (int a = 0; a < D; ++a)
         if (target.count(a) && !(target[a] > 0))
-          throw InputError("simulate: stage '" + g.name + "': the stress to hold on axis " +
-                           std::to_string(a) + " is not compressive (" + std::to_string(target[a]) +
+          throw InputError(scene.file.string() + ": stage '" + g.name +
+                           "': the stress to hold on axis " + std::to_string(a) +
+                           " is not compressive (" + std::to_string(target[a]) +
                            "); compact first");
       frame_with_pair();
       for (; done < g.steps; ++done) {
