@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "granpipe/error.hpp"
@@ -139,6 +140,59 @@ class RunningStats {
  private:
   std::int64_t n_ = 0, nan_count_ = 0;
   double mean_ = 0.0, m2_ = 0.0;
+};
+
+/// The three heterogeneity measures of a set of local values against one assembly average,
+/// accumulated together, and the share of values with negative participation (a . abar < 0,
+/// "against the mean"). Undefined values (|abar| = 0, or alignment of a zero value) are
+/// counted as NaN by each RunningStats and left out of its mean.
+struct HeterogeneityStats {
+  RunningStats par, perp, align;
+  std::int64_t negative = 0;
+
+  template <class A, class B>
+  void add(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
+    push(participation(a, abar), nonconformity(a, abar), alignment(a, abar));
+  }
+  void add(double a, double abar) {
+    push(participation(a, abar), nonconformity(a, abar), alignment(a, abar));
+  }
+  void merge(const HeterogeneityStats& o) {
+    par.merge(o.par);
+    perp.merge(o.perp);
+    align.merge(o.align);
+    negative += o.negative;
+  }
+  /// negative / (values with a defined participation); NaN for an empty set.
+  double neg_frac() const {
+    return par.count() > 0 ? static_cast<double>(negative) / static_cast<double>(par.count())
+                           : kNaN;
+  }
+  /// Appends `<prefix>par_mean`, `par_std`, `perp_mean`, `perp_std`, `align_mean`,
+  /// `align_std`, `neg_frac` to a list of frame scalars (the names every measure uses).
+  template <class List>
+  void report(List& out, const std::string& prefix) const {
+    out.push_back({prefix + "par_mean", par.mean()});
+    out.push_back({prefix + "par_std", par.std()});
+    out.push_back({prefix + "perp_mean", perp.mean()});
+    out.push_back({prefix + "perp_std", perp.std()});
+    out.push_back({prefix + "align_mean", align.mean()});
+    out.push_back({prefix + "align_std", align.std()});
+    out.push_back({prefix + "neg_frac", neg_frac()});
+  }
+  /// The names report() writes, in order (for output declarations).
+  static std::vector<std::string> names(const std::string& prefix) {
+    return {prefix + "par_mean",   prefix + "par_std",   prefix + "perp_mean", prefix + "perp_std",
+            prefix + "align_mean", prefix + "align_std", prefix + "neg_frac"};
+  }
+
+ private:
+  void push(double p, double n, double a) {
+    par.add(p);
+    perp.add(n);
+    align.add(a);
+    negative += p < 0.0;
+  }
 };
 
 /// Fixed-width histogram over [lo, hi) with `bins` bins; values outside go to underflow or

@@ -217,4 +217,30 @@ inline Table make_frame_scalars(const std::vector<std::pair<std::string, double>
   return t;
 }
 
+/// Builds a frame table (one row) of scalars, vectors and tensors, in the order added:
+///   FrameRow row(d); row.add("alpha_bar", a).add("fabric", Shape::kTensor, fbar.data());
+class FrameRow {
+ public:
+  explicit FrameRow(int dim) : table_(RowKind::kFrame, 1, dim) {}
+  FrameRow& add(std::string name, double v) {
+    table_.add_values<double>(std::move(name))[0] = v;
+    return *this;
+  }
+  /// `v` holds shape_components(shape, dim) values (tensors row-major or column-major as the
+  /// caller stores them: symmetric tensors need not care; others document their layout).
+  FrameRow& add(std::string name, Shape shape, const double* v) {
+    auto c = table_.add_values<double>(std::move(name), shape);
+    for (std::size_t q = 0; q < c.size(); ++q) c[q] = v[q];
+    return *this;
+  }
+  FrameRow& add(const std::vector<std::pair<std::string, double>>& values) {
+    for (const auto& [n, v] : values) add(n, v);
+    return *this;
+  }
+  Table take() { return std::move(table_); }
+
+ private:
+  Table table_;
+};
+
 }  // namespace granpipe
