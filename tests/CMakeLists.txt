@@ -112,3 +112,12 @@ target_link_libraries(liggghts_real_test PRIVATE granpipe_io spdlog::spdlog GTes
 target_compile_definitions(liggghts_real_test PRIVATE LIGGGHTS_SCENES_DIR="${LIGGGHTS_SCENES_DIR}")
 granpipe_warnings(liggghts_real_test)
 gtest_discover_tests(liggghts_real_test PROPERTIES FIXTURES_REQUIRED liggghts_scenes)
+
+# The static measures on real LAMMPS and LIGGGHTS output, through the loader.
+add_executable(statics_real_test statics_real_test.cpp)
+target_link_libraries(statics_real_test PRIVATE granpipe_plugin_testing granpipe_io)
+target_compile_definitions(statics_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}"
+  LIGGGHTS_SCENES_DIR="${LIGGGHTS_SCENES_DIR}")
+granpipe_warnings(statics_real_test)
+add_dependencies(statics_real_test coordination fabric particle_stress)
+gtest_discover_tests(statics_real_test PROPERTIES FIXTURES_REQUIRED "lammps_scenes;liggghts_scenes")

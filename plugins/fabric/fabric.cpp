@@ -114,7 +114,7 @@ void Fabric::compute_d(const FrameInfo& frame, const InputTables& inputs, Output
     }
     alpha[k] = a;
     alpha_stats.add(a);
-    Eigen::Map<M>(fk.data() + k * D * D) = f;
+    put_tensor(fk, k, f);
   }
 
   // Each contact appears as two directed edges with the same eta (x) eta.
@@ -144,9 +144,9 @@ void Fabric::compute_d(const FrameInfo& frame, const InputTables& inputs, Output
 
   outputs.set("particles", std::move(pt));
   FrameRow row(D);
-  row.add("fabric", Shape::kTensor, fbar.data())
-      .add("eigenvalues", Shape::kVector, eig.data())
-      .add("direction", Shape::kVector, dir.data())
+  row.add("fabric", fbar)
+      .add("eigenvalues", eig)
+      .add("direction", dir)
       .add("direction_deg", dir_deg)
       .add("alpha_bar", alpha_bar)
       .add("alpha_mean", alpha_stats.mean())

@@ -217,8 +217,24 @@ inline Table make_frame_scalars(const std::vector<std::pair<std::string, double>
   return t;
 }
 
+/// Writes matrix m into row r of a tensor column's values, row-major as dtype.hpp fixes it.
+template <class Derived>
+void put_tensor(std::span<double> values, std::size_t r, const Eigen::MatrixBase<Derived>& m) {
+  const auto rows = m.rows(), cols = m.cols();
+  double* out = values.data() + r * static_cast<std::size_t>(rows * cols);
+  for (Eigen::Index p = 0; p < rows; ++p)
+    for (Eigen::Index q = 0; q < cols; ++q) out[p * cols + q] = m(p, q);
+}
+/// Reads row r of a D x D tensor column's values (row-major).
+template <int D>
+Eigen::Matrix<double, D, D> get_tensor(std::span<const double> values, std::size_t r) {
+  return Eigen::Map<const Eigen::Matrix<double, D, D, D == 1 ? Eigen::ColMajor : Eigen::RowMajor>>(
+      values.data() + r * D * D);
+}
+
 /// Builds a frame table (one row) of scalars, vectors and tensors, in the order added:
-///   FrameRow row(d); row.add("alpha_bar", a).add("fabric", Shape::kTensor, fbar.data());
+///   FrameRow row(d); row.add("alpha_bar", a).add("fabric", fbar);
+/// A column vector becomes a vector column, a square matrix a tensor column (row-major).
 class FrameRow {
  public:
   explicit FrameRow(int dim) : table_(RowKind::kFrame, 1, dim) {}
@@ -226,11 +242,15 @@ class FrameRow {
     table_.add_values<double>(std::move(name))[0] = v;
     return *this;
   }
-  /// `v` holds shape_components(shape, dim) values (tensors row-major or column-major as the
-  /// caller stores them: symmetric tensors need not care; others document their layout).
-  FrameRow& add(std::string name, Shape shape, const double* v) {
-    auto c = table_.add_values<double>(std::move(name), shape);
-    for (std::size_t q = 0; q < c.size(); ++q) c[q] = v[q];
+  template <class Derived>
+  FrameRow& add(std::string name, const Eigen::MatrixBase<Derived>& m) {
+    const Shape shape = m.cols() == 1 ? Shape::kVector : Shape::kTensor;
+    if (shape_components(shape, table_.dim()) != m.size())
+      throw InternalError("frame row: '" + name + "' has " + std::to_string(m.size()) +
+                          " values, a " + std::string(shape_name(shape)) + " in " +
+                          std::to_string(table_.dim()) + "D has " +
+                          std::to_string(shape_components(shape, table_.dim())));
+    put_tensor(table_.add_values<double>(std::move(name), shape), 0, m);
     return *this;
   }
   FrameRow& add(const std::vector<std::pair<std::string, double>>& values) {

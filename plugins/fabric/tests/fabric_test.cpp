@@ -29,8 +29,7 @@ OutputTables run_fabric(const SyntheticFrame& f, std::int64_t min_contacts = 0) 
 }
 
 Eigen::Matrix2d tensor2(const OutputTables& out, const char* port, std::size_t row) {
-  const auto v = out.find(port)->column("fabric").values<double>();
-  return Eigen::Map<const Eigen::Matrix2d>(v.data() + 4 * row);
+  return get_tensor<2>(out.find(port)->column("fabric").values<double>(), row);
 }
 
 /// A graph table from explicit directed edges (both directions must be listed).

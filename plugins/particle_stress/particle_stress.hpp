@@ -1,0 +1,26 @@
+// Particle stress sigma^k from contact forces, its heterogeneity against the assembly stress,
+// and the check against the contact assembly stress (MEASURES.md "Particle stress"; paper
+// section 3.4). See README.md beside this file.
+#pragma once
+
+#include <granpipe/measure.hpp>
+
+#include <string>
+
+namespace granpipe::plugins {
+
+class ParticleStress final : public Measure {
+ public:
+  static MeasureSpec spec();
+  explicit ParticleStress(const ParamValues& params);
+  void compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) override;
+
+ private:
+  template <int D>
+  void compute_d(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs);
+  bool half_branch_;  ///< lever "half_branch": l/2 (LAMMPS stress/atom) instead of r eta
+  double hist_lo_, hist_hi_;
+  int hist_bins_;
+};
+
+}  // namespace granpipe::plugins
