@@ -45,7 +45,9 @@ TEST(LoaderTest, RefusesAnotherAbiMajorBySymbolAndByDescriptor) {
   EXPECT_NE(std::string(e.what()).find("ABI major 2"), std::string::npos) << e.what();
   e = refusal({faults("abi_major")});
   EXPECT_EQ(e.code(), Code::kAbiMajorMismatch);
-  EXPECT_NE(std::string(e.what()).find("plugin ABI 2.0, host ABI 1.0"), std::string::npos)
+  const std::string minor = std::to_string(GP_ABI_MINOR);
+  EXPECT_NE(std::string(e.what()).find("plugin ABI 2." + minor + ", host ABI 1." + minor),
+            std::string::npos)
       << e.what();
   EXPECT_NE(std::string(e.what()).find("fix: rebuild the plugin"), std::string::npos) << e.what();
 }
@@ -53,9 +55,9 @@ TEST(LoaderTest, RefusesAnotherAbiMajorBySymbolAndByDescriptor) {
 TEST(LoaderTest, RefusesANewerMinor) {
   const auto e = refusal({faults("abi_minor_newer")});
   EXPECT_EQ(e.code(), Code::kAbiMinorNewer);
-  EXPECT_NE(std::string(e.what()).find("plugin ABI 1.1 is newer than host ABI 1.0"),
-            std::string::npos)
-      << e.what();
+  const std::string newer = "plugin ABI 1." + std::to_string(GP_ABI_MINOR + 1) +
+                            " is newer than host ABI 1." + std::to_string(GP_ABI_MINOR);
+  EXPECT_NE(std::string(e.what()).find(newer), std::string::npos) << e.what();
 }
 
 TEST(LoaderTest, RefusesAStructLargerThanItKnows) {

@@ -144,6 +144,22 @@ TEST(StaticsReal, ParticleStressMatchesLammpsStressAtom) {
   }
 }
 
+// On the torus a graph that tiles the cell has V - E + F = 0, so its faces' mean valence is
+// m-bar = 2E/F = 2 n-bar/(n-bar - 2) (n-bar_eff 4.14 gives the paper's m-bar 3.87).
+TEST(StaticsReal, VoidCellsTileTheLammpsCell) {
+  auto src = io::open_lammps(lammps("gran2d"));
+  for (std::int64_t k = 1; k < src->info().frames; ++k) {
+    const Frame f = src->read(k, {});
+    const OutputTables coord = coordination_of(f, 0);
+    const OutputTables vc = run("void_cells", f, &coord);
+    const double n = scalar(coord, "n_eff_mean");
+    EXPECT_EQ(scalar(vc, "euler"), 0.0) << k;
+    EXPECT_NEAR(scalar(vc, "area_fraction"), 1.0, 1e-9) << k;
+    EXPECT_NEAR(scalar(vc, "m_mean"), 2 * n / (n - 2), 1e-12) << k;
+    EXPECT_GT(scalar(vc, "cells"), 50.0) << k;
+  }
+}
+
 TEST(StaticsReal, LiggghtsThreeDimensionalFrames) {
   io::LammpsSourceOptions o;
   o.format = "liggghts";

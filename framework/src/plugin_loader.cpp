@@ -211,6 +211,14 @@ void PluginRegistry::load_file(const fs::path& file) {
       refuse(PluginLoadError::Code::kBadDescriptor, file,
              "measure entry " + std::to_string(k) + " is incomplete");
     PluginMeasure pm{spec_from_entry(e), &e, lib};
+    // A row kind this host does not know would be written under a name it cannot give.
+    for (const auto* ports : {&pm.spec.inputs, &pm.spec.outputs, &pm.spec.summary_outputs})
+      for (const auto& t : *ports)
+        if (static_cast<int>(t.row_kind) < 0 || static_cast<int>(t.row_kind) > kLastRowKind)
+          refuse(PluginLoadError::Code::kBadDescriptor, file,
+                 "measure '" + pm.spec.id + "' port '" + t.name + "' declares row kind " +
+                     std::to_string(static_cast<int>(t.row_kind)) + "; this host knows 0-" +
+                     std::to_string(kLastRowKind));
     if (auto it = measures_.find(pm.spec.id); it != measures_.end())
       refuse(PluginLoadError::Code::kDuplicateId, file,
              "measure id '" + pm.spec.id + "' (version " + pm.spec.version +

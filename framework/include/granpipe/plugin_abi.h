@@ -18,7 +18,8 @@
 #include <stdint.h>
 
 #define GP_ABI_MAJOR 1
-#define GP_ABI_MINOR 0
+/* Minor 1: RowKind::kVertex (7). */
+#define GP_ABI_MINOR 1
 #define GP_ENTRY_SYMBOL "granpipe_plugin_entry_v1"
 
 #ifdef __cplusplus

@@ -18,7 +18,12 @@ enum class RowKind : int {
   kFrame = 4,     ///< exactly one row: the frame's scalars; sinks turn these into series
   kEdge = 5,      ///< one row per directed edge of a graph (CSR order: sorted by source)
   kBin = 6,       ///< one row per histogram or ranked bin
+  kVertex = 7,    ///< one row per vertex of a cell, cells in order (ABI 1.1): a cell table's
+                  ///< `first` column points at its first row (CSR)
 };
+
+/// The largest RowKind value of this SDK (the loader refuses larger ones).
+inline constexpr int kLastRowKind = static_cast<int>(RowKind::kVertex);
 
 inline std::string_view row_kind_name(RowKind k) {
   switch (k) {
@@ -36,6 +41,8 @@ inline std::string_view row_kind_name(RowKind k) {
       return "edge";
     case RowKind::kBin:
       return "bin";
+    case RowKind::kVertex:
+      return "vertex";
   }
   return "?";
 }
