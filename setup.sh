@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libhdf5-dev libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev
   libgtest-dev googletest                       # tests
   zlib1g-dev                                    # .gz dumps
+  libcgal-dev                                   # regular triangulations (delaunay_cells)
   python3 python3-h5py python3-mdanalysis       # outside readers the tests compare with
   lammps                                        # real LAMMPS output for the reader tests
   liggghts                                      # real LIGGGHTS output for the reader tests

@@ -119,5 +119,5 @@ target_link_libraries(statics_real_test PRIVATE granpipe_plugin_testing granpipe
 target_compile_definitions(statics_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}"
   LIGGGHTS_SCENES_DIR="${LIGGGHTS_SCENES_DIR}")
 granpipe_warnings(statics_real_test)
-add_dependencies(statics_real_test coordination fabric particle_stress void_cells)
+add_dependencies(statics_real_test coordination fabric particle_stress void_cells delaunay_cells)
 gtest_discover_tests(statics_real_test PROPERTIES FIXTURES_REQUIRED "lammps_scenes;liggghts_scenes")

@@ -49,6 +49,13 @@ OutputTables coordination_of(const Frame& f, std::int64_t min_contacts) {
   return m.compute(f.info, in);
 }
 
+/// Space cells tile a periodic cell exactly, triclinic or not.
+void check_space_cells(const Frame& f, const OutputTables& coord, const std::string& where) {
+  const OutputTables dc = run("delaunay_cells", f, &coord);
+  EXPECT_NEAR(scalar(dc, "area_fraction"), 1.0, 1e-9) << where;
+  EXPECT_GT(scalar(dc, "cells"), scalar(dc, "particles")) << where;
+}
+
 /// Identities of fabric and particle stress that hold on any frame.
 void check_identities(const Frame& f, const std::string& where, std::int64_t min_contacts = 0) {
   const int d = f.info.dim;
@@ -102,6 +109,7 @@ void check_identities(const Frame& f, const std::string& where, std::int64_t min
   EXPECT_GE(scalar(st, "q_neg_frac"), 0.0) << where;
   EXPECT_LE(scalar(st, "q_neg_frac"), 1.0) << where;
   EXPECT_EQ(scalar(st, "particles"), scalar(coord, "attached")) << where;
+  check_space_cells(f, coord, where);
 }
 
 }  // namespace

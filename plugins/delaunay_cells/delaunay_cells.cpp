@@ -1,0 +1,343 @@
+#include "delaunay_cells.hpp"
+
+#include <granpipe/stats.hpp>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Regular_triangulation_2.h>
+#include <CGAL/Regular_triangulation_3.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_3.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace granpipe::plugins {
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+/// The CGAL types of a regular triangulation in D dimensions; vertex info = copy index.
+template <int D>
+struct Regular;
+template <>
+struct Regular<2> {
+  using Vb =
+      CGAL::Triangulation_vertex_base_with_info_2<std::size_t, K,
+                                                  CGAL::Regular_triangulation_vertex_base_2<K>>;
+  using Fb = CGAL::Regular_triangulation_face_base_2<K>;
+  using Tri = CGAL::Regular_triangulation_2<K, CGAL::Triangulation_data_structure_2<Vb, Fb>>;
+  using WP = K::Weighted_point_2;
+  static WP point(const Eigen::Vector2d& x, double w) { return WP(K::Point_2(x[0], x[1]), w); }
+  template <class F>
+  static void for_each_simplex(const Tri& t, F&& f) {
+    for (auto fh : t.finite_face_handles())
+      f(std::array<std::size_t, 3>{fh->vertex(0)->info(), fh->vertex(1)->info(),
+                                   fh->vertex(2)->info()});
+  }
+};
+template <>
+struct Regular<3> {
+  using Vb =
+      CGAL::Triangulation_vertex_base_with_info_3<std::size_t, K,
+                                                  CGAL::Regular_triangulation_vertex_base_3<K>>;
+  using Cb = CGAL::Regular_triangulation_cell_base_3<K>;
+  using Tri = CGAL::Regular_triangulation_3<K, CGAL::Triangulation_data_structure_3<Vb, Cb>>;
+  using WP = K::Weighted_point_3;
+  static WP point(const Eigen::Vector3d& x, double w) {
+    return WP(K::Point_3(x[0], x[1], x[2]), w);
+  }
+  template <class F>
+  static void for_each_simplex(const Tri& t, F&& f) {
+    for (auto ch : t.finite_cell_handles())
+      f(std::array<std::size_t, 4>{ch->vertex(0)->info(), ch->vertex(1)->info(),
+                                   ch->vertex(2)->info(), ch->vertex(3)->info()});
+  }
+};
+
+/// The orthocentre (weighted circumcentre) c of a simplex and its squared radius
+/// |c - x_0|^2 - w_0, from the linear system 2 (x_i - x_0) . c = |x_i|^2 - |x_0|^2 - w_i + w_0
+/// written relative to x_0 (no cancellation for positions far from the origin).
+template <int D>
+std::pair<Eigen::Matrix<double, D, 1>, double> orthosphere(
+    const std::array<Eigen::Matrix<double, D, 1>, D + 1>& x, const std::array<double, D + 1>& w) {
+  Eigen::Matrix<double, D, D> A;
+  Eigen::Matrix<double, D, 1> b;
+  for (int i = 0; i < D; ++i) {
+    const Eigen::Matrix<double, D, 1> e = x[i + 1] - x[0];
+    A.row(i) = 2.0 * e.transpose();
+    b[i] = e.squaredNorm() - w[i + 1] + w[0];
+  }
+  const Eigen::Matrix<double, D, 1> c = A.fullPivLu().solve(b);
+  return {x[0] + c, c.squaredNorm() - w[0]};
+}
+
+}  // namespace
+
+MeasureSpec DelaunayCells::spec() {
+  MeasureSpec s;
+  s.id = "delaunay_cells";
+  s.version = "1.0.0";
+  s.author = "granpipe";
+  s.summary = "Space cells (Bagi): the regular Delaunay triangles/tetrahedra of the particles";
+  s.doc =
+      "The regular (weighted, w = r^2) Delaunay triangulation of the particles (the attached "
+      "ones when coordination is wired), by CGAL with exact predicates, in 2D and 3D. Periodic "
+      "axes are handled with image copies within a margin that is checked for every kept "
+      "simplex (its orthosphere must lie inside the copied region; otherwise the margin is "
+      "doubled), so triclinic and non-cubic cells work. Each periodic simplex is kept once. "
+      "Same cell schema as void_cells (valence d+1, area = area or volume).";
+  s.params = {{"weighted",
+               ParamType::kBool,
+               true,
+               "",
+               {},
+               {},
+               {},
+               "true: weights r^2 (the radical / Laguerre dual, Bagi's cells); false: plain "
+               "Delaunay of the centres"}};
+  s.inputs = {
+      {"particles",
+       RowKind::kParticle,
+       {{"position", DType::kFloat64, Shape::kVector, "length", "particle centre"},
+        {"radius", DType::kFloat64, Shape::kScalar, "length", "particle radius"}},
+       "the frame's particles"},
+      {"coordination",
+       RowKind::kParticle,
+       {{"attached", DType::kUInt8, Shape::kScalar, "", "1 on the load-bearing graph"}},
+       "coordination.particles: triangulate the attached particles only (without it, all)",
+       true},
+  };
+  s.outputs = {
+      {"cells",
+       RowKind::kCell,
+       {{"valence", DType::kInt32, Shape::kScalar, "", "corners: 3 (2D) or 4 (3D)"},
+        {"area", DType::kFloat64, Shape::kScalar, "length^d", "area (2D) or volume (3D), > 0"},
+        {"centroid", DType::kFloat64, Shape::kVector, "length", "wrapped into the cell"},
+        {"first", DType::kInt64, Shape::kScalar, "", "the cell's first row in `vertices`"}},
+       "one row per space cell"},
+      {"vertices",
+       RowKind::kVertex,
+       {{"cell", DType::kInt64, Shape::kScalar, "", "row in `cells`"},
+        {"particle", DType::kInt64, Shape::kScalar, "", "particle row"},
+        {"image", DType::kInt32, Shape::kVector, "",
+         "the corner is at x_particle + h image (stored positions)"},
+        {"edge", DType::kInt64, Shape::kScalar, "", "-1: space-cell edges are not graph edges"}},
+       "the corners of each cell, positively oriented (ccw in 2D), cells in order (CSR)"},
+      {"scalars",
+       RowKind::kFrame,
+       {{"cells", DType::kFloat64, Shape::kScalar, "", "space cells"},
+        {"area_sum", DType::kFloat64, Shape::kScalar, "length^d", "sum of cell areas/volumes"},
+        {"area_fraction", DType::kFloat64, Shape::kScalar, "1",
+         "area_sum / cell volume (1 for a fully periodic cell)"},
+        {"particles", DType::kFloat64, Shape::kScalar, "", "particles triangulated"},
+        {"unused", DType::kFloat64, Shape::kScalar, "",
+         "of those, particles that are no cell's corner (hidden by larger weights)"},
+        {"margin", DType::kFloat64, Shape::kScalar, "1",
+         "the image margin used, as a fraction of the cell (largest over the axes)"},
+        {"copies", DType::kFloat64, Shape::kScalar, "", "points triangulated, images included"}},
+       "per-frame statistics"},
+  };
+  return s;
+}
+
+DelaunayCells::DelaunayCells(const ParamValues& params) : weighted_(params.get_bool("weighted")) {}
+
+void DelaunayCells::compute(const FrameInfo& frame, const InputTables& inputs,
+                            OutputTables& outputs) {
+  if (frame.dim == 2)
+    compute_d<2>(frame, inputs, outputs);
+  else
+    compute_d<3>(frame, inputs, outputs);
+}
+
+template <int D>
+void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
+                              OutputTables& outputs) {
+  using V = Eigen::Matrix<double, D, 1>;
+  using IV = Eigen::Matrix<int, D, 1>;
+  using R = Regular<D>;
+  const Table& particles = inputs.get("particles");
+  const std::size_t n = particles.rows();
+  const auto x = particles.column("position").values<double>();
+  const auto rad = particles.column("radius").values<double>();
+  const Cell& cell = frame.cell;
+  const Eigen::Matrix<double, D, D> h = cell.h().topLeftCorner<D, D>();
+  const Eigen::Matrix<double, D, D> hinv = cell.h_inverse().topLeftCorner<D, D>();
+
+  std::vector<std::size_t> rows;
+  if (const Table* c = inputs.find("coordination")) {
+    if (c->rows() != n)
+      throw InputError("delaunay_cells: the coordination table has " + std::to_string(c->rows()) +
+                       " rows, the frame " + std::to_string(n));
+    const auto att = c->column("attached").values<std::uint8_t>();
+    for (std::size_t k = 0; k < n; ++k)
+      if (att[k]) rows.push_back(k);
+  } else {
+    for (std::size_t k = 0; k < n; ++k) rows.push_back(k);
+  }
+
+  // Wrapped positions (x = xw + h n0) and the cell's heights along each axis.
+  std::vector<V> xw(rows.size());
+  std::vector<IV> n0(rows.size());
+  double rmax = 0.0, rsum = 0.0;
+  for (std::size_t a = 0; a < rows.size(); ++a) {
+    xw[a] = Eigen::Map<const V>(x.data() + rows[a] * D);
+    n0[a] = cell.wrap<D>(xw[a]);
+    rmax = std::max(rmax, rad[rows[a]]);
+    rsum += rad[rows[a]];
+  }
+  V height;
+  for (int q = 0; q < D; ++q) height[q] = 1.0 / hinv.row(q).norm();
+  const double rmean = rows.empty() ? 0.0 : rsum / static_cast<double>(rows.size());
+
+  // Copies within the margin mu (fractional, per periodic axis), triangulated; every kept
+  // simplex's orthosphere must clear the copied region, else the margin doubles.
+  V mu = V::Zero();
+  for (int q = 0; q < D; ++q)
+    if (cell.periodic(q)) mu[q] = std::min(1.0, (6.0 * rmean + 2.0 * rmax) / height[q]);
+  struct Copy {
+    std::size_t a;  // index into rows
+    IV m;           // replication image of the wrapped position
+  };
+  std::vector<Copy> copies;
+  std::vector<std::array<std::size_t, D + 1>> kept;
+  bool valid = false;
+  // Margins beyond 4 cells (9^d images) would mean a packing too sparse to tessellate.
+  while (!valid && mu.maxCoeff() <= 4.0) {
+    copies.clear();
+    kept.clear();
+    IV lim;
+    for (int q = 0; q < D; ++q) lim[q] = cell.periodic(q) ? static_cast<int>(std::ceil(mu[q])) : 0;
+    std::vector<std::pair<typename R::WP, std::size_t>> pts;
+    for (std::size_t a = 0; a < rows.size(); ++a) {
+      const V s = hinv * (xw[a] - cell.origin().head<D>());
+      IV m = -lim;
+      while (true) {
+        bool inside = true;
+        for (int q = 0; q < D; ++q)  // open axes keep every particle, wherever it is
+          inside =
+              inside && (!cell.periodic(q) || (s[q] + m[q] >= -mu[q] && s[q] + m[q] < 1.0 + mu[q]));
+        if (inside) {
+          const V p = xw[a] + h * m.template cast<double>();
+          const double w = weighted_ ? rad[rows[a]] * rad[rows[a]] : 0.0;
+          pts.emplace_back(R::point(p, w), copies.size());
+          copies.push_back({a, m});
+        }
+        int q = 0;  // the next image, odometer-style
+        for (; q < D; ++q) {
+          if (++m[q] <= lim[q]) break;
+          m[q] = -lim[q];
+        }
+        if (q == D) break;
+      }
+    }
+    typename R::Tri tri(pts.begin(), pts.end());
+    valid = true;
+    R::for_each_simplex(tri, [&](const std::array<std::size_t, D + 1>& v) {
+      // One representative per periodic class: the simplex whose lexicographically smallest
+      // corner (row, image) is an original (image 0). Translations keep that order.
+      std::size_t anchor = v[0];
+      auto key = [&](std::size_t c) {
+        std::array<int, D + 1> k{};
+        k[0] = static_cast<int>(copies[c].a);
+        for (int q = 0; q < D; ++q) k[q + 1] = copies[c].m[q];
+        return k;
+      };
+      for (std::size_t c : v)
+        if (key(c) < key(anchor)) anchor = c;
+      if (!copies[anchor].m.isZero()) return;
+      std::array<V, D + 1> p;
+      std::array<double, D + 1> w;
+      for (int i = 0; i <= D; ++i) {
+        const Copy& c = copies[v[i]];
+        p[i] = xw[c.a] + h * c.m.template cast<double>();
+        w[i] = weighted_ ? rad[rows[c.a]] * rad[rows[c.a]] : 0.0;
+      }
+      const auto [centre, r2] = orthosphere<D>(p, w);
+      // A missing copy q of weight <= rmax^2 could conflict only within sqrt(r2 + rmax^2).
+      const double reach = std::sqrt(std::max(0.0, r2) + rmax * rmax) * 1.05;
+      const V s = hinv * (centre - cell.origin().head<D>());
+      for (int q = 0; q < D; ++q)
+        if (cell.periodic(q) && (std::min(s[q] + mu[q], 1.0 + mu[q] - s[q]) * height[q] < reach ||
+                                 !std::isfinite(s[q])))
+          valid = false;
+      kept.push_back(v);
+    });
+    if (!valid) mu *= 2.0;  // only periodic axes can fail the check
+  }
+  if (!valid)
+    throw ComputeError(
+        "delaunay_cells: the periodic triangulation did not settle with image "
+        "margins up to " +
+        std::to_string(mu.maxCoeff()) +
+        " cells; the packing is too sparse for "
+        "a space-cell tessellation");
+
+  // Outputs, each simplex positively oriented.
+  const std::size_t cells = kept.size();
+  Table ct(RowKind::kCell, cells, D);
+  auto o_val = ct.add_values<std::int32_t>("valence");
+  auto o_area = ct.add_values<double>("area");
+  auto o_cen = ct.add_values<double>("centroid", Shape::kVector);
+  auto o_first = ct.add_values<std::int64_t>("first");
+  Table vt(RowKind::kVertex, cells * (D + 1), D);
+  auto o_cell = vt.add_values<std::int64_t>("cell");
+  auto o_part = vt.add_values<std::int64_t>("particle");
+  auto o_img = vt.add_raw("image", DType::kInt32, Shape::kVector, D).values<std::int32_t>();
+  auto o_edge = vt.add_values<std::int64_t>("edge");
+  std::vector<std::uint8_t> used(rows.size(), 0);
+  double area_sum = 0.0;
+  double factorial = D == 2 ? 2.0 : 6.0;
+  for (std::size_t i = 0; i < cells; ++i) {
+    auto v = kept[i];
+    std::array<V, D + 1> p;
+    for (int k = 0; k <= D; ++k)
+      p[k] = xw[copies[v[k]].a] + h * copies[v[k]].m.template cast<double>();
+    Eigen::Matrix<double, D, D> e;
+    for (int k = 0; k < D; ++k) e.col(k) = p[k + 1] - p[0];
+    double vol = e.determinant() / factorial;
+    if (vol < 0) {
+      std::swap(v[1], v[2]);
+      std::swap(p[1], p[2]);
+      vol = -vol;
+    }
+    V c = V::Zero();
+    for (int k = 0; k <= D; ++k) c += p[k] - p[0];
+    c = p[0] + c / (D + 1.0);
+    cell.wrap<D>(c);
+    o_val[i] = D + 1;
+    o_area[i] = vol;
+    for (int q = 0; q < D; ++q) o_cen[i * D + q] = c[q];
+    o_first[i] = static_cast<std::int64_t>(i * (D + 1));
+    area_sum += vol;
+    for (int k = 0; k <= D; ++k) {
+      const std::size_t r = i * (D + 1) + k;
+      const Copy& cp = copies[v[k]];
+      used[cp.a] = 1;
+      o_cell[r] = static_cast<std::int64_t>(i);
+      o_part[r] = static_cast<std::int64_t>(rows[cp.a]);
+      // The copy sits at xw + h m = x + h (m - n0).
+      for (int q = 0; q < D; ++q) o_img[r * D + q] = cp.m[q] - n0[cp.a][q];
+      o_edge[r] = -1;
+    }
+  }
+  std::int64_t unused = 0;
+  for (auto u : used) unused += !u;
+  outputs.set("cells", std::move(ct));
+  outputs.set("vertices", std::move(vt));
+  outputs.set("scalars", make_frame_scalars({
+                             {"cells", static_cast<double>(cells)},
+                             {"area_sum", area_sum},
+                             {"area_fraction", area_sum / cell.volume()},
+                             {"particles", static_cast<double>(rows.size())},
+                             {"unused", static_cast<double>(unused)},
+                             {"margin", mu.maxCoeff()},
+                             {"copies", static_cast<double>(copies.size())},
+                         }));
+}
+
+}  // namespace granpipe::plugins

@@ -1,0 +1,209 @@
+// Space cells: lattices (cocircular and cospherical points included), hand-made weighted
+// cells, hidden particles, tiny periodic cells, offsets, triclinic cells, and agreement with
+// void_cells where both are triangles. Each case runs through the real loader.
+#include <gtest/gtest.h>
+#include <plugin_harness.hpp>
+
+#include <cmath>
+#include <random>
+
+using namespace granpipe;
+using namespace granpipe::testing;
+
+namespace {
+
+OutputTables run_dc(const SyntheticFrame& f, bool weighted = true,
+                    const OutputTables* coord = nullptr) {
+  ParamValues p;
+  p.set("weighted", weighted);
+  LoadedMeasure m("delaunay_cells", p);
+  InputTables in;
+  in.set("particles", &f.particles);
+  if (coord) in.set("coordination", coord->find("particles"));
+  return m.compute(f.info, in);
+}
+
+std::vector<double> areas(const OutputTables& out) {
+  const auto a = out.find("cells")->column("area").values<double>();
+  return {a.begin(), a.end()};
+}
+
+/// Signed area/volume of cell i from its corners x + h image: positive orientation.
+double corner_volume(const SyntheticFrame& f, const OutputTables& out, std::size_t i) {
+  const int d = f.info.dim;
+  const auto first = out.find("cells")->column("first").values<std::int64_t>()[i];
+  const auto part = out.find("vertices")->column("particle").values<std::int64_t>();
+  const auto img = out.find("vertices")->column("image").values<std::int32_t>();
+  const auto x = f.particles.column("position").values<double>();
+  const Eigen::MatrixXd h = f.info.cell.h().topLeftCorner(d, d);
+  std::vector<Eigen::VectorXd> p;
+  for (int k = 0; k <= d; ++k) {
+    Eigen::VectorXd v(d), s(d);
+    for (int q = 0; q < d; ++q) {
+      v[q] = x[part[first + k] * d + q];
+      s[q] = img[(first + k) * d + q];
+    }
+    p.push_back(v + h * s);
+  }
+  Eigen::MatrixXd e(d, d);
+  for (int k = 0; k < d; ++k) e.col(k) = p[k + 1] - p[0];
+  return e.determinant() / (d == 2 ? 2.0 : 6.0);
+}
+
+}  // namespace
+
+TEST(DelaunayCellsTest, HexagonalLatticeGivesTheVoidCellTriangles) {
+  for (const double offset : {0.0, 1e8}) {
+    const SyntheticFrame f = hexagonal_lattice(6, 6, {offset, -offset});
+    const OutputTables out = run_dc(f);
+    EXPECT_EQ(scalar(out, "cells"), 72.0);
+    EXPECT_NEAR(scalar(out, "area_fraction"), 1.0, offset == 0 ? 1e-12 : 1e-7);
+    EXPECT_EQ(scalar(out, "unused"), 0.0);
+    for (std::size_t i = 0; i < 72; ++i) {
+      ASSERT_NEAR(areas(out)[i], std::sqrt(3.0) / 4.0, 1e-6);
+      ASSERT_NEAR(corner_volume(f, out, i), areas(out)[i], 1e-6);
+    }
+  }
+}
+
+TEST(DelaunayCellsTest, CocircularSquareLatticeSplitsEverySquareOnce) {
+  // Four cocircular corners per square: either diagonal is Delaunay; CGAL's symbolic
+  // perturbation picks one, and the 16 squares give 32 triangles of area 1/2.
+  Eigen::MatrixXd x(2, 16);
+  for (int k = 0; k < 16; ++k) x.col(k) << k % 4, k / 4;
+  const SyntheticFrame f =
+      make_frame(Cell::orthogonal(2, {-0.5, -0.5, 0}, {3.5, 3.5, 1}, {true, true, false}), x,
+                 std::vector<double>(16, 0.5));
+  const OutputTables out = run_dc(f);
+  EXPECT_EQ(scalar(out, "cells"), 32.0);
+  for (double a : areas(out)) ASSERT_NEAR(a, 0.5, 1e-12);
+}
+
+TEST(DelaunayCellsTest, CosphericalCubicLatticeFillsTheCell) {
+  Eigen::MatrixXd x(3, 27);
+  for (int k = 0; k < 27; ++k) x.col(k) << k % 3, (k / 3) % 3, k / 9;
+  const SyntheticFrame f =
+      make_frame(Cell::orthogonal(3, {-0.5, -0.5, -0.5}, {2.5, 2.5, 2.5}, {true, true, true}), x,
+                 std::vector<double>(27, 0.5));
+  const OutputTables out = run_dc(f);
+  EXPECT_NEAR(scalar(out, "area_sum"), 27.0, 1e-10);
+  for (std::size_t i = 0; i < areas(out).size(); ++i) {
+    ASSERT_GT(areas(out)[i], 1e-9);  // no flat tetrahedra
+    ASSERT_NEAR(corner_volume(f, out, i), areas(out)[i], 1e-12);
+  }
+}
+
+TEST(DelaunayCellsTest, HandComputedWeightedFourDiskCell) {
+  // A unit square A(0,0) B(1,0) C(1,1) D(0,1). Unweighted, the corners are cocircular.
+  // Heavier A and C (radius 0.6 against 0.4) pull the power diagram's dual onto the
+  // diagonal AC: triangles ABC and ACD, each of area 1/2, both with corners A and C.
+  Eigen::MatrixXd x(2, 4);
+  x << 0, 1, 1, 0, 0, 0, 1, 1;
+  const SyntheticFrame f = make_frame(
+      Cell::orthogonal(2, {-5, -5, 0}, {5, 5, 1}, {false, false, false}), x, {0.6, 0.4, 0.6, 0.4});
+  const OutputTables out = run_dc(f);
+  ASSERT_EQ(scalar(out, "cells"), 2.0);
+  const auto part = out.find("vertices")->column("particle").values<std::int64_t>();
+  for (int c = 0; c < 2; ++c) {
+    std::vector<std::int64_t> corners(part.begin() + 3 * c, part.begin() + 3 * c + 3);
+    EXPECT_NE(std::find(corners.begin(), corners.end(), 0), corners.end());
+    EXPECT_NE(std::find(corners.begin(), corners.end(), 2), corners.end());
+    EXPECT_NEAR(areas(out)[c], 0.5, 1e-15);
+  }
+  // The mirror weights choose BD instead.
+  const SyntheticFrame g = make_frame(
+      Cell::orthogonal(2, {-5, -5, 0}, {5, 5, 1}, {false, false, false}), x, {0.4, 0.6, 0.4, 0.6});
+  const OutputTables og = run_dc(g);
+  const auto pg = og.find("vertices")->column("particle").values<std::int64_t>();
+  for (int c = 0; c < 2; ++c) {
+    std::vector<std::int64_t> corners(pg.begin() + 3 * c, pg.begin() + 3 * c + 3);
+    EXPECT_NE(std::find(corners.begin(), corners.end(), 1), corners.end());
+    EXPECT_NE(std::find(corners.begin(), corners.end(), 3), corners.end());
+  }
+}
+
+TEST(DelaunayCellsTest, HandComputedThreeDiskCellAndAHiddenParticle) {
+  Eigen::MatrixXd x(2, 4);
+  x << 0, 1, 0, 0.05, 0, 0, 1, 0.05;
+  // A tiny disk at (0.05, 0.05) inside the power cell of the large disk at the origin is
+  // hidden by the weights; unweighted it is a corner.
+  const SyntheticFrame f = make_frame(
+      Cell::orthogonal(2, {-5, -5, 0}, {5, 5, 1}, {false, false, false}), x, {0.7, 0.3, 0.3, 0.01});
+  OutputTables out = run_dc(f);
+  EXPECT_EQ(scalar(out, "cells"), 1.0);
+  EXPECT_EQ(scalar(out, "unused"), 1.0);
+  EXPECT_NEAR(areas(out)[0], 0.5, 1e-15);
+  const auto c = out.find("cells")->column("centroid").values<double>();
+  EXPECT_NEAR(c[0], 1.0 / 3.0, 1e-15);
+  EXPECT_NEAR(c[1], 1.0 / 3.0, 1e-15);
+  out = run_dc(f, false);
+  EXPECT_EQ(scalar(out, "cells"), 3.0);
+  EXPECT_EQ(scalar(out, "unused"), 0.0);
+  EXPECT_NEAR(scalar(out, "area_sum"), 0.5, 1e-15);
+}
+
+TEST(DelaunayCellsTest, TinyPeriodicCellsWithOneOrTwoParticles) {
+  // One disk in a 1 x 1.3 cell: its lattice of images splits into 2 triangles per cell.
+  Eigen::MatrixXd x(2, 1);
+  x << 0.3, 0.4;
+  const SyntheticFrame f =
+      make_frame(Cell::orthogonal(2, {0, 0, 0}, {1, 1.3, 1}, {true, true, false}), x, {0.6});
+  const OutputTables out = run_dc(f);
+  EXPECT_EQ(scalar(out, "cells"), 2.0);
+  EXPECT_NEAR(scalar(out, "area_fraction"), 1.0, 1e-12);
+  for (std::size_t i = 0; i < 2; ++i) EXPECT_NEAR(corner_volume(f, out, i), areas(out)[i], 1e-12);
+  // One sphere in a sheared (triclinic) 3D cell: 6 tetrahedra fill it.
+  Eigen::Matrix3d h;
+  h << 1, 0.4, 0.2, 0, 1.1, -0.3, 0, 0, 0.9;
+  SyntheticFrame g = make_frame(Cell(3, h, Eigen::Vector3d::Zero(), {true, true, true}),
+                                Eigen::MatrixXd::Constant(3, 1, 0.5), {0.4});
+  const OutputTables o3 = run_dc(g);
+  EXPECT_NEAR(scalar(o3, "area_fraction"), 1.0, 1e-12);
+}
+
+TEST(DelaunayCellsTest, RandomPolydisperseTriclinicPackingsTileTheCell) {
+  for (const int d : {2, 3}) {
+    std::mt19937_64 rng(11 + d);
+    std::uniform_real_distribution<double> u(0, 1);
+    const int n = d == 2 ? 600 : 400;
+    Eigen::Matrix3d h = Eigen::Matrix3d::Identity() * (d == 2 ? 20.0 : 8.0);
+    h(0, 1) = 3.0;  // sheared
+    if (d == 2) h(2, 2) = 1;
+    const Cell cell(d, h, Eigen::Vector3d(5, -7, 2), {true, true, true});
+    Eigen::MatrixXd x(d, n);
+    std::vector<double> r(n);
+    for (int k = 0; k < n; ++k) {
+      Eigen::Vector3d s(u(rng), u(rng), u(rng));
+      // Some particles far outside the cell: the measure must not assume wrapped input.
+      s[0] += (k % 7 == 0) ? 3.0 : 0.0;
+      const Eigen::Vector3d p = cell.origin() + cell.h() * s;
+      for (int q = 0; q < d; ++q) x(q, k) = p[q];
+      r[k] = 0.28 + 0.57 * u(rng);
+    }
+    const SyntheticFrame f = make_frame(cell, x, r);
+    const OutputTables out = run_dc(f);
+    EXPECT_NEAR(scalar(out, "area_fraction"), 1.0, 1e-10) << d;
+    for (std::size_t i = 0; i < areas(out).size(); ++i)
+      ASSERT_NEAR(corner_volume(f, out, i), areas(out)[i], 1e-9 * areas(out)[i] + 1e-12) << d;
+    // Euler on the torus: a 2D triangulation of V vertices has exactly 2V triangles.
+    if (d == 2) {
+      EXPECT_EQ(scalar(out, "cells"), 2 * (scalar(out, "particles") - scalar(out, "unused")));
+    }
+  }
+}
+
+TEST(DelaunayCellsTest, AttachedParticlesOnlyAndTheEmptyFrame) {
+  SyntheticFrame f = hexagonal_lattice(6, 6);
+  f.particles.column("radius").values<double>()[14] = 0.3;  // a rattler
+  set_contacts(f, touching_pairs(f));
+  const OutputTables coord = coordination(f);
+  const OutputTables out = run_dc(f, true, &coord);
+  EXPECT_EQ(scalar(out, "particles"), 35.0);
+  EXPECT_EQ(scalar(out, "cells"), 70.0);  // 2 V on the torus
+  EXPECT_NEAR(scalar(out, "area_fraction"), 1.0, 1e-12);
+  const SyntheticFrame empty = make_frame(
+      Cell::orthogonal(3, {0, 0, 0}, {1, 1, 1}, {true, true, true}), Eigen::MatrixXd(3, 0), {});
+  const OutputTables e = run_dc(empty);
+  EXPECT_EQ(scalar(e, "cells"), 0.0);
+  EXPECT_EQ(e.find("vertices")->rows(), 0u);
+}
