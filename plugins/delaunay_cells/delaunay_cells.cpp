@@ -75,6 +75,57 @@ std::pair<Eigen::Matrix<double, D, 1>, double> orthosphere(
   return {x[0] + c, c.squaredNorm() - w[0]};
 }
 
+/// Each corner's share of a positively oriented simplex in the corners' Laguerre (power)
+/// cells. The simplex is cut into flag pieces (x_i, m_ij, c_T) in 2D and
+/// (x_i, m_ij, c_ijk, c_T) in 3D, with m_ij the radical point on edge ij, c_ijk the face's and
+/// c_T the simplex's orthocentre; signed by the flag's orientation, so pieces whose
+/// orthocentres fall outside the simplex cancel. Summed over a tessellation they give every
+/// particle's power-cell area (volume) exactly; the shares of one simplex sum to its size.
+template <int D>
+std::array<double, D + 1> laguerre_shares(const std::array<Eigen::Matrix<double, D, 1>, D + 1>& x,
+                                          const std::array<double, D + 1>& w) {
+  using V = Eigen::Matrix<double, D, 1>;
+  const V cT = orthosphere<D>(x, w).first;
+  auto radical = [&](int i, int j) {
+    const V l = x[j] - x[i];
+    return V(x[i] + (0.5 + (w[i] - w[j]) / (2.0 * l.squaredNorm())) * l);
+  };
+  std::array<double, D + 1> share{};
+  if constexpr (D == 2) {
+    auto cross = [](const V& a, const V& b) { return a[0] * b[1] - a[1] * b[0]; };
+    for (int i = 0; i < 3; ++i) {
+      const int j = (i + 1) % 3, k = (i + 2) % 3;  // counter-clockwise after i
+      const V c = cT - x[i];
+      share[i] = 0.5 * (cross(radical(i, j) - x[i], c) + cross(c, radical(i, k) - x[i]));
+    }
+  } else {
+    auto face_centre = [&](int i, int j, int k) {
+      const V u = x[j] - x[i], v = x[k] - x[i];
+      Eigen::Matrix2d g;
+      g << u.dot(u), u.dot(v), u.dot(v), v.dot(v);
+      const Eigen::Vector2d rhs(0.5 * (u.dot(u) + w[i] - w[j]), 0.5 * (v.dot(v) + w[i] - w[k]));
+      const Eigen::Vector2d ab = g.fullPivLu().solve(rhs);
+      return V(x[i] + ab[0] * u + ab[1] * v);
+    };
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+        for (int k = 0; k < 4; ++k) {
+          if (j == i || k == i || k == j) continue;
+          const int l = 6 - i - j - k;
+          const int perm[4] = {i, j, k, l};
+          int inversions = 0;
+          for (int a = 0; a < 4; ++a)
+            for (int b = a + 1; b < 4; ++b) inversions += perm[a] > perm[b];
+          Eigen::Matrix3d m;
+          m.col(0) = radical(i, j) - x[i];
+          m.col(1) = face_centre(i, j, k) - x[i];
+          m.col(2) = cT - x[i];
+          share[i] += (inversions % 2 ? -1.0 : 1.0) * m.determinant() / 6.0;
+        }
+  }
+  return share;
+}
+
 }  // namespace
 
 MeasureSpec DelaunayCells::spec() {
@@ -127,6 +178,12 @@ MeasureSpec DelaunayCells::spec() {
          "the corner is at x_particle + h image (stored positions)"},
         {"edge", DType::kInt64, Shape::kScalar, "", "-1: space-cell edges are not graph edges"}},
        "the corners of each cell, positively oriented (ccw in 2D), cells in order (CSR)"},
+      {"particles",
+       RowKind::kParticle,
+       {{"laguerre_area", DType::kFloat64, Shape::kScalar, "length^d",
+         "area (3D: volume) of the particle's Laguerre (power) cell, the dual of the weighted "
+         "triangulation; 0 when hidden, NaN when not triangulated"}},
+       "per particle, in the frame's particle order (particle_stress's area: laguerre)"},
       {"scalars",
        RowKind::kFrame,
        {{"cells", DType::kFloat64, Shape::kScalar, "", "space cells"},
@@ -290,6 +347,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   auto o_img = vt.add_raw("image", DType::kInt32, Shape::kVector, D).values<std::int32_t>();
   auto o_edge = vt.add_values<std::int64_t>("edge");
   std::vector<std::uint8_t> used(rows.size(), 0);
+  std::vector<double> laguerre(rows.size(), 0.0);
   double area_sum = 0.0;
   double factorial = D == 2 ? 2.0 : 6.0;
   for (std::size_t i = 0; i < cells; ++i) {
@@ -305,6 +363,13 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
       std::swap(p[1], p[2]);
       vol = -vol;
     }
+    std::array<double, D + 1> wk;
+    for (int k = 0; k <= D; ++k) {
+      const double rk = rad[rows[copies[v[k]].a]];
+      wk[k] = weighted_ ? rk * rk : 0.0;
+    }
+    const auto share = laguerre_shares<D>(p, wk);
+    for (int k = 0; k <= D; ++k) laguerre[copies[v[k]].a] += share[k];
     V c = V::Zero();
     for (int k = 0; k <= D; ++k) c += p[k] - p[0];
     c = p[0] + c / (D + 1.0);
@@ -327,8 +392,13 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   }
   std::int64_t unused = 0;
   for (auto u : used) unused += !u;
+  Table pt(RowKind::kParticle, n, D);
+  auto o_lag = pt.add_values<double>("laguerre_area");
+  std::fill(o_lag.begin(), o_lag.end(), stats::kNaN);
+  for (std::size_t a = 0; a < rows.size(); ++a) o_lag[rows[a]] = laguerre[a];
   outputs.set("cells", std::move(ct));
   outputs.set("vertices", std::move(vt));
+  outputs.set("particles", std::move(pt));
   outputs.set("scalars", make_frame_scalars({
                              {"cells", static_cast<double>(cells)},
                              {"area_sum", area_sum},

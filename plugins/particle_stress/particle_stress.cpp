@@ -54,6 +54,15 @@ MeasureSpec ParticleStress::spec() {
        {"contact_point", "half_branch"},
        "contact_point: r^k eta (the paper); half_branch: l/2, the convention of LAMMPS "
        "compute stress/atom (equal for touching equal disks)"},
+      {"area",
+       ParamType::kString,
+       std::string("solid_fraction"),
+       "",
+       {},
+       {},
+       {"solid_fraction", "laguerre"},
+       "A^k: the solid area over the solid fraction (the paper), or the particle's Laguerre "
+       "cell (wire the laguerre input to delaunay_cells.particles)"},
       {"hist_lo", ParamType::kFloat, -2.0, "1", {}, {}, {}, "histogram range of p||p, q||q: low"},
       {"hist_hi", ParamType::kFloat, 6.0, "1", {}, {}, {}, "histogram range: high"},
       {"hist_bins", ParamType::kInt, std::int64_t{40}, "", 1.0, 100000.0, {}, "histogram bins"},
@@ -76,6 +85,11 @@ MeasureSpec ParticleStress::spec() {
        {{"attached", DType::kUInt8, Shape::kScalar, "", "1 on the load-bearing graph"}},
        "coordination.particles: statistics over the attached particles (without it, over the "
        "particles with a contact)",
+       true},
+      {"laguerre",
+       RowKind::kParticle,
+       {{"laguerre_area", DType::kFloat64, Shape::kScalar, "length^d", "Laguerre cell size"}},
+       "delaunay_cells.particles, for area: laguerre",
        true},
   };
   s.outputs = {
@@ -120,6 +134,7 @@ MeasureSpec ParticleStress::spec() {
 
 ParticleStress::ParticleStress(const ParamValues& params)
     : half_branch_(params.get_string("lever") == "half_branch"),
+      laguerre_(params.get_string("area") == "laguerre"),
       hist_lo_(params.get_float("hist_lo")),
       hist_hi_(params.get_float("hist_hi")),
       hist_bins_(static_cast<int>(params.get_int("hist_bins"))) {
@@ -191,10 +206,34 @@ void ParticleStress::compute_d(const FrameInfo& frame, const InputTables& inputs
   for (std::int64_t k = 0; k < n; ++k) solid += solid_of(r[k]);
   const double volume = frame.cell.volume();
   const double phi = solid / volume;
-  M moment_sum = M::Zero();
-  for (const auto& m : moment) moment_sum += m;
-  // sum_k A^k = solid / phi = V: the A^k-weighted mean of sigma^k is sum A sigma / V.
-  const M sbar = n > 0 ? M(moment_sum / volume) : M(M::Constant(kNaN));
+  std::span<const double> lag;
+  if (laguerre_) {
+    const Table* t = inputs.find("laguerre");
+    if (!t)
+      throw InputError(
+          "particle_stress: area: laguerre needs the 'laguerre' input "
+          "(inputs: {laguerre: NODE.particles} with NODE a delaunay_cells node)");
+    if (static_cast<std::int64_t>(t->rows()) != n)
+      throw InputError("particle_stress: the laguerre table has " + std::to_string(t->rows()) +
+                       " rows, the frame " + std::to_string(n));
+    lag = t->column("laguerre_area").values<double>();
+  }
+  // A^k per particle. A particle outside the tessellation (a rattler left out of it) has
+  // no Laguerre cell: its stress is NaN there (and zero anyway for a rattler).
+  std::vector<double> areas(static_cast<std::size_t>(n));
+  M moment_sum = M::Zero(), weighted = M::Zero();
+  double area_total = 0.0;
+  for (std::int64_t k = 0; k < n; ++k) {
+    areas[k] =
+        laguerre_ ? (lag[k] > 0.0 ? lag[k] : kNaN) : (phi > 0.0 ? solid_of(r[k]) / phi : kNaN);
+    moment_sum += moment[k];
+    if (std::isfinite(areas[k])) {
+      weighted += moment[k];
+      area_total += areas[k];
+    }
+  }
+  // sigma-bar is the A^k-weighted mean of sigma^k: sum A sigma / sum A (= / V for solid areas).
+  const M sbar = area_total > 0.0 ? M(weighted / area_total) : M(M::Constant(kNaN));
   const M sbar_dev = sbar - (sbar.trace() / D) * M::Identity();
   const auto [p_bar, q_bar] = p_q<D>(sbar, sbar_dev);
   const double bs = branch_sum.norm();
@@ -223,7 +262,7 @@ void ParticleStress::compute_d(const FrameInfo& frame, const InputTables& inputs
   std::int64_t q_neg = 0, counted = 0;
   stats::Histogram hp(hist_lo_, hist_hi_, hist_bins_), hq(hist_lo_, hist_hi_, hist_bins_);
   for (std::int64_t k = 0; k < n; ++k) {
-    const double area = phi > 0.0 ? solid_of(r[k]) / phi : kNaN;
+    const double area = areas[k];
     const M sk = moment[k] / area;
     const auto [p, q] = p_q<D>(sk, sbar_dev);
     put_tensor(o_stress, k, sk);

@@ -19,6 +19,7 @@ class ParticleStress final : public Measure {
   template <int D>
   void compute_d(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs);
   bool half_branch_;  ///< lever "half_branch": l/2 (LAMMPS stress/atom) instead of r eta
+  bool laguerre_;     ///< area "laguerre": A^k from delaunay_cells instead of solid / phi
   double hist_lo_, hist_hi_;
   int hist_bins_;
 };

@@ -207,3 +207,60 @@ TEST(DelaunayCellsTest, AttachedParticlesOnlyAndTheEmptyFrame) {
   EXPECT_EQ(scalar(e, "cells"), 0.0);
   EXPECT_EQ(e.find("vertices")->rows(), 0u);
 }
+
+TEST(DelaunayCellsTest, LaguerreCellsOfLatticesAndTheirSum) {
+  // Hexagonal lattice: every power cell is the hexagon of area sqrt(3)/2.
+  const SyntheticFrame hex = hexagonal_lattice(6, 6);
+  OutputTables out = run_dc(hex);
+  for (double a : out.find("particles")->column("laguerre_area").values<double>())
+    ASSERT_NEAR(a, std::sqrt(3.0) / 2.0, 1e-12);
+  // Cubic lattice (cospherical: the tetrahedra are ambiguous, the power cells are not).
+  Eigen::MatrixXd x(3, 27);
+  for (int k = 0; k < 27; ++k) x.col(k) << k % 3, (k / 3) % 3, k / 9;
+  const SyntheticFrame cub =
+      make_frame(Cell::orthogonal(3, {-0.5, -0.5, -0.5}, {2.5, 2.5, 2.5}, {true, true, true}), x,
+                 std::vector<double>(27, 0.5));
+  out = run_dc(cub);
+  for (double a : out.find("particles")->column("laguerre_area").values<double>())
+    ASSERT_NEAR(a, 1.0, 1e-12);
+}
+
+TEST(DelaunayCellsTest, LaguerreCellsOfAHandComputedPair) {
+  // Two disks alternating along x in a periodic 2 x 1 cell, radii 0.6 and 0.4 at x = 0, 1:
+  // the radical lines sit where |x|^2 - 0.36 = |x - 1|^2 - 0.16, i.e. x = 0.6, and by
+  // symmetry at -0.6; the big disk's cell is 1.2 x 1, the small one's 0.8 x 1.
+  Eigen::MatrixXd x(2, 2);
+  x << 0.25, 1.25, 0.3, 0.3;
+  const SyntheticFrame f =
+      make_frame(Cell::orthogonal(2, {0, 0, 0}, {2, 1, 1}, {true, true, false}), x, {0.6, 0.4});
+  const OutputTables out = run_dc(f);
+  const auto a = out.find("particles")->column("laguerre_area").values<double>();
+  EXPECT_NEAR(a[0], 1.2, 1e-12);
+  EXPECT_NEAR(a[1], 0.8, 1e-12);
+}
+
+TEST(DelaunayCellsTest, LaguerreCellsOfRandomPackingsSumToTheCell) {
+  for (const int d : {2, 3}) {
+    std::mt19937_64 rng(5 + d);
+    std::uniform_real_distribution<double> u(0, 1);
+    const int n = d == 2 ? 500 : 300;
+    Eigen::Matrix3d h = Eigen::Matrix3d::Identity() * (d == 2 ? 18.0 : 7.0);
+    h(0, 1) = 2.0;
+    if (d == 2) h(2, 2) = 1;
+    const Cell cell(d, h, Eigen::Vector3d::Zero(), {true, true, true});
+    Eigen::MatrixXd x(d, n);
+    std::vector<double> r(n);
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Vector3d p = cell.h() * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      for (int q = 0; q < d; ++q) x(q, k) = p[q];
+      r[k] = 0.28 + 0.57 * u(rng);
+    }
+    const OutputTables out = run_dc(make_frame(cell, x, r));
+    double sum = 0;
+    for (double a : out.find("particles")->column("laguerre_area").values<double>()) {
+      ASSERT_GE(a, -1e-12) << d;  // power cells are convex, possibly empty
+      sum += a;
+    }
+    EXPECT_NEAR(sum, cell.volume(), 1e-9 * cell.volume()) << d;
+  }
+}

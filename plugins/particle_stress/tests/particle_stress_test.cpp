@@ -253,8 +253,71 @@ TEST(ParticleStressTest, StatisticsFollowTheAttachedSetWhenCoordinationIsWired) 
 TEST(ParticleStressTest, BadHistogramRangeIsRefused) {
   ParamValues p;
   p.set("lever", std::string("contact_point"));
+  p.set("area", std::string("solid_fraction"));
   p.set("hist_lo", 1.0);
   p.set("hist_hi", 1.0);
   p.set("hist_bins", std::int64_t{10});
   EXPECT_THROW(plugins::ParticleStress{p}, InputError);
+}
+
+TEST(ParticleStressTest, LaguerreAreasFromDelaunayCells) {
+  // Periodic random packing with random forces: the Laguerre cells tile the cell, so sigma-bar
+  // is the same as with solid areas, while each A^k (and sigma^k) differs.
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(0, 1);
+  const int n = 300;
+  Eigen::MatrixXd x(2, n);
+  std::vector<double> r(n);
+  for (int k = 0; k < n; ++k) {
+    x.col(k) << 16 * u(rng), 16 * u(rng);
+    r[k] = 0.28 + 0.57 * u(rng);
+  }
+  SyntheticFrame f =
+      make_frame(Cell::orthogonal(2, {0, 0, 0}, {16, 16, 1}, {true, true, false}), x, r);
+  std::vector<TestContact> cs = touching_pairs(f, 0.05);
+  std::normal_distribution<double> g;
+  for (auto& c : cs) c.force = Eigen::Vector3d(g(rng), g(rng), 0);
+  set_contacts(f, cs);
+  LoadedMeasure dc("delaunay_cells");
+  InputTables din;
+  din.set("particles", &f.particles);
+  const OutputTables cells = dc.compute(f.info, din);
+  ParamValues p;
+  p.set("area", std::string("laguerre"));
+  LoadedMeasure ps("particle_stress", p);
+  InputTables in;
+  in.set("particles", &f.particles);
+  in.set("contacts", &f.contacts);
+  in.set("laguerre", cells.find("particles"));
+  const OutputTables lag = ps.compute(f.info, in);
+  const OutputTables sol = run_stress(f);
+  const auto la = cells.find("particles")->column("laguerre_area").values<double>();
+  // sigma-bar = sum A sigma / sum A over particles with a cell; sum A = V. Particles hidden
+  // by their overlapping neighbours' weights have no cell and drop out.
+  Eigen::Matrix2d expect = Eigen::Matrix2d::Zero();
+  int hidden = 0;
+  for (int k = 0; k < n; ++k) {
+    if (la[k] > 0) expect += stress2(sol, k) * col(sol, "area", k) / 256.0;
+    hidden += !(la[k] > 0);
+  }
+  EXPECT_TRUE(frame_tensor(lag, "stress").isApprox(expect, 1e-10));
+  EXPECT_LT(hidden, n / 10);
+  for (int k = 0; k < n; ++k) {
+    if (la[k] > 0) {
+      ASSERT_EQ(col(lag, "area", k), la[k]);
+      ASSERT_TRUE((stress2(lag, k) * la[k]).isApprox(stress2(sol, k) * col(sol, "area", k), 1e-12));
+    } else {
+      ASSERT_TRUE(std::isnan(col(lag, "area", k)));  // hidden: no power cell
+    }
+  }
+  // Without the input, a clear error naming what to wire.
+  InputTables missing;
+  missing.set("particles", &f.particles);
+  missing.set("contacts", &f.contacts);
+  try {
+    ps.compute(f.info, missing);
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("laguerre"), std::string::npos) << e.what();
+  }
 }
