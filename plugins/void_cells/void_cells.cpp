@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <string>
 #include <utility>
 
@@ -127,20 +126,31 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
   auto& rev = rev_;
   rev.assign(E, -1);
   {
-    std::vector<std::int64_t> by_contact(E);
-    std::iota(by_contact.begin(), by_contact.end(), 0);
-    std::sort(by_contact.begin(), by_contact.end(), [&](std::int64_t a, std::int64_t b) {
-      return g.contact(a) < g.contact(b) || (g.contact(a) == g.contact(b) && a < b);
-    });
-    for (std::int64_t k = 0; k < E; k += 2) {
-      const std::int64_t a = by_contact[k], b = k + 1 < E ? by_contact[k + 1] : -1;
-      if (b < 0 || g.contact(a) != g.contact(b) ||
-          (k + 2 < E && g.contact(by_contact[k + 2]) == g.contact(a)))
-        throw InputError("void_cells: contact " + std::to_string(g.contact(a)) +
-                         " does not appear as exactly two directed graph edges");
-      rev[a] = b;
-      rev[b] = a;
+    // Bucket the edges by contact (ids are rows of the contact table: dense, non-negative).
+    std::int64_t max_id = -1;
+    for (std::int64_t e = 0; e < E; ++e) {
+      if (g.contact(e) < 0)
+        throw InputError("void_cells: graph edge " + std::to_string(e) + " names contact " +
+                         std::to_string(g.contact(e)));
+      max_id = std::max(max_id, g.contact(e));
     }
+    auto& first_of = walk_;  // scratch: the first edge seen of each contact, -1 if none
+    first_of.assign(static_cast<std::size_t>(max_id + 1), -1);
+    for (std::int64_t e = 0; e < E; ++e) {
+      std::int64_t& f = first_of[g.contact(e)];
+      if (f == -1) {
+        f = e;
+      } else if (f >= 0 && rev[f] < 0) {
+        rev[f] = e;
+        rev[e] = f;
+      } else {
+        f = -2;  // a third edge: reported below
+      }
+    }
+    for (std::int64_t e = 0; e < E; ++e)
+      if (rev[e] < 0 || first_of[g.contact(e)] == -2)
+        throw InputError("void_cells: contact " + std::to_string(g.contact(e)) +
+                         " does not appear as exactly two directed graph edges");
   }
 
   // Trace every face: from edge u->v, continue with the edge before v->u in v's
