@@ -1,6 +1,8 @@
 // Rates and the mean field (io/kinematics): exact cases and extremes.
 #include <gtest/gtest.h>
 
+#include "granpipe/velocity_fit.hpp"
+
 #include <random>
 
 #include "granpipe_io/kinematics.hpp"
@@ -8,6 +10,11 @@
 using namespace granpipe;
 
 namespace {
+
+std::optional<Eigen::Matrix3d> fit_L(const Table& t, int d) {
+  if (auto f = fit_velocity_gradient(t, d)) return f->L;
+  return std::nullopt;
+}
 
 Table particles(const std::vector<Eigen::Vector2d>& x, const std::vector<Eigen::Vector2d>& v,
                 std::int64_t first_id = 1) {
@@ -52,7 +59,7 @@ TEST(Kinematics, FitRecoversAnAffineFieldExactly) {
       x.emplace_back(offset + u(rng), offset + u(rng));
       v.push_back(A * x.back() + c);
     }
-    const auto L = io::fit_velocity_gradient(particles(x, v), 2);
+    const auto L = fit_L(particles(x, v), 2);
     ASSERT_TRUE(L);
     const double tol = offset == 0 ? 1e-14 : 1e-6;  // c + A x itself has 1e-16 x 1e8 rounding
     EXPECT_LT((L->topLeftCorner(2, 2) - A).cwiseAbs().maxCoeff(), tol) << *L;
@@ -73,7 +80,7 @@ TEST(Kinematics, FitOfANoisyFieldConvergesLikeOneOverRootN) {
       x.emplace_back(u(rng), u(rng));
       v.push_back(A * x.back() + Eigen::Vector2d(noise(rng), noise(rng)));
     }
-    const auto L = io::fit_velocity_gradient(particles(x, v), 2);
+    const auto L = fit_L(particles(x, v), 2);
     ASSERT_TRUE(L);
     // Std of a slope: sigma / (sqrt(N) std(x)), std(x) = 100/sqrt(12).
     const double sd = 1e-2 / (std::sqrt(static_cast<double>(n)) * 100 / std::sqrt(12.0));
@@ -82,14 +89,14 @@ TEST(Kinematics, FitOfANoisyFieldConvergesLikeOneOverRootN) {
 }
 
 TEST(Kinematics, FitDeclinesWhatCannotDetermineAGradient) {
-  EXPECT_FALSE(io::fit_velocity_gradient(particles({}, {}), 2));
-  EXPECT_FALSE(io::fit_velocity_gradient(particles({{0, 0}}, {{1, 1}}), 2));
-  EXPECT_FALSE(io::fit_velocity_gradient(particles({{0, 0}, {1, 1}}, {{1, 1}, {2, 2}}), 2));
+  EXPECT_FALSE(fit_L(particles({}, {}), 2));
+  EXPECT_FALSE(fit_L(particles({{0, 0}}, {{1, 1}}), 2));
+  EXPECT_FALSE(fit_L(particles({{0, 0}, {1, 1}}, {{1, 1}, {2, 2}}), 2));
   // Collinear: the gradient across the line is unknowable.
-  EXPECT_FALSE(io::fit_velocity_gradient(
-      particles({{0, 0}, {1, 1}, {2, 2}, {3, 3}}, {{0, 0}, {1, 0}, {2, 0}, {3, 0}}), 2));
+  EXPECT_FALSE(
+      fit_L(particles({{0, 0}, {1, 1}, {2, 2}, {3, 3}}, {{0, 0}, {1, 0}, {2, 0}, {3, 0}}), 2));
   // No velocity column.
-  EXPECT_FALSE(io::fit_velocity_gradient(particles({{0, 0}, {1, 0}, {0, 1}}, {}), 2));
+  EXPECT_FALSE(fit_L(particles({{0, 0}, {1, 0}, {0, 1}}, {}), 2));
 }
 
 TEST(Kinematics, MeanFieldPrefersTheCellThenTheFit) {

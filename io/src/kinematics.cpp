@@ -1,5 +1,7 @@
 #include "granpipe_io/kinematics.hpp"
 
+#include "granpipe/velocity_fit.hpp"
+
 #include <Eigen/LU>
 #include <cmath>
 
@@ -7,41 +9,12 @@
 
 namespace granpipe::io {
 
-std::optional<Eigen::Matrix3d> fit_velocity_gradient(const Table& particles, int dim) {
-  const Column* xc = particles.find(particle_col::kPosition);
-  const Column* vc = particles.find(particle_col::kVelocity);
-  const std::size_t n = particles.rows();
-  if (!xc || !vc || n < static_cast<std::size_t>(dim) + 1) return std::nullopt;
-  const int d = dim;
-  // Centred sums, in two passes: coordinates far from the origin (1e8 boxes) would cancel.
-  Eigen::VectorXd xm = Eigen::VectorXd::Zero(d), vm = Eigen::VectorXd::Zero(d);
-  for (std::size_t r = 0; r < n; ++r) {
-    xm += xc->row<double>(r);
-    vm += vc->row<double>(r);
-  }
-  xm /= static_cast<double>(n);
-  vm /= static_cast<double>(n);
-  Eigen::MatrixXd xx = Eigen::MatrixXd::Zero(d, d), vx = Eigen::MatrixXd::Zero(d, d);
-  for (std::size_t r = 0; r < n; ++r) {
-    const Eigen::VectorXd dx = xc->row<double>(r) - xm;
-    xx += dx * dx.transpose();
-    vx += (vc->row<double>(r) - vm) * dx.transpose();
-  }
-  // Singular spread (a line of particles in 2D): the gradient across it is unknowable.
-  Eigen::FullPivLU<Eigen::MatrixXd> lu(xx);
-  lu.setThreshold(1e-12);
-  if (lu.rank() < d) return std::nullopt;
-  Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
-  L.topLeftCorner(d, d) = vx * lu.inverse();
-  return L;
-}
-
 void set_mean_field(Frame& f) {
   if (f.info.cell_velocity_gradient) {
     f.info.mean_velocity_gradient = f.info.cell_velocity_gradient;
     f.info.mean_field = MeanFieldSource::kCell;
-  } else if (auto L = fit_velocity_gradient(f.particles, f.info.dim)) {
-    f.info.mean_velocity_gradient = *L;
+  } else if (auto fit = granpipe::fit_velocity_gradient(f.particles, f.info.dim)) {
+    f.info.mean_velocity_gradient = fit->L;
     f.info.mean_field = MeanFieldSource::kFit;
   } else {
     f.info.mean_velocity_gradient.reset();

@@ -11,13 +11,8 @@
 
 namespace granpipe::io {
 
-/// Least-squares L and c in v = L x + c over the particles (positions as stored: a fixed box's
-/// particles do not cross it in a way that matters to a fit of its bulk motion). nullopt when
-/// the positions do not span the dimension (fewer than dim + 1 particles, all on a line, ...).
-std::optional<Eigen::Matrix3d> fit_velocity_gradient(const Table& particles, int dim);
-
 /// Sets f.info.mean_velocity_gradient and mean_field: the cell's gradient when there is one,
-/// else the fit to the velocity column when there is one, else none.
+/// else the fit to the velocity column when there is one (granpipe/velocity_fit.hpp), else none.
 void set_mean_field(Frame& f);
 
 /// Replaces (or adds) the velocity column of `now` with (x(later) - x(now)) / dt, particle by
