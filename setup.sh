@@ -10,6 +10,7 @@ packages=(
   libgtest-dev googletest                       # tests
   zlib1g-dev                                    # .gz dumps
   libcgal-dev                                   # regular triangulations (delaunay_cells)
+  libboost-dev                                  # Boost.Graph BFS (discrete_metric)
   python3 python3-h5py python3-mdanalysis       # outside readers the tests compare with
   lammps                                        # real LAMMPS output for the reader tests
   liggghts                                      # real LIGGGHTS output for the reader tests

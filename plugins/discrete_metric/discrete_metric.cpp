@@ -1,0 +1,403 @@
+#include "discrete_metric.hpp"
+
+#include <granpipe/graph.hpp>
+#include <granpipe/stats.hpp>
+
+#include <atomic>
+#include <boost/graph/breadth_first_search.hpp>
+#include <boost/graph/compressed_sparse_row_graph.hpp>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace granpipe::plugins {
+namespace {
+
+using Csr = boost::compressed_sparse_row_graph<boost::directedS>;
+using Vertex = Csr::vertex_descriptor;
+
+/// splitmix64: a seeded, order-free Bernoulli draw per source particle.
+double unit_hash(std::uint64_t seed, std::uint64_t k) {
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + k + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
+/// A colour map that is reset by bumping a stamp, not by rewriting N entries: a vertex whose
+/// stamp is not the current source's is white.
+struct StampedColors {
+  std::vector<std::uint32_t>* stamp;
+  std::vector<boost::default_color_type>* color;
+  std::uint32_t current;
+};
+}  // namespace
+}  // namespace granpipe::plugins
+
+namespace boost {
+template <>
+struct property_traits<granpipe::plugins::StampedColors> {
+  using value_type = default_color_type;
+  using reference = default_color_type;
+  using key_type = granpipe::plugins::Vertex;
+  using category = read_write_property_map_tag;
+};
+}  // namespace boost
+
+namespace granpipe::plugins {
+namespace {
+boost::default_color_type get(const StampedColors& m, Vertex v) {
+  return (*m.stamp)[v] == m.current ? (*m.color)[v] : boost::white_color;
+}
+void put(const StampedColors& m, Vertex v, boost::default_color_type c) {
+  (*m.stamp)[v] = m.current;
+  (*m.color)[v] = c;
+}
+
+/// The BFS queue: vertices at depth rho_max are discovered but never expanded.
+struct DepthLimitedQueue {
+  std::vector<Vertex> items;
+  std::size_t head = 0;
+  const std::vector<std::int32_t>* depth;
+  int rho_max;
+  void push(Vertex v) {
+    if ((*depth)[v] < rho_max) items.push_back(v);
+  }
+  void pop() { ++head; }
+  Vertex& top() { return items[head]; }
+  const Vertex& top() const { return items[head]; }
+  bool empty() const { return head == items.size(); }
+  void clear() {
+    items.clear();
+    head = 0;
+  }
+};
+
+/// Statistics of one chunk of sources (merged in chunk order: thread-count independent).
+struct Accumulator {
+  std::vector<stats::HeterogeneityStats> het;        // per rho
+  std::vector<stats::RunningStats> length;           // |l| per rho
+  std::vector<std::int64_t> pairs;                   // per rho
+  std::vector<double> n_sum, t_sum, mn_sum, mt_sum;  // per (rho, theta bin)
+  std::vector<std::int64_t> bin_count;
+  Accumulator(int rho_max, int bins)
+      : het(rho_max + 1),
+        length(rho_max + 1),
+        pairs(rho_max + 1, 0),
+        n_sum((rho_max + 1) * bins, 0.0),
+        t_sum(n_sum.size(), 0.0),
+        mn_sum(n_sum.size(), 0.0),
+        mt_sum(n_sum.size(), 0.0),
+        bin_count(n_sum.size(), 0) {}
+  void merge(const Accumulator& o) {
+    for (std::size_t r = 0; r < het.size(); ++r) {
+      het[r].merge(o.het[r]);
+      length[r].merge(o.length[r]);
+      pairs[r] += o.pairs[r];
+    }
+    for (std::size_t b = 0; b < n_sum.size(); ++b) {
+      n_sum[b] += o.n_sum[b];
+      t_sum[b] += o.t_sum[b];
+      mn_sum[b] += o.mn_sum[b];
+      mt_sum[b] += o.mt_sum[b];
+      bin_count[b] += o.bin_count[b];
+    }
+  }
+};
+
+constexpr std::size_t kChunk = 256;  // sources per chunk
+
+}  // namespace
+
+MeasureSpec DiscreteMetric::spec() {
+  MeasureSpec s;
+  s.id = "discrete_metric";
+  s.version = "1.0.0";
+  s.author = "granpipe";
+  s.summary = "Relative motion of particle pairs at graph distance rho against the mean field";
+  s.doc =
+      "BFS (Boost.Graph) on the attached particle graph from every attached particle up to "
+      "rho_max. For each unordered pair at exactly rho: the branch vector l summed along the "
+      "BFS shortest path (right even when rho exceeds half the cell) and v-hat = v2 + L-bar h "
+      "S - v1 (S the image shifts summed along the path: periodic images carry the mean "
+      "field), against L-bar l: participation, non-conformity, alignment, the share against "
+      "the mean field, and by pair angle (2D) the normal and tangential motion over l^rho "
+      "L-bar22 beside the mean field's.";
+  s.params = {
+      {"rho_max",
+       ParamType::kInt,
+       std::int64_t{10},
+       "contacts",
+       1.0,
+       1000.0,
+       {},
+       "largest discrete distance"},
+      {"theta_bins",
+       ParamType::kInt,
+       std::int64_t{9},
+       "",
+       1.0,
+       900.0,
+       {},
+       "bins of the pair angle folded into 0-90 degrees (2D)"},
+      {"sample_sources",
+       ParamType::kFloat,
+       1.0,
+       "1",
+       1e-6,
+       1.0,
+       {},
+       "fraction of attached particles used as BFS sources (seeded; 1 = exact)"},
+      {"seed", ParamType::kInt, std::int64_t{1}, "", 0.0, 9.2e18, {}, "seed of the sampling"},
+      {"threads",
+       ParamType::kInt,
+       std::int64_t{1},
+       "",
+       1.0,
+       256.0,
+       {},
+       "threads over sources within a frame (results do not depend on it)"},
+  };
+  s.inputs = {
+      {"particles",
+       RowKind::kParticle,
+       {{"position", DType::kFloat64, Shape::kVector, "length", "particle centre"},
+        {"velocity", DType::kFloat64, Shape::kVector, "length/time", "total velocity"}},
+       "the frame's particles"},
+      {"graph",
+       RowKind::kEdge,
+       {{"src", DType::kInt64, Shape::kScalar, "", "particle row"},
+        {"dst", DType::kInt64, Shape::kScalar, "", "particle row"},
+        {"shift", DType::kInt32, Shape::kVector, "", "periodic image of dst"}},
+       "the attached particle graph (coordination.graph)"},
+  };
+  const char* per_rho[] = {"pairs",      "par_mean",  "par_std",  "perp_mean",  "perp_std",
+                           "align_mean", "align_std", "neg_frac", "length_mean"};
+  std::vector<ColumnSpec> rho_cols = {{"rho", DType::kInt32, Shape::kScalar, "contacts", "rho"}};
+  for (const char* c : per_rho)
+    rho_cols.push_back({c, DType::kFloat64, Shape::kScalar, "", "see README"});
+  std::vector<ColumnSpec> frame_cols = {
+      {"sources", DType::kFloat64, Shape::kScalar, "", "BFS sources used"},
+      {"sample_fraction", DType::kFloat64, Shape::kScalar, "1", "sources / attached"},
+      {"L22", DType::kFloat64, Shape::kScalar, "1/time", "L-bar22, the normaliser"}};
+  for (int r = 1; r <= 10; ++r)
+    for (const char* c : per_rho)
+      frame_cols.push_back({std::string(c) + "_rho" + std::to_string(r), DType::kFloat64,
+                            Shape::kScalar, "", "the rho table's value, flattened", false});
+  s.outputs = {
+      {"rho", RowKind::kBin, rho_cols, "per-rho statistics, rho = 1 .. rho_max"},
+      {"theta",
+       RowKind::kBin,
+       {{"rho", DType::kInt32, Shape::kScalar, "contacts", "rho"},
+        {"theta_lo", DType::kFloat64, Shape::kScalar, "degree", "bin low edge"},
+        {"theta_hi", DType::kFloat64, Shape::kScalar, "degree", "bin high edge"},
+        {"pairs", DType::kInt64, Shape::kScalar, "", "pairs in the bin"},
+        {"normal", DType::kFloat64, Shape::kScalar, "1", "Mean(v-hat . eta) / (l^rho L22)"},
+        {"tangential", DType::kFloat64, Shape::kScalar, "1", "Mean(v-hat . t) / (l^rho L22)"},
+        {"normal_mean_field", DType::kFloat64, Shape::kScalar, "1",
+         "Mean(L-bar l . eta) / (l^rho L22)"},
+        {"tangential_mean_field", DType::kFloat64, Shape::kScalar, "1",
+         "Mean(L-bar l . t) / (l^rho L22)"}},
+       "2D: motion by pair angle theta (folded into 0-90 degrees); empty in 3D"},
+      {"scalars", RowKind::kFrame, frame_cols,
+       "per-frame: the rho table flattened as <stat>_rho<k> (series across frames)"},
+  };
+  return s;
+}
+
+DiscreteMetric::DiscreteMetric(const ParamValues& params)
+    : rho_max_(static_cast<int>(params.get_int("rho_max"))),
+      theta_bins_(static_cast<int>(params.get_int("theta_bins"))),
+      threads_(static_cast<int>(params.get_int("threads"))),
+      sample_(params.get_float("sample_sources")),
+      seed_(static_cast<std::uint64_t>(params.get_int("seed"))) {
+  if (rho_max_ < 1) throw InputError("discrete_metric: rho_max must be >= 1");
+  if (!(sample_ > 0.0 && sample_ <= 1.0))
+    throw InputError("discrete_metric: sample_sources must be in (0, 1]");
+}
+
+void DiscreteMetric::compute(const FrameInfo& frame, const InputTables& inputs,
+                             OutputTables& outputs) {
+  if (frame.dim == 2)
+    compute_d<2>(frame, inputs, outputs);
+  else
+    compute_d<3>(frame, inputs, outputs);
+}
+
+template <int D>
+void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs,
+                               OutputTables& outputs) {
+  using V = Eigen::Matrix<double, D, 1>;
+  using M = Eigen::Matrix<double, D, D>;
+  const double nan = stats::kNaN;
+  const Table& particles = inputs.get("particles");
+  const std::size_t n = particles.rows();
+  const GraphView g(inputs.get("graph"), n);
+  const auto x = particles.column("position").values<double>();
+  const auto vel = particles.column("velocity").values<double>();
+  const M L = frame.mean_velocity_gradient
+                  ? M(frame.mean_velocity_gradient->topLeftCorner<D, D>())
+                  : M(M::Constant(nan));                  // unknown: every comparison is NaN
+  const M hL = L * frame.cell.h().topLeftCorner<D, D>();  // velocity of one image step
+  const int bins = D == 2 ? theta_bins_ : 1;
+
+  // The graph for Boost: CSR over the same edge rows (edge_index = graph row).
+  const std::size_t E = g.edges();
+  std::vector<std::pair<std::size_t, std::size_t>> pairs_list(E);
+  std::vector<V> branch(E);
+  std::vector<Eigen::Matrix<int, D, 1>> shift(E);
+  for (std::size_t e = 0; e < E; ++e) {
+    pairs_list[e] = {static_cast<std::size_t>(g.src(e)), static_cast<std::size_t>(g.dst(e))};
+    branch[e] = g.branch<D>(static_cast<std::int64_t>(e), x, frame.cell);
+    shift[e] = g.shift<D>(static_cast<std::int64_t>(e));
+  }
+  const Csr csr(boost::edges_are_sorted, pairs_list.begin(), pairs_list.end(), n);
+  const auto edge_index = get(boost::edge_index, csr);
+
+  // Sources: the particles on the graph, sampled by a seeded hash when asked.
+  std::vector<std::size_t> sources;
+  std::size_t on_graph = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (g.degree(k) == 0) continue;
+    ++on_graph;
+    if (sample_ >= 1.0 || unit_hash(seed_, k) < sample_) sources.push_back(k);
+  }
+  const bool exact = sample_ >= 1.0;
+  const std::size_t chunks = (sources.size() + kChunk - 1) / kChunk;
+  std::vector<Accumulator> acc(chunks, Accumulator(rho_max_, bins));
+
+  auto worker = [&](std::atomic<std::size_t>& next) {
+    std::vector<std::uint32_t> stamp(n, 0);
+    std::vector<boost::default_color_type> color(n);
+    std::vector<std::int32_t> depth(n, 0);
+    std::vector<V> lsum(n);
+    std::vector<Eigen::Matrix<int, D, 1>> ssum(n);
+    DepthLimitedQueue queue{{}, 0, &depth, rho_max_};
+    for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
+      Accumulator& a = acc[c];
+      for (std::size_t si = c * kChunk; si < std::min(sources.size(), (c + 1) * kChunk); ++si) {
+        const std::size_t s = sources[si];
+        const StampedColors colors{&stamp, &color, static_cast<std::uint32_t>(si + 1)};
+        depth[s] = 0;
+        lsum[s].setZero();
+        ssum[s].setZero();
+        const V vs = Eigen::Map<const V>(vel.data() + s * D);
+        struct Visitor : boost::default_bfs_visitor {
+          std::function<void(Csr::edge_descriptor)> tree;
+          void tree_edge(Csr::edge_descriptor e, const Csr&) const { tree(e); }
+        } vis;
+        vis.tree = [&](Csr::edge_descriptor e) {
+          const std::size_t u = source(e, csr), t = target(e, csr);
+          const std::size_t ei = get(edge_index, e);
+          depth[t] = depth[u] + 1;
+          lsum[t] = lsum[u] + branch[ei];
+          ssum[t] = ssum[u] + shift[ei];
+          if (exact && t < s) return;  // each unordered pair once, from its smaller row
+          const int r = depth[t];
+          const V l = lsum[t];
+          const V vhat =
+              Eigen::Map<const V>(vel.data() + t * D) + hL * ssum[t].template cast<double>() - vs;
+          const V m = L * l;
+          a.het[r].add(vhat, m);
+          const double len = l.norm();
+          a.length[r].add(len);
+          ++a.pairs[r];
+          if constexpr (D == 2) {
+            const double theta =
+                std::atan2(std::abs(l[1]), std::abs(l[0])) * 180.0 / std::numbers::pi;
+            const int b = std::min(bins - 1, static_cast<int>(theta / 90.0 * bins));
+            const V eta = l / len, tang(-eta[1], eta[0]);
+            const std::size_t k = static_cast<std::size_t>(r) * bins + b;
+            a.n_sum[k] += vhat.dot(eta);
+            a.t_sum[k] += vhat.dot(tang);
+            a.mn_sum[k] += m.dot(eta);
+            a.mt_sum[k] += m.dot(tang);
+            ++a.bin_count[k];
+          }
+        };
+        queue.clear();
+        boost::breadth_first_visit(csr, s, queue, vis, colors);
+      }
+    }
+  };
+  {
+    std::atomic<std::size_t> next{0};
+    const int nt = std::max(1, std::min<int>(threads_, static_cast<int>(chunks)));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < nt; ++t) pool.emplace_back(worker, std::ref(next));
+    worker(next);
+    for (auto& t : pool) t.join();
+  }
+  Accumulator total(rho_max_, bins);
+  for (const auto& a : acc) total.merge(a);
+
+  // Sampled sources count ordered pairs (s, t) for t anywhere: each unordered pair is seen
+  // from each sampled end, so the pair count estimate is counted / (2 fraction). The
+  // statistics are the same for (s, t) and (t, s): v-hat and l both change sign.
+  const double frac = on_graph > 0 ? static_cast<double>(sources.size()) / on_graph : nan;
+  const double pair_scale = exact ? 1.0 : 1.0 / (2.0 * frac);
+  Table rt(RowKind::kBin, static_cast<std::size_t>(rho_max_), D);
+  auto o_rho = rt.add_values<std::int32_t>("rho");
+  std::vector<std::span<double>> cols;
+  const char* names[] = {"pairs",      "par_mean",  "par_std",  "perp_mean",  "perp_std",
+                         "align_mean", "align_std", "neg_frac", "length_mean"};
+  for (const char* c : names) cols.push_back(rt.add_values<double>(c));
+  FrameRow row(D);
+  row.add("sources", static_cast<double>(sources.size()))
+      .add("sample_fraction", frac)
+      .add("L22", L(1, 1));
+  for (int r = 1; r <= rho_max_; ++r) {
+    const auto& h = total.het[r];
+    const double v[] = {static_cast<double>(total.pairs[r]) * pair_scale,
+                        h.par.mean(),
+                        h.par.std(),
+                        h.perp.mean(),
+                        h.perp.std(),
+                        h.align.mean(),
+                        h.align.std(),
+                        h.neg_frac(),
+                        total.length[r].mean()};
+    o_rho[r - 1] = r;
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      cols[c][r - 1] = v[c];
+      row.add(std::string(names[c]) + "_rho" + std::to_string(r), v[c]);
+    }
+  }
+
+  const std::size_t trows = D == 2 ? static_cast<std::size_t>(rho_max_) * bins : 0;
+  Table tt(RowKind::kBin, trows, D);
+  auto t_rho = tt.add_values<std::int32_t>("rho");
+  auto t_lo = tt.add_values<double>("theta_lo");
+  auto t_hi = tt.add_values<double>("theta_hi");
+  auto t_pairs = tt.add_values<std::int64_t>("pairs");
+  auto t_n = tt.add_values<double>("normal");
+  auto t_t = tt.add_values<double>("tangential");
+  auto t_mn = tt.add_values<double>("normal_mean_field");
+  auto t_mt = tt.add_values<double>("tangential_mean_field");
+  for (std::size_t q = 0; q < trows; ++q) {
+    const int r = static_cast<int>(q) / bins + 1, b = static_cast<int>(q) % bins;
+    const std::size_t k = static_cast<std::size_t>(r) * bins + b;
+    // Normalised by l^rho and L22; undefined (NaN) when either is zero or the bin is empty.
+    const double norm = total.length[r].mean() * L(1, 1);
+    const double cnt = static_cast<double>(total.bin_count[k]);
+    const double den = cnt > 0 && norm != 0.0 ? cnt * norm : nan;
+    t_rho[q] = r;
+    t_lo[q] = 90.0 * b / bins;
+    t_hi[q] = 90.0 * (b + 1) / bins;
+    t_pairs[q] = total.bin_count[k];
+    t_n[q] = total.n_sum[k] / den;
+    t_t[q] = total.t_sum[k] / den;
+    t_mn[q] = total.mn_sum[k] / den;
+    t_mt[q] = total.mt_sum[k] / den;
+  }
+  outputs.set("rho", std::move(rt));
+  outputs.set("theta", std::move(tt));
+  outputs.set("scalars", row.take());
+}
+
+}  // namespace granpipe::plugins

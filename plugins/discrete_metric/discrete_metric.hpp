@@ -1,0 +1,25 @@
+// Relative motion of particle pairs at discrete distance rho on the particle graph, against
+// the mean field (MEASURES.md "Kinematics"; paper section 3.3, Figs. 5-7). See README.md.
+#pragma once
+
+#include <granpipe/measure.hpp>
+
+#include <cstdint>
+
+namespace granpipe::plugins {
+
+class DiscreteMetric final : public Measure {
+ public:
+  static MeasureSpec spec();
+  explicit DiscreteMetric(const ParamValues& params);
+  void compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) override;
+
+ private:
+  template <int D>
+  void compute_d(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs);
+  int rho_max_, theta_bins_, threads_;
+  double sample_;
+  std::uint64_t seed_;
+};
+
+}  // namespace granpipe::plugins

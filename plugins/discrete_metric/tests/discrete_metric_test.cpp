@@ -1,0 +1,240 @@
+// discrete_metric: affine fields (exact answers at every rho, across boundaries, in sheared
+// cells, beyond half the cell), BFS distances against all-pairs shortest paths, theta bins,
+// sampling, threads and the extremes. Each case runs through the real loader.
+#include <gtest/gtest.h>
+#include <plugin_harness.hpp>
+
+#include <cmath>
+#include <random>
+
+using namespace granpipe;
+using namespace granpipe::testing;
+
+namespace {
+
+/// Sets total velocities v = L x (stored positions) and the frame's mean field L.
+void affine(SyntheticFrame& f, const Eigen::Matrix2d& L) {
+  const auto x = f.particles.column("position").values<double>();
+  auto v = f.particles.add_values<double>("velocity", Shape::kVector);
+  for (std::size_t k = 0; k < f.particles.rows(); ++k) {
+    const Eigen::Vector2d vk = L * Eigen::Vector2d(x[2 * k], x[2 * k + 1]);
+    v[2 * k] = vk[0];
+    v[2 * k + 1] = vk[1];
+  }
+  Eigen::Matrix3d L3 = Eigen::Matrix3d::Zero();
+  L3.topLeftCorner<2, 2>() = L;
+  f.info.mean_velocity_gradient = L3;
+  f.info.mean_field = MeanFieldSource::kCell;
+}
+
+OutputTables run_dm(const SyntheticFrame& f, std::int64_t rho_max = 10, double sample = 1.0,
+                    std::int64_t threads = 1, std::int64_t min_contacts = 0) {
+  const OutputTables coord = coordination(f, min_contacts);
+  ParamValues p;
+  p.set("rho_max", rho_max);
+  p.set("sample_sources", sample);
+  p.set("threads", threads);
+  LoadedMeasure m("discrete_metric", p);
+  InputTables in;
+  in.set("particles", &f.particles);
+  in.set("graph", coord.find("graph"));
+  return m.compute(f.info, in);
+}
+
+double at(const OutputTables& out, const char* col, int rho) {
+  return out.find("rho")->column(col).values<double>()[rho - 1];
+}
+
+Eigen::Matrix2d shear_rate() {
+  Eigen::Matrix2d L;
+  L << 0.013, 0.02, -0.004, -0.01;
+  return L;
+}
+
+/// Shortest path lengths between particle rows by Floyd-Warshall on the contact graph.
+std::vector<std::vector<int>> all_pairs(std::size_t n, const Table& contacts) {
+  const int inf = 1 << 20;
+  std::vector<std::vector<int>> d(n, std::vector<int>(n, inf));
+  for (std::size_t k = 0; k < n; ++k) d[k][k] = 0;
+  const auto i = contacts.column("i").values<std::int64_t>();
+  const auto j = contacts.column("j").values<std::int64_t>();
+  for (std::size_t c = 0; c < i.size(); ++c)
+    if (i[c] != j[c]) d[i[c]][j[c]] = d[j[c]][i[c]] = 1;
+  for (std::size_t m = 0; m < n; ++m)
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::size_t b = 0; b < n; ++b) d[a][b] = std::min(d[a][b], d[a][m] + d[m][b]);
+  return d;
+}
+
+}  // namespace
+
+TEST(DiscreteMetricTest, AffineMotionIsConformingAtEveryRho) {
+  // A 6 x 6 hexagonal lattice on the torus: at rho = 10 the pairs span more than the cell,
+  // and every path that crosses the boundary must carry the mean field's image velocity.
+  SyntheticFrame f = hexagonal_lattice(6, 6, {1e8, -1e8});
+  affine(f, shear_rate());
+  const OutputTables out = run_dm(f);
+  EXPECT_EQ(at(out, "pairs", 1), 108.0);  // the contacts
+  int diameter = 0;
+  while (diameter < 10 && at(out, "pairs", diameter + 1) > 0) ++diameter;
+  EXPECT_GE(diameter, 3);  // beyond half the 6 x 6 cell
+  for (int r = 1; r <= diameter; ++r) {
+    EXPECT_NEAR(at(out, "par_mean", r), 1.0, 1e-6) << r;
+    EXPECT_NEAR(at(out, "par_std", r), 0.0, 1e-6) << r;
+    EXPECT_NEAR(at(out, "perp_mean", r), 0.0, 1e-6) << r;
+    EXPECT_NEAR(at(out, "align_mean", r), 1.0, 1e-9) << r;
+    EXPECT_EQ(at(out, "neg_frac", r), 0.0) << r;
+  }
+  // Beyond the diameter no pairs; their statistics are NaN, not numbers.
+  EXPECT_EQ(at(out, "pairs", diameter + 1), 0.0);
+  EXPECT_TRUE(std::isnan(at(out, "par_mean", diameter + 1)));
+  // Every unordered pair of the 36 particles is at some rho (graph distance on the torus).
+  double total = 0;
+  for (int r = 1; r <= 10; ++r) total += at(out, "pairs", r);
+  EXPECT_EQ(total, 36.0 * 35.0 / 2.0);
+  EXPECT_NEAR(at(out, "length_mean", 1), 1.0, 1e-6);
+  // The flattened series.
+  EXPECT_EQ(scalar(out, "pairs_rho1"), 108.0);
+}
+
+TEST(DiscreteMetricTest, AffineMotionInAShearedTriclinicCell) {
+  // The hexagonal lattice in a cell whose top edge is shifted by 3 spacings (a lattice
+  // vector): the same contacts, a triclinic h.
+  const int nx = 6, ny = 6;
+  const double s = std::sqrt(3.0) / 2.0;
+  Eigen::MatrixXd x(2, nx * ny);
+  for (int b = 0; b < ny; ++b)
+    for (int a = 0; a < nx; ++a) x.col(b * nx + a) << a + 0.5 * b, b * s;
+  Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
+  h(0, 0) = nx;
+  h(0, 1) = 0.5 * ny;
+  h(1, 1) = ny * s;
+  SyntheticFrame f = make_frame(Cell(2, h, Eigen::Vector3d::Zero(), {true, true, false}), x,
+                                std::vector<double>(nx * ny, 0.5));
+  set_contacts(f, touching_pairs(f));
+  ASSERT_EQ(f.contacts.rows(), 108u);
+  affine(f, shear_rate());
+  const OutputTables out = run_dm(f, 4);  // the lattice's graph diameter on this torus
+  for (int r = 1; r <= 4; ++r) {
+    ASSERT_GT(at(out, "pairs", r), 0.0) << r;
+    EXPECT_NEAR(at(out, "par_mean", r), 1.0, 1e-12) << r;
+    EXPECT_NEAR(at(out, "perp_mean", r), 0.0, 1e-12) << r;
+  }
+}
+
+TEST(DiscreteMetricTest, RhoBeyondHalfATinyCell) {
+  // A 2 x 2 lattice: rho = 1 reaches particles through several images; an affine field
+  // still gives v-hat = L l along every path.
+  SyntheticFrame f = hexagonal_lattice(2, 2);
+  affine(f, shear_rate());
+  const OutputTables out = run_dm(f, 4);
+  EXPECT_EQ(at(out, "pairs", 1), 6.0);  // 4 particles, all pairs adjacent
+  EXPECT_NEAR(at(out, "par_mean", 1), 1.0, 1e-12);
+  EXPECT_NEAR(at(out, "perp_mean", 1), 0.0, 1e-12);
+  EXPECT_EQ(at(out, "pairs", 2), 0.0);
+}
+
+TEST(DiscreteMetricTest, DistancesMatchAllPairsShortestPaths) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int trial = 0; trial < 3; ++trial) {
+    const int n = 120;
+    Eigen::MatrixXd x(2, n);
+    std::vector<double> r(n);
+    for (int k = 0; k < n; ++k) {
+      x.col(k) << 10 * u(rng), 10 * u(rng);
+      r[k] = 0.45 + 0.2 * u(rng);
+    }
+    SyntheticFrame f =
+        make_frame(Cell::orthogonal(2, {0, 0, 0}, {10, 10, 1}, {true, true, false}), x, r);
+    set_contacts(f, touching_pairs(f, 0.1));
+    affine(f, shear_rate());
+    const OutputTables out = run_dm(f, 12, 1.0, 1, 1);  // min_contacts 1: only isolated go
+    const auto d = all_pairs(n, f.contacts);
+    std::vector<double> expect(13, 0.0);
+    for (int a = 0; a < n; ++a)
+      for (int b = a + 1; b < n; ++b)
+        if (d[a][b] >= 1 && d[a][b] <= 12) ++expect[d[a][b]];
+    for (int rho = 1; rho <= 12; ++rho)
+      EXPECT_EQ(at(out, "pairs", rho), expect[rho]) << "trial " << trial << " rho " << rho;
+  }
+}
+
+TEST(DiscreteMetricTest, ThetaBinsMatchTheMeanFieldForAffineMotion) {
+  SyntheticFrame f = hexagonal_lattice(8, 8);
+  Eigen::Matrix2d L;
+  L << 0.5, 0.0, 0.0, -1.0;
+  affine(f, L);
+  const OutputTables out = run_dm(f, 3);
+  const Table& t = *out.find("theta");
+  ASSERT_EQ(t.rows(), 27u);
+  const auto pairs = t.column("pairs").values<std::int64_t>();
+  const auto nrm = t.column("normal").values<double>();
+  const auto nmf = t.column("normal_mean_field").values<double>();
+  const auto tan = t.column("tangential").values<double>();
+  const auto tmf = t.column("tangential_mean_field").values<double>();
+  int filled = 0;
+  for (std::size_t q = 0; q < t.rows(); ++q) {
+    if (pairs[q] == 0) {
+      EXPECT_TRUE(std::isnan(nrm[q]));
+      continue;
+    }
+    ++filled;
+    EXPECT_NEAR(nrm[q], nmf[q], 1e-12);
+    EXPECT_NEAR(tan[q], tmf[q], 1e-12);
+  }
+  EXPECT_GT(filled, 5);
+  // rho = 1, theta = 0 (pairs along x): v-hat . eta = 0.5 |l| = 0.5 l^1; over l^1 L22 = -0.5.
+  EXPECT_NEAR(nrm[0], 0.5 / -1.0, 1e-12);
+}
+
+TEST(DiscreteMetricTest, ThreadsDoNotChangeTheResultsAndSamplingEstimatesThem) {
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> g(0, 0.01);
+  SyntheticFrame f = hexagonal_lattice(40, 40);
+  affine(f, shear_rate());
+  auto v = f.particles.column("velocity").values<double>();
+  for (auto& c : v) c += g(rng);  // non-affine fluctuations
+  const OutputTables one = run_dm(f, 6, 1.0, 1), two = run_dm(f, 6, 1.0, 2);
+  for (const char* c : {"pairs", "par_mean", "par_std", "perp_mean", "align_mean", "neg_frac"})
+    for (int r = 1; r <= 6; ++r) ASSERT_EQ(at(one, c, r), at(two, c, r)) << c << r;
+  // Half the sources: the means within a few percent, the pair counts estimated.
+  const OutputTables half = run_dm(f, 6, 0.5, 2);
+  for (int r = 1; r <= 6; ++r) {
+    EXPECT_NEAR(at(half, "pairs", r) / at(one, "pairs", r), 1.0, 0.1) << r;
+    EXPECT_NEAR(at(half, "par_mean", r), at(one, "par_mean", r), 0.05) << r;
+  }
+  EXPECT_NEAR(scalar(half, "sample_fraction"), 0.5, 0.05);
+  // The same seed gives the same sample.
+  EXPECT_EQ(at(run_dm(f, 6, 0.5, 1), "par_mean", 3), at(half, "par_mean", 3));
+}
+
+TEST(DiscreteMetricTest, NoMeanFieldOrZeroMeanFieldIsUndefinedNeverInf) {
+  SyntheticFrame f = hexagonal_lattice(4, 4);
+  affine(f, Eigen::Matrix2d::Zero());
+  OutputTables out = run_dm(f, 2);
+  EXPECT_EQ(at(out, "pairs", 1), 48.0);
+  EXPECT_TRUE(std::isnan(at(out, "par_mean", 1)));
+  EXPECT_TRUE(std::isnan(out.find("theta")->column("normal").values<double>()[0]));
+  f.info.mean_velocity_gradient.reset();
+  out = run_dm(f, 2);
+  EXPECT_TRUE(std::isnan(at(out, "align_mean", 1)));
+  EXPECT_FALSE(std::isinf(at(out, "par_mean", 1)));
+}
+
+TEST(DiscreteMetricTest, EmptyFramesAndRattlers) {
+  SyntheticFrame e = make_frame(Cell::orthogonal(2, {0, 0, 0}, {1, 1, 1}, {true, true, false}),
+                                Eigen::MatrixXd(2, 0), {});
+  affine(e, shear_rate());
+  OutputTables out = run_dm(e, 3);
+  EXPECT_EQ(at(out, "pairs", 1), 0.0);
+  EXPECT_EQ(scalar(out, "sources"), 0.0);
+  Eigen::MatrixXd x(2, 2);
+  x << 1, 5, 1, 5;
+  SyntheticFrame r =
+      make_frame(Cell::orthogonal(2, {0, 0, 0}, {9, 9, 1}, {true, true, false}), x, {0.5, 0.5});
+  affine(r, shear_rate());
+  out = run_dm(r, 3);
+  EXPECT_EQ(at(out, "pairs", 1), 0.0);
+  EXPECT_TRUE(std::isnan(at(out, "par_mean", 1)));
+}
