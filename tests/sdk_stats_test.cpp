@@ -173,6 +173,19 @@ TEST(StatsTest, HistogramQuantilesAndRankedBins) {
   // Fewer values than bins: empty bins have count 0 and NaN mean.
   const auto few = ranked_bins({1}, 3);
   EXPECT_EQ(few.count[0] + few.count[1] + few.count[2], 1);
+  // 1..20 unweighted: the top 14 values sum to 20+...+7 = 189 < 210, the top 15 to 195, ...,
+  // the top 20 to 210: all of them are needed.
+  EXPECT_DOUBLE_EQ(r.whole_fraction, 1.0);
+  // Weighted: values {4, 3, 2, -1} with weights {1, 1, 2, 1} contribute {4, 3, 4, -1}, total
+  // 10; ranked by value, the top half holds 7/10; the top three already reach 11 >= 10.
+  const std::vector<double> w{1, 1, 2, 1};
+  const auto rw = ranked_bins({4, 3, 2, -1}, 2, &w);
+  EXPECT_DOUBLE_EQ(rw.total, 10.0);
+  EXPECT_DOUBLE_EQ(rw.share[0], 0.7);
+  EXPECT_DOUBLE_EQ(rw.share[1], 0.3);
+  EXPECT_DOUBLE_EQ(rw.mean[1], 0.5);  // means stay by value: (2 - 1)/2
+  EXPECT_DOUBLE_EQ(rw.whole_fraction, 0.75);
+  EXPECT_THROW(ranked_bins({1, 2}, 2, &w), InputError);
 }
 
 TEST(StatsTest, HugeAndTinyMagnitudesKeepParticipationAndNonconformity) {

@@ -251,35 +251,61 @@ inline double quantile(std::vector<double> xs, double q) {
 
 /// Ranked bins: the values sorted from largest to smallest, cut into `bins` groups of
 /// (as nearly as possible) equal count, each with its count, mean and share of the total
-/// sum. Shares are NaN when the total is 0 (they would be meaningless). NaNs are dropped.
+/// sum. With `weights`, a value's contribution to the shares is weight x value (e.g. a cell's
+/// area times its participation), while ranking and means stay by value. Shares are NaN when
+/// the total is 0 (they would be meaningless). NaN values are dropped. `whole_fraction` is
+/// the smallest top fraction of the values whose contributions reach the total (NaN when the
+/// total is not positive).
 struct RankedBins {
   std::vector<std::int64_t> count;
   std::vector<double> mean, share;
   double total = 0.0;
+  double whole_fraction = kNaN;
 };
 
-inline RankedBins ranked_bins(std::vector<double> xs, int bins) {
+inline RankedBins ranked_bins(std::vector<double> xs, int bins,
+                              const std::vector<double>* weights = nullptr) {
   if (bins < 1)
     throw InputError("ranked_bins: bins must be >= 1 (got " + std::to_string(bins) + ")");
-  xs.erase(std::remove_if(xs.begin(), xs.end(), [](double x) { return std::isnan(x); }), xs.end());
-  std::sort(xs.begin(), xs.end(), std::greater<>());
+  if (weights && weights->size() != xs.size())
+    throw InputError("ranked_bins: " + std::to_string(weights->size()) + " weights for " +
+                     std::to_string(xs.size()) + " values");
+  std::vector<std::pair<double, double>> vw;  // (value, contribution)
+  vw.reserve(xs.size());
+  for (std::size_t k = 0; k < xs.size(); ++k)
+    if (!std::isnan(xs[k]) && !(weights && std::isnan((*weights)[k])))
+      vw.emplace_back(xs[k], weights ? (*weights)[k] * xs[k] : xs[k]);
+  std::sort(vw.begin(), vw.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   RankedBins r;
-  const std::size_t n = xs.size();
+  const std::size_t n = vw.size();
   // Kahan-compensated total: the shares of nearly cancelling sets keep their digits.
   double total = 0.0, comp = 0.0;
-  for (double x : xs) {
-    const double y = x - comp, t = total + y;
+  for (const auto& [v, c] : vw) {
+    const double y = c - comp, t = total + y;
     comp = (t - total) - y;
     total = t;
   }
   r.total = total;
   for (int b = 0; b < bins; ++b) {
     const std::size_t lo = n * b / bins, hi = n * (b + 1) / bins;
-    double s = 0.0;
-    for (std::size_t k = lo; k < hi; ++k) s += xs[k];
+    double s = 0.0, m = 0.0;
+    for (std::size_t k = lo; k < hi; ++k) {
+      s += vw[k].second;
+      m += vw[k].first;
+    }
     r.count.push_back(static_cast<std::int64_t>(hi - lo));
-    r.mean.push_back(hi > lo ? s / static_cast<double>(hi - lo) : kNaN);
+    r.mean.push_back(hi > lo ? m / static_cast<double>(hi - lo) : kNaN);
     r.share.push_back(total != 0.0 ? s / total : kNaN);
+  }
+  if (total > 0.0) {
+    double run = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      run += vw[k].second;
+      if (run >= total * (1.0 - 1e-12)) {
+        r.whole_fraction = static_cast<double>(k + 1) / static_cast<double>(n);
+        break;
+      }
+    }
   }
   return r;
 }
