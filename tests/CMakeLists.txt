@@ -121,3 +121,11 @@ target_compile_definitions(statics_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS
 granpipe_warnings(statics_real_test)
 add_dependencies(statics_real_test coordination fabric particle_stress void_cells delaunay_cells)
 gtest_discover_tests(statics_real_test PROPERTIES FIXTURES_REQUIRED "lammps_scenes;liggghts_scenes")
+
+# The kinematic measures on real LAMMPS output, through the loader.
+add_executable(kinematics_real_test kinematics_real_test.cpp)
+target_link_libraries(kinematics_real_test PRIVATE granpipe_plugin_testing granpipe_io)
+target_compile_definitions(kinematics_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}")
+granpipe_warnings(kinematics_real_test)
+add_dependencies(kinematics_real_test coordination mean_field void_cells cell_gradient discrete_metric)
+gtest_discover_tests(kinematics_real_test PROPERTIES FIXTURES_REQUIRED lammps_scenes)
