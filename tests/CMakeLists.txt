@@ -58,7 +58,8 @@ add_dependencies(pipeline_test testkit coordination)
 granpipe_test(loader_test SOURCES loader_test.cpp LIBS granpipe_core)
 add_dependencies(loader_test ${ALL_FAULTS} testkit coordination)
 granpipe_test(cli_test SOURCES cli_test.cpp LIBS granpipe_io granpipe_sim)
-add_dependencies(cli_test granpipe testkit coordination ${ALL_FAULTS} granpipe-pack)
+add_dependencies(cli_test granpipe testkit coordination fabric particle_stress rotation void_cells
+  delaunay_cells mean_field discrete_metric cell_gradient ${ALL_FAULTS} granpipe-pack)
 
 # Outside readers: h5py and MDAnalysis open a 3D file granpipe wrote.
 add_executable(write_h5md_sample tools/write_h5md_sample.cpp)

@@ -323,6 +323,21 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
   const std::string csv = slurp(d / "out/series/coordination.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8);  // header + 7 frames
 
+  // The quickstart's pipeline (every measure) on this trajectory: it must stay valid and run.
+  std::string qs = slurp(fs::path(GRANPIPE_SOURCE_DIR) / "examples/quickstart/pipeline.yaml");
+  const auto at = qs.find("path: trajectory.h5");
+  ASSERT_NE(at, std::string::npos);
+  qs.replace(at, std::string("path: trajectory.h5").size(), "path: o/t.h5");
+  const auto dir = qs.find("dir: results/quickstart");
+  ASSERT_NE(dir, std::string::npos);
+  qs.replace(dir, std::string("dir: results/quickstart").size(), "dir: " + (d / "qs").string());
+  std::ofstream(d / "quickstart.yaml") << qs;
+  r = sh(kBin + " run -q " + (d / "quickstart.yaml").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* node : {"coordination", "mean_field", "fabric", "stress", "rotation",
+                           "void_cells", "space_cells", "deformation", "motion"})
+    EXPECT_TRUE(fs::exists(d / "qs/series" / (std::string(node) + ".csv"))) << node;
+
   std::ofstream(d / "bad.yaml")
       << "particles: {count: 10}\ntime_step: 2\nstages: [{type: compaction}]\n";
   r = sh(kBin + " simulate " + (d / "bad.yaml").string() + " --out " + (d / "o2").string());
