@@ -6,6 +6,7 @@
 # The compaction stops at an unbalanced-force ratio of 1e-3: with the paper's 1e-4 (and a 1%
 # stress tolerance) a first run was still at 0.012 after 170,000 steps.
 # Run: build/granpipe simulate examples/paper/biaxial.yaml --out results/paper
+# then: build/granpipe run examples/paper/pipeline.yaml (every measure; about 11 s with -j 2)
 particles: {count: 10816, dimension: 2, diameter: {min: 0.56, max: 1.7}, seed: 1, solid_fraction: 0.4}
 material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
 time_step: 0.2
