@@ -1,5 +1,6 @@
 #include "cell_gradient.hpp"
 
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <Eigen/LU>
@@ -50,8 +51,7 @@ MeasureSpec CellGradient::spec() {
   s.inputs = {
       {"particles",
        RowKind::kParticle,
-       {{"position", DType::kFloat64, Shape::kVector, "length", "particle centre"},
-        {"velocity", DType::kFloat64, Shape::kVector, "length/time", "total velocity"}},
+       {ports::position(), ports::velocity()},
        "the frame's particles"},
       {"cells",
        RowKind::kCell,
@@ -125,10 +125,7 @@ CellGradient::CellGradient(const ParamValues& params)
 
 void CellGradient::compute(const FrameInfo& frame, const InputTables& inputs,
                            OutputTables& outputs) {
-  if (frame.dim == 2)
-    compute_d<2>(frame, inputs, outputs);
-  else
-    compute_d<3>(frame, inputs, outputs);
+  with_dimension(frame.dim, [&](auto d) { compute_d<d()>(frame, inputs, outputs); });
 }
 
 template <int D>

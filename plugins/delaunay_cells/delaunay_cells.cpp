@@ -1,5 +1,6 @@
 #include "delaunay_cells.hpp"
 
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -153,14 +154,9 @@ MeasureSpec DelaunayCells::spec() {
   s.inputs = {
       {"particles",
        RowKind::kParticle,
-       {{"position", DType::kFloat64, Shape::kVector, "length", "particle centre"},
-        {"radius", DType::kFloat64, Shape::kScalar, "length", "particle radius"}},
+       {ports::position(), ports::radius()},
        "the frame's particles"},
-      {"coordination",
-       RowKind::kParticle,
-       {{"attached", DType::kUInt8, Shape::kScalar, "", "1 on the load-bearing graph"}},
-       "coordination.particles: triangulate the attached particles only (without it, all)",
-       true},
+      ports::attached("triangulate the attached particles only (without it, all)"),
   };
   s.outputs = {
       {"cells",
@@ -205,10 +201,7 @@ DelaunayCells::DelaunayCells(const ParamValues& params) : weighted_(params.get_b
 
 void DelaunayCells::compute(const FrameInfo& frame, const InputTables& inputs,
                             OutputTables& outputs) {
-  if (frame.dim == 2)
-    compute_d<2>(frame, inputs, outputs);
-  else
-    compute_d<3>(frame, inputs, outputs);
+  with_dimension(frame.dim, [&](auto d) { compute_d<d()>(frame, inputs, outputs); });
 }
 
 template <int D>

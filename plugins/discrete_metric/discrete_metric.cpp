@@ -1,6 +1,7 @@
 #include "discrete_metric.hpp"
 
 #include <granpipe/graph.hpp>
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <atomic>
@@ -166,15 +167,9 @@ MeasureSpec DiscreteMetric::spec() {
   s.inputs = {
       {"particles",
        RowKind::kParticle,
-       {{"position", DType::kFloat64, Shape::kVector, "length", "particle centre"},
-        {"velocity", DType::kFloat64, Shape::kVector, "length/time", "total velocity"}},
+       {ports::position(), ports::velocity()},
        "the frame's particles"},
-      {"graph",
-       RowKind::kEdge,
-       {{"src", DType::kInt64, Shape::kScalar, "", "particle row"},
-        {"dst", DType::kInt64, Shape::kScalar, "", "particle row"},
-        {"shift", DType::kInt32, Shape::kVector, "", "periodic image of dst"}},
-       "the attached particle graph (coordination.graph)"},
+      ports::graph(),
   };
   const char* per_rho[] = {"pairs",      "par_mean",  "par_std",  "perp_mean",  "perp_std",
                            "align_mean", "align_std", "neg_frac", "length_mean"};
@@ -223,10 +218,7 @@ DiscreteMetric::DiscreteMetric(const ParamValues& params)
 
 void DiscreteMetric::compute(const FrameInfo& frame, const InputTables& inputs,
                              OutputTables& outputs) {
-  if (frame.dim == 2)
-    compute_d<2>(frame, inputs, outputs);
-  else
-    compute_d<3>(frame, inputs, outputs);
+  with_dimension(frame.dim, [&](auto d) { compute_d<d()>(frame, inputs, outputs); });
 }
 
 template <int D>

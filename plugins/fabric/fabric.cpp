@@ -1,6 +1,7 @@
 #include "fabric.hpp"
 
 #include <granpipe/graph.hpp>
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <Eigen/Eigenvalues>
@@ -26,16 +27,8 @@ MeasureSpec Fabric::spec() {
       "the choice). alpha^k = beta(F^k), alpha_bar = beta(F-bar), beta(T) = |T'|/sqrt(2) "
       "(eq:beta). Statistics over the particles of the graph.";
   s.inputs = {
-      {"particles",
-       RowKind::kParticle,
-       {{"position", DType::kFloat64, Shape::kVector, "length", "particle centre"}},
-       "the frame's particles"},
-      {"graph",
-       RowKind::kEdge,
-       {{"src", DType::kInt64, Shape::kScalar, "", "particle row"},
-        {"dst", DType::kInt64, Shape::kScalar, "", "particle row"},
-        {"shift", DType::kInt32, Shape::kVector, "", "periodic image of dst"}},
-       "the attached particle graph (coordination.graph)"},
+      {"particles", RowKind::kParticle, {ports::position()}, "the frame's particles"},
+      ports::graph(),
   };
   s.outputs = {
       {"particles",
@@ -67,10 +60,7 @@ MeasureSpec Fabric::spec() {
 Fabric::Fabric(const ParamValues&) {}
 
 void Fabric::compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) {
-  if (frame.dim == 2)
-    compute_d<2>(frame, inputs, outputs);
-  else
-    compute_d<3>(frame, inputs, outputs);
+  with_dimension(frame.dim, [&](auto d) { compute_d<d()>(frame, inputs, outputs); });
 }
 
 template <int D>

@@ -1,5 +1,6 @@
 #include "mean_field.hpp"
 
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 #include <granpipe/velocity_fit.hpp>
 
@@ -22,8 +23,7 @@ MeasureSpec MeanField::spec() {
   s.inputs = {
       {"particles",
        RowKind::kParticle,
-       {{"position", DType::kFloat64, Shape::kVector, "length", "particle centre", false},
-        {"velocity", DType::kFloat64, Shape::kVector, "length/time", "total velocity", false}},
+       {ports::position(false), ports::velocity(false)},
        "the frame's particles (velocities only for the fit diagnostics)"},
   };
   s.outputs = {
@@ -52,10 +52,7 @@ MeasureSpec MeanField::spec() {
 MeanField::MeanField(const ParamValues&) {}
 
 void MeanField::compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) {
-  if (frame.dim == 2)
-    compute_d<2>(frame, inputs, outputs);
-  else
-    compute_d<3>(frame, inputs, outputs);
+  with_dimension(frame.dim, [&](auto d) { compute_d<d()>(frame, inputs, outputs); });
 }
 
 template <int D>

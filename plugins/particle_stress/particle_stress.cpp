@@ -1,5 +1,6 @@
 #include "particle_stress.hpp"
 
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <cmath>
@@ -70,8 +71,7 @@ MeasureSpec ParticleStress::spec() {
   s.inputs = {
       {"particles",
        RowKind::kParticle,
-       {{"radius", DType::kFloat64, Shape::kScalar, "length", "particle radius"},
-        {"position", DType::kFloat64, Shape::kVector, "length", "particle centre"}},
+       {ports::radius(), ports::position()},
        "the frame's particles"},
       {"contacts",
        RowKind::kContact,
@@ -80,12 +80,8 @@ MeasureSpec ParticleStress::spec() {
         {"shift", DType::kInt32, Shape::kVector, "", "periodic image of j"},
         {"force", DType::kFloat64, Shape::kVector, "force", "the force i exerts on j"}},
        "the frame's contacts"},
-      {"coordination",
-       RowKind::kParticle,
-       {{"attached", DType::kUInt8, Shape::kScalar, "", "1 on the load-bearing graph"}},
-       "coordination.particles: statistics over the attached particles (without it, over the "
-       "particles with a contact)",
-       true},
+      ports::attached("statistics over the attached particles (without it, over the "
+                      "particles with a contact)"),
       {"laguerre",
        RowKind::kParticle,
        {{"laguerre_area", DType::kFloat64, Shape::kScalar, "length^d", "Laguerre cell size"}},
@@ -145,10 +141,7 @@ ParticleStress::ParticleStress(const ParamValues& params)
 
 void ParticleStress::compute(const FrameInfo& frame, const InputTables& inputs,
                              OutputTables& outputs) {
-  if (frame.dim == 2)
-    compute_d<2>(frame, inputs, outputs);
-  else
-    compute_d<3>(frame, inputs, outputs);
+  with_dimension(frame.dim, [&](auto d) { compute_d<d()>(frame, inputs, outputs); });
 }
 
 template <int D>

@@ -1,5 +1,6 @@
 #include "rotation.hpp"
 
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <cmath>
@@ -46,12 +47,8 @@ MeasureSpec Rotation::spec() {
        {{"angular_velocity", DType::kFloat64, Shape::kAxial, "1/time",
          "counter-clockwise positive in 2D"}},
        "the frame's particles"},
-      {"coordination",
-       RowKind::kParticle,
-       {{"attached", DType::kUInt8, Shape::kScalar, "", "1 on the load-bearing graph"}},
-       "coordination.particles: statistics and map over the attached particles (without it, "
-       "all particles)",
-       true},
+      ports::attached("statistics and map over the attached particles (without it, "
+                      "all particles)"),
   };
   s.outputs = {
       {"particles",

@@ -1,6 +1,7 @@
 #include "void_cells.hpp"
 
 #include <granpipe/graph.hpp>
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <algorithm>
@@ -26,17 +27,8 @@ MeasureSpec VoidCells::spec() {
       "walked twice counts twice). Cells and their vertices share one schema with "
       "delaunay_cells.";
   s.inputs = {
-      {"particles",
-       RowKind::kParticle,
-       {{"position", DType::kFloat64, Shape::kVector, "length", "particle centre"}},
-       "the frame's particles"},
-      {"graph",
-       RowKind::kEdge,
-       {{"src", DType::kInt64, Shape::kScalar, "", "particle row"},
-        {"dst", DType::kInt64, Shape::kScalar, "", "particle row"},
-        {"shift", DType::kInt32, Shape::kVector, "", "periodic image of dst"},
-        {"contact", DType::kInt64, Shape::kScalar, "", "row in the contact table"}},
-       "the attached particle graph (coordination.graph)"},
+      {"particles", RowKind::kParticle, {ports::position()}, "the frame's particles"},
+      ports::graph(true),
   };
   s.outputs = {
       {"cells",

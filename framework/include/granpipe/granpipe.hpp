@@ -8,6 +8,7 @@
 #include "granpipe/log.hpp"
 #include "granpipe/measure.hpp"
 #include "granpipe/param.hpp"
+#include "granpipe/ports.hpp"
 #include "granpipe/schema.hpp"
 #include "granpipe/stats.hpp"
 #include "granpipe/table.hpp"
