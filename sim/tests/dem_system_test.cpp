@@ -20,10 +20,11 @@ Mat<D> cube(double L) {
 /// Two particles approaching head-on along x at relative speed v0; returns (contact
 /// duration, rebound speed / v0).
 template <int D>
-std::pair<double, double> collide(double r1, double r2, double zeta, double frac = 0.01) {
+std::pair<double, double> collide(double r1, double r2, double zeta, double frac = 0.01,
+                                  double kn = 1e4) {
   Material m;
-  m.kn = 1e4;
-  m.kt = 1e4;
+  m.kn = kn;
+  m.kt = kn;
   m.mu = 0.0;
   m.gn = zeta;
   System<D> s(cube<D>(100 * (r1 + r2)), Vec<D>::Zero(), m, 0.1 * std::min(r1, r2));
@@ -78,6 +79,22 @@ TEST(DemSystem, BinaryCollisionMatchesTheSpringDashpotSolution) {
       check(std::integral_constant<int, 3>{}, 4.0 / 3 * kPi * std::pow(r1, 3),
             4.0 / 3 * kPi * std::pow(r2, 3));
     }
+  }
+}
+
+// The same collision with springs 1e6 times softer and 1e6 times stiffer: the time step
+// follows the critical step, the duration scales as 1/sqrt(kn) and the restitution is the
+// same (an overlap of 1e-7 of the radius in the stiff case, of 0.1 in the soft one).
+TEST(DemSystem, VerySoftAndVeryStiffSpringsCollideAsTheAnalyticSolution) {
+  for (const double kn : {1e-2, 1e10}) {
+    const double zeta = 0.1, r = 0.5, m1 = kPi * r * r, meff = m1 / 2, v0 = 0.01;
+    const auto [duration, e] = collide<2>(r, r, zeta, 0.01, kn);
+    const double w0 = std::sqrt(kn / meff), a = zeta * w0, w = w0 * std::sqrt(1 - zeta * zeta);
+    const double ts = (kPi - std::atan2(2 * a * w, w0 * w0 - 2 * a * a)) / w;
+    const double delta = v0 / w * std::exp(-a * ts) * std::sin(w * ts);
+    const double rate = v0 / w * std::exp(-a * ts) * (w * std::cos(w * ts) - a * std::sin(w * ts));
+    EXPECT_NEAR(duration, ts + delta / -rate, 0.01 * (ts + delta / -rate)) << kn;
+    EXPECT_NEAR(e, -rate / v0, 0.005) << kn;
   }
 }
 
