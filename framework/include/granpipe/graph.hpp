@@ -50,8 +50,12 @@ class GraphView {
   int degree(std::size_t k) const { return static_cast<int>(offsets_[k + 1] - offsets_[k]); }
   std::int64_t src(std::int64_t e) const { return src_[e]; }
   std::int64_t dst(std::int64_t e) const { return dst_[e]; }
-  bool has_contact() const { return !contact_.empty() || src_.empty(); }
-  std::int64_t contact(std::int64_t e) const { return contact_[e]; }
+  /// The contact row of edge e. @throws InputError when the table has no `contact` column.
+  std::int64_t contact(std::int64_t e) const {
+    if (contact_.size() != src_.size())
+      throw InputError("graph: the edge table has no 'contact' column");
+    return contact_[e];
+  }
 
   template <int D>
   Eigen::Matrix<int, D, 1> shift(std::int64_t e) const {
