@@ -89,7 +89,7 @@ Material material() {
 
 /// granpipe's DEM in a child process: (seconds for `steps` shear steps, peak RSS MiB,
 /// contacts at the end).
-std::vector<double> granpipe_run(const Packing& p, int steps, double dt, double skin) {
+std::vector<double> granpipe_run(const Packing& p, int steps, double dt, double skin, int threads) {
   int fds[2];
   if (pipe(fds) != 0) return {-1, -1, -1};
   const pid_t pid = fork();
@@ -98,6 +98,7 @@ std::vector<double> granpipe_run(const Packing& p, int steps, double dt, double 
     System<2> s(Mat<2>::Identity() * p.L, Vec<2>::Zero(), material(), skin);
     for (std::size_t k = 0; k < p.x.size(); ++k)
       s.add(static_cast<std::int64_t>(k + 1), p.x[k], 0.5 * p.d[k]);
+    s.set_threads(threads);
     s.L(1, 1) = -1e-3;  // compression along y (biaxial shear at a fixed x)
     s.compute_forces();
     for (int k = 0; k < 100; ++k) s.step(dt);  // warm up: lists, caches
@@ -165,6 +166,7 @@ int main(int argc, char** argv) {
   std::vector<int> sizes = {1000, 10816, 100000};
   int steps = 2000;
   bool lammps = true;
+  std::vector<int> thread_counts = {1, 2};
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--sizes" && k + 1 < argc) {
@@ -173,6 +175,10 @@ int main(int argc, char** argv) {
       for (std::string t; std::getline(ss, t, ',');) sizes.push_back(std::stoi(t));
     } else if (a == "--steps" && k + 1 < argc) {
       steps = std::stoi(argv[++k]);
+    } else if (a == "--threads" && k + 1 < argc) {
+      thread_counts.clear();
+      std::stringstream ss(argv[++k]);
+      for (std::string t; std::getline(ss, t, ',');) thread_counts.push_back(std::stoi(t));
     } else if (a == "--no-lammps") {
       lammps = false;
     }
@@ -180,9 +186,10 @@ int main(int argc, char** argv) {
   const fs::path dir =
       fs::temp_directory_path() / ("granpipe_bench_dem_" + std::to_string(getpid()));
   std::printf(
-      "DEM shear steps, 2D, kn = kt = 1e4, mu = 0.5, dt = 0.2 of critical, skin 0.1, 1 thread\n");
-  std::printf("%8s %10s %14s %10s %10s %14s %8s\n", "N", "contacts", "granpipe p-s/s", "us/step",
-              "peak MiB", "LAMMPS p-s/s", "ratio");
+      "DEM shear steps, 2D, kn = kt = 1e4, mu = 0.5, dt = 0.2 of critical, skin 0.1; LAMMPS on "
+      "1 thread (its gran pair styles have no OpenMP variant in Debian's build)\n");
+  std::printf("%8s %10s %8s %14s %10s %10s %14s %8s\n", "N", "contacts", "threads",
+              "granpipe p-s/s", "us/step", "peak MiB", "LAMMPS p-s/s", "ratio");
   for (int n : sizes) {
     Packing p = packing(n, 1);
     System<2> probe(Mat<2>::Identity() * p.L, Vec<2>::Zero(), material(), 0.1);
@@ -190,15 +197,19 @@ int main(int argc, char** argv) {
       probe.add(static_cast<std::int64_t>(k + 1), p.x[k], 0.5 * p.d[k]);
     const double dt = 0.2 * probe.critical_time_step();
     relax(p, dt);
-    const auto g = granpipe_run(p, steps, dt, 0.1);
-    const double ps = static_cast<double>(n) * steps / g[0];
     double lps = -1;
     if (lammps) {
       const double secs = lammps_run(p, steps, dt, 0.1, dir / std::to_string(n));
       if (secs > 0) lps = static_cast<double>(n) * steps / secs;
     }
-    std::printf("%8d %10.0f %14.3g %10.1f %10.0f %14.3g %8s\n", n, g[2], ps, 1e6 * g[0] / steps,
-                g[1], lps, lps > 0 ? (std::to_string(ps / lps).substr(0, 5) + "x").c_str() : "-");
+    for (int threads : thread_counts) {
+      const auto g = granpipe_run(p, steps, dt, 0.1, threads);
+      const double ps = static_cast<double>(n) * steps / g[0];
+      std::printf("%8d %10.0f %8d %14.3g %10.1f %10.0f %14.3g %8s\n", n, g[2], threads, ps,
+                  1e6 * g[0] / steps, g[1], lps,
+                  lps > 0 ? (std::to_string(ps / lps).substr(0, 5) + "x").c_str() : "-");
+      std::fflush(stdout);
+    }
   }
   fs::remove_all(dir);
   return 0;

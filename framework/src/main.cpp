@@ -190,9 +190,10 @@ int cmd_inspect(const fs::path& file, const std::string& format) {
   return kExitOk;
 }
 
-int cmd_simulate(const fs::path& scene_file, const fs::path& out, bool quiet) {
+int cmd_simulate(const fs::path& scene_file, const fs::path& out, int threads, bool quiet) {
   try {
-    const sim::dem::Scene scene = sim::dem::parse_scene_file(scene_file);
+    sim::dem::Scene scene = sim::dem::parse_scene_file(scene_file);
+    if (threads > 0) scene.threads = threads;
     const fs::path dir = out.empty() ? fs::current_path() : out;
     fs::create_directories(dir);
     const fs::path traj = dir / scene.trajectory, thermo = dir / scene.thermo;
@@ -303,6 +304,12 @@ int main(int argc, char** argv) {
   std::string scene_file, sim_out;
   simulate->add_option("scene", scene_file, "The scene YAML file")->required();
   simulate->add_option("--out", sim_out, "Folder for the outputs (default: the current one)");
+  int sim_threads = 0;
+  simulate
+      ->add_option("-j,--threads", sim_threads,
+                   "Threads (default: the scene's `threads`, else 1); results are "
+                   "reproducible for a given count")
+      ->check(CLI::Range(1, 256));
   auto* conv = app.add_subcommand(
       "convert",
       "Convert a trajectory: LAMMPS/LIGGGHTS dumps <-> H5MD (by OUT's extension: .h5/.h5md or "
@@ -334,7 +341,7 @@ int main(int argc, char** argv) {
   if (*plugins) return cmd_plugins(extra_paths);
   if (*describe) return cmd_describe(plugin_id, extra_paths);
   if (*inspect) return cmd_inspect(file, format);
-  if (*simulate) return cmd_simulate(scene_file, sim_out, quiet);
+  if (*simulate) return cmd_simulate(scene_file, sim_out, sim_threads, quiet);
   if (*conv) {
     copt.in = conv_in;
     copt.out = conv_out;

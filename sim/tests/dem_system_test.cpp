@@ -214,3 +214,41 @@ TEST(DemSystem, RefusesImpossibleInput) {
   System<2> s(cube<2>(1), Vec<2>::Zero(), m, 0.1);
   EXPECT_THROW(s.add(1, Vec<2>::Zero(), 0.0), granpipe::InputError);
 }
+
+// Threads split the pair loop and add the parts in thread order: two runs with the same
+// count are identical bit for bit, and a different count differs only by rounding (here,
+// over a short run of a dense sheared packing before chaos amplifies it).
+TEST(DemSystem, ThreadsAreReproducibleAndAgreeToRounding) {
+  auto run = [](int threads) {
+    Material m;
+    m.kn = 1e4;
+    m.kt = 1e4;
+    m.mu = 0.5;
+    m.local_damping = 0.7;
+    System<2> s(cube<2>(24), Vec<2>::Zero(), m, 0.1);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(-0.05, 0.05);
+    int id = 0;
+    for (int a = 0; a < 24; ++a)
+      for (int b = 0; b < 24; ++b)
+        s.add(++id, Vec<2>(a + 0.5 + u(rng), b + 0.5 + u(rng)), 0.52 + u(rng));
+    s.set_threads(threads);
+    s.L(0, 1) = 1e-3;  // simple shear
+    const double dt = 0.2 * s.critical_time_step();
+    s.compute_forces();
+    for (int k = 0; k < 300; ++k) s.step(dt);
+    return s;
+  };
+  const System<2> a = run(2), b = run(2), c = run(1);
+  EXPECT_EQ(a.threads(), 2);
+  ASSERT_GT(a.contacts(), 500u);
+  double worst = 0;
+  for (std::size_t k = 0; k < a.x.size(); ++k) {
+    ASSERT_EQ(a.x[k], b.x[k]) << k;  // bitwise
+    ASSERT_EQ(a.u[k], b.u[k]) << k;
+    worst = std::max(worst, (a.x[k] - c.x[k]).norm());
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_TRUE(a.stress().isApprox(c.stress(), 1e-9));
+  EXPECT_THROW(run(1).set_threads(0), granpipe::InputError);
+}

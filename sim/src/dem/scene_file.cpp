@@ -67,7 +67,8 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
                      std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
   }
   if (!root.IsMap()) throw InputError(file.string() + ":1:1: a scene is a mapping");
-  c.keys(root, "the scene", {"particles", "material", "time_step", "skin", "stages", "output"});
+  c.keys(root, "the scene",
+         {"particles", "material", "time_step", "skin", "threads", "stages", "output"});
   if (const auto p = root["particles"]) {
     c.keys(p, "particles", {"count", "dimension", "diameter", "seed", "solid_fraction"});
     if (p["count"]) {
@@ -129,6 +130,10 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
                                     " is above it, and the integration would blow up");
   }
   if (root["skin"]) s.skin = c.positive(root["skin"], "skin");
+  if (root["threads"]) {
+    s.threads = static_cast<int>(c.get<std::int64_t>(root["threads"], "threads", "an integer"));
+    if (s.threads < 1 || s.threads > 256) c.fail(root["threads"], "threads must be 1-256");
+  }
   const auto st = root["stages"];
   if (!st || !st.IsSequence() || st.size() == 0)
     c.fail(st ? st : root, "stages: a list of at least one stage is needed");

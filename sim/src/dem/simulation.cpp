@@ -147,6 +147,7 @@ Frame frame_of(const System<D>& s, std::int64_t index) {
 template <int D>
 SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
   System<D> s = sparse_packing<D>(scene);
+  s.set_threads(scene.threads);
   SimulationReport rep;
   rep.critical_dt = s.critical_time_step();
   const double dt = rep.dt = scene.time_step * rep.critical_dt;

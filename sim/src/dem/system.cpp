@@ -205,43 +205,93 @@ bool System<D>::needs_rebuild() const {
 }
 
 template <int D>
+void System<D>::set_threads(int threads) {
+  if (threads < 1)
+    throw InputError("dem: threads must be >= 1 (got " + std::to_string(threads) + ")");
+  pool_ = threads > 1 ? std::make_unique<ForkJoin>(threads) : nullptr;
+  f_part_.assign(static_cast<std::size_t>(threads), {});
+  t_part_.assign(static_cast<std::size_t>(threads), {});
+  sums_part_.assign(static_cast<std::size_t>(threads), {});
+}
+
+template <int D>
+void System<D>::pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spin<D>>& to,
+                           ContactSums& sums) const {
+  const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
+  ContactKinematics<D> ck;
+  ck.branch = x[j] + h * pr.n.template cast<double>() - x[i];
+  ck.ri = r[i];
+  ck.rj = r[j];
+  const double dist = ck.branch.norm();
+  if (dist >= r[i] + r[j] || dist == 0) {
+    pr.xi.setZero();
+    pr.force.setZero();
+    pr.overlap = 0;
+    return;
+  }
+  const Vec<D> nrm = ck.branch / dist;
+  // Contact points' velocities; the image of j carries the cell's field L (h n).
+  ck.v_rel = (u[j] + spin_cross(w[j], Vec<D>(-r[j] * nrm))) -
+             (u[i] + spin_cross(w[i], Vec<D>(r[i] * nrm))) + L * ck.branch;
+  ck.m_eff = m[i] * m[j] / (m[i] + m[j]);
+  const ContactForce<D> cf = contact_force(ck, pr.xi, last_dt_, material);
+  pr.force = cf.on_j;
+  pr.overlap = cf.overlap;
+  if (cf.overlap > 0) {
+    ++sums.contacts;
+    sums.stress += cf.on_j * ck.branch.transpose();
+    sums.stiffness += material.kn * ck.branch.squaredNorm();
+    sums.force += cf.on_j.norm();
+    sums.elastic += 0.5 * material.kn * cf.overlap * cf.overlap;
+  }
+  fo[j] += cf.on_j;
+  fo[i] -= cf.on_j;
+  to[i] += torque_of(Vec<D>(r[i] * nrm), Vec<D>(-cf.on_j));
+  to[j] += torque_of(Vec<D>(-r[j] * nrm), cf.on_j);
+}
+
+template <int D>
 void System<D>::compute_forces() {
   if (needs_rebuild()) build_pairs();
-  for (auto& v : f) v.setZero();
-  for (auto& v : torque) v.setZero();
-  sums_ = ContactSums{};  // the contact sums of these positions, gathered with the forces
-  for (auto& pr : pairs_) {
-    const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
-    ContactKinematics<D> ck;
-    ck.branch = x[j] + h * pr.n.template cast<double>() - x[i];
-    ck.ri = r[i];
-    ck.rj = r[j];
-    const double dist = ck.branch.norm();
-    if (dist >= r[i] + r[j] || dist == 0) {
-      pr.xi.setZero();
-      pr.force.setZero();
-      pr.overlap = 0;
-      continue;
+  const int T = threads();
+  if (T == 1) {
+    for (auto& v : f) v.setZero();
+    for (auto& v : torque) v.setZero();
+    sums_ = ContactSums{};  // the contact sums of these positions, gathered with the forces
+    for (auto& pr : pairs_) pair_force(pr, f, torque, sums_);
+    forces_valid_ = true;
+    return;
+  }
+  const std::size_t n = x.size(), np = pairs_.size();
+  pool_->run([&](int t) {
+    // This thread's contiguous range of pairs, into its own buffers.
+    auto& fo = f_part_[t];
+    auto& to = t_part_[t];
+    fo.assign(n, Vec<D>::Zero());
+    to.assign(n, Spin<D>::Zero());
+    sums_part_[t] = ContactSums{};
+    const std::size_t lo = np * t / T, hi = np * (t + 1) / T;
+    for (std::size_t k = lo; k < hi; ++k) pair_force(pairs_[k], fo, to, sums_part_[t]);
+  });
+  pool_->run([&](int t) {
+    // The particles' totals, threads' parts added in thread order.
+    const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
+    for (std::size_t p = lo; p < hi; ++p) {
+      f[p] = f_part_[0][p];
+      torque[p] = t_part_[0][p];
+      for (int q = 1; q < T; ++q) {
+        f[p] += f_part_[q][p];
+        torque[p] += t_part_[q][p];
+      }
     }
-    const Vec<D> nrm = ck.branch / dist;
-    // Contact points' velocities; the image of j carries the cell's field L (h n).
-    ck.v_rel = (u[j] + spin_cross(w[j], Vec<D>(-r[j] * nrm))) -
-               (u[i] + spin_cross(w[i], Vec<D>(r[i] * nrm))) + L * ck.branch;
-    ck.m_eff = m[i] * m[j] / (m[i] + m[j]);
-    const ContactForce<D> cf = contact_force(ck, pr.xi, last_dt_, material);
-    pr.force = cf.on_j;
-    pr.overlap = cf.overlap;
-    if (cf.overlap > 0) {
-      ++sums_.contacts;
-      sums_.stress += cf.on_j * ck.branch.transpose();
-      sums_.stiffness += material.kn * ck.branch.squaredNorm();
-      sums_.force += cf.on_j.norm();
-      sums_.elastic += 0.5 * material.kn * cf.overlap * cf.overlap;
-    }
-    f[j] += cf.on_j;
-    f[i] -= cf.on_j;
-    torque[i] += torque_of(Vec<D>(r[i] * nrm), Vec<D>(-cf.on_j));
-    torque[j] += torque_of(Vec<D>(-r[j] * nrm), cf.on_j);
+  });
+  sums_ = ContactSums{};
+  for (const auto& s : sums_part_) {
+    sums_.stress += s.stress;
+    sums_.stiffness += s.stiffness;
+    sums_.force += s.force;
+    sums_.elastic += s.elastic;
+    sums_.contacts += s.contacts;
   }
   forces_valid_ = true;
 }
@@ -254,14 +304,24 @@ void System<D>::step(double dt) {
   auto damped = [alpha](double force, double vel) {
     return alpha > 0 && vel != 0 ? force - alpha * std::abs(force) * (vel > 0 ? 1.0 : -1.0) : force;
   };
-  for (std::size_t p = 0; p < x.size(); ++p) {
-    for (int a = 0; a < D; ++a) u[p][a] += damped(f[p][a], u[p][a]) / m[p] * dt;
-    for (int a = 0; a < w[p].size(); ++a)
-      w[p][a] += damped(torque[p][a], w[p][a]) / inertia[p] * dt;
-  }
-  // Drift: the affine map of the step, then the relative motion.
+  // Kick, then drift: the affine map of the step, then the relative motion. Per particle,
+  // so any split over threads gives the same numbers.
   const Mat<D> M = Mat<D>::Identity() + L * dt;
-  for (std::size_t p = 0; p < x.size(); ++p) x[p] = origin + M * (x[p] - origin) + u[p] * dt;
+  const std::size_t n = x.size();
+  const int T = threads();
+  auto integrate = [&](int t) {
+    const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
+    for (std::size_t p = lo; p < hi; ++p) {
+      for (int a = 0; a < D; ++a) u[p][a] += damped(f[p][a], u[p][a]) / m[p] * dt;
+      for (int a = 0; a < w[p].size(); ++a)
+        w[p][a] += damped(torque[p][a], w[p][a]) / inertia[p] * dt;
+      x[p] = origin + M * (x[p] - origin) + u[p] * dt;
+    }
+  };
+  if (pool_)
+    pool_->run(integrate);
+  else
+    integrate(0);
   h = M * h;
   time += dt;
   ++steps;

@@ -39,6 +39,9 @@ struct Scene {
   Material material;
   double time_step = 0.2;  ///< fraction of the critical step; above 1 is refused
   double skin = 0.1;       ///< Verlet skin, x mean diameter
+  /// Threads of the force and integration loops: results are reproducible for a given count
+  /// (and differ in the last bits between counts, as the force sums are split differently).
+  int threads = 1;
   std::vector<Stage> stages;
   std::filesystem::path trajectory = "trajectory.h5", thermo = "thermo.csv";
   std::int64_t thermo_every = 100;

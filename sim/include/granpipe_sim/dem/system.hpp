@@ -9,9 +9,11 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "granpipe_sim/dem/contact_law.hpp"
+#include "granpipe_sim/dem/fork_join.hpp"
 #include "granpipe_sim/dem/material.hpp"
 #include "granpipe_sim/dem/types.hpp"
 
@@ -43,6 +45,12 @@ class System {
   /// Adds a particle at rest; mass and moment of inertia from the radius and the density
   /// (disks in 2D: per unit thickness). Returns its index.
   std::size_t add(std::int64_t id, const Vec<D>& x, double radius);
+
+  /// Threads for the force and integration loops. The result depends on the thread count
+  /// (the force sums are split by pair ranges, then added in thread order) but, for a given
+  /// count, not on scheduling: runs are reproducible bit for bit.
+  void set_threads(int threads);
+  int threads() const { return pool_ ? pool_->threads() : 1; }
 
   /// One step of length dt (leapfrog: kick with the current forces, then drift).
   void step(double dt);
@@ -95,6 +103,14 @@ class System {
     double stiffness = 0, force = 0, elastic = 0;
     std::size_t contacts = 0;
   } sums_;
+  /// The force of one pair, added to f / torque and to the sums (one thread's share).
+  void pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spin<D>>& to,
+                  ContactSums& sums) const;
+  std::unique_ptr<ForkJoin> pool_;
+  // Threads > 1: each thread's partial forces, torques and sums, added in thread order.
+  std::vector<std::vector<Vec<D>>> f_part_;
+  std::vector<std::vector<Spin<D>>> t_part_;
+  std::vector<ContactSums> sums_part_;
   bool forces_valid_ = false;
   double last_dt_ = 0.0;  // the step the tangential history integrates over
   std::vector<Vec<D>> x_at_build_;
