@@ -187,7 +187,7 @@ int main(int argc, char** argv) {
       fs::temp_directory_path() / ("granpipe_bench_dem_" + std::to_string(getpid()));
   std::printf(
       "DEM shear steps, 2D, kn = kt = 1e4, mu = 0.5, dt = 0.2 of critical, skin 0.1; LAMMPS on "
-      "1 thread (its gran pair styles have no OpenMP variant in Debian's build)\n");
+      "1 process (Debian's lmp is built without the OPENMP package)\n");
   std::printf("%8s %10s %8s %14s %10s %10s %14s %8s\n", "N", "contacts", "threads",
               "granpipe p-s/s", "us/step", "peak MiB", "LAMMPS p-s/s", "ratio");
   for (int n : sizes) {

@@ -4,29 +4,13 @@
 # in 25k, 50k, 100k, 200k and 400k steps, then prints the wall time of each shear stage and
 # the deviation from the slowest run of the stress-strain curve, of n_eff (coordination on
 # the load-bearing graph) and of the unbalanced-force ratio, at common strains.
-# Usage: bench/loading_rate_trade.sh [WORKDIR]   (about 10 minutes on this machine)
+# The shear stage's wall time is the one granpipe simulate reports for the stage.
+# Usage: bench/loading_rate_trade.sh [WORKDIR]   (about 20 minutes on this machine)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${GRANPIPE_BUILD:-$root/build}/granpipe"
 work="${1:-/tmp/granpipe_loading_rate}"
 mkdir -p "$work"
-# The compaction alone (the same in every run: the DEM is deterministic), to subtract.
-c="$work/compaction"
-mkdir -p "$c"
-if [ ! -f "$c/wall.txt" ]; then
-  cat > "$c/scene.yaml" <<SCENE
-particles: {count: 2500, dimension: 2, diameter: {min: 0.56, max: 1.7}, seed: 1, solid_fraction: 0.4}
-material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
-time_step: 0.2
-skin: 0.1
-stages:
-  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4, tolerance: 0.02, unbalanced: 1.0e-3, steps: 2000000}
-output: {trajectory: t.h5, thermo: t.csv, thermo_every: 1000, frames_every: 1000000, rate_interval: 0}
-SCENE
-  start=$(date +%s%N)
-  "$bin" -q simulate "$c/scene.yaml" --out "$c" > "$c/log.txt" 2>&1
-  echo "$((($(date +%s%N) - start) / 1000000))e-3" > "$c/wall.txt"
-fi
 for steps in 400000 200000 100000 50000 25000; do
   d="$work/s$steps"
   mkdir -p "$d"
@@ -41,9 +25,7 @@ stages:
 output: {trajectory: t.h5, thermo: t.csv, thermo_every: $((steps / 100)), frames_every: $((steps / 10)), rate_interval: 0}
 SCENE
   if [ ! -f "$d/t.h5" ]; then
-    start=$(date +%s%N)
-    "$bin" -q simulate "$d/scene.yaml" --out "$d" > "$d/log.txt" 2>&1
-    echo "$((($(date +%s%N) - start) / 1000000))e-3" > "$d/wall.txt"
+    "$bin" simulate "$d/scene.yaml" --out "$d" > "$d/log.txt" 2>&1
   fi
   cat > "$d/p.yaml" <<PIPE
 source: {format: h5md, path: t.h5}
@@ -67,8 +49,13 @@ def interp(xs, ys, x):
         if x0 <= x <= x1:
             return y0 + (y1 - y0) * (x - x0) / (x1 - x0) if x1 > x0 else y0
     return float("nan")
-compaction = float(open(f"{work}/compaction/wall.txt").read())
-print(f"compaction alone: {compaction:.1f} s (subtracted from each run)")
+import re
+def shear_seconds(steps):
+    for line in open(f"{work}/s{steps}/log.txt"):
+        m = re.search(r"stage biaxial: \d+ steps in ([0-9.]+) s", line)
+        if m:
+            return float(m.group(1))
+    return float("nan")
 ref_rows, ref_coord = load(runs[0])
 grid = [-0.001 * k for k in range(1, 11)]
 def curve(rows):
@@ -87,7 +74,6 @@ for steps in runs:
     dq = max(abs(interp(e, q, x) - interp(re_, rq, x)) for x in grid) / qmax
     n = [float(r["n_eff_mean"]) for r in coord][1:]
     dn = max(abs(a - b) for a, b in zip(n, ref_n)) if len(n) == len(ref_n) else float("nan")
-    total = float(open(f"{work}/s{steps}/wall.txt").read())
-    shear = total - compaction
+    shear = shear_seconds(steps)
     print(f"| {steps:,} | {shear:.1f} s | {dq:.3f} | {dn:.3f} | {sum(u)/len(u):.2e} |")
 PY

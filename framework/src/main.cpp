@@ -240,10 +240,10 @@ int cmd_simulate(const fs::path& scene_file, const fs::path& out, int threads, b
         r.dangerous_builds);
     for (const auto& st : r.stages)
       spdlog::info(
-          "stage {}: {} steps{}, mean stress {:.4g}, unbalanced force ratio {:.3g}, coordination "
-          "{:.3f}, solid fraction {:.4f}",
-          st.name, st.steps, st.converged ? "" : " (did not converge)", st.mean_stress,
-          st.unbalanced, st.coordination, st.solid_fraction);
+          "stage {}: {} steps{} in {:.1f} s, mean stress {:.4g}, unbalanced force ratio {:.3g}, "
+          "coordination {:.3f}, solid fraction {:.4f}",
+          st.name, st.steps, st.converged ? "" : " (did not converge)", st.seconds,
+          st.mean_stress, st.unbalanced, st.coordination, st.solid_fraction);
     std::cout << traj.string() << "\n" << thermo.string() << "\n";
     return kExitOk;
   } catch (const std::exception& e) {

@@ -1,5 +1,6 @@
 #include "granpipe_sim/dem/simulation.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -215,6 +216,7 @@ SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
     h_stage = s.h;
     StageReport sr;
     sr.name = g.name;
+    const auto started = std::chrono::steady_clock::now();
     const double mu = s.material.mu;
     if (g.friction) s.material.mu = *g.friction;
     // The servo's largest strain rate: by default 1e-4 of strain per step.
@@ -302,6 +304,7 @@ SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
     sr.unbalanced = s.unbalanced_force_ratio();
     sr.coordination = 2.0 * static_cast<double>(s.contacts()) / static_cast<double>(N);
     sr.solid_fraction = solid_fraction();
+    sr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     rep.stages.push_back(sr);
   }
   rep.frames = frame_index;

@@ -23,6 +23,7 @@ struct StageReport {
   std::int64_t steps = 0;
   bool converged = true;  ///< compaction: reached its targets before its step limit
   double mean_stress = 0, unbalanced = 0, coordination = 0, solid_fraction = 0;
+  double seconds = 0;  ///< wall time of the stage (its frames and thermo included)
 };
 
 struct SimulationReport {
