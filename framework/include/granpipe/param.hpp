@@ -1,6 +1,7 @@
 // Parameter declarations (type, default, unit, range, doc) and their validated values.
 #pragma once
 
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -49,9 +50,10 @@ inline std::string param_value_text(const ParamValue& v) {
     std::string operator()(bool b) const { return b ? "true" : "false"; }
     std::string operator()(std::int64_t i) const { return std::to_string(i); }
     std::string operator()(double d) const {
+      // The shortest text that reads back as the same double ("0.49", not 0.48999...).
       char buf[64];
-      std::snprintf(buf, sizeof buf, "%.17g", d);
-      return buf;
+      const auto r = std::to_chars(buf, buf + sizeof buf, d);
+      return std::string(buf, r.ptr);
     }
     std::string operator()(const std::string& s) const { return s; }
   };
