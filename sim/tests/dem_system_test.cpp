@@ -47,6 +47,16 @@ std::pair<double, double> collide(double r1, double r2, double zeta, double frac
   return {t_out - t_in, (s.u[1][0] - s.u[0][0]) / v0};  // separation speed over approach
 }
 
+/// The spring-dashpot solution (derived below): (contact duration, restitution) of a pair of
+/// reduced mass meff meeting at v0 on a spring kn with damping ratio zeta.
+std::pair<double, double> analytic_collision(double kn, double zeta, double meff, double v0) {
+  const double w0 = std::sqrt(kn / meff), a = zeta * w0, w = w0 * std::sqrt(1 - zeta * zeta);
+  const double ts = (kPi - std::atan2(2 * a * w, w0 * w0 - 2 * a * a)) / w;
+  const double delta = v0 / w * std::exp(-a * ts) * std::sin(w * ts);
+  const double rate = v0 / w * std::exp(-a * ts) * (w * std::cos(w * ts) - a * std::sin(w * ts));
+  return {ts + delta / -rate, -rate / v0};
+}
+
 }  // namespace
 
 // The binary collision against the spring-dashpot solution. The overlap obeys
@@ -64,13 +74,7 @@ TEST(DemSystem, BinaryCollisionMatchesTheSpringDashpotSolution) {
       auto check = [&](auto dim, double m1, double m2) {
         constexpr int D = decltype(dim)::value;
         const auto [duration, e] = collide<D>(r1, r2, zeta);
-        const double meff = m1 * m2 / (m1 + m2), v0 = 0.01;
-        const double w0 = std::sqrt(1e4 / meff), a = zeta * w0, w = w0 * std::sqrt(1 - zeta * zeta);
-        const double ts = (kPi - std::atan2(2 * a * w, w0 * w0 - 2 * a * a)) / w;
-        const double delta = v0 / w * std::exp(-a * ts) * std::sin(w * ts);
-        const double rate =
-            v0 / w * std::exp(-a * ts) * (w * std::cos(w * ts) - a * std::sin(w * ts));
-        const double expect_e = -rate / v0, expect_t = ts + delta / -rate;
+        const auto [expect_t, expect_e] = analytic_collision(1e4, zeta, m1 * m2 / (m1 + m2), 0.01);
         EXPECT_NEAR(duration, expect_t, 0.01 * expect_t)
             << D << "D zeta " << zeta << " ratio " << ratio;
         EXPECT_NEAR(e, expect_e, 0.005) << D << "D zeta " << zeta << " ratio " << ratio;
@@ -87,14 +91,11 @@ TEST(DemSystem, BinaryCollisionMatchesTheSpringDashpotSolution) {
 // same (an overlap of 1e-7 of the radius in the stiff case, of 0.1 in the soft one).
 TEST(DemSystem, VerySoftAndVeryStiffSpringsCollideAsTheAnalyticSolution) {
   for (const double kn : {1e-2, 1e10}) {
-    const double zeta = 0.1, r = 0.5, m1 = kPi * r * r, meff = m1 / 2, v0 = 0.01;
+    const double zeta = 0.1, r = 0.5;
     const auto [duration, e] = collide<2>(r, r, zeta, 0.01, kn);
-    const double w0 = std::sqrt(kn / meff), a = zeta * w0, w = w0 * std::sqrt(1 - zeta * zeta);
-    const double ts = (kPi - std::atan2(2 * a * w, w0 * w0 - 2 * a * a)) / w;
-    const double delta = v0 / w * std::exp(-a * ts) * std::sin(w * ts);
-    const double rate = v0 / w * std::exp(-a * ts) * (w * std::cos(w * ts) - a * std::sin(w * ts));
-    EXPECT_NEAR(duration, ts + delta / -rate, 0.01 * (ts + delta / -rate)) << kn;
-    EXPECT_NEAR(e, -rate / v0, 0.005) << kn;
+    const auto [expect_t, expect_e] = analytic_collision(kn, zeta, kPi * r * r / 2, 0.01);
+    EXPECT_NEAR(duration, expect_t, 0.01 * expect_t) << kn;
+    EXPECT_NEAR(e, expect_e, 0.005) << kn;
   }
 }
 
