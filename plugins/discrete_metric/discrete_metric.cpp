@@ -8,7 +8,6 @@
 #include <boost/graph/breadth_first_search.hpp>
 #include <boost/graph/compressed_sparse_row_graph.hpp>
 #include <cmath>
-#include <functional>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -112,6 +111,15 @@ struct Accumulator {
 };
 
 constexpr std::size_t kChunk = 256;  // sources per chunk
+
+/// Calls f on every BFS tree edge: the pair at its target is first reached through it. The
+/// callable is held by reference (no std::function on the hot path, no copy per source).
+template <class F>
+struct TreeEdgeVisitor : boost::default_bfs_visitor {
+  explicit TreeEdgeVisitor(F& f) : f_(&f) {}
+  void tree_edge(Csr::edge_descriptor e, const Csr&) const { (*f_)(e); }
+  F* f_;
+};
 
 }  // namespace
 
@@ -279,11 +287,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
         lsum[s].setZero();
         ssum[s].setZero();
         const V vs = Eigen::Map<const V>(vel.data() + s * D);
-        struct Visitor : boost::default_bfs_visitor {
-          std::function<void(Csr::edge_descriptor)> tree;
-          void tree_edge(Csr::edge_descriptor e, const Csr&) const { tree(e); }
-        } vis;
-        vis.tree = [&](Csr::edge_descriptor e) {
+        auto tree = [&](Csr::edge_descriptor e) {
           const std::size_t u = source(e, csr), t = target(e, csr);
           const std::size_t ei = get(edge_index, e);
           depth[t] = depth[u] + 1;
@@ -313,7 +317,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
           }
         };
         queue.clear();
-        boost::breadth_first_visit(csr, s, queue, vis, colors);
+        boost::breadth_first_visit(csr, s, queue, TreeEdgeVisitor<decltype(tree)>(tree), colors);
       }
     }
   };
