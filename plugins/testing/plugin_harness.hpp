@@ -98,6 +98,18 @@ inline std::vector<TestContact> touching_pairs(const SyntheticFrame& f, double g
   return out;
 }
 
+/// The hand-computed 3-disk cell: A(0,0), B(1,0), C(0,1) with radii that make every pair
+/// touch exactly (r_A + r_B = r_A + r_C = 1, r_B + r_C = sqrt 2), in `box`, with its three
+/// contacts (no forces).
+inline SyntheticFrame three_disk_cell(const Cell& box) {
+  const double rb = std::sqrt(0.5), ra = 1.0 - rb;
+  Eigen::MatrixXd x(2, 3);
+  x << 0, 1, 0, 0, 0, 1;
+  SyntheticFrame f = make_frame(box, x, {ra, rb, rb});
+  set_contacts(f, touching_pairs(f));
+  return f;
+}
+
 /// The directory the build puts the built-in plugins in.
 inline std::string plugin_dir() {
   return std::string(GRANPIPE_BINARY_DIR) + "/plugins";

@@ -79,12 +79,8 @@ TEST(FabricTest, SquareLatticeIsIsotropic) {
 
 TEST(FabricTest, HandComputedThreeDiskCell) {
   // A(0,0), B(1,0), C(0,1): r_A + r_B = 1, r_A + r_C = 1, r_B + r_C = sqrt(2).
-  const double rb = std::sqrt(0.5), ra = 1.0 - rb;
-  Eigen::MatrixXd x(2, 3);
-  x << 0, 1, 0, 0, 0, 1;
-  SyntheticFrame f = make_frame(Cell::orthogonal(2, {-5, -5, 0}, {5, 5, 1}, {false, false, false}),
-                                x, {ra, rb, rb});
-  set_contacts(f, touching_pairs(f));
+  const SyntheticFrame f =
+      three_disk_cell(Cell::orthogonal(2, {-5, -5, 0}, {5, 5, 1}, {false, false, false}));
   ASSERT_EQ(f.contacts.rows(), 3u);
   const OutputTables out = run_fabric(f);
   // F^A = (e1e1 + e2e2)/2; F^B = (e1e1 + (e1-e2)(e1-e2)/2)/2; F^C its mirror.

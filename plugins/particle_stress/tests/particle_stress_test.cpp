@@ -83,10 +83,8 @@ TEST(ParticleStressTest, TwoDisksPushedApartAreInCompression) {
 TEST(ParticleStressTest, HandComputedThreeDiskCellWithFriction) {
   // The right triangle A(0,0), B(1,0), C(0,1) (touching radii) with tangential forces.
   const double rb = std::sqrt(0.5), ra = 1.0 - rb;
-  Eigen::MatrixXd x(2, 3);
-  x << 0, 1, 0, 0, 0, 1;
-  SyntheticFrame f = make_frame(Cell::orthogonal(2, {-2, -2, 0}, {3, 3, 1}, {false, false, false}),
-                                x, {ra, rb, rb});
+  SyntheticFrame f =
+      three_disk_cell(Cell::orthogonal(2, {-2, -2, 0}, {3, 3, 1}, {false, false, false}));
   const Eigen::Vector3d fab(1, 0.2, 0), fac(0.1, 2, 0), fbc(-0.25, 0.35, 0);
   set_contacts(f, {{0, 1, {0, 0, 0}, fab}, {0, 2, {0, 0, 0}, fac}, {1, 2, {0, 0, 0}, fbc}});
   const OutputTables out = run_stress(f);

@@ -94,10 +94,7 @@ TEST(VoidCellsTest, SquareLatticeGivesUnitSquares) {
 }
 
 TEST(VoidCellsTest, HandComputedThreeDiskCell) {
-  const double rb = std::sqrt(0.5), ra = 1.0 - rb;
-  Eigen::MatrixXd x(2, 3);
-  x << 0, 1, 0, 0, 0, 1;
-  const SyntheticFrame f = disks(x, {ra, rb, rb}, open_box());
+  const SyntheticFrame f = three_disk_cell(open_box());
   const Result r = run_cells(f);
   EXPECT_EQ(r.s("cells"), 1.0);
   EXPECT_EQ(r.s("outer"), 1.0);  // the outside of the triangle, walked clockwise
