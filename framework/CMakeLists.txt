@@ -21,13 +21,14 @@ add_library(granpipe_core STATIC
   src/progress.cpp
   src/sha256.cpp
   src/source_factory.cpp
-  src/convert.cpp)
+  src/convert.cpp
+  src/segmented_trajectory.cpp)
 target_include_directories(granpipe_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(granpipe_core PUBLIC granpipe_sdk granpipe_io yaml-cpp spdlog::spdlog Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(granpipe_core PRIVATE GRANPIPE_INSTALL_PLUGIN_DIR="${GRANPIPE_INSTALL_PLUGIN_DIR}")
 granpipe_warnings(granpipe_core)
 
-add_executable(granpipe src/main.cpp)
+add_executable(granpipe src/main.cpp src/simulate_command.cpp)
 target_link_libraries(granpipe PRIVATE granpipe_core granpipe_sim CLI11::CLI11)
 set_target_properties(granpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 granpipe_warnings(granpipe)

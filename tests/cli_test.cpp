@@ -346,3 +346,71 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
             std::string::npos)
       << r.out;
 }
+
+// granpipe simulate killed at a random moment resumes from its last checkpoint, and the
+// trajectory and thermo equal an uninterrupted run's bit for bit (2 threads, as a real run).
+TEST(CliTest, AKilledSimulationResumesBitForBit) {
+  const fs::path d = workdir("simulate_kill");
+  const std::string scene =
+      "particles: {count: 120, dimension: 2, seed: 5, solid_fraction: 0.5}\n"
+      "material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7}\n"
+      "threads: 2\n"
+      "stages:\n"
+      "  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4,"
+      " tolerance: 0.05, unbalanced: 2.0e-2, steps: 300000}\n"
+      "  - {name: shear, strain: {yy: -0.005}, stress: {xx: initial}, steps: 4000}\n"
+      "output: {trajectory: t.h5, thermo: t.csv, thermo_every: 100, frames_every: 500,"
+      " rate_interval: 50, checkpoint_every: 300}\n";
+  std::ofstream(d / "scene.yaml") << scene;
+  const std::string yaml = (d / "scene.yaml").string();
+  auto r = sh(kBin + " -q simulate " + yaml + " --out " + (d / "ref").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_FALSE(fs::exists(d / "ref/t.h5.checkpoint")) << "a finished run leaves no checkpoint";
+  EXPECT_FALSE(fs::exists(d / "ref/t.h5.parts"));
+
+  // Killed once the shear stage has sealed a few segments (frames behind a checkpoint).
+  pid_t pid;
+  std::vector<std::string> args = {kBin, "-q", "simulate", yaml, "--out", (d / "k").string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  ASSERT_EQ(posix_spawn(&pid, kBin.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+  auto sealed = [&] {
+    int n = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(d / "k/t.h5.parts", ec))
+      n += e.path().extension() == ".h5";
+    return n;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (sealed() < 3 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  kill(pid, SIGKILL);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st)) << "the run finished before it could be killed";
+  EXPECT_FALSE(fs::exists(d / "k/t.h5")) << "no trajectory before the run is complete";
+  ASSERT_TRUE(fs::exists(d / "k/t.h5.checkpoint"));
+
+  r = sh(kBin + " simulate " + yaml + " --out " + (d / "k").string() + " --resume");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("resuming"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(d / "ref/t.csv"), slurp(d / "k/t.csv"));
+  const std::vector<std::string> roots = {"/particles", "/connectivity", "/observables"};
+  const auto ref = datasets(d / "ref/t.h5", roots), got = datasets(d / "k/t.h5", roots);
+  EXPECT_GT(ref.size(), 20u);
+  EXPECT_TRUE(ref == got) << "the resumed trajectory differs from the uninterrupted one";
+  // The compaction's end and its pair (where the shear starts), that start's pair, and every
+  // 500 of the 4,000 shear steps with its pair.
+  EXPECT_EQ(io::H5mdReader((d / "k/t.h5").string()).info().frames, 2 + 1 + 2 * (4000 / 500));
+
+  // Nothing left to resume; a checkpoint of another scene is refused.
+  r = sh(kBin + " simulate " + yaml + " --out " + (d / "k").string() + " --resume");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("no checkpoint to resume from"), std::string::npos) << r.out;
+  std::ofstream(d / "k/t.h5.checkpoint") << "not a checkpoint";
+  r = sh(kBin + " simulate " + yaml + " --out " + (d / "k").string() + " --resume");
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("t.h5.checkpoint: byte 8 (header): a length of"), std::string::npos)
+      << r.out;
+}

@@ -7,15 +7,14 @@
 #include <iostream>
 
 #include "convert.hpp"
+#include "exit_code.hpp"
 #include "granpipe/version.hpp"
-#include "granpipe_io/h5md_writer.hpp"
 #include "granpipe_io/open_source.hpp"
-#include "granpipe_sim/dem/scene.hpp"
-#include "granpipe_sim/dem/simulation.hpp"
 #include "pipeline_graph.hpp"
 #include "plugin_loader.hpp"
 #include "progress.hpp"
 #include "runner.hpp"
+#include "simulate_command.hpp"
 #include "source_factory.hpp"
 
 namespace fs = std::filesystem;
@@ -30,13 +29,6 @@ void setup_logging(int verbose, bool quiet) {
   spdlog::set_level(quiet         ? spdlog::level::warn
                     : verbose > 0 ? spdlog::level::debug
                                   : spdlog::level::info);
-}
-
-/// The documented exit code of an error, by its type (README "Exit codes").
-int exit_code_of(const std::exception& e) {
-  if (dynamic_cast<const PluginLoadError*>(&e)) return kExitPluginLoad;
-  if (dynamic_cast<const InputError*>(&e)) return kExitUsage;  // PipelineError is one too
-  return kExitInput;                                           // FileIOError, HDF5, ...
 }
 
 int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet,
@@ -190,68 +182,6 @@ int cmd_inspect(const fs::path& file, const std::string& format) {
   return kExitOk;
 }
 
-int cmd_simulate(const fs::path& scene_file, const fs::path& out, int threads, bool quiet) {
-  try {
-    sim::dem::Scene scene = sim::dem::parse_scene_file(scene_file);
-    if (threads > 0) scene.threads = threads;
-    const fs::path dir = out.empty() ? fs::current_path() : out;
-    fs::create_directories(dir);
-    const fs::path traj = dir / scene.trajectory, thermo = dir / scene.thermo;
-    const fs::path traj_tmp = traj.string() + ".partial", thermo_tmp = thermo.string() + ".partial";
-    std::unique_ptr<io::H5mdWriter> writer = std::make_unique<io::H5mdWriter>(
-        traj_tmp.string(), scene.dimension,
-        io::H5mdWriterOptions{"granpipe", "granpipe simulate", ""});
-    std::ofstream csv(thermo_tmp, std::ios::binary);
-    if (!csv) throw FileIOError(thermo_tmp.string(), "cannot create");
-    std::unique_ptr<Progress> bar;
-    std::string bar_stage;
-    sim::dem::SimulationSinks sinks;
-    sinks.frame = [&](const Frame& f) { writer->append(f); };
-    sinks.thermo = [&](const std::string& row) { csv << row; };
-    auto last_status = std::chrono::steady_clock::now();
-    sinks.progress = [&](const std::string& stage, std::int64_t done, std::int64_t total,
-                         const std::string& status) {
-      if (stage != bar_stage) {
-        if (bar) bar->finish();
-        bar = std::make_unique<Progress>(stage, total, !quiet);
-        bar_stage = stage;
-      }
-      if (total > 0) {
-        bar->update(done);
-      } else if (!quiet &&
-                 std::chrono::steady_clock::now() - last_status > std::chrono::seconds(10)) {
-        // An open-ended stage (compaction): how far from its targets it is.
-        last_status = std::chrono::steady_clock::now();
-        spdlog::info("{}: {} steps; {}", stage, done, status);
-      }
-    };
-    const sim::dem::SimulationReport r = sim::dem::run_scene(scene, sinks);
-    if (bar) bar->finish();
-    writer->flush();
-    writer.reset();
-    csv.close();
-    if (!csv) throw FileIOError(thermo_tmp.string(), "write failed");
-    fs::rename(traj_tmp, traj);
-    fs::rename(thermo_tmp, thermo);
-    spdlog::info(
-        "time step {:.4g} ({} of the critical {:.4g}); {} steps, {} frames; {} neighbour builds, "
-        "{} dangerous",
-        r.dt, scene.time_step, r.critical_dt, r.steps, r.frames, r.neighbour_builds,
-        r.dangerous_builds);
-    for (const auto& st : r.stages)
-      spdlog::info(
-          "stage {}: {} steps{} in {:.1f} s, mean stress {:.4g}, unbalanced force ratio {:.3g}, "
-          "coordination {:.3f}, solid fraction {:.4f}",
-          st.name, st.steps, st.converged ? "" : " (did not converge)", st.seconds,
-          st.mean_stress, st.unbalanced, st.coordination, st.solid_fraction);
-    std::cout << traj.string() << "\n" << thermo.string() << "\n";
-    return kExitOk;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return exit_code_of(e);
-  }
-}
-
 int cmd_convert(const ConvertOptions& o) {
   try {
     const ConvertReport r = convert(o);
@@ -310,6 +240,10 @@ int main(int argc, char** argv) {
                    "Threads (default: the scene's `threads`, else 1); results are "
                    "reproducible for a given count")
       ->check(CLI::Range(1, 256));
+  bool sim_resume = false;
+  simulate->add_flag("--resume", sim_resume,
+                     "Continue from the last checkpoint (output.checkpoint_every) of a run that "
+                     "was stopped; the outputs equal an uninterrupted run's");
   auto* conv = app.add_subcommand(
       "convert",
       "Convert a trajectory: LAMMPS/LIGGGHTS dumps <-> H5MD (by OUT's extension: .h5/.h5md or "
@@ -341,7 +275,7 @@ int main(int argc, char** argv) {
   if (*plugins) return cmd_plugins(extra_paths);
   if (*describe) return cmd_describe(plugin_id, extra_paths);
   if (*inspect) return cmd_inspect(file, format);
-  if (*simulate) return cmd_simulate(scene_file, sim_out, sim_threads, quiet);
+  if (*simulate) return cmd_simulate({scene_file, sim_out, sim_threads, sim_resume, quiet});
   if (*conv) {
     copt.in = conv_in;
     copt.out = conv_out;

@@ -1,7 +1,9 @@
 // The DEM system: exact cases and extremes.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 #include "granpipe/error.hpp"
@@ -252,4 +254,69 @@ TEST(DemSystem, ThreadsAreReproducibleAndAgreeToRounding) {
   EXPECT_LT(worst, 1e-9);
   EXPECT_TRUE(a.stress().isApprox(c.stress(), 1e-9));
   EXPECT_THROW(run(1).set_threads(0), granpipe::InputError);
+}
+
+// A saved state loaded into a fresh system steps exactly as the original: the sheared dense
+// packing below, saved after 150 steps, matches 150 further steps of the unbroken run bit for
+// bit (positions, velocities, spins, contact forces and histories, neighbour builds). A
+// truncated archive is refused with where it ends.
+TEST(DemSystem, ASavedStateContinuesBitForBit) {
+  Material m;
+  m.kn = 1e4;
+  m.kt = 1e4;
+  m.mu = 0.5;
+  m.local_damping = 0.7;
+  System<2> s(cube<2>(16), Vec<2>::Zero(), m, 0.1);
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  int id = 0;
+  for (int a = 0; a < 16; ++a)
+    for (int b = 0; b < 16; ++b)
+      s.add(++id, Vec<2>(a + 0.5 + u(rng), b + 0.5 + u(rng)), 0.52 + u(rng));
+  s.L(0, 1) = 1e-3;
+  const double dt = 0.2 * s.critical_time_step();
+  s.compute_forces();
+  for (int k = 0; k < 150; ++k) s.step(dt);
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("granpipe_state_" + std::to_string(::getpid()) + ".bin");
+  {
+    ArchiveWriter w(file);
+    s.save_state(w);
+    w.close();
+  }
+  System<2> t(cube<2>(1), Vec<2>::Zero(), Material{}, 1.0);
+  {
+    ArchiveReader r(file);
+    t.load_state(r);
+  }
+  for (int k = 0; k < 150; ++k) {
+    s.step(dt);
+    t.step(dt);
+  }
+  ASSERT_GT(s.contacts(), 200u);
+  ASSERT_EQ(s.x.size(), t.x.size());
+  for (std::size_t k = 0; k < s.x.size(); ++k) {
+    ASSERT_EQ(s.x[k], t.x[k]) << k;
+    ASSERT_EQ(s.u[k], t.u[k]) << k;
+    ASSERT_EQ(s.w[k], t.w[k]) << k;
+  }
+  ASSERT_EQ(s.pairs().size(), t.pairs().size());
+  for (std::size_t k = 0; k < s.pairs().size(); ++k) {
+    ASSERT_EQ(s.pairs()[k].xi, t.pairs()[k].xi) << k;
+    ASSERT_EQ(s.pairs()[k].force, t.pairs()[k].force) << k;
+  }
+  EXPECT_EQ(s.stress(), t.stress());
+  EXPECT_EQ(s.counters().builds, t.counters().builds);
+  EXPECT_EQ(s.h, t.h);
+  EXPECT_EQ(s.time, t.time);
+
+  std::filesystem::resize_file(file, std::filesystem::file_size(file) / 2);
+  ArchiveReader cut(file);
+  try {
+    t.load_state(cut);
+    FAIL() << "a truncated state was accepted";
+  } catch (const granpipe::FileIOError& e) {
+    EXPECT_NE(std::string(e.what()).find("the file ends early"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(file);
 }

@@ -186,7 +186,9 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     s.stages.push_back(g);
   }
   if (const auto o = root["output"]) {
-    c.keys(o, "output", {"trajectory", "thermo", "thermo_every", "frames_every", "rate_interval"});
+    c.keys(o, "output",
+           {"trajectory", "thermo", "thermo_every", "frames_every", "rate_interval",
+            "checkpoint_every"});
     if (o["trajectory"])
       s.trajectory = c.get<std::string>(o["trajectory"], "output.trajectory", "a path");
     if (o["thermo"]) s.thermo = c.get<std::string>(o["thermo"], "output.thermo", "a path");
@@ -201,6 +203,12 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
           c.get<std::int64_t>(o["rate_interval"], "output.rate_interval", "an integer >= 0");
       if (s.rate_interval < 0 || s.rate_interval >= s.frames_every)
         c.fail(o["rate_interval"], "output.rate_interval must be in [0, frames_every)");
+    }
+    if (o["checkpoint_every"]) {
+      s.checkpoint_every =
+          c.get<std::int64_t>(o["checkpoint_every"], "output.checkpoint_every", "an integer >= 0");
+      if (s.checkpoint_every < 0)
+        c.fail(o["checkpoint_every"], "output.checkpoint_every must be >= 0 (0: none)");
     }
   }
   return s;

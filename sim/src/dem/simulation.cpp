@@ -145,22 +145,48 @@ Frame frame_of(const System<D>& s, std::int64_t index) {
   return f;
 }
 
+constexpr const char* kCheckpointMagic = "granpipe-dem-checkpoint";
+constexpr std::uint32_t kCheckpointVersion = 1;
+
+/// One run of a scene: the system and the protocol's own state (stage, steps done in it,
+/// frames emitted, the rate pair due, the stress targets), all of which a checkpoint holds.
 template <int D>
-SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
-  System<D> s = sparse_packing<D>(scene);
-  s.set_threads(scene.threads);
-  SimulationReport rep;
-  rep.critical_dt = s.critical_time_step();
-  const double dt = rep.dt = scene.time_step * rep.critical_dt;
-  const double kn = scene.material.kn;
-  const std::int64_t N = static_cast<std::int64_t>(s.x.size());
-  auto solid_fraction = [&] {
+class Run {
+ public:
+  Run(const Scene& scene, const SimulationSinks& sinks, const CheckpointOptions& ck)
+      : scene_(scene),
+        sinks_(sinks),
+        ck_(ck),
+        s_(Mat<D>::Identity(), Vec<D>::Zero(), scene.material, scene.skin) {}
+
+  SimulationReport operator()() {
+    if (ck_.resume) {
+      load_checkpoint();
+    } else {
+      s_ = sparse_packing<D>(scene_);
+      write_thermo_header();
+      s_.compute_forces();
+    }
+    s_.set_threads(scene_.threads);
+    for (; stage_ < scene_.stages.size(); ++stage_) run_stage(scene_.stages[stage_]);
+    rep_.frames = frame_index_;
+    rep_.steps = s_.steps;
+    rep_.neighbour_builds = s_.counters().builds;
+    rep_.dangerous_builds = s_.counters().dangerous_builds;
+    return rep_;
+  }
+
+ private:
+  std::int64_t particles() const { return static_cast<std::int64_t>(s_.x.size()); }
+
+  double solid_fraction() const {
     double v = 0;
-    for (double r : s.r) v += D == 2 ? kPi * r * r : 4.0 / 3 * kPi * r * r * r;
-    return v / s.volume();
-  };
-  // Thermo: one header, then a row every thermo_every steps and at each stage's end.
-  {
+    for (double r : s_.r) v += D == 2 ? kPi * r * r : 4.0 / 3 * kPi * r * r * r;
+    return v / s_.volume();
+  }
+
+  void write_thermo_header() {
+    if (!sinks_.thermo) return;
     std::ostringstream h;
     h << "step,stage,time";
     const char* ax[3] = {"xx", "yy", "zz"};
@@ -171,153 +197,306 @@ SimulationReport run(const Scene& scene, const SimulationSinks& sinks) {
           << "xyz"[a] << "xyz"[b];
     h << ",mean_stress,unbalanced_force_ratio,kinetic_energy,contacts,coordination,solid_"
          "fraction\n";
-    if (sinks.thermo) sinks.thermo(h.str());
+    sinks_.thermo(h.str());
   }
-  Mat<D> h_stage = s.h;
-  std::string stage_name;
-  auto thermo_row = [&] {
-    if (!sinks.thermo) return;
-    const Mat<D> sig = s.stress();
+
+  // A row every thermo_every steps and at each stage's end.
+  void thermo_row(const Stage& g) {
+    if (!sinks_.thermo) return;
+    const Mat<D> sig = s_.stress();
     std::ostringstream o;
     o.precision(10);
-    o << s.steps << "," << stage_name << "," << s.time;
-    for (int a = 0; a < D; ++a) o << "," << s.h(a, a) / h_stage(a, a) - 1;
+    o << s_.steps << "," << g.name << "," << s_.time;
+    for (int a = 0; a < D; ++a) o << "," << s_.h(a, a) / h_stage_(a, a) - 1;
     for (int a = 0; a < D; ++a)
       for (int b = a; b < D; ++b) o << "," << 0.5 * (sig(a, b) + sig(b, a));
-    o << "," << sig.trace() / D << "," << s.unbalanced_force_ratio() << "," << s.kinetic_energy()
-      << "," << s.contacts() << ","
-      << 2.0 * static_cast<double>(s.contacts()) / static_cast<double>(N) << "," << solid_fraction()
-      << "\n";
-    sinks.thermo(o.str());
-  };
-  std::int64_t frame_index = 0;
-  std::int64_t pair_due = -1;      // step at which the last frame's rate pair is written
-  std::int64_t last_written = -1;  // step of the last frame written
-  auto emit = [&] {
-    if (s.steps == last_written) return;  // a stage starts where the last one's pair ended
-    if (sinks.frame) sinks.frame(frame_of(s, frame_index));
-    ++frame_index;
-    last_written = s.steps;
-  };
-  auto frame_with_pair = [&] {
+    o << "," << sig.trace() / D << "," << s_.unbalanced_force_ratio() << "," << s_.kinetic_energy()
+      << "," << s_.contacts() << ","
+      << 2.0 * static_cast<double>(s_.contacts()) / static_cast<double>(particles()) << ","
+      << solid_fraction() << "\n";
+    sinks_.thermo(o.str());
+  }
+
+  void emit() {
+    if (s_.steps == last_written_) return;  // a stage starts where the last one's pair ended
+    if (sinks_.frame) sinks_.frame(frame_of(s_, frame_index_));
+    ++frame_index_;
+    last_written_ = s_.steps;
+  }
+  void frame_with_pair() {
     emit();
-    pair_due = scene.rate_interval > 0 ? s.steps + scene.rate_interval : -1;
-  };
-  auto advance = [&] {
-    s.step(dt);
-    if (s.steps == pair_due) {
+    pair_due_ = scene_.rate_interval > 0 ? s_.steps + scene_.rate_interval : -1;
+  }
+  void advance() {
+    s_.step(dt_);
+    if (s_.steps == pair_due_) {
       emit();
-      pair_due = -1;
+      pair_due_ = -1;
     }
-  };
-  s.compute_forces();
-  for (const Stage& g : scene.stages) {
-    stage_name = g.name;
-    h_stage = s.h;
+  }
+
+  void run_stage(const Stage& g) {
+    const auto started = std::chrono::steady_clock::now();
+    if (!resuming_) {
+      // The stage's set-up; a resumed stage has it from the checkpoint.
+      h_stage_ = s_.h;
+      done_ = 0;
+      elapsed_before_ = 0;
+      s_.material.mu = g.friction ? *g.friction : scene_.material.mu;
+      // Each stage's step from its own critical step: a frictionless compaction may take a
+      // step sqrt(1 + m r^2 / I) longer (sqrt 3 for disks) than a frictional stage.
+      critical_dt_ = s_.critical_time_step();
+      dt_ = scene_.time_step * critical_dt_;
+      target_.clear();
+      if (g.kind == Stage::Kind::kLoading) {
+        const Mat<D> sig0 = s_.stress();
+        for (const auto& [a, v] : g.stress) target_[a] = v ? *v * scene_.material.kn : sig0(a, a);
+        for (const auto& [a, t] : target_)
+          if (!(t > 0))
+            throw InputError(scene_.file.string() + ": stage '" + g.name +
+                             "': the stress to hold on axis " + std::to_string(a) +
+                             " is not compressive (" + std::to_string(t) + "); compact first");
+        frame_with_pair();
+      }
+    }
+    resuming_ = false;
+    started_ = started;
     StageReport sr;
     sr.name = g.name;
-    const auto started = std::chrono::steady_clock::now();
-    const double mu = s.material.mu;
-    if (g.friction) s.material.mu = *g.friction;
-    // The servo's largest strain rate: by default 1e-4 of strain per step.
-    const double rmax = g.max_rate > 0 ? g.max_rate : 1e-4 / dt;
-    // Compression positive: above target -> expand (L > 0). The rate corrects a fraction
-    // (gain) of the error per step through the packing's current stiffness K = (1 / D V) sum kn
-    // |l|^2 (a strain e changes the stress by about K e), so that the servo neither lags on a soft
-    // packing nor overshoots on a stiff one.
-    const double gain = g.kind == Stage::Kind::kCompaction ? 0.02 : 0.1;
-    auto servo = [&](double sigma, double target) {
-      const double k = s.stiffness();
-      if (!(k > 0)) return -rmax;  // no contacts yet: compress
-      return std::clamp(gain * (sigma - target) / (k * dt), -rmax, rmax);
-    };
-    std::int64_t done = 0;
-    if (g.kind == Stage::Kind::kCompaction) {
-      const double target = g.mean_stress * kn;
-      const std::int64_t limit = g.steps > 0 ? g.steps : 10000000;
-      sr.converged = false;
-      for (; done < limit; ++done) {
-        const Mat<D> sig = s.stress();
-        const double p = sig.trace() / D;
-        if (std::abs(p - target) < g.tolerance * target &&
-            s.unbalanced_force_ratio() < g.unbalanced) {
-          sr.converged = true;
-          break;
-        }
-        // Within tolerance the cell is held still so that the packing can come to rest (a
-        // servo that keeps moving the walls keeps the forces out of balance); outside it the
-        // servo drives the mean stress back.
-        s.L = Mat<D>::Zero();
-        if (std::abs(p - target) >= g.tolerance * target)
-          for (int a = 0; a < D; ++a) s.L(a, a) = servo(p, target);  // isotropic
-        advance();
-        if (s.steps % scene.thermo_every == 0) {
-          thermo_row();
-          if (sinks.progress) {
-            std::ostringstream st;
-            st.precision(4);
-            st << "mean stress " << p << " (target " << target << "), unbalanced force ratio "
-               << s.unbalanced_force_ratio() << " (target " << g.unbalanced << ")";
-            sinks.progress(g.name, done + 1, 0, st.str());
-          }
-        }
-      }
-      s.L = Mat<D>::Zero();
-      thermo_row();
-      frame_with_pair();
-    } else {
-      const double T = static_cast<double>(g.steps) * dt;
-      std::map<int, double> target;
-      const Mat<D> sig0 = s.stress();
-      for (const auto& [a, v] : g.stress) target[a] = v ? *v * kn : sig0(a, a);
-      for (int a = 0; a < D; ++a)
-        if (target.count(a) && !(target[a] > 0))
-          throw InputError(scene.file.string() + ": stage '" + g.name +
-                           "': the stress to hold on axis " + std::to_string(a) +
-                           " is not compressive (" + std::to_string(target[a]) +
-                           "); compact first");
-      frame_with_pair();
-      for (; done < g.steps; ++done) {
-        const Mat<D> sig = s.stress();
-        s.L = Mat<D>::Zero();
-        for (int a = 0; a < D; ++a) {
-          if (auto e = g.strain.find(a); e != g.strain.end())
-            s.L(a, a) = std::log1p(e->second) / T;  // exact for (I + L dt)^n to first order
-          else if (auto t = target.find(a); t != target.end())
-            s.L(a, a) = servo(sig(a, a), t->second);
-        }
-        advance();
-        if (s.steps % scene.thermo_every == 0) {
-          thermo_row();
-          if (sinks.progress) sinks.progress(g.name, done + 1, g.steps, "");
-        }
-        if ((done + 1) % scene.frames_every == 0 && done + 1 < g.steps) frame_with_pair();
-      }
-      thermo_row();
-      frame_with_pair();
-    }
-    // The last frame's rate pair.
-    while (pair_due >= 0) advance();
-    s.material.mu = mu;
-    sr.steps = done;
-    sr.mean_stress = s.stress().trace() / D;
-    sr.unbalanced = s.unbalanced_force_ratio();
-    sr.coordination = 2.0 * static_cast<double>(s.contacts()) / static_cast<double>(N);
+    sr.dt = dt_;
+    sr.critical_dt = critical_dt_;
+    if (g.kind == Stage::Kind::kCompaction)
+      sr.converged = compact(g);
+    else
+      load(g);
+    // The state of the stage's last frame (before its rate pair).
+    sr.steps = done_;
+    sr.mean_stress = s_.stress().trace() / D;
+    sr.unbalanced = s_.unbalanced_force_ratio();
+    sr.coordination = 2.0 * static_cast<double>(s_.contacts()) / static_cast<double>(particles());
     sr.solid_fraction = solid_fraction();
-    sr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    rep.stages.push_back(sr);
+    // The last frame's rate pair.
+    while (pair_due_ >= 0) advance();
+    s_.material.mu = scene_.material.mu;
+    sr.seconds = elapsed_before_ + seconds_since(started);
+    rep_.stages.push_back(sr);
   }
-  rep.frames = frame_index;
-  rep.steps = s.steps;
-  rep.neighbour_builds = s.counters().builds;
-  rep.dangerous_builds = s.counters().dangerous_builds;
-  return rep;
-}
+
+  static double seconds_since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  }
+
+  // The servo's largest strain rate: by default 1e-4 of strain per step.
+  double max_rate(const Stage& g) const { return g.max_rate > 0 ? g.max_rate : 1e-4 / dt_; }
+
+  // Compression positive: above target -> expand (L > 0). The rate corrects a fraction (gain)
+  // of the error per step through the packing's current stiffness K = (1 / D V) sum kn |l|^2
+  // (a strain e changes the stress by about K e), so that the servo neither lags on a soft
+  // packing nor overshoots on a stiff one.
+  double servo(const Stage& g, double sigma, double target) const {
+    const double gain = g.kind == Stage::Kind::kCompaction ? 0.02 : 0.1;
+    const double rmax = max_rate(g);
+    const double k = s_.stiffness();
+    if (!(k > 0)) return -rmax;  // no contacts yet: compress
+    return std::clamp(gain * (sigma - target) / (k * dt_), -rmax, rmax);
+  }
+
+  /// Returns whether the targets were met before the step limit.
+  bool compact(const Stage& g) {
+    const double target = g.mean_stress * scene_.material.kn;
+    const std::int64_t limit = g.steps > 0 ? g.steps : 10000000;
+    bool converged = false;
+    for (; done_ < limit; ++done_) {
+      const double p = s_.stress().trace() / D;
+      if (std::abs(p - target) < g.tolerance * target &&
+          s_.unbalanced_force_ratio() < g.unbalanced) {
+        converged = true;
+        break;
+      }
+      // Within tolerance the cell is held still so that the packing can come to rest (a
+      // servo that keeps moving the walls keeps the forces out of balance); outside it the
+      // servo drives the mean stress back.
+      s_.L = Mat<D>::Zero();
+      if (std::abs(p - target) >= g.tolerance * target)
+        for (int a = 0; a < D; ++a) s_.L(a, a) = servo(g, p, target);  // isotropic
+      advance();
+      if (s_.steps % scene_.thermo_every == 0) {
+        thermo_row(g);
+        if (sinks_.progress) {
+          std::ostringstream st;
+          st.precision(4);
+          st << "mean stress " << p << " (target " << target << "), unbalanced force ratio "
+             << s_.unbalanced_force_ratio() << " (target " << g.unbalanced << ")";
+          sinks_.progress(g.name, done_ + 1, 0, st.str());
+        }
+      }
+      maybe_checkpoint(done_ + 1);
+    }
+    s_.L = Mat<D>::Zero();
+    thermo_row(g);
+    frame_with_pair();
+    return converged;
+  }
+
+  void load(const Stage& g) {
+    const double T = static_cast<double>(g.steps) * dt_;
+    for (; done_ < g.steps; ++done_) {
+      const Mat<D> sig = s_.stress();
+      s_.L = Mat<D>::Zero();
+      for (int a = 0; a < D; ++a) {
+        if (auto e = g.strain.find(a); e != g.strain.end())
+          s_.L(a, a) = std::log1p(e->second) / T;  // exact for (I + L dt)^n to first order
+        else if (auto t = target_.find(a); t != target_.end())
+          s_.L(a, a) = servo(g, sig(a, a), t->second);
+      }
+      advance();
+      if (s_.steps % scene_.thermo_every == 0) {
+        thermo_row(g);
+        if (sinks_.progress) sinks_.progress(g.name, done_ + 1, g.steps, "");
+      }
+      if ((done_ + 1) % scene_.frames_every == 0 && done_ + 1 < g.steps) frame_with_pair();
+      maybe_checkpoint(done_ + 1);
+    }
+    thermo_row(g);
+    frame_with_pair();
+  }
+
+  /// At the end of a step of a stage's main loop (`done` steps of the stage done with it),
+  /// a checkpoint when one is due.
+  void maybe_checkpoint(std::int64_t done) {
+    if (ck_.every > 0 && s_.steps % ck_.every == 0) write_checkpoint(done);
+  }
+
+  // The checkpoint: written whole to FILE.partial, then renamed, so that FILE is always a
+  // complete checkpoint. The sinks make their outputs durable first, so that whatever FILE
+  // says was emitted is on disk.
+  void write_checkpoint(std::int64_t done) {
+    const std::uint64_t thermo_bytes = sinks_.checkpoint ? sinks_.checkpoint() : 0;
+    const std::filesystem::path tmp = ck_.file.string() + ".partial";
+    ArchiveWriter a(tmp);
+    a.put(std::string(kCheckpointMagic));
+    a.put(kCheckpointVersion);
+    a.put(ck_.scene_key);
+    a.put(static_cast<std::int32_t>(s_.threads()));
+    a.put(thermo_bytes);
+    a.put(static_cast<std::uint64_t>(stage_));
+    a.put(done);
+    a.put(dt_);
+    a.put(critical_dt_);
+    a.put(elapsed_before_ + seconds_since(started_));
+    a.put(h_stage_);
+    a.put(frame_index_);
+    a.put(pair_due_);
+    a.put(last_written_);
+    a.put(static_cast<std::uint64_t>(target_.size()));
+    for (const auto& [axis, t] : target_) {
+      a.put(static_cast<std::int32_t>(axis));
+      a.put(t);
+    }
+    a.put(static_cast<std::uint64_t>(rep_.stages.size()));
+    for (const StageReport& r : rep_.stages) {
+      a.put(r.name);
+      a.put(r.steps);
+      a.put(r.converged);
+      a.put(r.mean_stress);
+      a.put(r.unbalanced);
+      a.put(r.coordination);
+      a.put(r.solid_fraction);
+      a.put(r.seconds);
+      a.put(r.dt);
+      a.put(r.critical_dt);
+    }
+    s_.save_state(a);
+    a.close();
+    std::filesystem::rename(tmp, ck_.file);
+    ++rep_.checkpoints;
+  }
+
+  void load_checkpoint() {
+    ArchiveReader a(ck_.file);
+    std::string magic, key;
+    a.get(magic);
+    if (magic != kCheckpointMagic) a.fail("not a granpipe DEM checkpoint");
+    std::uint32_t version = 0;
+    a.get(version);
+    if (version != kCheckpointVersion)
+      a.fail("checkpoint version " + std::to_string(version) + ", this granpipe reads " +
+             std::to_string(kCheckpointVersion));
+    a.get(key);
+    if (key != ck_.scene_key)
+      throw InputError(ck_.file.string() + ": written for another scene, or " +
+                       scene_.file.string() + " changed since (start afresh without --resume)");
+    a.section("protocol state");
+    std::int32_t threads = 0;
+    a.get(threads);
+    std::uint64_t thermo_bytes = 0, stage = 0;
+    a.get(thermo_bytes);
+    a.get(stage);
+    if (stage >= scene_.stages.size())
+      a.fail("stage " + std::to_string(stage) + " of a scene with " +
+             std::to_string(scene_.stages.size()));
+    stage_ = static_cast<std::size_t>(stage);
+    a.get(done_);
+    a.get(dt_);
+    a.get(critical_dt_);
+    a.get(elapsed_before_);
+    a.get(h_stage_);
+    a.get(frame_index_);
+    a.get(pair_due_);
+    a.get(last_written_);
+    target_.clear();
+    for (std::size_t k = a.count(); k > 0; --k) {
+      std::int32_t axis = 0;
+      double t = 0;
+      a.get(axis);
+      a.get(t);
+      target_[axis] = t;
+    }
+    rep_.stages.resize(a.count());
+    for (StageReport& r : rep_.stages) {
+      a.get(r.name);
+      a.get(r.steps);
+      a.get(r.converged);
+      a.get(r.mean_stress);
+      a.get(r.unbalanced);
+      a.get(r.coordination);
+      a.get(r.solid_fraction);
+      a.get(r.seconds);
+      a.get(r.dt);
+      a.get(r.critical_dt);
+    }
+    s_.load_state(a);
+    resuming_ = true;
+    rep_.resumed_from = s_.steps;
+    if (sinks_.resumed) sinks_.resumed({s_.steps, frame_index_, thermo_bytes, threads});
+  }
+
+  const Scene& scene_;
+  const SimulationSinks& sinks_;
+  const CheckpointOptions& ck_;
+  System<D> s_;
+  SimulationReport rep_;
+  std::size_t stage_ = 0;
+  bool resuming_ = false;
+  std::int64_t done_ = 0;  // steps done in the current stage
+  double dt_ = 0, critical_dt_ = 0;
+  double elapsed_before_ = 0;  // the stage's wall time before a resume
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+  Mat<D> h_stage_ = Mat<D>::Identity();
+  std::int64_t frame_index_ = 0;
+  std::int64_t pair_due_ = -1;      // step at which the last frame's rate pair is written
+  std::int64_t last_written_ = -1;  // step of the last frame written
+  std::map<int, double> target_;    // loading: the stress held on each servoed axis
+};
 
 }  // namespace
 
-SimulationReport run_scene(const Scene& scene, const SimulationSinks& sinks) {
-  return scene.dimension == 2 ? run<2>(scene, sinks) : run<3>(scene, sinks);
+SimulationReport run_scene(const Scene& scene, const SimulationSinks& sinks,
+                           const CheckpointOptions& checkpoint) {
+  if (checkpoint.resume || checkpoint.every > 0)
+    if (checkpoint.file.empty()) throw InputError("dem: checkpoints need a file");
+  if (scene.dimension == 2) return Run<2>(scene, sinks, checkpoint)();
+  return Run<3>(scene, sinks, checkpoint)();
 }
 
 }  // namespace granpipe::sim::dem

@@ -47,6 +47,8 @@ struct Scene {
   std::int64_t thermo_every = 100;
   std::int64_t frames_every = 1000;  ///< in loading stages; a frame also ends each compaction
   std::int64_t rate_interval = 100;  ///< each frame's pair this many steps later (0: none)
+  /// Steps between checkpoints (0: none): `granpipe simulate --resume` continues from the last.
+  std::int64_t checkpoint_every = 0;
 };
 
 /// @throws InputError "FILE:LINE:COL: message" for every structural or value error.

@@ -15,6 +15,7 @@
 #include "granpipe_sim/dem/contact_law.hpp"
 #include "granpipe_sim/dem/fork_join.hpp"
 #include "granpipe_sim/dem/material.hpp"
+#include "granpipe_sim/dem/state_archive.hpp"
 #include "granpipe_sim/dem/types.hpp"
 
 namespace granpipe::sim::dem {
@@ -88,8 +89,16 @@ class System {
   std::size_t contacts() const;
   const std::vector<Pair<D>>& pairs() const { return pairs_; }
   const StepCounters& counters() const { return counters_; }
-  /// The smallest critical time step of the current particles and material.
+  /// The smallest critical time step of the current particles and material (without
+  /// friction the tangential spring carries no force, and only kn counts).
   double critical_time_step() const;
+
+  /// The complete state, bit for bit (particles, cell, contact histories, the neighbour
+  /// list and its reference, the forces of the last step): a system loaded from it steps
+  /// exactly as the saved one would have. The thread count is not part of it.
+  void save_state(ArchiveWriter& out) const;
+  /// @throws FileIOError when the archive is damaged or of another dimension.
+  void load_state(ArchiveReader& in);
 
  private:
   void build_pairs();

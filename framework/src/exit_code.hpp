@@ -1,0 +1,17 @@
+// The documented exit code of an error, by its type (README "Exit codes").
+#pragma once
+
+#include <exception>
+
+#include "plugin_loader.hpp"
+#include "runner.hpp"
+
+namespace granpipe {
+
+inline int exit_code_of(const std::exception& e) {
+  if (dynamic_cast<const PluginLoadError*>(&e)) return kExitPluginLoad;
+  if (dynamic_cast<const InputError*>(&e)) return kExitUsage;  // PipelineError is one too
+  return kExitInput;                                           // FileIOError, HDF5, ...
+}
+
+}  // namespace granpipe

@@ -1,0 +1,156 @@
+#include "simulate_command.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "exit_code.hpp"
+#include "granpipe_sim/dem/scene.hpp"
+#include "granpipe_sim/dem/simulation.hpp"
+#include "progress.hpp"
+#include "segmented_trajectory.hpp"
+#include "sha256.hpp"
+
+namespace fs = std::filesystem;
+
+namespace granpipe {
+
+namespace {
+
+/// The thermo CSV, appended to FILE.partial; a resume cuts it back to the checkpoint's bytes.
+class ThermoFile {
+ public:
+  ThermoFile(fs::path final_path, bool fresh)
+      : final_(std::move(final_path)), tmp_(final_.string() + ".partial") {
+    if (fresh) std::ofstream(tmp_, std::ios::binary | std::ios::trunc);
+    open();
+  }
+  void write(const std::string& text) {
+    out_ << text;
+    bytes_ += text.size();
+  }
+  std::uint64_t flush() {
+    out_.flush();
+    if (!out_) throw FileIOError(tmp_.string(), "write failed");
+    return bytes_;
+  }
+  void keep_first(std::uint64_t bytes) {
+    out_.close();
+    if (!fs::exists(tmp_) || fs::file_size(tmp_) < bytes)
+      throw FileIOError(tmp_.string(),
+                        "holds fewer than the checkpoint's " + std::to_string(bytes) + " bytes");
+    fs::resize_file(tmp_, bytes);
+    open();
+  }
+  void finish() {
+    flush();
+    out_.close();
+    fs::rename(tmp_, final_);
+  }
+
+ private:
+  void open() {
+    out_.open(tmp_, std::ios::binary | std::ios::app);
+    if (!out_) throw FileIOError(tmp_.string(), "cannot open");
+    bytes_ = fs::file_size(tmp_);
+  }
+  fs::path final_, tmp_;
+  std::ofstream out_;
+  std::uint64_t bytes_ = 0;
+};
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw FileIOError(file.string(), "cannot read the scene file");
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+}  // namespace
+
+int cmd_simulate(const SimulateOptions& o) {
+  try {
+    sim::dem::Scene scene = sim::dem::parse_scene_file(o.scene);
+    if (o.threads > 0) scene.threads = o.threads;
+    const fs::path dir = o.out.empty() ? fs::current_path() : o.out;
+    fs::create_directories(dir);
+    const fs::path traj = dir / scene.trajectory, thermo_path = dir / scene.thermo;
+    sim::dem::CheckpointOptions ck;
+    ck.file = traj.string() + ".checkpoint";
+    ck.every = scene.checkpoint_every;
+    ck.resume = o.resume;
+    ck.scene_key = sha256_hex(read_text(o.scene));
+    if (o.resume && !fs::exists(ck.file))
+      throw InputError(ck.file.string() + ": no checkpoint to resume from" +
+                       (scene.checkpoint_every > 0
+                            ? std::string(" (none was written yet, or the run finished)")
+                            : " (the scene sets no output.checkpoint_every)"));
+    if (!o.resume && fs::exists(ck.file)) {
+      spdlog::warn("{}: discarding the checkpoint of an earlier run (--resume continues it)",
+                   ck.file.string());
+      fs::remove(ck.file);
+    }
+    SegmentedTrajectory trajectory(traj, scene.dimension, !o.resume);
+    ThermoFile thermo(thermo_path, !o.resume);
+    std::unique_ptr<Progress> bar;
+    std::string bar_stage;
+    sim::dem::SimulationSinks sinks;
+    sinks.frame = [&](const Frame& f) { trajectory.append(f); };
+    sinks.thermo = [&](const std::string& row) { thermo.write(row); };
+    sinks.checkpoint = [&] {
+      trajectory.seal();
+      return thermo.flush();
+    };
+    sinks.resumed = [&](const sim::dem::ResumePoint& p) {
+      trajectory.keep_first(p.frames);
+      thermo.keep_first(p.thermo_bytes);
+      spdlog::info("resuming {} at step {}: {} frame(s) kept", o.scene.string(), p.step, p.frames);
+      if (p.threads != scene.threads)
+        spdlog::warn(
+            "the checkpoint was written with {} thread(s), this run uses {}: the result will "
+            "differ from an uninterrupted run in the last bits (use -j {} to match it)",
+            p.threads, scene.threads, p.threads);
+    };
+    auto last_status = std::chrono::steady_clock::now();
+    sinks.progress = [&](const std::string& stage, std::int64_t done, std::int64_t total,
+                         const std::string& status) {
+      if (stage != bar_stage) {
+        if (bar) bar->finish();
+        bar = std::make_unique<Progress>(stage, total, !o.quiet);
+        bar_stage = stage;
+      }
+      if (total > 0) {
+        bar->update(done);
+      } else if (!o.quiet &&
+                 std::chrono::steady_clock::now() - last_status > std::chrono::seconds(10)) {
+        // An open-ended stage (compaction): how far from its targets it is.
+        last_status = std::chrono::steady_clock::now();
+        spdlog::info("{}: {} steps; {}", stage, done, status);
+      }
+    };
+    const sim::dem::SimulationReport r = sim::dem::run_scene(scene, sinks, ck);
+    if (bar) bar->finish();
+    const std::int64_t frames = trajectory.finish();
+    thermo.finish();
+    fs::remove(ck.file);  // the run is complete: nothing to resume
+    spdlog::info("{} steps, {} frames; {} neighbour builds, {} dangerous; {} checkpoint(s)",
+                 r.steps, frames, r.neighbour_builds, r.dangerous_builds, r.checkpoints);
+    for (const auto& st : r.stages)
+      spdlog::info(
+          "stage {}: {} steps{} in {:.1f} s (time step {:.4g}, {} of the critical {:.4g}), mean "
+          "stress {:.4g}, unbalanced force ratio {:.3g}, coordination {:.3f}, solid fraction "
+          "{:.4f}",
+          st.name, st.steps, st.converged ? "" : " (did not converge)", st.seconds, st.dt,
+          scene.time_step, st.critical_dt, st.mean_stress, st.unbalanced, st.coordination,
+          st.solid_fraction);
+    std::cout << traj.string() << "\n" << thermo_path.string() << "\n";
+    return kExitOk;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return exit_code_of(e);
+  }
+}
+
+}  // namespace granpipe

@@ -1,0 +1,19 @@
+// `granpipe simulate SCENE.yaml`: runs a DEM scene (sim/README.md) into its H5MD trajectory and
+// thermo CSV, with checkpoints and --resume.
+#pragma once
+
+#include <filesystem>
+
+namespace granpipe {
+
+struct SimulateOptions {
+  std::filesystem::path scene, out;  ///< out: the folder for the outputs (default: current)
+  int threads = 0;                   ///< 0: the scene's
+  bool resume = false;               ///< continue from the checkpoint
+  bool quiet = false;
+};
+
+/// Returns the exit code (README "Exit codes").
+int cmd_simulate(const SimulateOptions& options);
+
+}  // namespace granpipe
