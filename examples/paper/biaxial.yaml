@@ -12,6 +12,6 @@ material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0
 time_step: 0.2
 skin: 0.1
 stages:
-  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4, tolerance: 0.02, unbalanced: 1.0e-3, steps: 2000000}
+  - {name: compaction, type: compaction, friction: 0.0, local_damping: 0.1, mean_stress: 5.0e-4, tolerance: 0.02, unbalanced: 1.0e-3, steps: 2000000}
   - {name: biaxial, strain: {yy: -0.01}, stress: {xx: initial}, steps: 200000}
 output: {trajectory: biaxial.h5, thermo: biaxial.csv, thermo_every: 1000, frames_every: 10000, rate_interval: 100, checkpoint_every: 20000}

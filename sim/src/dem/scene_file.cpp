@@ -139,8 +139,8 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     c.fail(st ? st : root, "stages: a list of at least one stage is needed");
   for (const auto& n : st) {
     c.keys(n, "stage",
-           {"name", "type", "friction", "mean_stress", "tolerance", "unbalanced", "steps", "strain",
-            "stress", "max_rate"});
+           {"name", "type", "friction", "local_damping", "mean_stress", "tolerance", "unbalanced",
+            "steps", "strain", "stress", "max_rate"});
     Stage g;
     g.name = n["name"] ? c.get<std::string>(n["name"], "stage.name", "a string")
                        : "stage" + std::to_string(s.stages.size());
@@ -152,6 +152,12 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     else if (type != "loading")
       c.fail(n["type"], "stage.type must be compaction or loading (got '" + type + "')");
     if (n["friction"]) g.friction = c.get<double>(n["friction"], "stage.friction", "a number >= 0");
+    if (n["local_damping"]) {
+      g.local_damping =
+          c.get<double>(n["local_damping"], "stage.local_damping", "a number in [0, 1)");
+      if (!(*g.local_damping >= 0 && *g.local_damping < 1))
+        c.fail(n["local_damping"], "stage.local_damping must be in [0, 1)");
+    }
     if (n["mean_stress"]) g.mean_stress = c.positive(n["mean_stress"], "stage.mean_stress");
     if (n["tolerance"]) g.tolerance = c.positive(n["tolerance"], "stage.tolerance");
     if (n["unbalanced"]) g.unbalanced = c.positive(n["unbalanced"], "stage.unbalanced");

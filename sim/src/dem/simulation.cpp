@@ -243,6 +243,8 @@ class Run {
       done_ = 0;
       elapsed_before_ = 0;
       s_.material.mu = g.friction ? *g.friction : scene_.material.mu;
+      s_.material.local_damping =
+          g.local_damping ? *g.local_damping : scene_.material.local_damping;
       // Each stage's step from its own critical step: a frictionless compaction may take a
       // step sqrt(1 + m r^2 / I) longer (sqrt 3 for disks) than a frictional stage.
       critical_dt_ = s_.critical_time_step();
@@ -278,6 +280,7 @@ class Run {
     // The last frame's rate pair.
     while (pair_due_ >= 0) advance();
     s_.material.mu = scene_.material.mu;
+    s_.material.local_damping = scene_.material.local_damping;
     sr.seconds = elapsed_before_ + seconds_since(started);
     rep_.stages.push_back(sr);
   }

@@ -231,7 +231,8 @@ void System<D>::pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spi
     pr.overlap = 0;
     return;
   }
-  const Vec<D> nrm = ck.branch / dist;
+  ck.dist = dist;
+  const Vec<D> nrm = ck.branch * (1.0 / dist);
   // Contact points' velocities; the image of j carries the cell's field L (h n).
   ck.v_rel = (u[j] + spin_cross(w[j], Vec<D>(-r[j] * nrm))) -
              (u[i] + spin_cross(w[i], Vec<D>(r[i] * nrm))) + L * ck.branch;
