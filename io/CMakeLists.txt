@@ -3,6 +3,7 @@ add_library(granpipe_io STATIC
   src/h5md_writer.cpp
   src/h5md_reader.cpp
   src/open_source.cpp
+  src/finite_difference_source.cpp
   src/contact_detection.cpp
   src/kinematics.cpp
   src/lammps/text_file.cpp

@@ -323,6 +323,45 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
   const std::string csv = slurp(d / "out/series/coordination.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8);  // header + 7 frames
 
+  // rates: finite_difference pairs each frame with its state 50 steps later: 4 of the 7
+  // frames have one. The mean field is the cell's change over the pair: zero for the
+  // compaction's held cell, the same constant compression for the three shear frames.
+  std::ofstream(d / "fd.yaml") << "source: {format: h5md, path: o/t.h5, rates: finite_difference,"
+                               << " rate_interval: 50}\n"
+                               << "nodes: {mean_field: {plugin: mean_field}}\n"
+                               << "output: {dir: " << (d / "fd").string()
+                               << ", want: [mean_field]}\n";
+  r = sh(kBin + " run -q " + (d / "fd.yaml").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  {
+    std::istringstream rows(slurp(d / "fd/series/mean_field.csv"));
+    std::string line;
+    std::getline(rows, line);
+    std::vector<std::string> head;
+    std::istringstream hs(line);
+    for (std::string c; std::getline(hs, c, ',');) head.push_back(c);
+    const auto col = [&](const std::string& n) {
+      return static_cast<std::size_t>(std::find(head.begin(), head.end(), n) - head.begin());
+    };
+    std::vector<std::vector<std::string>> table;
+    while (std::getline(rows, line)) {
+      std::vector<std::string> cells;
+      std::istringstream cs(line);
+      for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+      table.push_back(cells);
+    }
+    ASSERT_EQ(table.size(), 4u);
+    for (const auto& row : table) {
+      EXPECT_EQ(row.at(col("rates")), "2");  // RateSource::kFiniteDifference
+      EXPECT_EQ(row.at(col("rate_steps")), "50");
+    }
+    EXPECT_NEAR(std::stod(table[0].at(col("L[3]"))), 0.0, 1e-12);  // h' h^-1 - I, rounded
+    const double l22 = std::stod(table[1].at(col("L[3]")));
+    EXPECT_LT(l22, 0.0);
+    for (std::size_t k = 2; k < 4; ++k)
+      EXPECT_NEAR(std::stod(table[k].at(col("L[3]"))), l22, 1e-9 * std::abs(l22));
+  }
+
   // The quickstart's pipeline (every measure) on this trajectory: it must stay valid and run.
   std::string qs = slurp(fs::path(GRANPIPE_SOURCE_DIR) / "examples/quickstart/pipeline.yaml");
   const auto at = qs.find("path: trajectory.h5");

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <random>
 
+#include "granpipe_io/finite_difference_source.hpp"
 #include "granpipe_io/h5md_reader.hpp"
 #include "granpipe_io/h5md_writer.hpp"
 
@@ -245,5 +246,95 @@ TEST(H5mdTest, BadInputNamesFileElementAndFrame) {
       H5Gclose(box);
     });
     EXPECT_NE(error_of(p).find("value must have shape (frames, particles, 3)"), std::string::npos);
+  }
+}
+
+// rates: finite_difference on an H5MD file of frame pairs (what granpipe simulate writes). A
+// 2D cell shears and stretches homogeneously, h(t) = (I + L t) h0, and each particle moves
+// affinely plus its own constant velocity c: x(t) = o + (I + L t)(X - o) + c t. The
+// finite-difference velocity over a pair [t0, t1] is (x(t1) - x(t0)) / (t1 - t0) from that
+// formula, which the reader must recover from stored positions, one of them wrapped into the
+// cell so that it crosses the periodic boundary within the pair. The pair's cell change gives
+// the mean field.
+TEST(H5mdTest, FiniteDifferenceRatesOverFramePairs) {
+  const fs::path p = temp_path("pairs.h5");
+  Eigen::Matrix2d L;
+  L << 2e-3, 1e-3, 0, -1e-3;
+  const Eigen::Matrix2d h0 = Eigen::Matrix2d::Identity() * 10.0;
+  const Eigen::Vector2d o(-1, -2);
+  const std::vector<Eigen::Vector2d> X = {{0, 0}, {3, 4}, {8.9, 1}},
+                                     c = {{1, 0}, {0, -2}, {3, 0.5}};
+  auto state = [&](double t, int k) {
+    return Eigen::Vector2d(o + (Eigen::Matrix2d::Identity() + L * t) * (X[k] - o) + c[k] * t);
+  };
+  auto frame = [&](std::int64_t step) {
+    const double t = 0.01 * step;
+    Frame f;
+    f.info.step = step;
+    f.info.time = t;
+    f.info.dim = 2;
+    Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
+    h.topLeftCorner(2, 2) = (Eigen::Matrix2d::Identity() + L * t) * h0;
+    f.info.cell = Cell(2, h, Eigen::Vector3d(o[0], o[1], 0), {true, true, true});
+    Eigen::Matrix3d l = Eigen::Matrix3d::Zero();
+    l.topLeftCorner(2, 2) = L;  // instantaneous, not what the pair's change gives
+    f.info.cell_velocity_gradient = l;
+    f.particles = Table(RowKind::kParticle, 3, 2);
+    auto id = f.particles.add_values<std::int64_t>("id");
+    auto x = f.particles.add_values<double>("position", Shape::kVector);
+    for (int k = 0; k < 3; ++k) {
+      id[k] = 10 + k;
+      Eigen::Vector2d xk = state(t, k);
+      // Particle 12 is stored wrapped into the cell: it crosses x's boundary between steps.
+      if (k == 2) f.info.cell.wrap<2>(xk);
+      x[2 * k] = xk[0];
+      x[2 * k + 1] = xk[1];
+    }
+    return f;
+  };
+  {
+    H5mdWriter w(p.string(), 2);
+    for (std::int64_t step : {0, 100, 1000, 1100, 1150}) w.append(frame(step));
+  }
+  FiniteDifferenceSource src(std::make_unique<H5mdReader>(p.string()), 100);
+  ASSERT_EQ(src.info().frames, 2);  // 0 with 100, 1000 with 1100; 1150 has no partner
+  EXPECT_NE(src.info().rates.find("finite differences of positions over 100 steps"),
+            std::string::npos);
+  for (std::int64_t k = 0; k < 2; ++k) {
+    const Frame f = src.read(k, {});
+    const double t0 = 0.01 * f.info.step, t1 = t0 + 1.0;
+    EXPECT_EQ(f.info.step, k == 0 ? 0 : 1000);
+    EXPECT_EQ(f.info.rates, RateSource::kFiniteDifference);
+    EXPECT_EQ(f.info.rate_steps, 100);
+    const auto v = f.particles.column("velocity").values<double>();
+    for (int q = 0; q < 3; ++q) {
+      Eigen::Vector2d want = (state(t1, q) - state(t0, q)) / (t1 - t0);
+      if (q == 2) {
+        // Stored wrapped, by n0 cells at t0: the copy in the cell is x - h(t) n0, which moves
+        // with the cell's field, hdot n0 = L h0 n0 slower (the convention images follow).
+        Eigen::Vector2d x0 = state(t0, q);
+        Frame f0 = frame(f.info.step);
+        const Eigen::Vector2i n0 = f0.info.cell.wrap<2>(x0);
+        want -= L * h0 * n0.cast<double>();
+        if (k == 1) {
+          EXPECT_EQ(n0[0], 3);
+        }
+      }
+      EXPECT_NEAR(v[2 * q], want[0], 1e-9) << "frame " << k << " particle " << q;
+      EXPECT_NEAR(v[2 * q + 1], want[1], 1e-9) << "frame " << k << " particle " << q;
+    }
+    // The mean field over the pair: (h1 h0^-1 - I) / dt = L (I + L t0)^-1.
+    const Eigen::Matrix2d want_L = L * (Eigen::Matrix2d::Identity() + L * t0).inverse();
+    ASSERT_TRUE(f.info.mean_velocity_gradient);
+    EXPECT_TRUE(f.info.mean_velocity_gradient->topLeftCorner(2, 2).isApprox(want_L, 1e-12));
+  }
+  try {
+    FiniteDifferenceSource none(std::make_unique<H5mdReader>(p.string()), 7);
+    FAIL() << "no pair 7 steps apart, yet accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "no frame has such a partner; the file's steps: 0 100 1000 1100 1150"),
+              std::string::npos)
+        << e.what();
   }
 }

@@ -84,7 +84,7 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
   spec.source.mark = mark_of(src);
   if (src["format"]) spec.source.format = c.scalar(src["format"], "source.format");
   if (spec.source.format == "h5md") {
-    c.check_keys(src, "source (format h5md)", {"format", "path", "frames"});
+    c.check_keys(src, "source (format h5md)", {"format", "path", "frames", "rates", "rate_interval"});
     if (!src["path"]) c.fail(src, "source: missing required key 'path'");
   } else if (spec.source.format == "lammps" || spec.source.format == "liggghts") {
     // The values are checked where the source is built (source_factory.cpp).

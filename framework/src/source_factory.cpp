@@ -1,5 +1,6 @@
 #include "source_factory.hpp"
 
+#include "granpipe_io/finite_difference_source.hpp"
 #include "granpipe_io/lammps_source.hpp"
 #include "granpipe_io/open_source.hpp"
 #include "plugin_loader.hpp"  // nearest_name
@@ -120,7 +121,29 @@ io::LammpsSourceOptions lammps_options(const PipelineSpec& spec) {
 
 std::unique_ptr<io::TrajectorySource> open_pipeline_source(const PipelineSpec& spec) {
   if (spec.source.format == "lammps" || spec.source.format == "liggghts") return io::open_lammps(lammps_options(spec));
-  return io::open_source(spec.source.format, spec.source.path);
+  auto source = io::open_source(spec.source.format, spec.source.path);
+  const YAML::Node& s = spec.source.raw;
+  std::string rates = "velocity";
+  if (s["rates"]) {
+    rates = scalar<std::string>(s["rates"], spec, "source.rates", "velocity or finite_difference");
+    if (rates != "velocity" && rates != "finite_difference")
+      pipeline_error(spec.file, mark_of(s["rates"]), "source.rates must be velocity or finite_difference (got '" + rates + "')");
+  }
+  std::int64_t interval = 100;
+  if (s["rate_interval"]) {
+    interval = scalar<std::int64_t>(s["rate_interval"], spec, "source.rate_interval", "a positive number of steps");
+    if (interval <= 0) pipeline_error(spec.file, mark_of(s["rate_interval"]), "source.rate_interval must be a positive number of steps");
+    if (rates != "finite_difference")
+      pipeline_error(spec.file, mark_of(s["rate_interval"]), "source.rate_interval applies to rates: finite_difference only");
+  }
+  if (rates == "finite_difference") {
+    try {
+      return std::make_unique<io::FiniteDifferenceSource>(std::move(source), interval);
+    } catch (const InputError& e) {
+      pipeline_error(spec.file, mark_of(s["rates"]), e.what());
+    }
+  }
+  return source;
 }
 
 }  // namespace granpipe

@@ -85,6 +85,13 @@ TEST(Scene, ErrorsNameTheLineColumnAndWhatWasExpected) {
                 .find("both strain- and stress-controlled"),
             std::string::npos);
   EXPECT_NE(error_of("stages: []\n").find("at least one stage"), std::string::npos);
+  EXPECT_NE(error_of("stages: [{type: compaction, local_damping: 1.5}]\n")
+                .find("scene.yaml:1:44: stage.local_damping must be in [0, 1)"),
+            std::string::npos)
+      << error_of("stages: [{type: compaction, local_damping: 1.5}]\n");
+  EXPECT_NE(error_of("stages: [{type: compaction}]\noutput: {checkpoint_every: -5}\n")
+                .find("output.checkpoint_every must be >= 0"),
+            std::string::npos);
   EXPECT_NE(error_of("particles: {count: 0}\nstages: [{type: compaction}]\n")
                 .find("particles.count must be >= 1"),
             std::string::npos);

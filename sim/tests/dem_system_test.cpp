@@ -320,3 +320,45 @@ TEST(DemSystem, ASavedStateContinuesBitForBit) {
   }
   std::filesystem::remove(file);
 }
+
+// A block sliding at the friction limit, through the whole system: one disk in a cell 0.99
+// high presses on its own periodic image (overlap 0.01) and the cell is sheared, so the image
+// above slides past it at gamma-dot h_yy. Its inertia is made huge so that it cannot roll.
+// The tangential force grows as kt times the slid distance until it reaches mu Fn; from then
+// on it stays there exactly, while the disk itself feels no net force.
+TEST(DemSystem, ABlockSlidesAtTheFrictionLimit) {
+  Material m;
+  m.kn = 1e4;
+  m.kt = 1e4;
+  m.mu = 0.5;
+  Mat<2> h;
+  h << 3, 0, 0, 0.99;
+  System<2> s(h, Vec<2>::Zero(), m, 0.05);
+  s.add(1, Vec<2>(1.5, 0.5), 0.5);
+  s.inertia[0] = 1e12;
+  const double rate = 1e-2, dt = 0.05 * s.critical_time_step();
+  s.L(0, 1) = rate;
+  s.compute_forces();
+  ASSERT_EQ(s.pairs().size(), 1u);
+  double slid = 0;
+  bool sliding = false;
+  for (int k = 0; k < 20000; ++k) {
+    s.step(dt);
+    const Pair<2>& p = s.pairs()[0];
+    const Vec<2> l = s.x[0] + s.h * p.n.cast<double>() - s.x[0];
+    const Vec<2> n = l.normalized();
+    const double fn = p.force.dot(n), ft = std::abs(p.force[0] * n[1] - p.force[1] * n[0]);
+    slid += rate * s.h(1, 1) * dt;  // the image's tangential velocity is L h n
+    ASSERT_NEAR(fn, m.kn * p.overlap, 1e-9 * fn) << k;
+    ASSERT_LE(ft, m.mu * fn * (1 + 1e-12)) << k;
+    if (!sliding && ft >= m.mu * fn * (1 - 1e-9)) sliding = true;
+    if (!sliding) {
+      ASSERT_NEAR(ft, m.kt * slid, 2e-3 * m.kt * slid) << k;
+    } else {
+      ASSERT_NEAR(ft, m.mu * fn, 1e-9 * fn) << k;  // at the limit, exactly
+    }
+    ASSERT_NEAR(s.f[0].norm(), 0.0, 1e-9 * fn) << "an image's forces cancel on the disk";
+  }
+  EXPECT_TRUE(sliding);
+  EXPECT_GT(slid, 2 * m.mu * m.kn * 0.01 / m.kt) << "slid well past the elastic range";
+}

@@ -1,0 +1,34 @@
+// Finite-difference rates over frame pairs, for any source: the paper's way of measuring
+// motion (positions differenced over 100 steps), on a trajectory that holds each frame with a
+// second state rate_interval steps later (as `granpipe simulate` writes them).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "granpipe_io/source.hpp"
+
+namespace granpipe::io {
+
+/// Wraps `inner`: its frames are those of `inner` that have a partner exactly `rate_interval`
+/// steps later (a frame that is only a partner is not one itself). A frame's velocity is
+/// (x(partner) - x) / dt, particle by particle by id, through periodic boundaries; its cell
+/// velocity gradient is the cell's change over the same pair, (h' h^-1 - I) / dt, so that the
+/// mean field and the rates describe the same interval.
+class FiniteDifferenceSource final : public TrajectorySource {
+ public:
+  /// @throws InputError when no frame has a partner (naming the steps found).
+  FiniteDifferenceSource(std::unique_ptr<TrajectorySource> inner, std::int64_t rate_interval);
+
+  const SourceInfo& info() const override { return info_; }
+  Frame read(std::int64_t index, const ColumnRequest& request) override;
+  FrameInfo read_info(std::int64_t index) override;
+
+ private:
+  std::unique_ptr<TrajectorySource> inner_;
+  std::int64_t interval_;
+  SourceInfo info_;
+  std::vector<std::int64_t> frame_, partner_;  // inner indices of each frame and its partner
+};
+
+}  // namespace granpipe::io

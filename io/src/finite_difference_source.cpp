@@ -1,0 +1,99 @@
+#include "granpipe_io/finite_difference_source.hpp"
+
+#include <map>
+
+#include "granpipe/error.hpp"
+#include "granpipe_io/kinematics.hpp"
+
+namespace granpipe::io {
+
+namespace {
+
+bool sorted_by_id(const Table& t) {
+  const auto id = t.column(particle_col::kId).values<std::int64_t>();
+  for (std::size_t k = 1; k < id.size(); ++k)
+    if (id[k] <= id[k - 1]) return false;
+  return true;
+}
+
+}  // namespace
+
+FiniteDifferenceSource::FiniteDifferenceSource(std::unique_ptr<TrajectorySource> inner,
+                                               std::int64_t rate_interval)
+    : inner_(std::move(inner)), interval_(rate_interval), info_(inner_->info()) {
+  if (interval_ <= 0)
+    throw InputError(info_.path + ": rate_interval must be a positive number of steps");
+  std::map<std::int64_t, std::int64_t> by_step;
+  for (std::int64_t k = 0; k < inner_->info().frames; ++k)
+    by_step.emplace(inner_->read_info(k).step, k);
+  for (const auto& [step, k] : by_step)
+    if (auto it = by_step.find(step + interval_); it != by_step.end()) {
+      frame_.push_back(k);
+      partner_.push_back(it->second);
+    }
+  if (frame_.empty() && !by_step.empty()) {
+    std::string steps;
+    for (const auto& [st, k] : by_step) {
+      if (steps.size() > 80) {
+        steps += " ...";
+        break;
+      }
+      steps += (steps.empty() ? "" : " ") + std::to_string(st);
+    }
+    throw InputError(info_.path + ": rates: finite_difference needs frames " +
+                     std::to_string(interval_) +
+                     " steps apart (rate_interval), and no frame has such a partner; the "
+                     "file's steps: " +
+                     steps);
+  }
+  info_.frames = static_cast<std::int64_t>(frame_.size());
+  info_.rates =
+      "finite differences of positions over " + std::to_string(interval_) + " steps (frame pairs)";
+  if (info_.has_cell_velocity_gradient) info_.mean_field = "cell: its change over each frame pair";
+  bool has_velocity = false;
+  for (const auto& c : info_.particle_columns) has_velocity |= c.name == particle_col::kVelocity;
+  if (!has_velocity)
+    info_.particle_columns.push_back({particle_col::kVelocity, DType::kFloat64, Shape::kVector});
+}
+
+FrameInfo FiniteDifferenceSource::read_info(std::int64_t index) {
+  FrameInfo fi = inner_->read_info(frame_.at(static_cast<std::size_t>(index)));
+  fi.index = index;
+  return fi;
+}
+
+Frame FiniteDifferenceSource::read(std::int64_t index, const ColumnRequest& request) {
+  const std::size_t k = static_cast<std::size_t>(index);
+  ColumnRequest req = request;
+  const bool rates = req.all || req.particle_columns.count(particle_col::kVelocity);
+  if (rates) req.particle_columns.insert(particle_col::kPosition);
+  Frame f = inner_->read(frame_.at(k), req);
+  f.info.index = index;
+  if (!rates) return f;
+  ColumnRequest positions;
+  positions.all = false;
+  positions.particle_columns = {particle_col::kPosition};
+  const Frame later = inner_->read(partner_[k], positions);
+  const std::string what = info_.path + " (steps " + std::to_string(f.info.step) + " and " +
+                           std::to_string(later.info.step) + ")";
+  if (!sorted_by_id(f.particles) || !sorted_by_id(later.particles))
+    throw InputError(what + ": finite differences need the particles in increasing id order");
+  const double dt = later.info.time - f.info.time;
+  finite_difference_velocity(f.particles, f.info.cell, later.particles, later.info.cell, dt, false,
+                             what);
+  f.info.rates = RateSource::kFiniteDifference;
+  f.info.rate_steps = later.info.step - f.info.step;
+  if (f.info.cell_velocity_gradient) {
+    const int d = f.info.dim;
+    Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
+    L.topLeftCorner(d, d) =
+        (later.info.cell.h().topLeftCorner(d, d) * f.info.cell.h_inverse().topLeftCorner(d, d) -
+         Eigen::MatrixXd::Identity(d, d)) /
+        dt;
+    f.info.cell_velocity_gradient = L;
+  }
+  set_mean_field(f);
+  return f;
+}
+
+}  // namespace granpipe::io
