@@ -11,6 +11,7 @@ packages=(
   zlib1g-dev                                    # .gz dumps
   libcgal-dev                                   # regular triangulations (delaunay_cells)
   libboost-dev                                  # Boost.Graph BFS (discrete_metric)
+  gnuplot-nox                                   # the paper's figures (output.figures)
   python3 python3-h5py python3-mdanalysis       # outside readers the tests compare with
   lammps                                        # real LAMMPS output for the reader tests
   liggghts                                      # real LIGGGHTS output for the reader tests

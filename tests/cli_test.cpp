@@ -376,6 +376,20 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
   for (const char* node : {"coordination", "mean_field", "fabric", "stress", "rotation",
                            "void_cells", "space_cells", "deformation", "motion"})
     EXPECT_TRUE(fs::exists(d / "qs/series" / (std::string(node) + ".csv"))) << node;
+  // Its output.figures: every figure type of the paper, as PNG and SVG, with its script.
+  for (const char* fig :
+       {"fig01_stress_strain", "fig03_topology", "fig04_fabric", "fig05_motion_strain",
+        "fig06_motion_rho", "fig07_motion_theta", "fig08_ranked_cells", "fig09_microbands",
+        "fig10_spins", "fig11_stress_strain_stats", "fig12_stress_histograms"}) {
+    const fs::path base = d / "qs/figures" / fig;
+    const std::string png = slurp(base.string() + ".png"), svg = slurp(base.string() + ".svg");
+    EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << fig;
+    EXPECT_GT(png.size(), 5000u) << fig;
+    EXPECT_NE(svg.find("<svg"), std::string::npos) << fig;
+    EXPECT_NE(svg.find("</svg>"), std::string::npos) << fig;
+    EXPECT_TRUE(fs::exists(base.string() + ".gp")) << fig;
+  }
+  EXPECT_FALSE(fs::exists(d / "qs/figures.partial"));
 
   std::ofstream(d / "bad.yaml")
       << "particles: {count: 10}\ntime_step: 2\nstages: [{type: compaction}]\n";

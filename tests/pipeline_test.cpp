@@ -81,6 +81,26 @@ TEST(PipelineTest, SyntaxAndUnknownKeys) {
             std::string::npos);
 }
 
+TEST(PipelineTest, FiguresTakeTrueFalseOrAListOfFormats) {
+  auto spec = [](const std::string& figures) {
+    return parse_pipeline_text(std::string(kHeader) +
+                                   "nodes: {c: {plugin: coordination}}\noutput: {dir: o, want: c,"
+                                   " figures: " +
+                                   figures + "}\n",
+                               "p.yaml");
+  };
+  EXPECT_EQ(spec("true").output.figures, (std::vector<std::string>{"png", "svg"}));
+  EXPECT_TRUE(spec("false").output.figures.empty());
+  EXPECT_EQ(spec("[svg]").output.figures, (std::vector<std::string>{"svg"}));
+  EXPECT_EQ(spec("png").output.figures, (std::vector<std::string>{"png"}));
+  const std::string e = error_of(std::string(kHeader) +
+                                 "nodes: {c: {plugin: coordination}}\noutput: {dir: o, want: c,"
+                                 " figures: [png, jpg]}\n");
+  EXPECT_NE(e.find("p.yaml:3:42: output.figures: unknown format 'jpg' (png or svg)"),
+            std::string::npos)
+      << e;
+}
+
 TEST(PipelineTest, UnknownPluginSuggestsTheNearestName) {
   const std::string e = error_of(
       std::string(kHeader) + "nodes:\n  c:\n    plugin: coordnation\noutput: {dir: o, want: c}\n");

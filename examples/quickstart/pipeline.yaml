@@ -19,3 +19,4 @@ nodes:
 output:
   dir: results/quickstart    # relative to the current directory
   want: [coordination, mean_field, fabric, stress, rotation, void_cells, space_cells, deformation, motion]
+  figures: [png, svg]         # the paper's figures, into results/quickstart/figures

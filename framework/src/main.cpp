@@ -13,6 +13,7 @@
 #include "pipeline_graph.hpp"
 #include "plugin_loader.hpp"
 #include "progress.hpp"
+#include "report/paper_figures.hpp"
 #include "runner.hpp"
 #include "simulate_command.hpp"
 #include "source_factory.hpp"
@@ -29,6 +30,19 @@ void setup_logging(int verbose, bool quiet) {
   spdlog::set_level(quiet         ? spdlog::level::warn
                     : verbose > 0 ? spdlog::level::debug
                                   : spdlog::level::info);
+}
+
+/// The paper's figures from the finished results, into DIR/figures (replaced whole).
+void draw_figures(const PipelineSpec& spec, const fs::path& dir, io::TrajectorySource& source) {
+  const report::ResultsFile results(dir / "results.h5");
+  const fs::path tmp = dir / "figures.partial", final_dir = dir / "figures";
+  fs::remove_all(tmp);
+  const report::FigureSet set =
+      report::write_paper_figures(spec, results, source, tmp, spec.output.figures);
+  fs::remove_all(final_dir);
+  fs::rename(tmp, final_dir);
+  for (const auto& why : set.skipped) spdlog::info("figure not drawn: {}", why);
+  spdlog::info("{} figure(s) in {}", set.drawn.size(), final_dir.string());
 }
 
 int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet,
@@ -59,6 +73,7 @@ int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume
     }
     spdlog::info("{} frame(s) ({} computed, {} resumed); results in {}", r.frames_total,
                  r.frames_computed, r.frames_resumed, fs::absolute(dir).string());
+    if (!spec.output.figures.empty()) draw_figures(spec, dir, *source);
     std::cout << fs::absolute(dir / "results.h5").string() << "\n";
     return kExitOk;
   } catch (const std::exception& e) {

@@ -84,7 +84,8 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
   spec.source.mark = mark_of(src);
   if (src["format"]) spec.source.format = c.scalar(src["format"], "source.format");
   if (spec.source.format == "h5md") {
-    c.check_keys(src, "source (format h5md)", {"format", "path", "frames", "rates", "rate_interval"});
+    c.check_keys(src, "source (format h5md)",
+                 {"format", "path", "frames", "rates", "rate_interval"});
     if (!src["path"]) c.fail(src, "source: missing required key 'path'");
   } else if (spec.source.format == "lammps" || spec.source.format == "liggghts") {
     // The values are checked where the source is built (source_factory.cpp).
@@ -173,7 +174,7 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
   // output
   const YAML::Node out = root["output"];
   if (!out) pipeline_error(file, {1, 1}, "missing required key 'output'");
-  c.check_keys(out, "output", {"dir", "want", "csv"});
+  c.check_keys(out, "output", {"dir", "want", "csv", "figures"});
   spec.output.mark = mark_of(out);
   if (!out["dir"]) c.fail(out, "output: missing required key 'dir'");
   spec.output.dir = c.scalar(out["dir"], "output.dir");
@@ -183,6 +184,28 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
     } catch (const YAML::Exception&) {
       c.fail(out["csv"], "output.csv must be true or false");
     }
+  }
+  if (const YAML::Node fig = out["figures"]) {
+    // true: PNG and SVG; false: none; or a list of formats.
+    std::vector<std::string> formats;
+    bool flag = false;
+    if (fig.IsScalar() && YAML::convert<bool>::decode(fig, flag)) {
+      if (flag) formats = {"png", "svg"};
+    } else if (fig.IsSequence() || fig.IsScalar()) {
+      const auto one = [&](const YAML::Node& e) {
+        const std::string f = c.scalar(e, "output.figures entry");
+        if (f != "png" && f != "svg")
+          c.fail(e, "output.figures: unknown format '" + f + "' (png or svg)");
+        formats.push_back(f);
+      };
+      if (fig.IsScalar())
+        one(fig);
+      else
+        for (const auto& e : fig) one(e);
+    } else {
+      c.fail(fig, "output.figures must be true, false or a list of formats (png, svg)");
+    }
+    spec.output.figures = formats;
   }
   const YAML::Node want = out["want"];
   if (!want) c.fail(out, "output: missing required key 'want' (the nodes whose results you want)");

@@ -50,6 +50,8 @@ struct OutputSpec {
   std::filesystem::path dir;  ///< resolved against the current directory (like any CLI path)
   std::vector<std::pair<std::string, Mark>> want;  ///< "node" or "node.output"
   bool csv = true;
+  /// The paper's figures drawn after the run, in these formats ("png", "svg"); none: empty.
+  std::vector<std::string> figures;
   Mark mark;
 };
 

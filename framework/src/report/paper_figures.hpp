@@ -1,0 +1,35 @@
+// The paper's figures (Kuhn, ../shared/paper; MEASURES.md) drawn from a finished run's
+// results: one figure for each figure type of the paper, from whichever nodes of the
+// pipeline run the plugins a figure needs.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "granpipe_io/source.hpp"
+#include "pipeline_file.hpp"
+#include "report/results_file.hpp"
+
+namespace granpipe::report {
+
+struct Figure {
+  std::string stem;                ///< file name without extension, e.g. "fig03_topology"
+  std::string paper;               ///< the paper's figure it corresponds to, e.g. "Fig. 3"
+  std::string caption;             ///< what it shows, with the frame(s) a snapshot is of
+  std::vector<std::string> files;  ///< written, relative to the figures folder
+};
+
+struct FigureSet {
+  std::vector<Figure> drawn;
+  std::vector<std::string> skipped;  ///< "Fig. N: why" for each figure the results cannot give
+};
+
+/// Draws every figure the results allow into `dir` (`formats`: "png", "svg").
+/// `source` gives the frames' cells (for strains) and positions (for maps).
+/// @throws FileIOError when gnuplot fails or is missing.
+FigureSet write_paper_figures(const PipelineSpec& spec, const ResultsFile& results,
+                              io::TrajectorySource& source, const std::filesystem::path& dir,
+                              const std::vector<std::string>& formats);
+
+}  // namespace granpipe::report
