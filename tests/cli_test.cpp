@@ -390,6 +390,19 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
     EXPECT_TRUE(fs::exists(base.string() + ".gp")) << fig;
   }
   EXPECT_FALSE(fs::exists(d / "qs/figures.partial"));
+  // report.html, opened in headless Chromium: every figure loads, and the comparison with the
+  // paper is there.
+  ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian's chromium is needed (setup.sh)";
+  r =
+      sh("/usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+         "--disable-background-networking --disable-component-update --disable-sync "
+         "--user-data-dir=" +
+         (d / "chromium").string() + " --virtual-time-budget=10000 --dump-dom file://" +
+         fs::absolute(d / "qs/report.html").string() + " 2>/dev/null");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("figures loaded: 11 of 11"), std::string::npos) << r.out.substr(0, 2000);
+  EXPECT_NE(r.out.find("id=\"comparison\""), std::string::npos);
+  EXPECT_NE(r.out.find("n̄_eff, attached particles"), std::string::npos);
 
   std::ofstream(d / "bad.yaml")
       << "particles: {count: 10}\ntime_step: 2\nstages: [{type: compaction}]\n";

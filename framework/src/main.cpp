@@ -13,6 +13,7 @@
 #include "pipeline_graph.hpp"
 #include "plugin_loader.hpp"
 #include "progress.hpp"
+#include "report/html_report.hpp"
 #include "report/paper_figures.hpp"
 #include "runner.hpp"
 #include "simulate_command.hpp"
@@ -32,7 +33,8 @@ void setup_logging(int verbose, bool quiet) {
                                   : spdlog::level::info);
 }
 
-/// The paper's figures from the finished results, into DIR/figures (replaced whole).
+/// The paper's figures from the finished results, into DIR/figures (replaced whole), and
+/// DIR/report.html.
 void draw_figures(const PipelineSpec& spec, const fs::path& dir, io::TrajectorySource& source) {
   const report::ResultsFile results(dir / "results.h5");
   const fs::path tmp = dir / "figures.partial", final_dir = dir / "figures";
@@ -43,6 +45,8 @@ void draw_figures(const PipelineSpec& spec, const fs::path& dir, io::TrajectoryS
   fs::rename(tmp, final_dir);
   for (const auto& why : set.skipped) spdlog::info("figure not drawn: {}", why);
   spdlog::info("{} figure(s) in {}", set.drawn.size(), final_dir.string());
+  report::write_html_report(spec, results, source, set, dir);
+  spdlog::info("report: {}", (dir / "report.html").string());
 }
 
 int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet,

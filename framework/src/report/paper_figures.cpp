@@ -8,6 +8,7 @@
 
 #include "granpipe/error.hpp"
 #include "report/gnuplot.hpp"
+#include "report/strains.hpp"
 
 namespace fs = std::filesystem;
 
@@ -17,72 +18,45 @@ namespace {
 
 using Columns = std::vector<std::vector<double>>;
 
+std::string number4(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
 const char* kStrainLabel = "set xlabel 'axial strain −ε_{22}  (–)'";
 
 /// What every figure reads: the results, the frames' strains, the nodes by plugin.
 class Context {
  public:
   Context(const PipelineSpec& spec, const ResultsFile& r, io::TrajectorySource& src)
-      : spec_(spec), res(r), source(src) {
-    const auto& pos = r.positions();
-    for (std::size_t k = 0; k < pos.size(); ++k) {
-      const Cell c = src.read_info(pos[k]).cell;
-      if (k == 0) h0_ = c.h();
-      strain22.push_back(c.h()(1, 1) / h0_(1, 1) - 1);
-      strain11.push_back(c.h()(0, 0) / h0_(0, 0) - 1);
-    }
+      : spec_(spec), res(r), source(src), strains(r, src) {
+    strain22 = strains.eps22;
     for (double e : strain22) minus22.push_back(-e);
     dim = src.info().dim;
   }
 
   /// The first node running `plugin`, or "".
-  std::string node(const std::string& plugin) const {
-    for (const auto& n : spec_.nodes)
-      if (n.plugin == plugin) return n.name;
-    return "";
-  }
+  std::string node(const std::string& plugin) const { return node_of(spec_, plugin); }
   /// A frame series of a node's scalars (empty when absent).
   std::vector<double> scalar(const std::string& node, const std::string& name,
                              std::size_t component = 0) const {
-    std::vector<double> out;
-    if (auto a = res.read("nodes/" + node + "/scalars/" + name))
-      for (std::size_t k = 0; k < a->rows(); ++k) out.push_back(a->at(k, component));
-    return out;
+    return scalar_series(res, node, name, component);
   }
-  /// The frame whose strain eps22 is nearest `target` among those strained at least half as
-  /// much (so that a rate-pair frame just after the start does not stand for a strain ten
-  /// times its own); the nearest of all when none is.
-  std::size_t frame_near(double target) const {
-    std::size_t best = 0;
-    bool found = false;
-    for (int pass = 0; pass < 2 && !found; ++pass)
-      for (std::size_t k = 0; k < strain22.size(); ++k) {
-        if (pass == 0 && std::abs(strain22[k]) < 0.5 * std::abs(target)) continue;
-        if (!found || std::abs(strain22[k] - target) < std::abs(strain22[best] - target)) best = k;
-        found = true;
-      }
-    return best;
-  }
+  std::size_t frame_near(double target) const { return strains.near(target); }
   std::string strain_text(std::size_t k) const {
     char buf[64];
     std::snprintf(buf, sizeof buf, "ε_{22} = %.4g", strain22[k]);
     return buf;
   }
-  std::string strain_plain(std::size_t k) const {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "eps22 = %.4g (frame %lld)", strain22[k],
-                  static_cast<long long>(res.positions()[k]));
-    return buf;
-  }
+  std::string strain_plain(std::size_t k) const { return strains.describe(k); }
 
   const PipelineSpec& spec_;
   const ResultsFile& res;
   io::TrajectorySource& source;
-  std::vector<double> strain22, strain11, minus22;
+  const Strains strains;
+  std::vector<double> strain22, minus22;
   int dim = 2;
-
- private:
-  Eigen::Matrix3d h0_ = Eigen::Matrix3d::Identity();
 };
 
 /// Lines against strain: one series per (title, values); absent series are left out.
@@ -130,7 +104,7 @@ bool fig01(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   f.caption =
       "Deviatoric loading: the rise of the assembly stress σ22 over the initial mean "
       "stress p0 = " +
-      gp_number(p0) + ", against the axial strain.";
+      number4(p0) + ", against the axial strain.";
   return true;
 }
 

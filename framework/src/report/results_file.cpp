@@ -77,6 +77,14 @@ std::string ResultsFile::text(const std::string& path) const {
   return out.substr(0, out.find('\0'));
 }
 
+std::string ResultsFile::attribute(const std::string& path, const std::string& name) const {
+  auto lock = io::hdf5_lock();
+  if (path != "/" && !io::h5_exists(file_, path)) return "";
+  io::H5Id obj(H5Oopen(file_, path.c_str(), H5P_DEFAULT));
+  if (!obj.valid()) return "";
+  return io::read_attr_string(obj, name);
+}
+
 std::vector<std::string> ResultsFile::children(const std::string& group) const {
   auto lock = io::hdf5_lock();
   std::vector<std::string> out;

@@ -43,7 +43,9 @@ class ResultsFile {
                                     std::int64_t position, const std::string& column) const;
   /// A string dataset or attribute-free text ("" when absent).
   std::string text(const std::string& path) const;
-  /// The names directly under a group ("" when absent: none).
+  /// A string attribute of the object at `path` ("" when absent).
+  std::string attribute(const std::string& path, const std::string& name) const;
+  /// The names directly under a group (none when absent).
   std::vector<std::string> children(const std::string& group) const;
 
  private:
