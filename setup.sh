@@ -13,6 +13,7 @@ packages=(
   libboost-dev                                  # Boost.Graph BFS (discrete_metric)
   gnuplot-nox                                   # the paper's figures (output.figures)
   chromium                                      # the test that opens report.html headless
+  python3-vtk9                                  # the test that reads output.vtu back with VTK
   python3 python3-h5py python3-mdanalysis       # outside readers the tests compare with
   lammps                                        # real LAMMPS output for the reader tests
   liggghts                                      # real LIGGGHTS output for the reader tests

@@ -27,7 +27,8 @@ add_library(granpipe_core STATIC
   src/report/gnuplot.cpp
   src/report/strains.cpp
   src/report/paper_figures.cpp
-  src/report/html_report.cpp)
+  src/report/html_report.cpp
+  src/report/vtu_writer.cpp)
 target_include_directories(granpipe_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(granpipe_core PUBLIC granpipe_sdk granpipe_io yaml-cpp spdlog::spdlog Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(granpipe_core PRIVATE GRANPIPE_INSTALL_PLUGIN_DIR="${GRANPIPE_INSTALL_PLUGIN_DIR}")

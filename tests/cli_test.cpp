@@ -390,6 +390,55 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
     EXPECT_TRUE(fs::exists(base.string() + ".gp")) << fig;
   }
   EXPECT_FALSE(fs::exists(d / "qs/figures.partial"));
+  // output.vtu, read back by VTK's own reader (Debian's python3-vtk9): the last frame's
+  // particles with their fields, its contacts as lines and its void cells as polygons.
+  {
+    std::ofstream(d / "read_vtu.py")
+        << "import sys, vtk\n"
+           "def grid(f):\n"
+           "    r = vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(f); r.Update()\n"
+           "    return r.GetOutput()\n"
+           "p = grid(sys.argv[1]); c = grid(sys.argv[2]); v = grid(sys.argv[3])\n"
+           "n = p.GetPointData().GetArray('coordination.n')\n"
+           "rad = p.GetPointData().GetArray('radius')\n"
+           "print(p.GetNumberOfPoints(), p.GetNumberOfCells(), c.GetNumberOfCells(),\n"
+           "      v.GetNumberOfCells(), int(sum(n.GetValue(k) for k in "
+           "range(n.GetNumberOfTuples()))),\n"
+           "      repr(rad.GetValue(0)), v.GetCell(0).GetNumberOfPoints(),\n"
+           "      v.GetCellData().GetArray('deformation.par') is not None)\n";
+    const std::int64_t last = 6;  // the 7 frames of o/t.h5
+    char name[64];
+    std::snprintf(name, sizeof name, "%08lld.vtu", static_cast<long long>(last));
+    const fs::path vtu = d / "qs/vtu";
+    r = sh("/usr/bin/python3 " + (d / "read_vtu.py").string() + " " +
+           (vtu / ("particles_" + std::string(name))).string() + " " +
+           (vtu / ("contacts_" + std::string(name))).string() + " " +
+           (vtu / ("cells_" + std::string(name))).string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const Frame f = h5.read(last, {});
+    std::istringstream got(r.out);
+    std::size_t points = 0, vertices = 0, lines = 0, polygons = 0, first_valence = 0;
+    long n_sum = 0;
+    std::string radius, has_par;
+    got >> points >> vertices >> lines >> polygons >> n_sum >> radius >> first_valence >> has_par;
+    EXPECT_EQ(points, 80u) << r.out;
+    EXPECT_EQ(vertices, 80u);
+    EXPECT_EQ(lines, f.contacts->rows());
+    EXPECT_EQ(n_sum, 2 * static_cast<long>(f.contacts->rows()));  // every contact, both ends
+    EXPECT_EQ(std::stod(radius), f.particles.column("radius").values<double>()[0]);
+    // void_cells.csv: frame,step,time,cells,...; the last row is frame 6.
+    std::istringstream vc(slurp(d / "qs/series/void_cells.csv"));
+    std::string row, lastrow;
+    while (std::getline(vc, row))
+      if (!row.empty()) lastrow = row;
+    std::istringstream cs(lastrow);
+    std::string cell;
+    for (int k = 0; k < 4; ++k) std::getline(cs, cell, ',');
+    EXPECT_EQ(polygons, static_cast<std::size_t>(std::stod(cell))) << lastrow;
+    EXPECT_GT(polygons, 0u);
+    EXPECT_GE(first_valence, 3u);
+    EXPECT_EQ(has_par, "True");
+  }
   // report.html, opened in headless Chromium: every figure loads, and the comparison with the
   // paper is there.
   ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian's chromium is needed (setup.sh)";

@@ -1,9 +1,11 @@
 # The paper: every measure on the full-size biaxial test (10,816 disks) simulated by
-# granpipe simulate examples/paper/biaxial.yaml --out results/paper (about 20 min here).
+# granpipe simulate examples/paper/biaxial.yaml --out results/paper -j 2 (about 8 min here).
 source:
   format: h5md
   path: ../../results/paper/biaxial.h5   # relative to this file
   frames: {start: 0, stop: null, step: 1}
+  rates: finite_difference              # as the paper: positions differenced over the frame's
+  rate_interval: 100                    # rate pair, 100 steps later (the DEM writes them)
 nodes:
   coordination: {plugin: coordination, params: {min_contacts: 2}}
   mean_field: {plugin: mean_field}
@@ -19,3 +21,4 @@ nodes:
 output:
   dir: results/paper/analysis  # relative to the current directory
   want: [coordination, mean_field, fabric, stress, rotation, void_cells, space_cells, deformation, motion]
+  figures: [png, svg]          # the paper's figures and report.html

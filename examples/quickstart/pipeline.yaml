@@ -20,3 +20,4 @@ output:
   dir: results/quickstart    # relative to the current directory
   want: [coordination, mean_field, fabric, stress, rotation, void_cells, space_cells, deformation, motion]
   figures: [png, svg]         # the paper's figures, into results/quickstart/figures
+  vtu: true                   # ParaView: results/quickstart/vtu/*.pvd

@@ -15,6 +15,7 @@
 #include "progress.hpp"
 #include "report/html_report.hpp"
 #include "report/paper_figures.hpp"
+#include "report/vtu_writer.hpp"
 #include "runner.hpp"
 #include "simulate_command.hpp"
 #include "source_factory.hpp"
@@ -78,6 +79,12 @@ int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume
     spdlog::info("{} frame(s) ({} computed, {} resumed); results in {}", r.frames_total,
                  r.frames_computed, r.frames_resumed, fs::absolute(dir).string());
     if (!spec.output.figures.empty()) draw_figures(spec, dir, *source);
+    if (spec.output.vtu) {
+      const report::VtuReport v =
+          report::write_vtu(spec, report::ResultsFile(dir / "results.h5"), *source, dir / "vtu");
+      spdlog::info("{} VTU file(s) of {} frame(s) in {} (open the .pvd files in ParaView)", v.files,
+                   v.frames, (dir / "vtu").string());
+    }
     std::cout << fs::absolute(dir / "results.h5").string() << "\n";
     return kExitOk;
   } catch (const std::exception& e) {

@@ -174,7 +174,7 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
   // output
   const YAML::Node out = root["output"];
   if (!out) pipeline_error(file, {1, 1}, "missing required key 'output'");
-  c.check_keys(out, "output", {"dir", "want", "csv", "figures"});
+  c.check_keys(out, "output", {"dir", "want", "csv", "figures", "vtu"});
   spec.output.mark = mark_of(out);
   if (!out["dir"]) c.fail(out, "output: missing required key 'dir'");
   spec.output.dir = c.scalar(out["dir"], "output.dir");
@@ -183,6 +183,13 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
       spec.output.csv = out["csv"].as<bool>();
     } catch (const YAML::Exception&) {
       c.fail(out["csv"], "output.csv must be true or false");
+    }
+  }
+  if (out["vtu"]) {
+    try {
+      spec.output.vtu = out["vtu"].as<bool>();
+    } catch (const YAML::Exception&) {
+      c.fail(out["vtu"], "output.vtu must be true or false");
     }
   }
   if (const YAML::Node fig = out["figures"]) {

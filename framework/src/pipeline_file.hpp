@@ -52,6 +52,7 @@ struct OutputSpec {
   bool csv = true;
   /// The paper's figures drawn after the run, in these formats ("png", "svg"); none: empty.
   std::vector<std::string> figures;
+  bool vtu = false;  ///< VTU files for ParaView, in DIR/vtu
   Mark mark;
 };
 

@@ -1,0 +1,293 @@
+#include "report/vtu_writer.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "granpipe/error.hpp"
+#include "report/gnuplot.hpp"  // gp_number: shortest round-trip text of a double
+
+namespace fs = std::filesystem;
+
+namespace granpipe::report {
+
+namespace {
+
+/// One data array: a name, components and row-major values.
+struct Field {
+  std::string name;
+  int components = 1;
+  std::vector<double> values;
+};
+
+/// A table column as VTK wants it: 2D vectors padded to 3 components, 2D tensors to 3x3.
+Field field_of(const std::string& name, const Column& c, int dim) {
+  Field f;
+  f.name = name;
+  const std::size_t n = c.rows(), k = static_cast<std::size_t>(c.components());
+  std::vector<double> raw(n * k);
+  switch (c.dtype()) {
+    case DType::kFloat64: {
+      const auto v = c.values<double>();
+      raw.assign(v.begin(), v.end());
+      break;
+    }
+    case DType::kInt64: {
+      const auto v = c.values<std::int64_t>();
+      for (std::size_t q = 0; q < raw.size(); ++q) raw[q] = static_cast<double>(v[q]);
+      break;
+    }
+    case DType::kInt32: {
+      const auto v = c.values<std::int32_t>();
+      for (std::size_t q = 0; q < raw.size(); ++q) raw[q] = v[q];
+      break;
+    }
+    case DType::kUInt8: {
+      const auto v = c.values<std::uint8_t>();
+      for (std::size_t q = 0; q < raw.size(); ++q) raw[q] = v[q];
+      break;
+    }
+  }
+  const bool vec = c.shape() == Shape::kVector && dim == 2 && k == 2;
+  const bool ten = c.shape() == Shape::kTensor && dim == 2 && k == 4;
+  if (!vec && !ten) {
+    f.components = static_cast<int>(k);
+    f.values = std::move(raw);
+    return f;
+  }
+  f.components = vec ? 3 : 9;
+  f.values.assign(n * static_cast<std::size_t>(f.components), 0.0);
+  for (std::size_t r = 0; r < n; ++r)
+    for (int p = 0; p < 2; ++p) {
+      if (vec) {
+        f.values[r * 3 + p] = raw[r * 2 + p];
+        continue;
+      }
+      for (int q = 0; q < 2; ++q) f.values[r * 9 + p * 3 + q] = raw[r * 4 + p * 2 + q];
+    }
+  return f;
+}
+
+/// A results table of one frame (nodes/<node>/<output>/frame_X) as fields "node.column", if
+/// it has `rows` rows and the wanted row kind.
+void node_fields(const ResultsFile& res, const std::string& node, const std::string& output,
+                 std::int64_t pos, std::size_t rows, int dim, std::vector<Field>& out) {
+  char frame[32];
+  std::snprintf(frame, sizeof frame, "frame_%08lld", static_cast<long long>(pos));
+  const std::string group = "nodes/" + node + "/" + output + "/" + frame;
+  for (const auto& col : res.children(group)) {
+    auto a = res.read(group + "/" + col);
+    if (!a || a->rows() != rows) continue;
+    Field f;
+    f.name = node + "." + col;
+    const std::size_t k = a->width();
+    const std::string shape = res.attribute(group + "/" + col, "shape");
+    if (dim == 2 && k == 2 && shape == "vector") {
+      f.components = 3;
+      for (std::size_t r = 0; r < rows; ++r)
+        f.values.insert(f.values.end(), {a->at(r, 0), a->at(r, 1), 0.0});
+    } else if (dim == 2 && k == 4 && shape == "tensor") {
+      f.components = 9;
+      for (std::size_t r = 0; r < rows; ++r)
+        f.values.insert(f.values.end(),
+                        {a->at(r, 0), a->at(r, 1), 0, a->at(r, 2), a->at(r, 3), 0, 0, 0, 0});
+    } else {
+      f.components = static_cast<int>(k);
+      f.values = a->values;
+    }
+    out.push_back(std::move(f));
+  }
+}
+
+/// The outputs of every node whose per-frame table has the given row kind.
+std::vector<std::pair<std::string, std::string>> outputs_of_kind(const ResultsFile& res,
+                                                                 const PipelineSpec& spec,
+                                                                 std::int64_t pos,
+                                                                 const std::string& kind) {
+  std::vector<std::pair<std::string, std::string>> out;
+  char frame[32];
+  std::snprintf(frame, sizeof frame, "frame_%08lld", static_cast<long long>(pos));
+  for (const auto& n : spec.nodes)
+    for (const auto& o : res.children("nodes/" + n.name))
+      if (res.attribute("nodes/" + n.name + "/" + o + "/" + frame, "row_kind") == kind)
+        out.emplace_back(n.name, o);
+  return out;
+}
+
+void write_array(std::ostream& o, const Field& f, const char* type = "Float64") {
+  o << "<DataArray type=\"" << type << "\" Name=\"" << f.name << "\" NumberOfComponents=\""
+    << f.components << "\" format=\"ascii\">\n";
+  for (std::size_t q = 0; q < f.values.size(); ++q)
+    o << gp_number(f.values[q]) << ((q + 1) % 12 == 0 ? "\n" : " ");
+  o << "\n</DataArray>\n";
+}
+
+/// An UnstructuredGrid: points (3 components), cells given as connectivity/offsets/types.
+void write_grid(const fs::path& path, const std::vector<double>& points,
+                const std::vector<std::int64_t>& connectivity,
+                const std::vector<std::int64_t>& offsets, int cell_type,
+                const std::vector<Field>& point_data, const std::vector<Field>& cell_data) {
+  std::ostringstream o;
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" "
+       "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n<Piece "
+       "NumberOfPoints=\""
+    << points.size() / 3 << "\" NumberOfCells=\"" << offsets.size() << "\">\n<PointData>\n";
+  for (const auto& f : point_data) write_array(o, f);
+  o << "</PointData>\n<CellData>\n";
+  for (const auto& f : cell_data) write_array(o, f);
+  o << "</CellData>\n<Points>\n";
+  write_array(o, {"Points", 3, points});
+  o << "</Points>\n<Cells>\n";
+  auto ints = [&](const char* name, const std::vector<std::int64_t>& v) {
+    o << "<DataArray type=\"Int64\" Name=\"" << name << "\" format=\"ascii\">\n";
+    for (std::size_t q = 0; q < v.size(); ++q) o << v[q] << ((q + 1) % 16 == 0 ? "\n" : " ");
+    o << "\n</DataArray>\n";
+  };
+  ints("connectivity", connectivity);
+  ints("offsets", offsets);
+  o << "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
+  for (std::size_t q = 0; q < offsets.size(); ++q)
+    o << cell_type << ((q + 1) % 32 == 0 ? "\n" : " ");
+  o << "\n</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
+  const fs::path tmp = path.string() + ".partial";
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << o.str();
+    if (!f) throw FileIOError(tmp.string(), "cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+void write_pvd(const fs::path& path, const std::vector<std::pair<double, std::string>>& files) {
+  const fs::path tmp = path.string() + ".partial";
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n"
+         "<Collection>\n";
+    for (const auto& [t, file] : files)
+      f << "<DataSet timestep=\"" << gp_number(t) << "\" part=\"0\" file=\"" << file << "\"/>\n";
+    f << "</Collection>\n</VTKFile>\n";
+    if (!f) throw FileIOError(tmp.string(), "cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+std::string numbered(const char* kind, std::int64_t pos) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%s_%08lld.vtu", kind, static_cast<long long>(pos));
+  return buf;
+}
+
+}  // namespace
+
+VtuReport write_vtu(const PipelineSpec& spec, const ResultsFile& results,
+                    io::TrajectorySource& source, const fs::path& dir) {
+  fs::create_directories(dir);
+  VtuReport rep;
+  std::vector<std::pair<double, std::string>> pvd_particles, pvd_contacts, pvd_cells;
+  io::ColumnRequest all;
+  all.all = true;
+  all.contacts = true;
+  for (std::size_t k = 0; k < results.positions().size(); ++k) {
+    const std::int64_t pos = results.positions()[k];
+    const Frame fr = source.read(pos, all);
+    const int d = fr.info.dim;
+    const std::size_t n = fr.particles.rows();
+    const Eigen::Matrix3d h = fr.info.cell.h();
+    std::vector<double> pts(3 * n, 0.0);
+    const auto x = fr.particles.column("position").values<double>();
+    for (std::size_t r = 0; r < n; ++r)
+      for (int q = 0; q < d; ++q) pts[3 * r + q] = x[r * d + q];
+
+    // Particles: the trajectory's columns and every node's per-particle outputs.
+    std::vector<Field> pd;
+    for (const auto& c : fr.particles.columns()) pd.push_back(field_of(c.name(), c, d));
+    for (const auto& [node, out] : outputs_of_kind(results, spec, pos, "particle"))
+      node_fields(results, node, out, pos, n, d, pd);
+    std::vector<std::int64_t> conn(n), off(n);
+    for (std::size_t r = 0; r < n; ++r) {
+      conn[r] = static_cast<std::int64_t>(r);
+      off[r] = static_cast<std::int64_t>(r + 1);
+    }
+    const std::string pf = numbered("particles", pos);
+    write_grid(dir / pf, pts, conn, off, 1 /* VTK_VERTEX */, pd, {});
+    pvd_particles.emplace_back(fr.info.time, pf);
+    ++rep.files;
+
+    // Contacts: a line from i to the image of j it touches, with the contact's fields.
+    if (fr.contacts && fr.contacts->has("i") && fr.contacts->has("j")) {
+      const Table& c = *fr.contacts;
+      const auto ci = c.column("i").values<std::int64_t>();
+      const auto cj = c.column("j").values<std::int64_t>();
+      const Column* sh = c.find("shift");
+      std::vector<double> cp;
+      std::vector<std::int64_t> cc, co;
+      for (std::size_t r = 0; r < c.rows(); ++r) {
+        const auto i = static_cast<std::size_t>(ci[r]), j = static_cast<std::size_t>(cj[r]);
+        if (i >= n || j >= n) continue;
+        Eigen::Vector3d xj(pts[3 * j], pts[3 * j + 1], pts[3 * j + 2]);
+        if (sh)
+          for (int q = 0; q < d; ++q) xj += h.col(q) * sh->values<std::int32_t>()[r * d + q];
+        cp.insert(cp.end(), {pts[3 * i], pts[3 * i + 1], pts[3 * i + 2], xj[0], xj[1], xj[2]});
+        cc.push_back(static_cast<std::int64_t>(cc.size()));
+        cc.push_back(static_cast<std::int64_t>(cc.size()));
+        co.push_back(static_cast<std::int64_t>(cc.size()));
+      }
+      std::vector<Field> cd;
+      if (co.size() == c.rows())
+        for (const auto& col : c.columns()) cd.push_back(field_of(col.name(), col, d));
+      const std::string cf = numbered("contacts", pos);
+      write_grid(dir / cf, cp, cc, co, 3 /* VTK_LINE */, {}, cd);
+      pvd_contacts.emplace_back(fr.info.time, cf);
+      ++rep.files;
+    }
+
+    // Void cells: polygons through the particles' images, with every per-cell field of the
+    // void_cells node and of the nodes that measure those cells (same rows).
+    std::string vc;
+    for (const auto& node : spec.nodes)
+      if (node.plugin == "void_cells") vc = node.name;
+    auto first = vc.empty() ? std::nullopt : results.frame_column(vc, "cells", pos, "first");
+    auto valence = vc.empty() ? std::nullopt : results.frame_column(vc, "cells", pos, "valence");
+    auto vp = vc.empty() ? std::nullopt : results.frame_column(vc, "vertices", pos, "particle");
+    auto vi = vc.empty() ? std::nullopt : results.frame_column(vc, "vertices", pos, "image");
+    if (first && valence && vp && vi && d == 2) {
+      std::vector<double> cp;
+      std::vector<std::int64_t> cc, co;
+      for (std::size_t r = 0; r < first->rows(); ++r) {
+        const auto f0 = static_cast<std::size_t>(first->at(r));
+        for (std::size_t q = 0; q < static_cast<std::size_t>(valence->at(r)); ++q) {
+          const auto p = static_cast<std::size_t>(vp->at(f0 + q));
+          const Eigen::Vector3d v = Eigen::Vector3d(pts[3 * p], pts[3 * p + 1], 0) +
+                                    h.col(0) * vi->at(f0 + q, 0) + h.col(1) * vi->at(f0 + q, 1);
+          cp.insert(cp.end(), {v[0], v[1], 0.0});
+          cc.push_back(static_cast<std::int64_t>(cc.size()));
+        }
+        co.push_back(static_cast<std::int64_t>(cc.size()));
+      }
+      // The void_cells node's own cells, and the cell outputs of nodes fed by it.
+      auto fed_by_void_cells = [&](const std::string& node) {
+        if (node == vc) return true;
+        for (const auto& ns : spec.nodes)
+          if (ns.name == node)
+            for (const auto& in : ns.inputs)
+              if (in.node == vc) return true;
+        return false;
+      };
+      std::vector<Field> cd;
+      for (const auto& [node, out] : outputs_of_kind(results, spec, pos, "cell"))
+        if (fed_by_void_cells(node)) node_fields(results, node, out, pos, first->rows(), d, cd);
+      const std::string cf = numbered("cells", pos);
+      write_grid(dir / cf, cp, cc, co, 7 /* VTK_POLYGON */, {}, cd);
+      pvd_cells.emplace_back(fr.info.time, cf);
+      ++rep.files;
+    }
+    ++rep.frames;
+  }
+  write_pvd(dir / "particles.pvd", pvd_particles);
+  if (!pvd_contacts.empty()) write_pvd(dir / "contacts.pvd", pvd_contacts);
+  if (!pvd_cells.empty()) write_pvd(dir / "cells.pvd", pvd_cells);
+  return rep;
+}
+
+}  // namespace granpipe::report
