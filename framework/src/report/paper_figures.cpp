@@ -73,7 +73,7 @@ GnuplotScript strain_chart(const Context& c, const std::string& ylabel,
                     gp_string(title));
   }
   s.data("d", cols);
-  s << kStrainLabel << "set ylabel " + gp_string(ylabel) << "set key outside right top"
+  s << kStrainLabel << "set ylabel " + gp_string(ylabel) << "set key below maxrows 3"
     << "set grid" << extra;
   std::string plot = "plot ";
   for (std::size_t k = 0; k < plots.size(); ++k) plot += (k ? ", " : "") + plots[k];
@@ -183,7 +183,7 @@ bool fig06(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   s.data("d", cols);
   s << "set xlabel 'discrete distance ρ  (contacts)'"
     << "set ylabel 'normalized inter-particle motion  (–)'"
-    << "set key outside right top"
+    << "set key below maxrows 3"
     << "set grid"
     << "set xtics 1"
     << "set title " + gp_string(c.strain_text(k));
@@ -446,14 +446,21 @@ bool fig11(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
     why = "needs a particle_stress node";
     return false;
   }
+  std::vector<double> q_std = c.scalar(n, "q_par_std");
+  const auto p_bar = c.scalar(n, "p_bar"), q_bar = c.scalar(n, "q_bar");
+  for (std::size_t k = 0; k < q_std.size() && k < p_bar.size() && k < q_bar.size(); ++k)
+    if (!(std::abs(q_bar[k]) >= 0.01 * std::abs(p_bar[k]))) q_std[k] = NAN;
   s = strain_chart(c, "normalized local stress  (–)",
                    {{"Mean(σ^k∥σ̄)", par},
                     {"Std(σ^k∥σ̄)", c.scalar(n, "par_std")},
                     {"Mean(σ^k⊥σ̄)", c.scalar(n, "perp_mean")},
                     {"Mean(σ^k∘σ̄)", c.scalar(n, "align_mean")},
                     {"Std(p^k∥p̄)", c.scalar(n, "p_par_std")},
-                    {"Std(q^k∥q̄)", c.scalar(n, "q_par_std")}});
-  f.caption = "Non-conformity and heterogeneity of the particle stresses σ^k, against strain.";
+                    {"Std(q^k∥q̄)", q_std}});
+  f.caption =
+      "Non-conformity and heterogeneity of the particle stresses σ^k, against strain. "
+      "Std(q^k∥q̄) is left out where the assembly is nearly isotropic (|q̄| < 0.01 p̄), "
+      "since q^k∥q̄ divides by q̄.";
   return true;
 }
 
