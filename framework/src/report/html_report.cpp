@@ -118,6 +118,19 @@ std::vector<Comparison> comparisons(const Numbers& n, const Strains& s) {
       {"particles with a negative deviator alignment, ε22 = −0.005", "about 15%",
        pct(n.at("particle_stress", "q_neg_frac", k5)),
        "particle_stress q_neg_frac, " + n.frame(k5)},
+      // From the paper's text (sections 4.3 and 4.4), beyond MEASURES.md's list.
+      {"Std(p^k∥p̄), ε22 = −0.005", "0.60", num(n.at("particle_stress", "p_par_std", k5)),
+       "particle_stress p_par_std, " + n.frame(k5)},
+      {"Std(q^k∥q̄), ε22 = −0.005", "1.0", num(n.at("particle_stress", "q_par_std", k5)),
+       "particle_stress q_par_std, " + n.frame(k5)},
+      {"Mean(σ^k∘σ̄), at the end", "below 0.6", num(n.last("particle_stress", "align_mean")),
+       "particle_stress align_mean, " + n.last_frame()},
+      {"top 10% over bottom 10% of the cells' participation, moderate strain", "about 6.5",
+       num(n.at("cell_gradient", "top10_over_bottom10", k05)),
+       "cell_gradient top10_over_bottom10, " + n.frame(k05)},
+      {"smallest top fraction of cells that accounts for the whole, ε22 = −0.005", "31%",
+       pct(n.at("cell_gradient", "whole_fraction", k5)),
+       "cell_gradient whole_fraction, " + n.frame(k5)},
   };
 }
 
@@ -177,7 +190,8 @@ void write_html_report(const PipelineSpec& spec, const ResultsFile& results,
        "<code>series/</code>.</p>\n";
 
   h << "<h2>The paper and granpipe</h2>\n<p>Every number MEASURES.md quotes from the paper "
-       "(Kuhn, the reference biaxial test of 10,816 disks), beside what this run gives. A "
+       "(Kuhn, the reference biaxial test of 10,816 disks), and five more from its text, "
+       "beside what this run gives. A "
        "reproduction is judged by trends and orders of magnitude; a run of another size or "
        "protocol will differ, and no number here is tuned.</p>\n"
     << "<table class=\"cmp\" id=\"comparison\"><tr><th>quantity</th><th>paper</th>"

@@ -382,9 +382,10 @@ bool fig09(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
     const double val = std::clamp(filter->at(ci), -lim, lim);
     s << cmd + " fc palette cb " + gp_number(val) + " fs solid noborder back";
   }
-  s.data("p", {p.x, p.y, p.r});
-  s << "plot $p using 1:2:3 with circles lc rgb '#555555' lw 0.3 fs empty notitle, "
-       "$p using 1:2:(0) with points pt -1 lc palette notitle";
+  s.data("p", {p.x, p.y});
+  // The cells alone (a particle outline each would double the SVG); the invisible points
+  // give gnuplot a palette plot, so that it draws the colour bar.
+  s << "plot $p using 1:2:(0) with points pt -1 lc palette notitle";
   f.caption =
       "Microbands: the void cells coloured by their deformation filtered as "
       "L^i·Φ (the right-shear mode), at " +
