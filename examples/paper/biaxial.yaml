@@ -5,8 +5,10 @@
 # sigma_xx. A frame every 10,000 steps, each with its rate pair 100 steps later.
 # The compaction stops at an unbalanced-force ratio of 1e-3: with the paper's 1e-4 (and a 1%
 # stress tolerance) a first run was still at 0.012 after 170,000 steps.
-# Run: build/granpipe simulate examples/paper/biaxial.yaml --out results/paper
-# then: build/granpipe run examples/paper/pipeline.yaml (every measure; about 11 s with -j 2)
+# The compaction damps at 0.1 (0.7 over-damps the soft modes; sim/README.md) with its own,
+# frictionless time step. Checkpoints every 20,000 steps: --resume continues a stopped run.
+# Run: ./examples/paper/run.sh (README.md there): simulate with -j 2 (7 min 48 s here), then
+# every measure, the figures and report.html (13 s).
 particles: {count: 10816, dimension: 2, diameter: {min: 0.56, max: 1.7}, seed: 1, solid_fraction: 0.4}
 material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
 time_step: 0.2
