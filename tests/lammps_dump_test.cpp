@@ -308,6 +308,26 @@ TEST(LammpsDumpTest, PeculiarVelocitiesGetTheCellsAffineFieldBack) {
                    0.0);
 }
 
+// The fast integer path gives from_chars's value or declines.
+TEST(Decimal, FastIntegersAgreeWithFromChars) {
+  for (const char* s : {"0", "-0", "7", "-42", "12345678", "123456789", "-987654321012345678",
+                        "00000000000000012"}) {
+    std::int64_t a = 1, b = 2;
+    const char* e = s + std::strlen(s);
+    ASSERT_EQ(granpipe::io::lammps::fast_int(s, e, a), e) << s;
+    std::from_chars(s, e, b);
+    EXPECT_EQ(a, b) << s;
+  }
+  for (const char* s : {"", "-", "x1", "1234567890123456789"}) {
+    std::int64_t a = 0;
+    EXPECT_EQ(granpipe::io::lammps::fast_int(s, s + std::strlen(s), a), nullptr) << s;
+  }
+  const char line[] = "10816 1 2.5\n";
+  std::int64_t a = 0;
+  EXPECT_EQ(granpipe::io::lammps::fast_int(line, line + 12, a), line + 5);
+  EXPECT_EQ(a, 10816);
+}
+
 // The fast decimal path must give the very double from_chars gives, or decline.
 TEST(Decimal, FastPathAgreesWithFromCharsBitForBit) {
   std::mt19937_64 rng(7);
@@ -326,6 +346,12 @@ TEST(Decimal, FastPathAgreesWithFromCharsBitForBit) {
     ++fast;
     ASSERT_EQ(end, buf + n) << buf;
     ASSERT_EQ(std::bit_cast<std::uint64_t>(a), std::bit_cast<std::uint64_t>(b)) << buf;
+    // The same number inside a line, with text after it: the eight-byte reads see past the
+    // number and must stop at its end.
+    std::memcpy(buf + n, " 7.5 12345678\n", 15);
+    double c = 0;
+    ASSERT_EQ(granpipe::io::lammps::fast_double(buf, buf + n + 14, c), buf + n) << buf;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(c), std::bit_cast<std::uint64_t>(b)) << buf;
   }
   EXPECT_GT(fast, 100000u);  // most %g output takes the fast path
   for (const char* s : {"0", "-0", "1.", ".5", "007.25", "1e+05", "1E-22", "9007199254740992",

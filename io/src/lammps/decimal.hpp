@@ -8,18 +8,55 @@
 
 namespace granpipe::io::lammps {
 
-/// Whether p[0..8) are all digits, and if so their value (SWAR, as in fast_float).
-inline bool eight_digits(const char* p, std::uint64_t& value) {
+/// The value of the eight ASCII bytes of v (first character lowest), digits known.
+inline std::uint64_t swar_value(std::uint64_t v) {
+  v = (v & 0x0F0F0F0F0F0F0F0F) * 2561 >> 8;
+  v = (v & 0x00FF00FF00FF00FF) * 6553601 >> 16;
+  return (v & 0x0000FFFF0000FFFF) * 42949672960001 >> 32;
+}
+
+/// The run of digits at p (at most 8, and p must have 8 readable bytes): returns its length
+/// and puts its value in `value`. Bytes after the run are not interpreted.
+inline int digit_run(const char* p, std::uint64_t& value) {
   std::uint64_t v;
   std::memcpy(&v, p, 8);
   if constexpr (std::endian::native == std::endian::big) v = __builtin_bswap64(v);
-  if ((((v & 0xF0F0F0F0F0F0F0F0) | (((v + 0x0606060606060606) & 0xF0F0F0F0F0F0F0F0) >> 4)) !=
-       0x3333333333333333))
-    return false;
-  v = (v & 0x0F0F0F0F0F0F0F0F) * 2561 >> 8;
-  v = (v & 0x00FF00FF00FF00FF) * 6553601 >> 16;
-  value = (v & 0x0000FFFF0000FFFF) * 42949672960001 >> 32;
-  return true;
+  // A byte is a digit when its high nibble is 3 and adding 6 keeps it so. A carry out of a
+  // byte >= 0xFA can only corrupt the bytes after it, which is after the run's end.
+  const std::uint64_t bad = ((v & 0xF0F0F0F0F0F0F0F0) ^ 0x3030303030303030) |
+                            (((v + 0x0606060606060606) & 0xF0F0F0F0F0F0F0F0) ^ 0x3030303030303030);
+  const int n = bad ? std::countr_zero(bad) / 8 : 8;
+  value = n ? swar_value(v << (8 * (8 - n))) : 0;  // shifted-in zero bytes read as digit 0
+  return n;
+}
+
+/// Digits at p into w (w = w * 10^n + run), n returned; by eight where 8 bytes are readable.
+inline const char* digits(const char* p, const char* end, std::uint64_t& w) {
+  static constexpr std::uint64_t kScale[] = {1,      10,      100,      1000,     10000,
+                                             100000, 1000000, 10000000, 100000000};
+  while (end - p >= 8) {
+    std::uint64_t v;
+    const int n = digit_run(p, v);
+    w = w * kScale[n] + v;
+    p += n;
+    if (n < 8) return p;
+  }
+  for (; p < end && static_cast<unsigned char>(*p - '0') < 10; ++p)
+    w = w * 10 + static_cast<unsigned>(*p - '0');
+  return p;
+}
+
+/// An integer of at most 18 digits (what ids, types and image flags are); nullptr when the
+/// text is not one, and the caller then uses from_chars (which also reports the error).
+inline const char* fast_int(const char* p, const char* end, std::int64_t& out) {
+  const bool neg = p < end && *p == '-';
+  if (neg) ++p;
+  std::uint64_t w = 0;
+  const char* const first = p;
+  p = digits(p, end, w);
+  if (p == first || p - first > 18) return nullptr;
+  out = neg ? -static_cast<std::int64_t>(w) : static_cast<std::int64_t>(w);
+  return p;
 }
 
 /// Clinger's fast path: a decimal of at most 19 significant digits whose value is
@@ -33,18 +70,16 @@ inline const char* fast_double(const char* p, const char* end, double& out) {
                                       1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
   const bool neg = p < end && *p == '-';
   if (neg) ++p;
-  auto is_digit = [](char c) { return static_cast<unsigned char>(c - '0') < 10; };
-  // Every digit goes into w (it may wrap; then the count below declines the number).
+  // Every digit goes into w (it may wrap; then the count below declines the number). Runs
+  // of digits are read up to eight at a time (SWAR), the integer part and the fraction alike.
   std::uint64_t w = 0;
   const char* const first = p;
-  for (; p < end && is_digit(*p); ++p) w = w * 10 + static_cast<unsigned>(*p - '0');
+  p = digits(p, end, w);
   std::ptrdiff_t count = p - first;
   int exp10 = 0;
   if (p < end && *p == '.') {
     const char* const frac = ++p;
-    // Eight digits at a time (full-precision dumps have 15 or more after the point).
-    for (std::uint64_t v; end - p >= 8 && eight_digits(p, v); p += 8) w = w * 100000000 + v;
-    for (; p < end && is_digit(*p); ++p) w = w * 10 + static_cast<unsigned>(*p - '0');
+    p = digits(p, end, w);
     exp10 = -static_cast<int>(p - frac);
     count += p - frac;
   }

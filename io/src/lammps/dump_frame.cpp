@@ -279,7 +279,8 @@ void parse_rows(std::string_view text, const DumpHeader& h, const FrameOrigin& a
         p = r.ptr;
       } else {
         std::int64_t v;
-        auto r = std::from_chars(tb, end, v);
+        std::from_chars_result r{fast_int(tb, end, v), std::errc()};
+        if (!r.ptr) r = std::from_chars(tb, end, v);
         if (r.ec != std::errc() || !ends_token(r.ptr, end)) {
           // Some writers print integer columns as floats ("3.0"): accept exact integers.
           double dv;
