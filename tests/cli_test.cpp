@@ -26,6 +26,15 @@ namespace {
 const std::string kBin = std::string(GRANPIPE_BINARY_DIR) + "/granpipe";
 
 using test::sh;
+
+/// Starts `args` (args[0] the program) in the background; its pid, or -1.
+pid_t spawn(std::vector<std::string> args) {
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  return posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) == 0 ? pid : -1;
+}
 fs::path workdir(const std::string& name) {
   return test::scratch("granpipe_cli", name);
 }
@@ -225,12 +234,8 @@ TEST(CliTest, AKilledRunResumesToTheSameResults) {
       0);
 
   const std::string pipeline = write_pipeline(d, nodes, "coordination, probe").string();
-  pid_t pid;
-  std::vector<std::string> args = {kBin, "run", "-q", "-j", "1", pipeline};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  ASSERT_EQ(posix_spawn(&pid, kBin.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+  const pid_t pid = spawn({kBin, "run", "-q", "-j", "1", pipeline});
+  ASSERT_GT(pid, 0);
   const fs::path partial = d / "out/.partial";
   auto finished = [&] {
     int n = 0;
@@ -484,12 +489,8 @@ TEST(CliTest, AKilledSimulationResumesBitForBit) {
   EXPECT_FALSE(fs::exists(d / "ref/t.h5.parts"));
 
   // Killed once the shear stage has sealed a few segments (frames behind a checkpoint).
-  pid_t pid;
-  std::vector<std::string> args = {kBin, "-q", "simulate", yaml, "--out", (d / "k").string()};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  ASSERT_EQ(posix_spawn(&pid, kBin.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+  const pid_t pid = spawn({kBin, "-q", "simulate", yaml, "--out", (d / "k").string()});
+  ASSERT_GT(pid, 0);
   auto sealed = [&] {
     int n = 0;
     std::error_code ec;

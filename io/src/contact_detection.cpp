@@ -144,7 +144,8 @@ Table detect(const Table& particles, const Cell& cell, double tol) {
 
 Table detect_contacts(const Table& particles, const Cell& cell, double tolerance) {
   if (!(tolerance >= 0)) throw InputError("contact detection: tolerance must be >= 0");
-  return cell.dim() == 2 ? detect<2>(particles, cell, tolerance) : detect<3>(particles, cell, tolerance);
+  return cell.dim() == 2 ? detect<2>(particles, cell, tolerance)
+                         : detect<3>(particles, cell, tolerance);
 }
 
 }  // namespace granpipe::io

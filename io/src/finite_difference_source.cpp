@@ -32,14 +32,9 @@ FiniteDifferenceSource::FiniteDifferenceSource(std::unique_ptr<TrajectorySource>
       partner_.push_back(it->second);
     }
   if (frame_.empty() && !by_step.empty()) {
-    std::string steps;
-    for (const auto& [st, k] : by_step) {
-      if (steps.size() > 80) {
-        steps += " ...";
-        break;
-      }
-      steps += (steps.empty() ? "" : " ") + std::to_string(st);
-    }
+    std::vector<std::int64_t> all;
+    for (const auto& [st, k] : by_step) all.push_back(st);
+    const std::string steps = steps_preview(all);
     throw InputError(info_.path + ": rates: finite_difference needs frames " +
                      std::to_string(interval_) +
                      " steps apart (rate_interval), and no frame has such a partner; the "

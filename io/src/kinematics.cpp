@@ -22,6 +22,18 @@ void set_mean_field(Frame& f) {
   }
 }
 
+std::string steps_preview(const std::vector<std::int64_t>& sorted_steps) {
+  std::string steps;
+  for (std::int64_t st : sorted_steps) {
+    if (steps.size() > 80) {
+      steps += " ...";
+      break;
+    }
+    steps += (steps.empty() ? "" : " ") + std::to_string(st);
+  }
+  return steps;
+}
+
 void finite_difference_velocity(Table& now, const Cell& cell_now, const Table& later,
                                 const Cell& cell_later, double dt, bool wrapped,
                                 const std::string& what) {

@@ -19,6 +19,26 @@ Mat<D> cube(double L) {
   return Mat<D>::Identity() * L;
 }
 
+/// n x n disks of radius 0.52 +- 0.05 on a jittered square lattice of spacing 1 (so they
+/// overlap), frictional and damped, under simple shear L_xy = 1e-3: a dense packing whose
+/// contacts slide and rebuild.
+System<2> sheared_square_packing(int n, std::uint64_t seed) {
+  Material m;
+  m.kn = 1e4;
+  m.kt = 1e4;
+  m.mu = 0.5;
+  m.local_damping = 0.7;
+  System<2> s(cube<2>(n), Vec<2>::Zero(), m, 0.1);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  int id = 0;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      s.add(++id, Vec<2>(a + 0.5 + u(rng), b + 0.5 + u(rng)), 0.52 + u(rng));
+  s.L(0, 1) = 1e-3;
+  return s;
+}
+
 /// Two particles approaching head-on along x at relative speed v0; returns (contact
 /// duration, rebound speed / v0).
 template <int D>
@@ -223,20 +243,8 @@ TEST(DemSystem, RefusesImpossibleInput) {
 // over a short run of a dense sheared packing before chaos amplifies it).
 TEST(DemSystem, ThreadsAreReproducibleAndAgreeToRounding) {
   auto run = [](int threads) {
-    Material m;
-    m.kn = 1e4;
-    m.kt = 1e4;
-    m.mu = 0.5;
-    m.local_damping = 0.7;
-    System<2> s(cube<2>(24), Vec<2>::Zero(), m, 0.1);
-    std::mt19937_64 rng(5);
-    std::uniform_real_distribution<double> u(-0.05, 0.05);
-    int id = 0;
-    for (int a = 0; a < 24; ++a)
-      for (int b = 0; b < 24; ++b)
-        s.add(++id, Vec<2>(a + 0.5 + u(rng), b + 0.5 + u(rng)), 0.52 + u(rng));
+    System<2> s = sheared_square_packing(24, 5);
     s.set_threads(threads);
-    s.L(0, 1) = 1e-3;  // simple shear
     const double dt = 0.2 * s.critical_time_step();
     s.compute_forces();
     for (int k = 0; k < 300; ++k) s.step(dt);
@@ -261,19 +269,7 @@ TEST(DemSystem, ThreadsAreReproducibleAndAgreeToRounding) {
 // bit (positions, velocities, spins, contact forces and histories, neighbour builds). A
 // truncated archive is refused with where it ends.
 TEST(DemSystem, ASavedStateContinuesBitForBit) {
-  Material m;
-  m.kn = 1e4;
-  m.kt = 1e4;
-  m.mu = 0.5;
-  m.local_damping = 0.7;
-  System<2> s(cube<2>(16), Vec<2>::Zero(), m, 0.1);
-  std::mt19937_64 rng(6);
-  std::uniform_real_distribution<double> u(-0.05, 0.05);
-  int id = 0;
-  for (int a = 0; a < 16; ++a)
-    for (int b = 0; b < 16; ++b)
-      s.add(++id, Vec<2>(a + 0.5 + u(rng), b + 0.5 + u(rng)), 0.52 + u(rng));
-  s.L(0, 1) = 1e-3;
+  System<2> s = sheared_square_packing(16, 6);
   const double dt = 0.2 * s.critical_time_step();
   s.compute_forces();
   for (int k = 0; k < 150; ++k) s.step(dt);

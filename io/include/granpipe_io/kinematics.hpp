@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "granpipe/frame.hpp"
 
@@ -14,6 +15,10 @@ namespace granpipe::io {
 /// Sets f.info.mean_velocity_gradient and mean_field: the cell's gradient when there is one,
 /// else the fit to the velocity column when there is one (granpipe/velocity_fit.hpp), else none.
 void set_mean_field(Frame& f);
+
+/// The first steps of a trajectory, space-separated and cut at about 80 characters ("..."),
+/// for a message that says which steps a file has.
+std::string steps_preview(const std::vector<std::int64_t>& sorted_steps);
 
 /// Replaces (or adds) the velocity column of `now` with (x(later) - x(now)) / dt, particle by
 /// particle matched by id (both tables sorted by id). A particle that crossed a periodic

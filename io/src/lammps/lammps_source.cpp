@@ -478,14 +478,9 @@ class LammpsSource final : public TrajectorySource {
       }
     }
     if (fd_ && analysis_.empty() && !frames_.empty()) {
-      std::string steps;
-      for (const auto& [st, k] : by_step) {
-        if (steps.size() > 80) {
-          steps += " ...";
-          break;
-        }
-        steps += (steps.empty() ? "" : " ") + std::to_string(st);
-      }
+      std::vector<std::int64_t> all;
+      for (const auto& [st, k] : by_step) all.push_back(st);
+      const std::string steps = steps_preview(all);
       throw InputError("source: rates: finite_difference needs frames " +
                        std::to_string(opt_.rate_interval) +
                        " steps apart (rate_interval), and no frame has such a partner; the "

@@ -145,6 +145,21 @@ Frame frame_of(const System<D>& s, std::int64_t index) {
   return f;
 }
 
+/// Every field of a stage report, in the checkpoint's order (one list for writing and reading).
+template <class Report, class Visit>
+void stage_report_fields(Report& r, Visit&& visit) {
+  visit(r.name);
+  visit(r.steps);
+  visit(r.converged);
+  visit(r.mean_stress);
+  visit(r.unbalanced);
+  visit(r.coordination);
+  visit(r.solid_fraction);
+  visit(r.seconds);
+  visit(r.dt);
+  visit(r.critical_dt);
+}
+
 constexpr const char* kCheckpointMagic = "granpipe-dem-checkpoint";
 constexpr std::uint32_t kCheckpointVersion = 1;
 
@@ -397,18 +412,8 @@ class Run {
       a.put(t);
     }
     a.put(static_cast<std::uint64_t>(rep_.stages.size()));
-    for (const StageReport& r : rep_.stages) {
-      a.put(r.name);
-      a.put(r.steps);
-      a.put(r.converged);
-      a.put(r.mean_stress);
-      a.put(r.unbalanced);
-      a.put(r.coordination);
-      a.put(r.solid_fraction);
-      a.put(r.seconds);
-      a.put(r.dt);
-      a.put(r.critical_dt);
-    }
+    for (const StageReport& r : rep_.stages)
+      stage_report_fields(r, [&](const auto& v) { a.put(v); });
     s_.save_state(a);
     a.close();
     std::filesystem::rename(tmp, ck_.file);
@@ -456,18 +461,7 @@ class Run {
       target_[axis] = t;
     }
     rep_.stages.resize(a.count());
-    for (StageReport& r : rep_.stages) {
-      a.get(r.name);
-      a.get(r.steps);
-      a.get(r.converged);
-      a.get(r.mean_stress);
-      a.get(r.unbalanced);
-      a.get(r.coordination);
-      a.get(r.solid_fraction);
-      a.get(r.seconds);
-      a.get(r.dt);
-      a.get(r.critical_dt);
-    }
+    for (StageReport& r : rep_.stages) stage_report_fields(r, [&](auto& v) { a.get(v); });
     s_.load_state(a);
     resuming_ = true;
     rep_.resumed_from = s_.steps;

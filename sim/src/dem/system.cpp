@@ -369,104 +369,82 @@ std::size_t System<D>::contacts() const {
 }
 
 template <int D>
+template <class Self, class Visit>
+void System<D>::state_fields(Self& s, Visit&& visit) {
+  // One list for writing and reading: the order of a checkpoint's system section.
+  visit(s.id);
+  visit(s.x);
+  visit(s.u);
+  visit(s.f);
+  visit(s.w);
+  visit(s.torque);
+  visit(s.r);
+  visit(s.m);
+  visit(s.inertia);
+  visit(s.h);
+  visit(s.origin);
+  visit(s.L);
+  visit(s.material);
+  visit(s.skin);
+  visit(s.time);
+  visit(s.steps);
+  visit(s.sums_.stress);
+  visit(s.sums_.stiffness);
+  visit(s.sums_.force);
+  visit(s.sums_.elastic);
+  visit(s.sums_.contacts);
+  visit(s.forces_valid_);
+  visit(s.last_dt_);
+  visit(s.x_at_build_);
+  visit(s.h_at_build_);
+  visit(s.built_);
+  visit(s.counters_);
+}
+
+template <int D>
+template <class P, class Visit>
+void System<D>::pair_fields(P& p, Visit&& visit) {
+  visit(p.i);
+  visit(p.j);
+  visit(p.n);
+  visit(p.xi);
+  visit(p.force);
+  visit(p.overlap);
+}
+
+template <int D>
 void System<D>::save_state(ArchiveWriter& a) const {
+  const auto put = [&](const auto& v) { a.put(v); };
   a.put(static_cast<std::int32_t>(D));
-  a.put(id);
-  a.put(x);
-  a.put(u);
-  a.put(f);
-  a.put(w);
-  a.put(torque);
-  a.put(r);
-  a.put(m);
-  a.put(inertia);
-  a.put(h);
-  a.put(origin);
-  a.put(L);
-  a.put(material);
-  a.put(skin);
-  a.put(time);
-  a.put(steps);
+  state_fields(*this, put);
   a.put(static_cast<std::uint64_t>(pairs_.size()));
-  for (const Pair<D>& p : pairs_) {
-    a.put(p.i);
-    a.put(p.j);
-    a.put(p.n);
-    a.put(p.xi);
-    a.put(p.force);
-    a.put(p.overlap);
-  }
-  a.put(sums_.stress);
-  a.put(sums_.stiffness);
-  a.put(sums_.force);
-  a.put(sums_.elastic);
-  a.put(static_cast<std::uint64_t>(sums_.contacts));
-  a.put(forces_valid_);
-  a.put(last_dt_);
-  a.put(x_at_build_);
-  a.put(h_at_build_);
-  a.put(built_);
-  a.put(counters_);
+  for (const Pair<D>& p : pairs_) pair_fields(p, put);
 }
 
 template <int D>
 void System<D>::load_state(ArchiveReader& a) {
+  const auto get = [&](auto& v) { a.get(v); };
   a.section("system");
   std::int32_t dim = 0;
   a.get(dim);
   if (dim != D) a.fail("a " + std::to_string(dim) + "D state, expected " + std::to_string(D) + "D");
-  a.section("particles");
-  a.get(id);
-  a.get(x);
-  a.get(u);
-  a.get(f);
-  a.get(w);
-  a.get(torque);
-  a.get(r);
-  a.get(m);
-  a.get(inertia);
+  a.section("particles, cell, material, contact sums, neighbour list");
+  state_fields(*this, get);
   const std::size_t n = id.size();
   for (std::size_t k :
        {x.size(), u.size(), f.size(), w.size(), torque.size(), r.size(), m.size(), inertia.size()})
     if (k != n) a.fail("per-particle arrays of different lengths");
-  a.section("cell and material");
-  a.get(h);
-  a.get(origin);
-  a.get(L);
-  a.get(material);
-  a.get(skin);
-  a.get(time);
-  a.get(steps);
+  if (built_ && x_at_build_.size() != n)
+    a.fail("the neighbour list's reference has other particles");
   a.section("pairs");
   pairs_.resize(a.count());
   for (Pair<D>& p : pairs_) {
-    a.get(p.i);
-    a.get(p.j);
-    a.get(p.n);
-    a.get(p.xi);
-    a.get(p.force);
-    a.get(p.overlap);
+    pair_fields(p, get);
     if (p.i < 0 || p.j < 0 || static_cast<std::size_t>(p.i) >= n ||
         static_cast<std::size_t>(p.j) >= n)
       a.fail("a pair names particle index " + std::to_string(p.i) + " or " + std::to_string(p.j) +
              " of " + std::to_string(n));
   }
-  a.section("contact sums and neighbour list");
-  a.get(sums_.stress);
-  a.get(sums_.stiffness);
-  a.get(sums_.force);
-  a.get(sums_.elastic);
-  std::uint64_t contacts = 0;
-  a.get(contacts);
-  sums_.contacts = static_cast<std::size_t>(contacts);
-  a.get(forces_valid_);
-  a.get(last_dt_);
-  a.get(x_at_build_);
-  a.get(h_at_build_);
-  a.get(built_);
-  a.get(counters_);
-  if (x_at_build_.size() != n && built_)
-    a.fail("the neighbour list's reference has other particles");
 }
 
 template class System<2>;

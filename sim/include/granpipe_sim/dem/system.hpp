@@ -103,6 +103,11 @@ class System {
  private:
   void build_pairs();
   bool needs_rebuild() const;
+  /// The state a checkpoint holds, field by field, for save_state and load_state alike.
+  template <class Self, class Visit>
+  static void state_fields(Self& s, Visit&& visit);
+  template <class P, class Visit>
+  static void pair_fields(P& p, Visit&& visit);
 
   std::vector<Pair<D>> pairs_;
   // Sums over the touching pairs, gathered by compute_forces (the loop that visits them
