@@ -457,6 +457,7 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
   EXPECT_NE(r.out.find("figures loaded: 11 of 11"), std::string::npos) << r.out.substr(0, 2000);
   EXPECT_NE(r.out.find("id=\"comparison\""), std::string::npos);
   EXPECT_NE(r.out.find("n̄_eff, attached particles"), std::string::npos);
+  EXPECT_NE(r.out.find("0.7071 (1/√2)"), std::string::npos) << "the paper's Table 4, recomputed";
 
   std::ofstream(d / "bad.yaml")
       << "particles: {count: 10}\ntime_step: 2\nstages: [{type: compaction}]\n";

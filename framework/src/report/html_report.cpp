@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "granpipe/error.hpp"
+#include "granpipe/stats.hpp"
 #include "report/strains.hpp"
 
 namespace fs = std::filesystem;
@@ -134,6 +135,38 @@ std::vector<Comparison> comparisons(const Numbers& n, const Strains& s) {
   };
 }
 
+/// The paper's Table 4 recomputed: aligned and uniformly spread unit vectors against a unit
+/// mean (the derivation is in tests/sdk_stats_test.cpp).
+std::string reference_sets_table() {
+  using V2 = Eigen::Vector2d;
+  const V2 abar(1, 0);
+  stats::RunningStats par, perp, align, rpar, rperp, ralign;
+  const int n = 100000;
+  for (int k = 0; k < n; ++k) {
+    par.add(stats::participation(abar, abar));
+    perp.add(stats::nonconformity(abar, abar));
+    align.add(stats::alignment(abar, abar));
+    const double t = 2 * M_PI * (k + 0.5) / n;
+    const V2 a(std::cos(t), std::sin(t));
+    rpar.add(stats::participation(a, abar));
+    rperp.add(stats::nonconformity(a, abar));
+    ralign.add(stats::alignment(a, abar));
+  }
+  auto z = [](double v) { return num(std::abs(v) < 1e-12 ? 0.0 : v, 4); };
+  std::ostringstream o;
+  o << "<table class=\"cmp\" id=\"table4\"><tr><th>measure</th><th>aligned, paper</th>"
+       "<th>aligned, granpipe</th><th>random, paper</th><th>random, granpipe</th></tr>\n"
+    << "<tr><td>Mean(a∥ā)</td><td>1</td><td>" << z(par.mean()) << "</td><td>0</td><td>"
+    << z(rpar.mean()) << "</td></tr>\n"
+    << "<tr><td>Std(a∥ā)</td><td>0</td><td>" << z(par.std()) << "</td><td>1/2</td><td>"
+    << z(rpar.std()) << " (1/√2)</td></tr>\n"
+    << "<tr><td>Mean(a⊥ā)</td><td>0</td><td>" << z(perp.mean()) << "</td><td>2/π</td><td>"
+    << z(rperp.mean()) << " (2/π = " << num(2 / M_PI, 4) << ")</td></tr>\n"
+    << "<tr><td>Mean(a∘ā)</td><td>1</td><td>" << z(align.mean()) << "</td><td>0</td><td>"
+    << z(ralign.mean()) << "</td></tr>\n</table>\n";
+  return o.str();
+}
+
 std::string read_text(const fs::path& p) {
   std::ifstream in(p);
   return {std::istreambuf_iterator<char>(in), {}};
@@ -201,6 +234,11 @@ void write_html_report(const PipelineSpec& spec, const ResultsFile& results,
       << "</td><td>" << esc(c.where) << "</td></tr>\n";
   h << "</table>\n";
 
+  h << "<p>The paper's Table 4, its reference sets of unit vectors, beside the same statistics "
+       "computed here by granpipe's SDK (granpipe/stats.hpp) on 100,000 evenly spaced "
+       "directions. The paper's 1/2 for Std(a∥ā) of random directions is the variance; the "
+       "standard deviation is 1/√2.</p>\n"
+    << reference_sets_table();
   h << "<h2>Figures</h2>\n";
   if (figures.drawn.empty()) h << "<p>No figure was drawn (output.figures is off).</p>\n";
   for (const auto& f : figures.drawn) {
