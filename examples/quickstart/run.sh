@@ -6,7 +6,7 @@ here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 bin="${GRANPIPE_BUILD:-$root/build}"
 if [ ! -f "$here/trajectory.h5" ]; then
-  # 1,000 polydisperse disks, the paper's protocol (about 15 s).
+  # 1,000 polydisperse disks, the paper's protocol (about 6 s).
   "$bin/granpipe" simulate "$here/scene.yaml" --out "$here"
 fi
 cd "$root"

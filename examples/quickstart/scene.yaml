@@ -1,7 +1,7 @@
 # The quickstart's scene: the paper's protocol (examples/paper/biaxial.yaml) at 1,000 disks and
 # a fifth of the loading steps: compaction to 5e-4 kn, then biaxial compression to
 # eps_yy = -0.01 in 40,000 steps. A frame every 4,000 steps with its rate pair 100 steps later.
-# About 15 s here: build/granpipe simulate examples/quickstart/scene.yaml --out examples/quickstart
+# About 6 s here: build/granpipe simulate examples/quickstart/scene.yaml --out examples/quickstart
 particles: {count: 1000, dimension: 2, diameter: {min: 0.56, max: 1.7}, seed: 1, solid_fraction: 0.4}
 material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
 time_step: 0.2
