@@ -322,11 +322,23 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
   std::ofstream(d / "p.yaml") << "source: {format: h5md, path: o/t.h5}\n"
                               << "nodes: {coordination: {plugin: coordination}}\n"
                               << "output: {dir: " << (d / "out").string()
-                              << ", want: [coordination]}\n";
-  r = sh(kBin + " run -q " + (d / "p.yaml").string());
+                              << ", want: [coordination], figures: [svg]}\n";
+  r = sh(kBin + " run " + (d / "p.yaml").string());
   ASSERT_EQ(r.code, 0) << r.out;
   const std::string csv = slurp(d / "out/series/coordination.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8);  // header + 7 frames
+  // Figures from a pipeline of one measure: the one figure it allows, in the one format
+  // asked for; the others are skipped, and the log and the report say why.
+  EXPECT_TRUE(fs::exists(d / "out/figures/fig03_topology.svg"));
+  EXPECT_FALSE(fs::exists(d / "out/figures/fig03_topology.png"));
+  EXPECT_FALSE(fs::exists(d / "out/figures/fig01_stress_strain.svg"));
+  EXPECT_NE(r.out.find("figure not drawn: Fig. 1: needs a particle_stress node"), std::string::npos)
+      << r.out;
+  const std::string report = slurp(d / "out/report.html");
+  EXPECT_NE(report.find("Not drawn: Fig. 9: needs void_cells and cell_gradient nodes"),
+            std::string::npos);
+  EXPECT_NE(report.find("<td>void cells</td><td>more than 7,500</td><td>—</td>"), std::string::npos)
+      << "a number the run lacks is shown as missing, not as 0";
 
   // rates: finite_difference pairs each frame with its state 50 steps later: 4 of the 7
   // frames have one. The mean field is the cell's change over the pair: zero for the
