@@ -7,7 +7,10 @@ root="$(cd "$here/../.." && pwd)"
 bin="${GRANPIPE_BUILD:-$root/build}"
 if [ ! -f "$here/trajectory.h5" ]; then
   # 1,000 polydisperse disks, the paper's protocol (about 6 s).
-  "$bin/granpipe" simulate "$here/scene.yaml" --out "$here"
+  # A run that was stopped continues from its last checkpoint.
+  resume=()
+  [ -f "$here/trajectory.h5.checkpoint" ] && resume=(--resume)
+  "$bin/granpipe" simulate "$here/scene.yaml" --out "$here" "${resume[@]}"
 fi
 cd "$root"
 "$bin/granpipe" run examples/quickstart/pipeline.yaml "$@"
