@@ -34,20 +34,40 @@ void setup_logging(int verbose, bool quiet) {
                                   : spdlog::level::info);
 }
 
-/// The paper's figures from the finished results, into DIR/figures (replaced whole), and
-/// DIR/report.html.
-void draw_figures(const PipelineSpec& spec, const fs::path& dir, io::TrajectorySource& source) {
-  const report::ResultsFile results(dir / "results.h5");
-  const fs::path tmp = dir / "figures.partial", final_dir = dir / "figures";
+/// Writes a folder DIR/NAME whole: into NAME.partial, then renamed over the old one, so that
+/// the folder never mixes two runs' files.
+template <class Write>
+void replace_folder(const fs::path& dir, const std::string& name, Write&& write) {
+  const fs::path tmp = dir / (name + ".partial"), final_dir = dir / name;
   fs::remove_all(tmp);
-  const report::FigureSet set =
-      report::write_paper_figures(spec, results, source, tmp, spec.output.figures);
+  fs::create_directories(tmp);
+  write(tmp);
   fs::remove_all(final_dir);
   fs::rename(tmp, final_dir);
-  for (const auto& why : set.skipped) spdlog::info("figure not drawn: {}", why);
-  spdlog::info("{} figure(s) in {}", set.drawn.size(), final_dir.string());
-  report::write_html_report(spec, results, source, set, dir);
-  spdlog::info("report: {}", (dir / "report.html").string());
+}
+
+/// What is made from the finished results: the paper's figures and DIR/report.html
+/// (output.figures), VTU files (output.vtu).
+void write_products(const PipelineSpec& spec, const fs::path& dir, io::TrajectorySource& source) {
+  if (spec.output.figures.empty() && !spec.output.vtu) return;
+  const report::ResultsFile results(dir / "results.h5");
+  if (!spec.output.figures.empty()) {
+    report::FigureSet set;
+    replace_folder(dir, "figures", [&](const fs::path& tmp) {
+      set = report::write_paper_figures(spec, results, source, tmp, spec.output.figures);
+    });
+    for (const auto& why : set.skipped) spdlog::info("figure not drawn: {}", why);
+    spdlog::info("{} figure(s) in {}", set.drawn.size(), (dir / "figures").string());
+    report::write_html_report(spec, results, source, set, dir);
+    spdlog::info("report: {}", (dir / "report.html").string());
+  }
+  if (spec.output.vtu) {
+    report::VtuReport v;
+    replace_folder(dir, "vtu",
+                   [&](const fs::path& tmp) { v = report::write_vtu(spec, results, source, tmp); });
+    spdlog::info("{} VTU file(s) of {} frame(s) in {} (open the .pvd files in ParaView)", v.files,
+                 v.frames, (dir / "vtu").string());
+  }
 }
 
 int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet,
@@ -78,13 +98,7 @@ int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume
     }
     spdlog::info("{} frame(s) ({} computed, {} resumed); results in {}", r.frames_total,
                  r.frames_computed, r.frames_resumed, fs::absolute(dir).string());
-    if (!spec.output.figures.empty()) draw_figures(spec, dir, *source);
-    if (spec.output.vtu) {
-      const report::VtuReport v =
-          report::write_vtu(spec, report::ResultsFile(dir / "results.h5"), *source, dir / "vtu");
-      spdlog::info("{} VTU file(s) of {} frame(s) in {} (open the .pvd files in ParaView)", v.files,
-                   v.frames, (dir / "vtu").string());
-    }
+    write_products(spec, dir, *source);
     std::cout << fs::absolute(dir / "results.h5").string() << "\n";
     return kExitOk;
   } catch (const std::exception& e) {

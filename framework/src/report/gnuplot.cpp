@@ -4,7 +4,6 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
-#include <charconv>
 #include <cmath>
 #include <fstream>
 
@@ -14,13 +13,6 @@ extern char** environ;
 namespace fs = std::filesystem;
 
 namespace granpipe::report {
-
-std::string gp_number(double v) {
-  if (!std::isfinite(v)) return "NaN";
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 std::string gp_string(const std::string& s) {
   std::string out = "\"";
@@ -36,7 +28,7 @@ void GnuplotScript::data(const std::string& name, const std::vector<std::vector<
   const std::size_t rows = columns.empty() ? 0 : columns[0].size();
   for (std::size_t r = 0; r < rows; ++r) {
     for (std::size_t c = 0; c < columns.size(); ++c)
-      body_ << (c ? " " : "") << (r < columns[c].size() ? gp_number(columns[c][r]) : "NaN");
+      body_ << (c ? " " : "") << (r < columns[c].size() ? shortest(columns[c][r]) : "NaN");
     body_ << "\n";
   }
   body_ << "EOD\n";

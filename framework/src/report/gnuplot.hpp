@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "report/number_text.hpp"
+
 namespace granpipe::report {
 
 /// A gnuplot script under construction.
@@ -29,8 +31,6 @@ class GnuplotScript {
 void render(const GnuplotScript& script, const std::filesystem::path& dir, const std::string& stem,
             const std::vector<std::string>& formats, int width = 900, int height = 620);
 
-/// gnuplot's text for a number (shortest round trip; NaN for non-finite).
-std::string gp_number(double v);
 /// A gnuplot string literal: "...", with quotes and backslashes escaped.
 std::string gp_string(const std::string& s);
 

@@ -7,6 +7,7 @@
 
 #include "granpipe/error.hpp"
 #include "granpipe/stats.hpp"
+#include "report/number_text.hpp"
 #include "report/strains.hpp"
 
 namespace fs = std::filesystem;
@@ -38,11 +39,9 @@ std::string esc(const std::string& s) {
   return out;
 }
 
+/// For the tables: a missing number shows as missing, not as 0 or nan.
 std::string num(double v, int digits = 3) {
-  if (!std::isfinite(v)) return "—";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
+  return std::isfinite(v) ? significant(v, digits) : "—";
 }
 
 /// One row of "paper vs granpipe": what, the paper's figure, ours, and where ours is from.

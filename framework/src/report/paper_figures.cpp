@@ -18,12 +18,6 @@ namespace {
 
 using Columns = std::vector<std::vector<double>>;
 
-std::string number4(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  return buf;
-}
-
 const char* kStrainLabel = "set xlabel 'axial strain −ε_{22}  (–)'";
 
 /// What every figure reads: the results, the frames' strains, the nodes by plugin.
@@ -31,8 +25,7 @@ class Context {
  public:
   Context(const PipelineSpec& spec, const ResultsFile& r, io::TrajectorySource& src)
       : spec_(spec), res(r), source(src), strains(r, src) {
-    strain22 = strains.eps22;
-    for (double e : strain22) minus22.push_back(-e);
+    for (double e : strains.eps22) minus22.push_back(-e);
     dim = src.info().dim;
   }
 
@@ -46,7 +39,7 @@ class Context {
   std::size_t frame_near(double target) const { return strains.near(target); }
   std::string strain_text(std::size_t k) const {
     char buf[64];
-    std::snprintf(buf, sizeof buf, "ε_{22} = %.4g", strain22[k]);
+    std::snprintf(buf, sizeof buf, "ε_{22} = %.4g", strains.eps22[k]);
     return buf;
   }
   std::string strain_plain(std::size_t k) const { return strains.describe(k); }
@@ -55,7 +48,7 @@ class Context {
   const ResultsFile& res;
   io::TrajectorySource& source;
   const Strains strains;
-  std::vector<double> strain22, minus22;
+  std::vector<double> minus22;  ///< -eps22, the x axis of every chart against strain
   int dim = 2;
 };
 
@@ -104,7 +97,7 @@ bool fig01(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   f.caption =
       "Deviatoric loading: the rise of the assembly stress σ22 over the initial mean "
       "stress p0 = " +
-      number4(p0) + ", against the axial strain.";
+      significant(p0, 4) + ", against the axial strain.";
   return true;
 }
 
@@ -161,7 +154,7 @@ bool fig05(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
 bool fig06(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   const std::string n = c.node("discrete_metric");
   const std::size_t k = c.frame_near(-0.005);
-  const std::int64_t pos = c.res.positions().empty() ? 0 : c.res.positions()[k];
+  const std::int64_t pos = c.res.positions()[k];
   const auto rho = n.empty() ? std::nullopt : c.res.frame_column(n, "rho", pos, "rho");
   if (!rho) {
     why = "needs a discrete_metric node";
@@ -200,7 +193,7 @@ bool fig06(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
 bool fig07(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   const std::string n = c.node("discrete_metric");
   const std::size_t k = c.frame_near(-0.005);
-  const std::int64_t pos = c.res.positions().empty() ? 0 : c.res.positions()[k];
+  const std::int64_t pos = c.res.positions()[k];
   std::map<std::string, Array> t;
   for (const char* col : {"rho", "theta_lo", "theta_hi", "normal", "normal_mean_field",
                           "tangential", "tangential_mean_field"}) {
@@ -248,7 +241,7 @@ bool fig07(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
 
 bool fig08(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   const std::string n = c.node("cell_gradient");
-  if (n.empty() || c.res.positions().empty()) {
+  if (n.empty()) {
     why = "needs a cell_gradient node";
     return false;
   }
@@ -315,7 +308,7 @@ std::string cell_outline(const Cell& cell) {
   const Eigen::Matrix3d h = cell.h();
   auto pt = [&](double a, double b) {
     const Eigen::Vector3d v = o + h.col(0) * a + h.col(1) * b;
-    return gp_number(v[0]) + "," + gp_number(v[1]);
+    return shortest(v[0]) + "," + shortest(v[1]);
   };
   return "set object 1 polygon from " + pt(0, 0) + " to " + pt(1, 0) + " to " + pt(1, 1) + " to " +
          pt(0, 1) + " to " + pt(0, 0) + " fs empty border lc rgb 'black' lw 1 front";
@@ -332,7 +325,7 @@ double quantile_abs(std::vector<double> v, double q) {
 
 bool fig09(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   const std::string vc = c.node("void_cells"), cg = c.node("cell_gradient");
-  if (vc.empty() || cg.empty() || c.dim != 2 || c.res.positions().empty()) {
+  if (vc.empty() || cg.empty() || c.dim != 2) {
     why = "needs void_cells and cell_gradient nodes on a 2D trajectory";
     return false;
   }
@@ -351,7 +344,7 @@ bool fig09(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   const Eigen::Matrix2d h = p.cell.h().topLeftCorner(2, 2);
   const double lim = quantile_abs(filter->values, 0.95);
   s << "set palette defined (-1 '#2166ac', 0 '#f7f7f7', 1 '#b2182b')"
-    << "set cbrange [" + gp_number(-lim) + ":" + gp_number(lim) + "]"
+    << "set cbrange [" + shortest(-lim) + ":" + shortest(lim) + "]"
     << "set cblabel 'microband filter L^i·Φ / |L̄|  (–)'"
     << "set size ratio -1"
     << "set xlabel 'x  (mean diameters)'"
@@ -377,10 +370,10 @@ bool fig09(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
     std::string cmd = "set object " + std::to_string(obj++) + " polygon";
     for (std::size_t q = 0; q <= m; ++q) {
       const Eigen::Vector2d v = pts[q % m] + shift;
-      cmd += (q ? " to " : " from ") + gp_number(v[0]) + "," + gp_number(v[1]);
+      cmd += (q ? " to " : " from ") + shortest(v[0]) + "," + shortest(v[1]);
     }
     const double val = std::clamp(filter->at(ci), -lim, lim);
-    s << cmd + " fc palette cb " + gp_number(val) + " fs solid noborder back";
+    s << cmd + " fc palette cb " + shortest(val) + " fs solid noborder back";
   }
   s.data("p", {p.x, p.y});
   // The cells alone (a particle outline each would double the SVG); the invisible points
@@ -395,7 +388,7 @@ bool fig09(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
 
 bool fig10(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   const std::string n = c.node("rotation");
-  if (n.empty() || c.dim != 2 || c.res.positions().empty()) {
+  if (n.empty() || c.dim != 2) {
     why = "needs a rotation node on a 2D trajectory";
     return false;
   }
@@ -425,7 +418,7 @@ bool fig10(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   s.data("on", {on_x, on_y, on_r, on_w});
   s.data("off", {off_x, off_y, off_r});
   s << "set palette defined (-1 '#2166ac', 0 '#f7f7f7', 1 '#b2182b')"
-    << "set cbrange [" + gp_number(-lim) + ":" + gp_number(lim) + "]"
+    << "set cbrange [" + shortest(-lim) + ":" + shortest(lim) + "]"
     << "set cblabel 'spin ω^k / |L̄|  (–)'"
     << "set size ratio -1"
     << "set xlabel 'x  (mean diameters)'"
@@ -467,7 +460,7 @@ bool fig11(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
 
 bool fig12(const Context& c, Figure& f, GnuplotScript& s, std::string& why) {
   const std::string n = c.node("particle_stress");
-  if (n.empty() || c.res.positions().empty()) {
+  if (n.empty()) {
     why = "needs a particle_stress node";
     return false;
   }
@@ -541,7 +534,7 @@ FigureSet write_paper_figures(const PipelineSpec& spec, const ResultsFile& resul
     f.paper = e.paper;
     GnuplotScript s;
     std::string why;
-    if (c.minus22.empty()) {
+    if (c.minus22.empty()) {  // the drawers below may assume a frame
       out.skipped.push_back(std::string(e.paper) + ": the results hold no frame");
       continue;
     }

@@ -48,12 +48,17 @@ std::optional<Array> ResultsFile::read(const std::string& path) const {
   return a;
 }
 
+std::string ResultsFile::frame_group(const std::string& node, const std::string& output,
+                                     std::int64_t position) {
+  char frame[32];
+  std::snprintf(frame, sizeof frame, "frame_%08lld", static_cast<long long>(position));
+  return "nodes/" + node + "/" + output + "/" + frame;
+}
+
 std::optional<Array> ResultsFile::frame_column(const std::string& node, const std::string& output,
                                                std::int64_t position,
                                                const std::string& column) const {
-  char frame[32];
-  std::snprintf(frame, sizeof frame, "frame_%08lld", static_cast<long long>(position));
-  return read("nodes/" + node + "/" + output + "/" + frame + "/" + column);
+  return read(frame_group(node, output, position) + "/" + column);
 }
 
 std::string ResultsFile::text(const std::string& path) const {

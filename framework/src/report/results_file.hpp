@@ -38,7 +38,10 @@ class ResultsFile {
   /// `path` relative to the file's root, e.g. "nodes/coordination/scalars/n_eff_cov";
   /// nullopt when absent. @throws FileIOError when present but unreadable.
   std::optional<Array> read(const std::string& path) const;
-  /// A per-frame table's column: nodes/<node>/<output>/frame_<position>/<column>.
+  /// The group of a per-frame table: nodes/<node>/<output>/frame_<position>.
+  static std::string frame_group(const std::string& node, const std::string& output,
+                                 std::int64_t position);
+  /// A per-frame table's column: frame_group(...)/<column>.
   std::optional<Array> frame_column(const std::string& node, const std::string& output,
                                     std::int64_t position, const std::string& column) const;
   /// A string dataset or attribute-free text ("" when absent).

@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "granpipe/error.hpp"
-#include "report/gnuplot.hpp"  // gp_number: shortest round-trip text of a double
+#include "report/number_text.hpp"
 
 namespace fs = std::filesystem;
 
@@ -72,9 +72,7 @@ Field field_of(const std::string& name, const Column& c, int dim) {
 /// it has `rows` rows and the wanted row kind.
 void node_fields(const ResultsFile& res, const std::string& node, const std::string& output,
                  std::int64_t pos, std::size_t rows, int dim, std::vector<Field>& out) {
-  char frame[32];
-  std::snprintf(frame, sizeof frame, "frame_%08lld", static_cast<long long>(pos));
-  const std::string group = "nodes/" + node + "/" + output + "/" + frame;
+  const std::string group = ResultsFile::frame_group(node, output, pos);
   for (const auto& col : res.children(group)) {
     auto a = res.read(group + "/" + col);
     if (!a || a->rows() != rows) continue;
@@ -105,11 +103,9 @@ std::vector<std::pair<std::string, std::string>> outputs_of_kind(const ResultsFi
                                                                  std::int64_t pos,
                                                                  const std::string& kind) {
   std::vector<std::pair<std::string, std::string>> out;
-  char frame[32];
-  std::snprintf(frame, sizeof frame, "frame_%08lld", static_cast<long long>(pos));
   for (const auto& n : spec.nodes)
     for (const auto& o : res.children("nodes/" + n.name))
-      if (res.attribute("nodes/" + n.name + "/" + o + "/" + frame, "row_kind") == kind)
+      if (res.attribute(ResultsFile::frame_group(n.name, o, pos), "row_kind") == kind)
         out.emplace_back(n.name, o);
   return out;
 }
@@ -118,7 +114,7 @@ void write_array(std::ostream& o, const Field& f, const char* type = "Float64") 
   o << "<DataArray type=\"" << type << "\" Name=\"" << f.name << "\" NumberOfComponents=\""
     << f.components << "\" format=\"ascii\">\n";
   for (std::size_t q = 0; q < f.values.size(); ++q)
-    o << gp_number(f.values[q]) << ((q + 1) % 12 == 0 ? "\n" : " ");
+    o << shortest(f.values[q]) << ((q + 1) % 12 == 0 ? "\n" : " ");
   o << "\n</DataArray>\n";
 }
 
@@ -165,7 +161,7 @@ void write_pvd(const fs::path& path, const std::vector<std::pair<double, std::st
     f << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n"
          "<Collection>\n";
     for (const auto& [t, file] : files)
-      f << "<DataSet timestep=\"" << gp_number(t) << "\" part=\"0\" file=\"" << file << "\"/>\n";
+      f << "<DataSet timestep=\"" << shortest(t) << "\" part=\"0\" file=\"" << file << "\"/>\n";
     f << "</Collection>\n</VTKFile>\n";
     if (!f) throw FileIOError(tmp.string(), "cannot write");
   }
