@@ -407,6 +407,48 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
     EXPECT_TRUE(fs::exists(base.string() + ".gp")) << fig;
   }
   EXPECT_FALSE(fs::exists(d / "qs/figures.partial"));
+  {
+    // Fig. 1's numbers are Δσ22 / p0 from the stress node's assembly stress: the last row of
+    // its data block against stress.csv (2D tensors flattened: [0] = σ11, [3] = σ22).
+    std::istringstream rows(slurp(d / "qs/series/stress.csv"));
+    std::string line;
+    std::getline(rows, line);
+    std::vector<std::string> head;
+    std::istringstream hs(line);
+    for (std::string c; std::getline(hs, c, ',');) head.push_back(c);
+    const auto at = [&](const std::string& row, const std::string& name) {
+      std::istringstream cs(row);
+      std::string c;
+      const auto k = std::find(head.begin(), head.end(), name) - head.begin();
+      for (long q = 0; q <= k; ++q) std::getline(cs, c, ',');
+      return std::stod(c);
+    };
+    std::string first, last;
+    std::getline(rows, first);
+    while (std::getline(rows, line))
+      if (!line.empty()) last = line;
+    const double p0 = (at(first, "contact_stress[0]") + at(first, "contact_stress[3]")) / 2;
+    const double want = (at(last, "contact_stress[3]") - at(first, "contact_stress[3]")) / p0;
+    std::istringstream gp(slurp(d / "qs/figures/fig01_stress_strain.gp"));
+    std::string data_last;
+    bool in = false;
+    while (std::getline(gp, line)) {
+      if (line == "$d << EOD")
+        in = true;
+      else if (line == "EOD")
+        in = false;
+      else if (in)
+        data_last = line;
+    }
+    std::istringstream xy(data_last);
+    double x = 0, y = 0;
+    xy >> x >> y;
+    EXPECT_NEAR(y, want, 1e-9 * std::abs(want)) << data_last;
+    // The last frame is the final frame's rate pair, 50 steps after the 1,000 loading steps,
+    // at the same rate: eps_yy = 0.995^(1050/1000) - 1 (the cell is held during the
+    // compaction's pair, and (I + L dt)^n matches exp to O(L^2 dt) per step).
+    EXPECT_NEAR(x, 1 - std::pow(0.995, 1.05), 1e-7) << data_last;
+  }
   // output.vtu, read back by VTK's own reader (Debian's python3-vtk9): the last frame's
   // particles with their fields, its contacts as lines and its void cells as polygons.
   {

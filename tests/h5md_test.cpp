@@ -328,6 +328,27 @@ TEST(H5mdTest, FiniteDifferenceRatesOverFramePairs) {
     ASSERT_TRUE(f.info.mean_velocity_gradient);
     EXPECT_TRUE(f.info.mean_velocity_gradient->topLeftCorner(2, 2).isApprox(want_L, 1e-12));
   }
+  // Particles out of id order cannot be paired row by row: refused, naming the steps.
+  const fs::path q = temp_path("pairs_unsorted.h5");
+  {
+    H5mdWriter w(q.string(), 2);
+    for (std::int64_t step : {0, 100}) {
+      Frame f = frame(step);
+      auto id = f.particles.column("id").values<std::int64_t>();
+      std::swap(id[0], id[2]);
+      w.append(f);
+    }
+  }
+  try {
+    FiniteDifferenceSource unsorted(std::make_unique<H5mdReader>(q.string()), 100);
+    unsorted.read(0, {});
+    FAIL() << "unsorted ids were paired";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("(steps 0 and 100): finite differences need the "
+                                         "particles in increasing id order"),
+              std::string::npos)
+        << e.what();
+  }
   try {
     FiniteDifferenceSource none(std::make_unique<H5mdReader>(p.string()), 7);
     FAIL() << "no pair 7 steps apart, yet accepted";
