@@ -88,6 +88,8 @@ granpipe_test(lammps_dump_test SOURCES lammps_dump_test.cpp LIBS granpipe_io)
 granpipe_test(kinematics_test SOURCES kinematics_test.cpp LIBS granpipe_io)
 # The reader's internals (the decimal fast path) are tested directly.
 target_include_directories(lammps_dump_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
+granpipe_test(dump_rows_test SOURCES dump_rows_test.cpp LIBS granpipe_io)
+target_include_directories(dump_rows_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
 add_executable(cli_lammps_test cli_lammps_test.cpp)
 target_link_libraries(cli_lammps_test PRIVATE GTest::gtest_main)
 target_compile_definitions(cli_lammps_test PRIVATE ${TEST_DEFS} LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}")

@@ -6,8 +6,10 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <optional>
+#include <span>
 
 #include "granpipe/frame.hpp"
+#include "granpipe/ports.hpp"
 #include "granpipe/table.hpp"
 
 namespace granpipe {
@@ -24,39 +26,56 @@ struct VelocityFit {
 /// velocity columns, or when the positions do not span the dimension (fewer than d + 1
 /// particles, all on a line, ...). Sums are centred in two passes: coordinates 1e8 from the
 /// origin would otherwise cancel.
+namespace detail {
+template <int D>
+std::optional<VelocityFit> fit_velocity_gradient(std::span<const double> x,
+                                                 std::span<const double> v, std::size_t n) {
+  using Vec = Eigen::Matrix<double, D, 1>;
+  using Mat = Eigen::Matrix<double, D, D>;
+  auto xr = [&](std::size_t r) { return Eigen::Map<const Vec>(x.data() + r * D); };
+  auto vr = [&](std::size_t r) { return Eigen::Map<const Vec>(v.data() + r * D); };
+  Vec xm = Vec::Zero(), vm = Vec::Zero();
+  for (std::size_t r = 0; r < n; ++r) {
+    xm += xr(r);
+    vm += vr(r);
+  }
+  xm /= static_cast<double>(n);
+  vm /= static_cast<double>(n);
+  Mat xx = Mat::Zero(), vx = Mat::Zero();
+  double vv = 0.0;
+  for (std::size_t r = 0; r < n; ++r) {
+    const Vec dx = xr(r) - xm, dv = vr(r) - vm;
+    xx.noalias() += dx * dx.transpose();
+    vx.noalias() += dv * dx.transpose();
+    vv += dv.squaredNorm();
+  }
+  // A singular spread (a line of particles in 2D): the gradient across it is unknowable.
+  Eigen::FullPivLU<Mat> lu(xx);
+  lu.setThreshold(1e-12);
+  if (lu.rank() < D) return std::nullopt;
+  const Mat L = vx * lu.inverse();
+  VelocityFit fit;
+  fit.L.topLeftCorner<D, D>() = L;
+  fit.c.head<D>() = vm - L * xm;
+  double rr = 0.0;
+  for (std::size_t r = 0; r < n; ++r) rr += (vr(r) - vm - L * (xr(r) - xm)).squaredNorm();
+  if (vv > 0.0) fit.relative_residual = std::sqrt(rr / vv);
+  return fit;
+}
+}  // namespace detail
+
+/// Fits v = L x + c over the particles (positions as stored). nullopt without position and
+/// velocity columns, or when the positions do not span the dimension (fewer than d + 1
+/// particles, all on a line, ...). Sums are centred in two passes: coordinates 1e8 from the
+/// origin would otherwise cancel.
 inline std::optional<VelocityFit> fit_velocity_gradient(const Table& particles, int d) {
   const Column* xc = particles.find(particle_col::kPosition);
   const Column* vc = particles.find(particle_col::kVelocity);
   const std::size_t n = particles.rows();
   if (!xc || !vc || n < static_cast<std::size_t>(d) + 1) return std::nullopt;
-  Eigen::VectorXd xm = Eigen::VectorXd::Zero(d), vm = Eigen::VectorXd::Zero(d);
-  for (std::size_t r = 0; r < n; ++r) {
-    xm += xc->row<double>(r);
-    vm += vc->row<double>(r);
-  }
-  xm /= static_cast<double>(n);
-  vm /= static_cast<double>(n);
-  Eigen::MatrixXd xx = Eigen::MatrixXd::Zero(d, d), vx = Eigen::MatrixXd::Zero(d, d);
-  double vv = 0.0;
-  for (std::size_t r = 0; r < n; ++r) {
-    const Eigen::VectorXd dx = xc->row<double>(r) - xm, dv = vc->row<double>(r) - vm;
-    xx += dx * dx.transpose();
-    vx += dv * dx.transpose();
-    vv += dv.squaredNorm();
-  }
-  // A singular spread (a line of particles in 2D): the gradient across it is unknowable.
-  Eigen::FullPivLU<Eigen::MatrixXd> lu(xx);
-  lu.setThreshold(1e-12);
-  if (lu.rank() < d) return std::nullopt;
-  const Eigen::MatrixXd L = vx * lu.inverse();
-  VelocityFit fit;
-  fit.L.topLeftCorner(d, d) = L;
-  fit.c.head(d) = vm - L * xm;
-  double rr = 0.0;
-  for (std::size_t r = 0; r < n; ++r)
-    rr += (vc->row<double>(r) - vm - L * (xc->row<double>(r) - xm)).squaredNorm();
-  if (vv > 0.0) fit.relative_residual = std::sqrt(rr / vv);
-  return fit;
+  const auto x = xc->values<double>(), v = vc->values<double>();
+  return with_dimension(
+      d, [&](auto dim) { return detail::fit_velocity_gradient<decltype(dim)::value>(x, v, n); });
 }
 
 }  // namespace granpipe

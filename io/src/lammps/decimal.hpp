@@ -6,6 +6,11 @@
 #include <cstdint>
 #include <cstring>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define GRANPIPE_DELIMITED_DECIMALS 1  // x86-64: little-endian, with SSE2
+#endif
+
 namespace granpipe::io::lammps {
 
 /// The value of the eight ASCII bytes of v (first character lowest), digits known.
@@ -105,5 +110,129 @@ inline const char* fast_double(const char* p, const char* end, double& out) {
   out = neg ? -v : v;
   return p;
 }
+
+#if GRANPIPE_DELIMITED_DECIMALS
+// Tokens whose extent the token index already found (token_index.hpp). Knowing the length,
+// a number is converted without scanning for its end, so the conversions of consecutive
+// tokens do not wait on each other: the scan-as-you-go path above is one long chain of
+// dependent loads and bit counts per number, and that chain, not the arithmetic, was the
+// parser's cost.
+
+namespace detail {
+
+/// The value of the k <= 8 digits at p (8 readable bytes): the bytes after them are shifted
+/// out, and zero bytes shifted in read as leading zeros.
+inline std::uint64_t leading_digits(const char* p, unsigned k) {
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  return k ? swar_value(v << (64 - 8 * k)) : 0;  // a shift by 64 would be a shift by 0
+}
+
+/// The value of the k <= 16 digits at p (16 readable bytes).
+inline std::uint64_t digits_value(const char* p, unsigned k) {
+  static constexpr std::uint64_t kScale[] = {1,      10,      100,      1000,     10000,
+                                             100000, 1000000, 10000000, 100000000};
+  return k <= 8 ? leading_digits(p, k)
+                : leading_digits(p, 8) * kScale[k - 8] + leading_digits(p + 8, k - 8);
+}
+
+/// Bit i set where t[i] (i < 16) is a digit, and where it is a dot.
+inline void digit_dot_masks(const char* t, unsigned& digit, unsigned& dot) {
+  const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(t));
+  const __m128i ge0 = _mm_cmpgt_epi8(b, _mm_set1_epi8('0' - 1));
+  const __m128i le9 = _mm_cmplt_epi8(b, _mm_set1_epi8('9' + 1));
+  digit = static_cast<unsigned>(_mm_movemask_epi8(_mm_and_si128(ge0, le9)));
+  dot = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(b, _mm_set1_epi8('.'))));
+}
+
+/// v with the sign of neg, without a branch (signs are random in dumps, so a branch on
+/// them mispredicts every other number).
+inline double with_sign(double v, bool neg) {
+  return std::bit_cast<double>(std::bit_cast<std::uint64_t>(v) |
+                               (static_cast<std::uint64_t>(neg) << 63));
+}
+
+}  // namespace detail
+
+/// The token [t, t + len) as a double, the very double fast_double and from_chars give, by
+/// the same exact fast path: at most 16 bytes after the sign, so at most 15 digits and
+/// w < 2^53. Needs 32 readable bytes at t, whatever len. false: not such a decimal (the
+/// caller then uses fast_double and from_chars, which decide and report).
+inline bool delimited_double(const char* t, std::size_t len, double& out) {
+  static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                      1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                      1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  static constexpr std::uint64_t kScale[] = {1,
+                                             10,
+                                             100,
+                                             1000,
+                                             10000,
+                                             100000,
+                                             1000000,
+                                             10000000,
+                                             100000000,
+                                             1000000000,
+                                             10000000000,
+                                             100000000000,
+                                             1000000000000,
+                                             10000000000000,
+                                             100000000000000,
+                                             1000000000000000,
+                                             10000000000000000};
+  const bool neg = *t == '-';
+  t += neg;
+  len -= neg;
+  if (len == 0 || len > 16) return false;
+  unsigned digit, dot;
+  detail::digit_dot_masks(t, digit, dot);
+  const unsigned inside = (1u << len) - 1;
+  const unsigned other = ~(digit | dot) & inside;
+  const unsigned m = other ? static_cast<unsigned>(std::countr_zero(other)) : len;  // mantissa
+  int exp10 = 0;
+  if (other) {  // an exponent: e or E, a sign or none, one to three digits, nothing else
+    if ((t[m] | 0x20) != 'e') return false;
+    const char* e = t + m + 1;
+    const char* const ee = t + len;
+    const bool eneg = e < ee && *e == '-';
+    if (e < ee && (*e == '-' || *e == '+')) ++e;
+    if (e == ee || ee - e > 3) return false;
+    for (; e < ee; ++e) {
+      const unsigned d = static_cast<unsigned char>(*e) - '0';
+      if (d > 9) return false;
+      exp10 = exp10 * 10 + static_cast<int>(d);
+    }
+    if (eneg) exp10 = -exp10;
+  }
+  const unsigned dots = dot & ((1u << m) - 1);
+  if (dots & (dots - 1)) return false;                                           // two dots
+  const unsigned ni = dots ? static_cast<unsigned>(std::countr_zero(dots)) : m;  // before it
+  const unsigned nf = dots ? m - ni - 1 : 0;                                     // after it
+  if (ni + nf == 0 || ni > 8) return false;
+  const std::uint64_t w =
+      detail::leading_digits(t, ni) * kScale[nf] + detail::digits_value(t + ni + 1, nf);
+  exp10 -= static_cast<int>(nf);
+  if (exp10 < -22 || exp10 > 22) return false;
+  double v = static_cast<double>(w);
+  v = exp10 < 0 ? v / kPow10[-exp10] : v * kPow10[exp10];
+  out = detail::with_sign(v, neg);
+  return true;
+}
+
+/// The token [t, t + len) as an integer of at most 16 digits. Needs 32 readable bytes at t.
+/// false: not such an integer (the caller then decides, accepting "3.0" or reporting).
+inline bool delimited_int(const char* t, std::size_t len, std::int64_t& out) {
+  const bool neg = *t == '-';
+  t += neg;
+  len -= neg;
+  if (len == 0 || len > 16) return false;
+  unsigned digit, dot;
+  detail::digit_dot_masks(t, digit, dot);
+  const unsigned inside = (1u << len) - 1;
+  if ((digit & inside) != inside) return false;
+  const auto w = static_cast<std::int64_t>(detail::digits_value(t, static_cast<unsigned>(len)));
+  out = neg ? -w : w;
+  return true;
+}
+#endif  // GRANPIPE_DELIMITED_DECIMALS
 
 }  // namespace granpipe::io::lammps

@@ -8,6 +8,7 @@
 
 #include "decimal.hpp"
 #include "granpipe/error.hpp"
+#include "token_index.hpp"
 
 namespace granpipe::io::lammps {
 
@@ -217,97 +218,253 @@ bool ends_token(const char* p, const char* end) {
 
 }  // namespace
 
+namespace {
+
+/// parse_rows' state: the rows of one frame, converted line by line (the reference path,
+/// which every line can take and which words every error) or, for the bulk of the rows,
+/// a chunk at a time through the token index.
+class RowReader {
+ public:
+  RowReader(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
+            std::span<const ColumnSink> sinks)
+      : h_(h),
+        at_(at),
+        sinks_(sinks),
+        ncols_(h.columns.size()),
+        begin_(text.data()),
+        end_(text.data() + text.size()),
+        line_(h.data_line - 1) {}
+
+  void run() {
+    const char* p = begin_ + h_.data_offset;
+    // The first rows go line by line: they also sample the digits written (a sample is
+    // enough to tell %g output), which the chunked path does not.
+    while (row_ < h_.rows && row_ < 64) p = line(p);
+#if GRANPIPE_DELIMITED_DECIMALS
+    // Chunks end at a line end at least 64 bytes before the text's end, so that the index's
+    // and the conversions' wide reads stay inside the text.
+    constexpr std::size_t kChunk = 1 << 16;
+    while (row_ < h_.rows && end_ - p > 64 + 1) {
+      const char* const limit = std::min(p + kChunk, end_ - 64);
+      const char* nl = static_cast<const char*>(memrchr(p, '\n', limit - p));
+      p = nl ? chunk(p, nl + 1) : line(p);  // a line longer than a chunk goes alone
+    }
+#endif
+    while (row_ < h_.rows) p = line(p);
+  }
+
+ private:
+  std::uint64_t byte_of(const char* q) const {
+    return at_.offset + static_cast<std::uint64_t>(q - begin_);
+  }
+  std::uint64_t here() const {
+    return byte_of(line_start_);
+  }
+
+  /// The token starting at tb, for messages.
+  std::string token(const char* tb) const {
+    const char* te = tb;
+    while (!ends_token(te, end_)) ++te;
+    return std::string(tb, te);
+  }
+
+  [[noreturn]] void count_error(std::size_t got) const {
+    fail(at_, line_, here(),
+         "line has " +
+             std::string(got > ncols_ ? "more than " + std::to_string(ncols_)
+                                      : std::to_string(got)) +
+             " values, the header names " + std::to_string(ncols_) + " columns");
+  }
+
+  /// Converts the value of column c at tb into its sink for the current row; returns the end
+  /// of the token. Every check and message of a value is here.
+  const char* value(const char* tb, std::size_t c) {
+    const ColumnSink& s = sinks_[c];
+    const std::size_t row = static_cast<std::size_t>(row_);
+    if (s.kind == ColumnSink::Kind::kSkip) {
+      while (!ends_token(tb, end_)) ++tb;
+      return tb;
+    }
+    if (s.kind == ColumnSink::Kind::kF64) {
+      double v;
+      std::from_chars_result r{fast_double(tb, end_, v), std::errc()};
+      if (!r.ptr) r = std::from_chars(tb, end_, v);
+      if (r.ec != std::errc() || !ends_token(r.ptr, end_))
+        fail(at_, line_, here(),
+             "column '" + h_.columns[c] + "': expected a number, got '" + token(tb) + "'");
+      if (s.finite && !std::isfinite(v))
+        fail(at_, line_, here(),
+             "column '" + h_.columns[c] + "' is not finite ('" + token(tb) + "')");
+      static_cast<double*>(s.base)[row * s.stride] = v;
+      if (s.digits && row_ < 64) *s.digits = std::max(*s.digits, significant_digits(tb, r.ptr));
+      return r.ptr;
+    }
+    std::int64_t v;
+    std::from_chars_result r{fast_int(tb, end_, v), std::errc()};
+    if (!r.ptr) r = std::from_chars(tb, end_, v);
+    if (r.ec != std::errc() || !ends_token(r.ptr, end_)) {
+      // Some writers print integer columns as floats ("3.0"): accept exact integers.
+      double dv;
+      const auto rd = std::from_chars(tb, end_, dv);
+      if (rd.ec != std::errc() || !ends_token(rd.ptr, end_) || dv != std::floor(dv) ||
+          std::abs(dv) > 9.007199254740992e15)
+        fail(at_, line_, here(),
+             "column '" + h_.columns[c] + "': expected an integer, got '" + token(tb) + "'");
+      v = static_cast<std::int64_t>(dv);
+      r.ptr = rd.ptr;
+    }
+    put_int(c, v, tb);
+    return r.ptr;
+  }
+
+  void put_int(std::size_t c, std::int64_t v, const char* tb) {
+    const ColumnSink& s = sinks_[c];
+    const std::size_t at = static_cast<std::size_t>(row_) * s.stride;
+    if (s.kind == ColumnSink::Kind::kI64) {
+      static_cast<std::int64_t*>(s.base)[at] = v;
+    } else {
+      if (v < INT32_MIN || v > INT32_MAX)
+        fail(at_, line_, here(),
+             "column '" + h_.columns[c] + "': " + token(tb) + " does not fit 32 bits");
+      static_cast<std::int32_t*>(s.base)[at] = static_cast<std::int32_t>(v);
+    }
+  }
+
+  /// One line at p, of any kind: data (a row), blank or comment (skipped). Returns the start
+  /// of the next line.
+  const char* line(const char* p) {
+    if (p >= end_)
+      fail(at_, line_ + 1, byte_of(p),
+           "expected " + std::to_string(h_.rows) + " data lines, the frame ends after " +
+               std::to_string(row_));
+    ++line_;
+    line_start_ = p;
+    while (p < end_ && is_space(*p)) ++p;
+    if (p == end_ || *p == '\n' || *p == '\r' || *p == '#') {  // blank or comment line
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', end_ - p));
+      return nl ? nl + 1 : end_;
+    }
+    // One pass over the bytes: each number is converted where it starts and the conversion
+    // finds its end, so a line is not scanned once for its end and again for its tokens.
+    for (std::size_t c = 0; c < ncols_; ++c) {
+      while (p < end_ && is_space(*p)) ++p;
+      if (ends_token(p, end_)) count_error(c);  // end of the line
+      p = value(p, c);
+    }
+    while (p < end_ && (is_space(*p) || *p == '\r')) ++p;
+    if (p < end_ && *p != '\n') count_error(ncols_ + 1);
+    if (p < end_) ++p;
+    ++row_;
+    return p;
+  }
+
+#if GRANPIPE_DELIMITED_DECIMALS
+  /// The lines [p, e) (whole lines; 64 bytes readable past e). A chunk whose every line holds
+  /// exactly the header's count of tokens, none a comment, and which the rows do not run out
+  /// in (nearly every chunk) is converted a column at a time by the delimited conversions,
+  /// with no branch on the column's kind per value; a value they decline goes through
+  /// value(). Any other chunk, or one where value() refuses something, is read line by line
+  /// with line(), which reports the first bad line exactly as for any line. Returns where
+  /// the next line starts.
+  const char* chunk(const char* p, const char* e) {
+    index_.build(p, static_cast<std::size_t>(e - p));
+    const std::size_t lines = index_.lines();
+    if (!regular(p, lines)) {
+      while (p < e && row_ < h_.rows) p = line(p);
+      return p;
+    }
+    const std::int64_t row0 = row_, line0 = line_;
+    try {
+      for (std::size_t c = 0; c < ncols_; ++c) column(p, c, lines, row0, line0);
+    } catch (const FileIOError&) {
+      row_ = row0;  // the first error in file order is the one to report
+      line_ = line0;
+      while (p < e && row_ < h_.rows) p = line(p);
+      throw InternalError("parse_rows: a value refused by columns was accepted by lines");
+    }
+    row_ = row0 + static_cast<std::int64_t>(lines);
+    line_ = line0 + static_cast<std::int64_t>(lines);
+    return e;
+  }
+
+  /// Every line of the indexed chunk has ncols tokens and starts no comment; the rows do not
+  /// end inside the chunk; no stray carriage return.
+  bool regular(const char* p, std::size_t lines) const {
+    if (index_.stray_cr() || index_.tokens() != lines * ncols_ ||
+        row_ + static_cast<std::int64_t>(lines) > h_.rows)
+      return false;
+    for (std::size_t k = 0; k < lines; ++k) {
+      const std::size_t first = k * ncols_, last = first + ncols_ - 1;
+      if (index_.start(last) > index_.newline(k) || p[index_.start(first)] == '#' ||
+          (k + 1 < lines && index_.start(last + 1) < index_.newline(k)))
+        return false;
+    }
+    return true;
+  }
+
+  /// Column c of every line of a regular chunk.
+  void column(const char* p, std::size_t c, std::size_t lines, std::int64_t row0,
+              std::int64_t line0) {
+    const ColumnSink& s = sinks_[c];
+    // The slow path for value k: value() reads row_, line_ and line_start_.
+    auto decline = [&](std::size_t k, const char* tb) {
+      row_ = row0 + static_cast<std::int64_t>(k);
+      line_ = line0 + static_cast<std::int64_t>(k) + 1;
+      line_start_ = p + (k ? index_.newline(k - 1) + 1 : 0);
+      value(tb, c);
+    };
+    if (s.kind == ColumnSink::Kind::kSkip) return;
+    if (s.kind == ColumnSink::Kind::kF64) {
+      double* out = static_cast<double*>(s.base) + static_cast<std::size_t>(row0) * s.stride;
+      for (std::size_t k = 0, t = c; k < lines; ++k, t += ncols_) {
+        const char* tb = p + index_.start(t);
+        if (!delimited_double(tb, index_.end(t) - index_.start(t), out[k * s.stride]))
+          decline(k, tb);
+      }
+      return;
+    }
+    if (s.kind == ColumnSink::Kind::kI64) {
+      auto* out = static_cast<std::int64_t*>(s.base) + static_cast<std::size_t>(row0) * s.stride;
+      for (std::size_t k = 0, t = c; k < lines; ++k, t += ncols_) {
+        const char* tb = p + index_.start(t);
+        if (!delimited_int(tb, index_.end(t) - index_.start(t), out[k * s.stride])) decline(k, tb);
+      }
+      return;
+    }
+    auto* out = static_cast<std::int32_t*>(s.base) + static_cast<std::size_t>(row0) * s.stride;
+    for (std::size_t k = 0, t = c; k < lines; ++k, t += ncols_) {
+      const char* tb = p + index_.start(t);
+      std::int64_t v;
+      if (delimited_int(tb, index_.end(t) - index_.start(t), v) && v >= INT32_MIN && v <= INT32_MAX)
+        out[k * s.stride] = static_cast<std::int32_t>(v);
+      else
+        decline(k, tb);  // value() converts it or reports it
+    }
+  }
+
+  TokenIndex index_;
+#endif
+
+  const DumpHeader& h_;
+  const FrameOrigin& at_;
+  std::span<const ColumnSink> sinks_;
+  const std::size_t ncols_;
+  const char* const begin_;
+  const char* const end_;
+  std::int64_t line_;  // line number of the line being read
+  const char* line_start_ = nullptr;
+  std::int64_t row_ = 0;
+};
+
+}  // namespace
+
 void parse_rows(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
                 std::span<const ColumnSink> sinks) {
   const std::size_t ncols = h.columns.size();
   if (sinks.size() != ncols)
     throw InternalError("parse_rows: " + std::to_string(sinks.size()) + " sinks for " +
                         std::to_string(ncols) + " columns");
-  const char* const begin = text.data();
-  const char* const end = begin + text.size();
-  const char* p = begin + h.data_offset;
-  std::int64_t line = h.data_line - 1;
-  const char* line_start = p;
-  auto here = [&] { return at.offset + static_cast<std::uint64_t>(line_start - begin); };
-  // The token starting at tb, for messages.
-  auto token = [&](const char* tb) {
-    const char* te = tb;
-    while (!ends_token(te, end)) ++te;
-    return std::string(tb, te);
-  };
-  auto count_error = [&](std::size_t got) {
-    fail(at, line, here(),
-         "line has " +
-             std::string(got > ncols ? "more than " + std::to_string(ncols) : std::to_string(got)) +
-             " values, the header names " + std::to_string(ncols) + " columns");
-  };
-  // One pass over the bytes: each number is converted where it starts and from_chars finds its
-  // end, so a line is not scanned once for its end and again for its tokens.
-  for (std::int64_t row = 0; row < h.rows;) {
-    if (p >= end)
-      fail(at, line + 1, at.offset + (p - begin),
-           "expected " + std::to_string(h.rows) + " data lines, the frame ends after " +
-               std::to_string(row));
-    ++line;
-    line_start = p;
-    while (p < end && is_space(*p)) ++p;
-    if (p == end || *p == '\n' || *p == '\r' || *p == '#') {  // blank or comment line
-      const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
-      p = nl ? nl + 1 : end;
-      continue;
-    }
-    for (std::size_t c = 0; c < ncols; ++c) {
-      while (p < end && is_space(*p)) ++p;
-      if (ends_token(p, end)) count_error(c);  // end of the line
-      const ColumnSink& s = sinks[c];
-      const char* tb = p;
-      if (s.kind == ColumnSink::Kind::kSkip) {
-        while (!ends_token(p, end)) ++p;
-      } else if (s.kind == ColumnSink::Kind::kF64) {
-        double v;
-        std::from_chars_result r{fast_double(tb, end, v), std::errc()};
-        if (!r.ptr) r = std::from_chars(tb, end, v);
-        if (r.ec != std::errc() || !ends_token(r.ptr, end))
-          fail(at, line, here(),
-               "column '" + h.columns[c] + "': expected a number, got '" + token(tb) + "'");
-        if (s.finite && !std::isfinite(v))
-          fail(at, line, here(),
-               "column '" + h.columns[c] + "' is not finite ('" + token(tb) + "')");
-        static_cast<double*>(s.base)[row * s.stride] = v;
-        if (s.digits && row < 64)  // a sample is enough to tell %g output
-          *s.digits = std::max(*s.digits, significant_digits(tb, r.ptr));
-        p = r.ptr;
-      } else {
-        std::int64_t v;
-        std::from_chars_result r{fast_int(tb, end, v), std::errc()};
-        if (!r.ptr) r = std::from_chars(tb, end, v);
-        if (r.ec != std::errc() || !ends_token(r.ptr, end)) {
-          // Some writers print integer columns as floats ("3.0"): accept exact integers.
-          double dv;
-          const auto rd = std::from_chars(tb, end, dv);
-          if (rd.ec != std::errc() || !ends_token(rd.ptr, end) || dv != std::floor(dv) ||
-              std::abs(dv) > 9.007199254740992e15)
-            fail(at, line, here(),
-                 "column '" + h.columns[c] + "': expected an integer, got '" + token(tb) + "'");
-          v = static_cast<std::int64_t>(dv);
-          r.ptr = rd.ptr;
-        }
-        if (s.kind == ColumnSink::Kind::kI64) {
-          static_cast<std::int64_t*>(s.base)[row * s.stride] = v;
-        } else {
-          if (v < INT32_MIN || v > INT32_MAX)
-            fail(at, line, here(),
-                 "column '" + h.columns[c] + "': " + token(tb) + " does not fit 32 bits");
-          static_cast<std::int32_t*>(s.base)[row * s.stride] = static_cast<std::int32_t>(v);
-        }
-        p = r.ptr;
-      }
-    }
-    while (p < end && (is_space(*p) || *p == '\r')) ++p;
-    if (p < end && *p != '\n') count_error(ncols + 1);
-    if (p < end) ++p;
-    ++row;
-  }
+  RowReader(text, h, at, sinks).run();
 }
 
 DumpData parse_data(std::string_view text, const DumpHeader& h, const FrameOrigin& at,

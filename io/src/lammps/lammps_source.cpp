@@ -12,6 +12,7 @@
 #include "dump_frame.hpp"
 #include "dump_index.hpp"
 #include "granpipe/error.hpp"
+#include "granpipe/ports.hpp"
 #include "granpipe_io/contact_detection.hpp"
 #include "granpipe_io/kinematics.hpp"
 #include "granpipe_io/lammps_source.hpp"
@@ -405,27 +406,30 @@ class LammpsSource final : public TrajectorySource {
     if (m.diameter && t.has(particle_col::kRadius))
       for (double& r : t.column(particle_col::kRadius).values<double>()) r *= 0.5;
     sort_by_id(t, at, k);
-    if (Column* pc = t.find(particle_col::kPosition);
-        pc &&
-        (m.pos_kind == AtomMap::Pos::kScaled || m.pos_kind == AtomMap::Pos::kScaledUnwrapped)) {
-      auto v = pc->values<double>();
-      for (std::size_t r = 0; r < n; ++r) {
-        Eigen::Map<Eigen::VectorXd> x(v.data() + r * d, d);
-        const Eigen::VectorXd s = x;
-        x = fi.cell.origin().head(d) + fi.cell.h().topLeftCorner(d, d) * s;
+    with_dimension(d, [&](auto dim) {
+      constexpr int D = decltype(dim)::value;
+      using Vec = Eigen::Matrix<double, D, 1>;
+      const Vec o = fi.cell.origin().head<D>();
+      if (Column* pc = t.find(particle_col::kPosition);
+          pc &&
+          (m.pos_kind == AtomMap::Pos::kScaled || m.pos_kind == AtomMap::Pos::kScaledUnwrapped)) {
+        const Eigen::Matrix<double, D, D> h = fi.cell.h().topLeftCorner<D, D>();
+        double* x = pc->values<double>().data();
+        for (std::size_t r = 0; r < n; ++r) {
+          Eigen::Map<Vec> xr(x + r * D);
+          xr = o + h * Vec(xr);
+        }
       }
-    }
-    if (Column* vc = t.find(particle_col::kVelocity); vc && peculiar) {
-      // Peculiar velocities (fix deform remap x): add the cell's affine field back.
-      const Eigen::MatrixXd L = fi.cell_velocity_gradient->topLeftCorner(d, d);
-      const auto x = t.column(particle_col::kPosition).values<double>();
-      auto v = vc->values<double>();
-      for (std::size_t r = 0; r < n; ++r) {
-        Eigen::Map<const Eigen::VectorXd> xr(x.data() + r * d, d);
-        Eigen::Map<Eigen::VectorXd> vr(v.data() + r * d, d);
-        vr += L * (xr - fi.cell.origin().head(d)) + origin_rate.head(d);
+      if (Column* vc = t.find(particle_col::kVelocity); vc && peculiar) {
+        // Peculiar velocities (fix deform remap x): add the cell's affine field back.
+        const Eigen::Matrix<double, D, D> L = fi.cell_velocity_gradient->topLeftCorner<D, D>();
+        const Vec o_rate = origin_rate.head<D>();
+        const double* x = t.column(particle_col::kPosition).values<double>().data();
+        double* v = vc->values<double>().data();
+        for (std::size_t r = 0; r < n; ++r)
+          Eigen::Map<Vec>(v + r * D) += L * (Eigen::Map<const Vec>(x + r * D) - o) + o_rate;
       }
-    }
+    });
     return t;
   }
 

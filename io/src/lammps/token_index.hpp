@@ -1,0 +1,115 @@
+// The first of the row parser's two passes over a chunk of dump lines: where every token
+// starts and ends and where every line ends, found 64 bytes at a time from byte masks (the
+// structural index of simdjson's stage 1, for whitespace-separated numbers). The second pass
+// (dump_frame.cpp) converts the tokens, each independently of the others.
+#pragma once
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "decimal.hpp"
+
+#if GRANPIPE_DELIMITED_DECIMALS
+namespace granpipe::io::lammps {
+
+class TokenIndex {
+ public:
+  /// Indexes the n bytes at p: a whole number of lines (p starts a line, p[n - 1] is '\n').
+  /// Reads up to 64 bytes past p + n - 1 rounded up to 64, which must be readable.
+  void build(const char* p, std::size_t n) {
+    const std::size_t cap = n / 2 + 80;  // a token is one byte at least, then a separator
+    if (starts_.size() < cap) {
+      starts_.resize(cap);
+      ends_.resize(cap);
+      newlines_.resize(cap);
+    }
+    tokens_ = lines_ = 0;
+    std::size_t ends = 0;  // behind tokens_ while a token runs on into the next block
+    stray_cr_ = false;
+    std::uint64_t before = 1;  // the byte before p ends a line
+    bool cr_at_63 = false;
+    for (std::size_t b = 0; b < n; b += 64) {
+      std::uint64_t sep, nl, cr;
+      masks(p + b, sep, nl, cr);
+      if (n - b < 64) {  // the bytes past the chunk are separators and not line ends
+        const std::uint64_t valid = (std::uint64_t{1} << (n - b)) - 1;
+        sep |= ~valid;
+        nl &= valid;
+        cr &= valid;
+      }
+      // A carriage return is a separator only right before a line feed ("\r\n"); elsewhere
+      // the chunk is left to the line-by-line parser, which reports it as it always has.
+      stray_cr_ |= ((cr & ~(nl >> 1)) & ~(std::uint64_t{1} << 63)) != 0 || (cr_at_63 && !(nl & 1));
+      cr_at_63 = (cr >> 63) & 1;
+      const std::uint64_t prev = (sep << 1) | before;  // bit i: byte i - 1 separates
+      before = sep >> 63;
+      flatten(starts_.data(), tokens_, static_cast<std::uint32_t>(b), ~sep & prev);
+      flatten(ends_.data(), ends, static_cast<std::uint32_t>(b), sep & ~prev);
+      for (; nl; nl &= nl - 1)
+        newlines_[lines_++] = static_cast<std::uint32_t>(b) + std::countr_zero(nl);
+    }
+  }
+
+  std::size_t tokens() const { return tokens_; }
+  std::size_t lines() const { return lines_; }
+  /// Offsets from p: token k is [start(k), end(k)); line k ends at its '\n', newline(k).
+  std::uint32_t start(std::size_t k) const { return starts_[k]; }
+  std::uint32_t end(std::size_t k) const { return ends_[k]; }
+  std::uint32_t newline(std::size_t k) const { return newlines_[k]; }
+  /// A '\r' not followed by '\n' somewhere in the chunk.
+  bool stray_cr() const { return stray_cr_; }
+
+ private:
+  static void masks(const char* p, std::uint64_t& sep, std::uint64_t& nl, std::uint64_t& cr) {
+    sep = nl = cr = 0;
+    for (int q = 0; q < 4; ++q) {
+      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * q));
+      const __m128i n = _mm_cmpeq_epi8(b, _mm_set1_epi8('\n'));
+      const __m128i r = _mm_cmpeq_epi8(b, _mm_set1_epi8('\r'));
+      const __m128i s = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi8(b, _mm_set1_epi8(' ')),
+                                                  _mm_cmpeq_epi8(b, _mm_set1_epi8('\t'))),
+                                     _mm_or_si128(n, r));
+      const int shift = 16 * q;
+      sep |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm_movemask_epi8(s))) << shift;
+      nl |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm_movemask_epi8(n))) << shift;
+      cr |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm_movemask_epi8(r))) << shift;
+    }
+  }
+
+  /// Appends base + the position of each set bit of m. Eight are written unconditionally
+  /// (the values past the count are harmless), so a typical block of about
+  /// seven tokens costs no data-dependent branch.
+  /// The set bits of m (std::popcount is a library call on baseline x86-64, without POPCNT).
+  static int bit_count(std::uint64_t m) {
+    m -= (m >> 1) & 0x5555555555555555;
+    m = (m & 0x3333333333333333) + ((m >> 2) & 0x3333333333333333);
+    m = (m + (m >> 4)) & 0x0F0F0F0F0F0F0F0F;
+    return static_cast<int>((m * 0x0101010101010101) >> 56);
+  }
+
+  static void flatten(std::uint32_t* out, std::size_t& n, std::uint32_t base, std::uint64_t m) {
+    // The top bit makes every count defined: std::countr_zero tests for 0 with a branch on
+    // baseline x86-64 (no TZCNT), and that branch mispredicts where m runs out.
+    constexpr std::uint64_t kTop = std::uint64_t{1} << 63;
+    const int count = bit_count(m);
+    std::uint32_t* o = out + n;
+    for (int k = 0; k < 8; ++k) {
+      o[k] = base + static_cast<std::uint32_t>(__builtin_ctzll(m | kTop));
+      m &= m - 1;
+    }
+    for (int k = 8; k < count; ++k) {
+      o[k] = base + static_cast<std::uint32_t>(__builtin_ctzll(m | kTop));
+      m &= m - 1;
+    }
+    n += static_cast<std::size_t>(count);
+  }
+
+  std::vector<std::uint32_t> starts_, ends_, newlines_;
+  std::size_t tokens_ = 0, lines_ = 0;
+  bool stray_cr_ = false;
+};
+
+}  // namespace granpipe::io::lammps
+#endif  // GRANPIPE_DELIMITED_DECIMALS

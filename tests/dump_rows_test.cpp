@@ -1,0 +1,315 @@
+// The dump row parser's chunked path (token index + delimited conversions) against answers
+// found without it: every token split off by hand and converted by std::from_chars, on
+// frames big enough that nearly all rows go through the chunks, in every formatting LAMMPS
+// and hand-edited files produce; and errors deep inside a frame, which must name the same
+// line, byte and value as the line-by-line path.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "granpipe/error.hpp"
+#include "lammps/decimal.hpp"
+#include "lammps/dump_frame.hpp"
+
+using namespace granpipe::io::lammps;
+
+namespace {
+
+std::uint64_t bits(double v) {
+  return std::bit_cast<std::uint64_t>(v);
+}
+
+/// Random decimal text of every form the writers use.
+std::string random_number(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> mant(-1, 1);
+  std::uniform_int_distribution<int> ex(-30, 30), prec(1, 17), form(0, 9);
+  const double x = mant(rng) * std::pow(10.0, ex(rng));
+  char buf[64];
+  switch (form(rng)) {
+    case 0:
+      std::snprintf(buf, sizeof buf, "%.*e", prec(rng), x);
+      break;
+    case 1:
+      std::snprintf(buf, sizeof buf, "%.*f", prec(rng) % 12, x);
+      break;
+    case 2:
+      std::snprintf(buf, sizeof buf, "%.0f", std::round(x * 1e6));  // an integer
+      break;
+    case 3:
+      std::snprintf(buf, sizeof buf, "%.*E", prec(rng), x);
+      break;
+    default:
+      std::snprintf(buf, sizeof buf, "%.*g", prec(rng), x);
+  }
+  return buf;
+}
+
+#if GRANPIPE_DELIMITED_DECIMALS
+/// t in a buffer with `after` behind it and 32 readable bytes past its start.
+struct Padded {
+  char buf[96] = {};
+  Padded(const std::string& t, const char* after) {
+    std::memcpy(buf, t.data(), t.size());
+    std::memcpy(buf + t.size(), after, std::strlen(after));
+  }
+};
+#endif
+
+}  // namespace
+
+#if GRANPIPE_DELIMITED_DECIMALS
+// A delimited conversion either declines or gives the very double from_chars gives for the
+// whole token, whatever bytes follow the token.
+TEST(Decimal, DelimitedNumbersAgreeWithFromCharsBitForBit) {
+  std::mt19937_64 rng(11);
+  std::size_t taken = 0, total = 0;
+  for (int k = 0; k < 300000; ++k, ++total) {
+    const std::string t = random_number(rng);
+    for (const char* after : {" 7.5 12345678\n", "\n", "9999999999999999", "e+05 x"}) {
+      const Padded p(t, after);
+      double a = 0, b = 0;
+      const bool ok = delimited_double(p.buf, t.size(), a);
+      const auto r = std::from_chars(t.data(), t.data() + t.size(), b);
+      ASSERT_EQ(r.ec, std::errc()) << t;
+      ASSERT_EQ(r.ptr, t.data() + t.size()) << t;
+      if (!ok) continue;
+      taken += std::strcmp(after, "\n") == 0;
+      ASSERT_EQ(bits(a), bits(b)) << "'" << t << "' followed by '" << after << "'";
+    }
+  }
+  EXPECT_GT(taken, total / 2) << "most numbers take the delimited path";
+  for (const char* s : {"0", "-0", "1.", ".5", "-.5", "007.25", "1e+05", "1E-22", "1e5", "-1.5e-7",
+                        "1234567.12345678", "0.00000000000001", "12345678"}) {
+    const Padded p(s, " 1\n");
+    double a = 0, b = 0;
+    ASSERT_TRUE(delimited_double(p.buf, std::strlen(s), a)) << s;
+    std::from_chars(s, s + std::strlen(s), b);
+    EXPECT_EQ(bits(a), bits(b)) << s;
+  }
+  // Declined: left to fast_double and from_chars, which accept or refuse them.
+  for (const char* s : {"inf",
+                        "nan",
+                        "-",
+                        ".",
+                        "-.",
+                        "1e",
+                        "1e+",
+                        "e5",
+                        "1e400",
+                        "1e1000",
+                        "+1",
+                        "1.2.3",
+                        "1,5",
+                        "0x1p3",
+                        "1e23",
+                        "1e-23",
+                        "1.5x",
+                        "12345678901234567",
+                        "123456789.5",
+                        "1234567890123456",
+                        "123456789012345",
+                        "--1",
+                        "1e-0005",
+                        "3\r"}) {
+    const Padded p(s, " 1\n");
+    double a = 0;
+    EXPECT_FALSE(delimited_double(p.buf, std::strlen(s), a)) << s;
+  }
+}
+
+TEST(Decimal, DelimitedIntegersAgreeWithFromChars) {
+  std::mt19937_64 rng(5);
+  for (int k = 0; k < 100000; ++k) {
+    const std::int64_t v = static_cast<std::int64_t>(rng() >> (rng() % 64)) * (k % 2 ? -1 : 1);
+    const std::string t = std::to_string(v);
+    const Padded p(t, " 42 7\n");
+    std::int64_t a = 0;
+    const bool ok = delimited_int(p.buf, t.size(), a);
+    ASSERT_EQ(ok, t.size() - (v < 0) <= 16) << t;
+    if (ok) {
+      ASSERT_EQ(a, v) << t;
+    }
+  }
+  for (const char* s : {"", "-", "1.0", "3e2", "+3", "1x", "12345678901234567"}) {
+    const Padded p(s, " 1\n");
+    std::int64_t a = 0;
+    EXPECT_FALSE(delimited_int(p.buf, std::strlen(s), a)) << s;
+  }
+}
+#endif
+
+namespace {
+
+constexpr int kCols = 7;  // id type x y z q(skipped) image
+
+/// A frame of `rows` atoms in every formatting (random per row and per value), with blank,
+/// comment and CRLF lines in places; `data` receives each data line's text.
+std::string make_frame(int rows, std::uint64_t seed, std::vector<std::string>& data) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> pick(0, 99);
+  std::string s = "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n" + std::to_string(rows) +
+                  "\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
+                  "ITEM: ATOMS id type x y z q ix\n";
+  for (int r = 0; r < rows; ++r) {
+    // Odd lines in a few places only: a chunk holding one is read line by line, and the
+    // chunks without, nearly all, a column at a time.
+    const int extra = r % 5000 == 1000 || (r > 200 && r < 260) ? pick(rng) % 4 : 3;
+    if (extra == 0) s += "\n";
+    if (extra == 1) s += "# one two three four five six\n";  // as many tokens as columns
+    if (extra == 2) s += "   \t \n";
+    const auto sep = [&] {
+      const int k = pick(rng);
+      return k < 90 ? std::string(" ") : k < 95 ? std::string("\t") : std::string("   ");
+    };
+    std::string line = pick(rng) < 5 ? "  " : "";
+    line += std::to_string(1 + 3 * r) + sep();
+    line += (pick(rng) < 10 ? std::string("2.0") : std::to_string(1 + r % 4)) + sep();
+    for (int c = 0; c < 4; ++c) line += random_number(rng) + sep();
+    line += std::to_string(static_cast<int>(rng() % 2000001) - 1000000);
+    if (pick(rng) < 5) line += "  ";
+    data.push_back(line);
+    s += line + ((r / 3000) % 2 ? "\r\n" : "\n");  // rows 3000-5999 end in CRLF
+  }
+  return s;
+}
+
+/// The reference: the line split at spaces and tabs, each value by std::from_chars.
+struct Expected {
+  std::vector<std::int64_t> id;
+  std::vector<std::int32_t> type, image;
+  std::vector<double> xyz;
+};
+
+Expected expected(const std::vector<std::string>& lines) {
+  Expected e;
+  for (const std::string& l : lines) {
+    std::vector<std::string> t;
+    std::size_t k = 0;
+    while (k < l.size()) {
+      while (k < l.size() && (l[k] == ' ' || l[k] == '\t')) ++k;
+      const std::size_t b = k;
+      while (k < l.size() && l[k] != ' ' && l[k] != '\t') ++k;
+      if (k > b) t.push_back(l.substr(b, k - b));
+    }
+    EXPECT_EQ(t.size(), static_cast<std::size_t>(kCols)) << l;
+    std::int64_t id = 0;
+    std::from_chars(t[0].data(), t[0].data() + t[0].size(), id);
+    e.id.push_back(id);
+    double type = 0;
+    std::from_chars(t[1].data(), t[1].data() + t[1].size(), type);
+    e.type.push_back(static_cast<std::int32_t>(type));
+    for (int c = 2; c < 5; ++c) {
+      double v = 0;
+      std::from_chars(t[c].data(), t[c].data() + t[c].size(), v);
+      e.xyz.push_back(v);
+    }
+    std::int32_t im = 0;
+    std::from_chars(t[6].data(), t[6].data() + t[6].size(), im);
+    e.image.push_back(im);
+  }
+  return e;
+}
+
+struct Parsed {
+  std::vector<std::int64_t> id;
+  std::vector<std::int32_t> type, image;
+  std::vector<double> xyz;
+  int digits = 0;
+};
+
+Parsed parse(const std::string& text, std::int64_t rows) {
+  const FrameOrigin at{"big.dump", 3, 1000, 101};
+  const DumpHeader h = parse_header(text, at);
+  Parsed p;
+  p.id.resize(rows);
+  p.type.resize(rows);
+  p.image.resize(rows);
+  p.xyz.resize(3 * rows);
+  std::vector<ColumnSink> s(kCols);
+  s[0] = {ColumnSink::Kind::kI64, p.id.data(), 1, false, nullptr};
+  s[1] = {ColumnSink::Kind::kI32, p.type.data(), 1, false, nullptr};
+  for (int c = 0; c < 3; ++c)
+    s[2 + c] = {ColumnSink::Kind::kF64, p.xyz.data() + c, 3, true, &p.digits};
+  s[6] = {ColumnSink::Kind::kI32, p.image.data(), 1, false, nullptr};
+  parse_rows(text, h, at, s);
+  return p;
+}
+
+std::string error_of(const std::string& text, std::int64_t rows) {
+  try {
+    parse(text, rows);
+  } catch (const granpipe::FileIOError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+/// Byte of the start of the last line beginning with `line` in the text, and its line number
+/// in a file whose frame starts at line 101.
+std::pair<std::size_t, std::int64_t> where(const std::string& text, const std::string& line) {
+  const std::size_t b = text.rfind("\n" + line) + 1;
+  return {b, 101 + std::count(text.begin(), text.begin() + b, '\n')};
+}
+
+}  // namespace
+
+TEST(DumpRows, BigFramesAgreeWithAPlainTokenizerInEveryFormatting) {
+  for (const int rows : {20000, 63, 64, 65, 700}) {
+    std::vector<std::string> lines;
+    const std::string text = make_frame(rows, 17 + rows, lines);
+    const Expected e = expected(lines);
+    const Parsed p = parse(text, rows);
+    ASSERT_EQ(p.id, e.id) << rows;
+    ASSERT_EQ(p.type, e.type) << rows;
+    ASSERT_EQ(p.image, e.image) << rows;
+    for (std::size_t k = 0; k < e.xyz.size(); ++k)
+      ASSERT_EQ(bits(p.xyz[k]), bits(e.xyz[k])) << "row " << k / 3 << ": " << lines[k / 3];
+    EXPECT_GE(p.digits, 15) << "the sampled rows include %.17g numbers";
+  }
+}
+
+TEST(DumpRows, AnErrorDeepInAFrameNamesItsLineByteAndValue) {
+  std::vector<std::string> lines;
+  const std::string good = make_frame(12000, 99, lines);
+  const auto replace = [&](std::string text, std::size_t row, const std::string& with) {
+    const std::size_t b = text.find("\n" + lines[row]) + 1;
+    return text.replace(b, lines[row].size(), with);
+  };
+  // `line` is the text of the bad line, which must be the one named.
+  const auto expect_at = [&](const std::string& text, const std::string& line,
+                             const std::string& what) {
+    const std::string e = error_of(text, 12000);
+    const auto [byte, number] = where(text, line);
+    EXPECT_NE(e.find("big.dump:" + std::to_string(number) + " (frame 3)"), std::string::npos)
+        << e << "\nexpected line " << number;
+    EXPECT_NE(e.find("(byte " + std::to_string(1000 + byte) + ")"), std::string::npos) << e;
+    EXPECT_NE(e.find(what), std::string::npos) << e;
+  };
+  const std::string l5000 = "15001 1 0.5 1.2.3 0.5 1 0";
+  expect_at(replace(good, 5000, l5000), l5000, "column 'y': expected a number, got '1.2.3'");
+  // Two bad values: a late column of one row and an early column of the next. The first in
+  // the file is reported, though a chunk is converted a column at a time.
+  const std::string l4000 = "12001 1 0.5 0.5 0.5 1 x", l4001 = "12004 y 0.5 0.5 0.5 1 0";
+  expect_at(replace(replace(good, 4000, l4000), 4001, l4001), l4000,
+            "column 'ix': expected an integer, got 'x'");
+  const std::string l7000 = "21001 1 0.5 0.5 0.5 1", l7001 = "21004 1 0.5 0.5 0.5 1 2 3";
+  expect_at(replace(good, 7000, l7000), l7000, "line has 6 values, the header names 7 columns");
+  expect_at(replace(good, 7001, l7001), l7001, "line has more than 7 values");
+  const std::string l9000 = "27001 1 0.5 0.5 0.5 1 3000000000";
+  expect_at(replace(good, 9000, l9000), l9000, "column 'ix': 3000000000 does not fit 32 bits");
+  const std::string l9500 = "28501 1 0.5 -inf 0.5 1 0";
+  expect_at(replace(good, 9500, l9500), l9500, "column 'y' is not finite ('-inf')");
+  // A carriage return inside a line ends a value, and the line then lacks the rest.
+  const std::string l11000 = "33001 1 0.5 0.5\r0.5 1 0";
+  expect_at(replace(good, 11000, l11000), l11000, "line has 4 values");
+  // Cut inside row 11,500: the message names that line.
+  const std::size_t cut = good.find("\n" + lines[11500]) + 4;
+  expect_at(good.substr(0, cut), lines[11500].substr(0, 3), "line has 1 values");
+}
