@@ -3,7 +3,8 @@
 // side by side in the same run with `wc -l` (the floor) and MDAnalysis's LAMMPSDUMP reader.
 // Peak memory is measured for half and for all the frames (separate processes).
 // Usage: bench_dump_ingest [--mb SIZE] [--particles N] [--shuffled] [--no-mdanalysis]
-//                          [--dump FILE]   (FILE instead of a generated dump; 3D)
+//                          [--repeat K] [--dump FILE]   (FILE instead of a generated dump; 3D)
+// Each figure but MDAnalysis's is the best of K runs (3): this machine's noise is +-20%.
 // --shuffled writes each frame's atoms in a random order (LAMMPS's default without
 // dump_modify sort id), which costs granpipe a sort and a permutation per frame.
 #include <spdlog/spdlog.h>
@@ -38,45 +39,63 @@ double run_seconds(const std::string& cmd) {
   return rc == 0 ? s : -1.0;
 }
 
-/// granpipe reads frames [0, frames) with every column; returns (seconds, peak RSS MiB).
-std::pair<double, double> granpipe_read(const fs::path& dump, std::int64_t frames,
-                                        std::int64_t& particles, bool cold) {
+struct Read {
+  double open = -1, total = -1, rss_mib = -1;  ///< seconds to open (index), all; peak RSS
+  std::int64_t particles = 0;
+};
+
+/// granpipe reads frames [0, frames) with every column, in a fresh process (so that peak
+/// memory is this read's alone). cold: the frame index is built first, inside the time.
+Read granpipe_read(const fs::path& dump, std::int64_t frames, bool cold) {
   int fds[2];
-  if (pipe(fds) != 0) return {-1, -1};
+  if (pipe(fds) != 0) return {};
   const pid_t pid = fork();
   if (pid == 0) {
     close(fds[0]);
-    if (cold) fs::remove(dump.string() + ".gpidx");  // cold: the index build is in the time
+    if (cold) fs::remove(dump.string() + ".gpidx");
     const auto t0 = Clock::now();
     granpipe::io::LammpsSourceOptions o;
     o.atoms = {dump.string()};
     o.dimension = 3;
     o.detect_contacts = false;
     auto src = granpipe::io::open_lammps(o);
+    const double opened = since(t0);
     std::int64_t n = 0;
     for (std::int64_t k = 0; k < std::min(frames, src->info().frames); ++k)
       n += static_cast<std::int64_t>(src->read(k, {}).particles.rows());
     const double s = since(t0);
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
-    const double out[3] = {s, u.ru_maxrss / 1024.0, static_cast<double>(n)};
+    const double out[4] = {opened, s, u.ru_maxrss / 1024.0, static_cast<double>(n)};
     (void)!write(fds[1], out, sizeof out);
     _exit(0);
   }
   close(fds[1]);
-  double in[3] = {-1, -1, 0};
+  double in[4] = {-1, -1, -1, 0};
   (void)!read(fds[0], in, sizeof in);
   close(fds[0]);
   waitpid(pid, nullptr, 0);
-  particles = static_cast<std::int64_t>(in[2]);
-  return {in[0], in[1]};
+  return {in[0], in[1], in[2], static_cast<std::int64_t>(in[3])};
 }
+
+/// The fastest of `repeat` runs (the machine's noise only ever adds time).
+template <class F>
+auto best_of(int repeat, F&& f) {
+  auto best = f();
+  for (int k = 1; k < repeat; ++k) {
+    auto r = f();
+    if (r.total >= 0 && (best.total < 0 || r.total < best.total)) best = r;
+  }
+  return best;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   double mb = 1024;
   long n = 1000000;
   bool mdanalysis = true, shuffled = false;
+  int repeat = 3;
   std::string given;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -86,6 +105,8 @@ int main(int argc, char** argv) {
       n = std::stol(argv[++k]);
     else if (a == "--no-mdanalysis")
       mdanalysis = false;
+    else if (a == "--repeat" && k + 1 < argc)
+      repeat = std::max(1, std::stoi(argv[++k]));
     else if (a == "--shuffled")
       shuffled = true;
     else if (a == "--dump" && k + 1 < argc)
@@ -118,10 +139,15 @@ int main(int argc, char** argv) {
   }
   const double size_mb = static_cast<double>(fs::file_size(dump)) / 1048576.0;
   run_seconds("cat " + dump.string() + " > /dev/null");  // warm the page cache
-  const double wc = run_seconds("wc -l " + dump.string() + " > /dev/null");
-  std::int64_t particles = 0, half_particles = 0;
-  const auto [gp, rss] = granpipe_read(dump, INT64_MAX, particles, true);
-  const auto [gp_warm, rss_warm] = granpipe_read(dump, INT64_MAX, particles, false);
+  struct Timed {
+    double total;
+  };
+  const double wc = best_of(repeat, [&] {
+                      return Timed{run_seconds("wc -l " + dump.string() + " > /dev/null")};
+                    }).total;
+  const Read cold = best_of(repeat, [&] { return granpipe_read(dump, INT64_MAX, true); });
+  const Read warm = best_of(repeat, [&] { return granpipe_read(dump, INT64_MAX, false); });
+  const std::int64_t particles = warm.particles;
   std::int64_t frames = particles / n;
   if (!given.empty()) {
     granpipe::io::LammpsSourceOptions o;
@@ -129,22 +155,23 @@ int main(int argc, char** argv) {
     frames = granpipe::io::open_lammps(o)->info().frames;
     n = static_cast<long>(particles / std::max<std::int64_t>(1, frames));
   }
-  const auto [gp_half, rss_half] =
-      granpipe_read(dump, std::max<std::int64_t>(1, frames / 2), half_particles, false);
-  std::printf("dump: %.0f MiB, %lld frames of %ld particles, 12 columns%s\n", size_mb,
-              static_cast<long long>(frames), n, shuffled ? ", atoms in random order" : "");
-  std::printf("wc -l        : %.2f s = %.0f MiB/s\n", wc, size_mb / wc);
+  const std::int64_t half_frames = std::max<std::int64_t>(1, frames / 2);
+  const Read half = granpipe_read(dump, half_frames, false);
+  std::printf("dump: %.0f MiB, %lld frames of %ld particles, 12 columns%s; best of %d runs\n",
+              size_mb, static_cast<long long>(frames), n, shuffled ? ", atoms in random order" : "",
+              repeat);
+  std::printf("wc -l        : %.3f s = %.0f MiB/s\n", wc, size_mb / wc);
   std::printf(
-      "granpipe     : %.2f s = %.0f MiB/s, %.3g particles/s (index + parse, all columns, one "
+      "granpipe     : %.3f s = %.0f MiB/s, %.3g particles/s (index + parse, all columns, one "
       "core); %.2fx wc -l\n",
-      gp, size_mb / gp, particles / gp, gp / wc);
+      cold.total, size_mb / cold.total, particles / cold.total, cold.total / wc);
+  std::printf("  of which the frame index: %.3f s = %.0f MiB/s\n", cold.open, size_mb / cold.open);
   std::printf(
-      "granpipe     : %.2f s = %.0f MiB/s with the index already built (FILE.gpidx); %.2fx wc -l\n",
-      gp_warm, size_mb / gp_warm, gp_warm / wc);
-  (void)rss_warm;
-  std::printf("peak memory  : %.0f MiB reading %lld frames, %.0f MiB reading %lld frames\n", rss,
-              static_cast<long long>(frames), rss_half,
-              static_cast<long long>(std::max<std::int64_t>(1, frames / 2)));
+      "granpipe     : %.3f s = %.0f MiB/s with the index already built (FILE.gpidx); %.2fx wc -l\n",
+      warm.total, size_mb / warm.total, warm.total / wc);
+  std::printf("peak memory  : %.0f MiB reading %lld frames, %.0f MiB reading %lld frames\n",
+              cold.rss_mib, static_cast<long long>(frames), half.rss_mib,
+              static_cast<long long>(half_frames));
   if (mdanalysis) {
     const std::string py =
         "/usr/bin/python3 -W ignore -c \"import MDAnalysis as mda; u = mda.Universe('" +
@@ -153,8 +180,10 @@ int main(int argc, char** argv) {
         "u.trajectory]\"";
     const double md = run_seconds(py + " 2>/dev/null");
     if (md > 0)
-      std::printf("MDAnalysis   : %.2f s = %.0f MiB/s; granpipe is %.1fx faster\n", md,
-                  size_mb / md, md / gp);
+      std::printf(
+          "MDAnalysis   : %.2f s = %.0f MiB/s (one run); granpipe is %.1fx faster (%.1fx with "
+          "the index built)\n",
+          md, size_mb / md, md / cold.total, md / warm.total);
     else
       std::printf("MDAnalysis   : failed to read the file\n");
   }

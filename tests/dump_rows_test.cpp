@@ -5,6 +5,7 @@
 // line, byte and value as the line-by-line path.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include "granpipe/error.hpp"
 #include "lammps/decimal.hpp"
 #include "lammps/dump_frame.hpp"
+#include "lammps/dump_index.hpp"
 
 using namespace granpipe::io::lammps;
 
@@ -312,4 +314,86 @@ TEST(DumpRows, AnErrorDeepInAFrameNamesItsLineByteAndValue) {
   // Cut inside row 11,500: the message names that line.
   const std::size_t cut = good.find("\n" + lines[11500]) + 4;
   expect_at(good.substr(0, cut), lines[11500].substr(0, 3), "line has 1 values");
+}
+
+namespace {
+
+/// Three frames of `rows` atoms; frame 0 has blank, comment and leading-space lines among its
+/// data, frame 1 ends its lines with CRLF, frame 2 is plain. `starts` receives the offset of
+/// each frame's first line and of each of frame 2's data lines.
+std::string make_dump(int rows, std::vector<std::size_t>& frame_starts,
+                      std::vector<std::size_t>& frame2_lines) {
+  std::string s;
+  for (int f = 0; f < 3; ++f) {
+    const std::string nl = f == 1 ? "\r\n" : "\n";
+    frame_starts.push_back(s.size());
+    s += "ITEM: TIMESTEP" + nl + std::to_string(100 * f) + nl + "ITEM: NUMBER OF ATOMS" + nl +
+         std::to_string(rows) + nl + "ITEM: BOX BOUNDS pp pp pp" + nl + "0 1" + nl + "0 1" + nl +
+         "0 1" + nl + "ITEM: ATOMS id x" + nl;
+    for (int r = 0; r < rows; ++r) {
+      if (f == 0 && r % 700 == 5) s += "\n# a comment\n   \n";
+      if (f == 2) frame2_lines.push_back(s.size());
+      s += (f == 0 && r % 900 == 7 ? "  " : "") + std::to_string(r + 1) + " " +
+           std::to_string(-0.001 * r) + nl;
+    }
+  }
+  return s;
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string p = ::testing::TempDir() + name;
+  std::FILE* f = std::fopen(p.c_str(), "wb");
+  std::fwrite(text.data(), 1, text.size(), f);
+  std::fclose(f);
+  return p;
+}
+
+std::int64_t line_at(const std::string& text, std::size_t offset) {
+  return 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(offset), '\n');
+}
+
+}  // namespace
+
+// The index scan skips data lines 64 bytes at a time; it must find the frames, lines and
+// damage the line-by-line rules define, wherever the bytes fall.
+TEST(DumpIndex, BulkSkippedDataLinesCountAsLineByLine) {
+  std::vector<std::size_t> starts, lines2;
+  const std::string text = make_dump(3000, starts, lines2);
+  const DumpIndex whole = index_dump(write_file("bulk.dump", text), false);
+  ASSERT_FALSE(whole.damage) << whole.damage->what;
+  ASSERT_EQ(whole.frames.size(), 3u);
+  for (std::size_t f = 0; f < 3; ++f) {
+    EXPECT_EQ(whole.frames[f].offset, starts[f]);
+    EXPECT_EQ(whole.frames[f].line, line_at(text, starts[f]));
+    EXPECT_EQ(whole.frames[f].length, (f < 2 ? starts[f + 1] : text.size()) - starts[f]);
+    EXPECT_EQ(whole.frames[f].rows, 3000);
+  }
+  // Frame 1 is 500 lines short: the next frame's first line is where the damage is.
+  std::string shortened = text;
+  const std::size_t cut_from = text.find("\n2501 ", starts[1]) + 1;
+  shortened.erase(cut_from, starts[2] - cut_from);
+  const DumpIndex s = index_dump(write_file("short.dump", shortened), false);
+  ASSERT_EQ(s.frames.size(), 1u);
+  ASSERT_TRUE(s.damage);
+  EXPECT_EQ(s.damage->offset, cut_from);
+  EXPECT_EQ(s.damage->line, line_at(shortened, cut_from));
+  EXPECT_NE(s.damage->what.find("frame 1 (step 100): 2500 of 3000 atom lines, then 'ITEM: "
+                                "TIMESTEP'"),
+            std::string::npos)
+      << s.damage->what;
+  // Cut anywhere in frame 2 (before its last line): two frames, and the damage counts every
+  // line begun before the cut.
+  std::mt19937_64 rng(3);
+  std::uniform_int_distribution<std::size_t> at(lines2.front() + 1, lines2.back() - 1);
+  for (int trial = 0; trial < 40; ++trial) {
+    const std::size_t cut = trial == 0 ? lines2[1234] : at(rng);  // one exactly at a line start
+    const DumpIndex c = index_dump(write_file("cut.dump", text.substr(0, cut)), false);
+    ASSERT_EQ(c.frames.size(), 2u) << cut;
+    ASSERT_TRUE(c.damage) << cut;
+    const auto begun = std::lower_bound(lines2.begin(), lines2.end(), cut) - lines2.begin();
+    EXPECT_NE(c.damage->what.find("frame 2 (step 200): " + std::to_string(begun) +
+                                  " of 3000 atom lines, then end of file"),
+              std::string::npos)
+        << "cut at " << cut << ": " << c.damage->what;
+  }
 }

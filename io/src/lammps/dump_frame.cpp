@@ -241,13 +241,12 @@ class RowReader {
     // enough to tell %g output), which the chunked path does not.
     while (row_ < h_.rows && row_ < 64) p = line(p);
 #if GRANPIPE_DELIMITED_DECIMALS
-    // Chunks end at a line end at least 64 bytes before the text's end, so that the index's
-    // and the conversions' wide reads stay inside the text.
+    // Chunks of whole lines ending at least 64 bytes before the text's end, so that the
+    // index's and the conversions' wide reads stay inside the text.
     constexpr std::size_t kChunk = 1 << 16;
     while (row_ < h_.rows && end_ - p > 64 + 1) {
-      const char* const limit = std::min(p + kChunk, end_ - 64);
-      const char* nl = static_cast<const char*>(memrchr(p, '\n', limit - p));
-      p = nl ? chunk(p, nl + 1) : line(p);  // a line longer than a chunk goes alone
+      index_.build(p, std::min<std::size_t>(kChunk, static_cast<std::size_t>(end_ - 64 - p)));
+      p = index_.lines() ? chunk(p) : line(p);  // a line longer than a chunk goes alone
     }
 #endif
     while (row_ < h_.rows) p = line(p);
@@ -359,16 +358,16 @@ class RowReader {
   }
 
 #if GRANPIPE_DELIMITED_DECIMALS
-  /// The lines [p, e) (whole lines; 64 bytes readable past e). A chunk whose every line holds
+  /// The lines at p that index_ holds (64 bytes readable past them). A chunk whose every line holds
   /// exactly the header's count of tokens, none a comment, and which the rows do not run out
   /// in (nearly every chunk) is converted a column at a time by the delimited conversions,
   /// with no branch on the column's kind per value; a value they decline goes through
   /// value(). Any other chunk, or one where value() refuses something, is read line by line
   /// with line(), which reports the first bad line exactly as for any line. Returns where
   /// the next line starts.
-  const char* chunk(const char* p, const char* e) {
-    index_.build(p, static_cast<std::size_t>(e - p));
+  const char* chunk(const char* p) {
     const std::size_t lines = index_.lines();
+    const char* const e = p + index_.newline(lines - 1) + 1;
     if (!regular(p, lines)) {
       while (p < e && row_ < h_.rows) p = line(p);
       return p;

@@ -3,11 +3,13 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
+#include "byte_masks.hpp"
 #include "text_file.hpp"
 
 namespace granpipe::io::lammps {
@@ -103,6 +105,37 @@ class Scanner {
     return true;  // an ITEM this scan does not need (it is parsed with the frame)
   }
 
+#if GRANPIPE_DELIMITED_DECIMALS
+  /// In a frame's data lines, consumes 64 bytes at a time the whole lines from p (a line
+  /// start) that begin with a digit or '-': lines that are data by line()'s own rule (not
+  /// blank, a comment or an ITEM), so only their ends need finding. Stops at the frame's last
+  /// row, at a line that begins otherwise, or 65 bytes before `end`; returns the start of
+  /// the first line not consumed, for line(). `at` is the file offset of p.
+  const char* data_lines(const char* p, const char* end, std::uint64_t at, std::int64_t& lineno) {
+    if (state_ != State::kData) return p;
+    const char* line = p;  // start of the first line not consumed
+    for (const char* b = p; end - b >= 65 && is_data_start(*line); b += 64) {
+      std::uint64_t nl = byte_mask(b, '\n');
+      const std::uint64_t bad = nl & ~data_start_mask(b + 1);  // a line after it is not plain
+      if (bad) nl &= bad ^ (bad - 1);                          // the newlines up to that one
+      const std::int64_t count = bit_count(nl), left = cur_.rows - seen_;
+      if (count >= left) {  // the frame ends in this block, at its left-th newline
+        for (std::int64_t k = 1; k < left; ++k) nl &= nl - 1;
+        const char* after = b + std::countr_zero(nl) + 1;
+        seen_ = cur_.rows;
+        lineno += left;
+        finish_frame(at + static_cast<std::uint64_t>(after - p));
+        return after;
+      }
+      seen_ += count;
+      lineno += count;
+      if (count) line = b + (63 - std::countl_zero(nl)) + 1;
+      if (bad) return line;
+    }
+    return line;
+  }
+#endif
+
   void end(std::uint64_t offset, std::int64_t lineno) {
     if (index.damage || !in_frame_) return;
     if (state_ == State::kData)
@@ -156,6 +189,24 @@ class Scanner {
     return false;
   }
 
+#if GRANPIPE_DELIMITED_DECIMALS
+  static bool is_data_start(char c) {
+    return (c >= '0' && c <= '9') || c == '-';
+  }
+  /// Bit i: p[i] is a digit or '-'.
+  static std::uint64_t data_start_mask(const char* p) {
+    std::uint64_t m = 0;
+    for (int q = 0; q < 4; ++q) {
+      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * q));
+      const __m128i digit = _mm_and_si128(_mm_cmpgt_epi8(b, _mm_set1_epi8('0' - 1)),
+                                          _mm_cmplt_epi8(b, _mm_set1_epi8('9' + 1)));
+      const __m128i start = _mm_or_si128(digit, _mm_cmpeq_epi8(b, _mm_set1_epi8('-')));
+      m |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm_movemask_epi8(start))) << 16 * q;
+    }
+    return m;
+  }
+#endif
+
   State state_ = State::kHeader;
   Value value_ = Value::kSkip;
   DumpFrame cur_;
@@ -198,6 +249,10 @@ DumpIndex scan(const std::string& path) {
       p = nl + 1;
     }
     while (p < end) {
+#if GRANPIPE_DELIMITED_DECIMALS
+      p = sc.data_lines(p, end, base + (p - buf.data()), lineno);
+      if (p >= end) break;
+#endif
       const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
       if (!nl) {
         carry.assign(p, end);

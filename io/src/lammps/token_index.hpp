@@ -9,15 +9,16 @@
 #include <cstdint>
 #include <vector>
 
-#include "decimal.hpp"
+#include "byte_masks.hpp"
 
 #if GRANPIPE_DELIMITED_DECIMALS
 namespace granpipe::io::lammps {
 
 class TokenIndex {
  public:
-  /// Indexes the n bytes at p: a whole number of lines (p starts a line, p[n - 1] is '\n').
-  /// Reads up to 64 bytes past p + n - 1 rounded up to 64, which must be readable.
+  /// Indexes the whole lines among the n bytes at p (p starts a line): the tokens and line
+  /// ends up to the last '\n'; what follows it is left for the next chunk. Reads n rounded up
+  /// to 64 bytes, which must be readable.
   void build(const char* p, std::size_t n) {
     const std::size_t cap = n / 2 + 80;  // a token is one byte at least, then a separator
     if (starts_.size() < cap) {
@@ -33,7 +34,7 @@ class TokenIndex {
     for (std::size_t b = 0; b < n; b += 64) {
       std::uint64_t sep, nl, cr;
       masks(p + b, sep, nl, cr);
-      if (n - b < 64) {  // the bytes past the chunk are separators and not line ends
+      if (n - b < 64) {  // the bytes past the n are separators and not line ends
         const std::uint64_t valid = (std::uint64_t{1} << (n - b)) - 1;
         sep |= ~valid;
         nl &= valid;
@@ -50,10 +51,13 @@ class TokenIndex {
       for (; nl; nl &= nl - 1)
         newlines_[lines_++] = static_cast<std::uint32_t>(b) + std::countr_zero(nl);
     }
+    // The tokens of the unfinished last line are not the chunk's.
+    const std::uint32_t last = lines_ ? newlines_[lines_ - 1] : 0;
+    while (tokens_ && (!lines_ || starts_[tokens_ - 1] > last)) --tokens_;
   }
 
   std::size_t tokens() const { return tokens_; }
-  std::size_t lines() const { return lines_; }
+  std::size_t lines() const { return lines_; }  ///< whole lines: 0 if none ends in the n bytes
   /// Offsets from p: token k is [start(k), end(k)); line k ends at its '\n', newline(k).
   std::uint32_t start(std::size_t k) const { return starts_[k]; }
   std::uint32_t end(std::size_t k) const { return ends_[k]; }
@@ -81,14 +85,6 @@ class TokenIndex {
   /// Appends base + the position of each set bit of m. Eight are written unconditionally
   /// (the values past the count are harmless), so a typical block of about
   /// seven tokens costs no data-dependent branch.
-  /// The set bits of m (std::popcount is a library call on baseline x86-64, without POPCNT).
-  static int bit_count(std::uint64_t m) {
-    m -= (m >> 1) & 0x5555555555555555;
-    m = (m & 0x3333333333333333) + ((m >> 2) & 0x3333333333333333);
-    m = (m + (m >> 4)) & 0x0F0F0F0F0F0F0F0F;
-    return static_cast<int>((m * 0x0101010101010101) >> 56);
-  }
-
   static void flatten(std::uint32_t* out, std::size_t& n, std::uint32_t base, std::uint64_t m) {
     // The top bit makes every count defined: std::countr_zero tests for 0 with a branch on
     // baseline x86-64 (no TZCNT), and that branch mispredicts where m runs out.
