@@ -87,8 +87,26 @@ TEST(Decimal, DelimitedNumbersAgreeWithFromCharsBitForBit) {
     }
   }
   EXPECT_GT(taken, total / 2) << "most numbers take the delimited path";
-  for (const char* s : {"0", "-0", "1.", ".5", "-.5", "007.25", "1e+05", "1E-22", "1e5", "-1.5e-7",
-                        "1234567.12345678", "0.00000000000001", "12345678"}) {
+  for (const char* s : {"0",
+                        "-0",
+                        "1.",
+                        ".5",
+                        "-.5",
+                        "007.25",
+                        "1e+05",
+                        "1E-22",
+                        "1e5",
+                        "-1.5e-7",
+                        "1234567.12345678",
+                        "0.00000000000001",
+                        "12345678",
+                        "1e23",
+                        "123456789.5",
+                        "123456789012345",
+                        "1e-20",
+                        "1.5e-15",
+                        "0.5e22",
+                        "1e-22"}) {
     const Padded p(s, " 1\n");
     double a = 0, b = 0;
     ASSERT_TRUE(delimited_double(p.buf, std::strlen(s), a)) << s;
@@ -110,13 +128,12 @@ TEST(Decimal, DelimitedNumbersAgreeWithFromCharsBitForBit) {
                         "1.2.3",
                         "1,5",
                         "0x1p3",
-                        "1e23",
                         "1e-23",
+                        "1e-24",
+                        "1e37",
                         "1.5x",
                         "12345678901234567",
-                        "123456789.5",
                         "1234567890123456",
-                        "123456789012345",
                         "--1",
                         "1e-0005",
                         "3\r"}) {
