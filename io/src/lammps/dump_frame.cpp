@@ -401,6 +401,20 @@ class RowReader {
     return true;
   }
 
+  /// The bytes of token t, column c of line k of a regular chunk, if one separator follows
+  /// it: up to the next token, or for the last column up to the line end ("\r\n" or "\n").
+  /// Longer where more separators follow (aligned columns); the conversions then decline,
+  /// and trimmed() has them try again.
+  std::size_t span(const char* p, std::size_t t, std::size_t c, std::size_t k) const {
+    if (c + 1 < ncols_) return index_.start(t + 1) - 1 - index_.start(t);
+    const std::uint32_t lf = index_.newline(k);
+    return lf - (p[lf - 1] == '\r') - index_.start(t);
+  }
+  static std::size_t trimmed(const char* tb, std::size_t len) {
+    while (len && (tb[len - 1] == ' ' || tb[len - 1] == '\t' || tb[len - 1] == '\r')) --len;
+    return len;
+  }
+
   /// Column c of every line of a regular chunk.
   void column(const char* p, std::size_t c, std::size_t lines, std::int64_t row0,
               std::int64_t line0) {
@@ -412,32 +426,43 @@ class RowReader {
       line_start_ = p + (k ? index_.newline(k - 1) + 1 : 0);
       value(tb, c);
     };
-    if (s.kind == ColumnSink::Kind::kSkip) return;
-    if (s.kind == ColumnSink::Kind::kF64) {
-      double* out = static_cast<double*>(s.base) + static_cast<std::size_t>(row0) * s.stride;
+    // Converts every value of the column with `convert`, which declines what is not its.
+    auto each = [&](auto&& convert) {
       for (std::size_t k = 0, t = c; k < lines; ++k, t += ncols_) {
         const char* tb = p + index_.start(t);
-        if (!delimited_double(tb, index_.end(t) - index_.start(t), out[k * s.stride]))
-          decline(k, tb);
+        const std::size_t len = span(p, t, c, k);
+        if (convert(k, tb, len)) continue;
+        const std::size_t shorter = trimmed(tb, len);
+        if (shorter == len || !convert(k, tb, shorter)) decline(k, tb);
       }
-      return;
-    }
-    if (s.kind == ColumnSink::Kind::kI64) {
-      auto* out = static_cast<std::int64_t*>(s.base) + static_cast<std::size_t>(row0) * s.stride;
-      for (std::size_t k = 0, t = c; k < lines; ++k, t += ncols_) {
-        const char* tb = p + index_.start(t);
-        if (!delimited_int(tb, index_.end(t) - index_.start(t), out[k * s.stride])) decline(k, tb);
+    };
+    const std::size_t at = static_cast<std::size_t>(row0) * s.stride, stride = s.stride;
+    switch (s.kind) {
+      case ColumnSink::Kind::kSkip:
+        return;
+      case ColumnSink::Kind::kF64: {
+        double* out = static_cast<double*>(s.base) + at;
+        each([&](std::size_t k, const char* tb, std::size_t len) {
+          return delimited_double(tb, len, out[k * stride]);
+        });
+        return;
       }
-      return;
-    }
-    auto* out = static_cast<std::int32_t*>(s.base) + static_cast<std::size_t>(row0) * s.stride;
-    for (std::size_t k = 0, t = c; k < lines; ++k, t += ncols_) {
-      const char* tb = p + index_.start(t);
-      std::int64_t v;
-      if (delimited_int(tb, index_.end(t) - index_.start(t), v) && v >= INT32_MIN && v <= INT32_MAX)
-        out[k * s.stride] = static_cast<std::int32_t>(v);
-      else
-        decline(k, tb);  // value() converts it or reports it
+      case ColumnSink::Kind::kI64: {
+        auto* out = static_cast<std::int64_t*>(s.base) + at;
+        each([&](std::size_t k, const char* tb, std::size_t len) {
+          return delimited_int(tb, len, out[k * stride]);
+        });
+        return;
+      }
+      case ColumnSink::Kind::kI32: {
+        auto* out = static_cast<std::int32_t*>(s.base) + at;
+        each([&](std::size_t k, const char* tb, std::size_t len) {
+          std::int64_t v;
+          if (!delimited_int(tb, len, v) || v < INT32_MIN || v > INT32_MAX) return false;
+          out[k * stride] = static_cast<std::int32_t>(v);
+          return true;  // out of range: value() reports it
+        });
+      }
     }
   }
 

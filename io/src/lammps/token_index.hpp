@@ -1,5 +1,5 @@
 // The first of the row parser's two passes over a chunk of dump lines: where every token
-// starts and ends and where every line ends, found 64 bytes at a time from byte masks (the
+// starts and where every line ends, found 64 bytes at a time from byte masks (the
 // structural index of simdjson's stage 1, for whitespace-separated numbers). The second pass
 // (dump_frame.cpp) converts the tokens, each independently of the others.
 #pragma once
@@ -23,11 +23,9 @@ class TokenIndex {
     const std::size_t cap = n / 2 + 80;  // a token is one byte at least, then a separator
     if (starts_.size() < cap) {
       starts_.resize(cap);
-      ends_.resize(cap);
       newlines_.resize(cap);
     }
     tokens_ = lines_ = 0;
-    std::size_t ends = 0;  // behind tokens_ while a token runs on into the next block
     stray_cr_ = false;
     std::uint64_t before = 1;  // the byte before p ends a line
     bool cr_at_63 = false;
@@ -47,7 +45,6 @@ class TokenIndex {
       const std::uint64_t prev = (sep << 1) | before;  // bit i: byte i - 1 separates
       before = sep >> 63;
       flatten(starts_.data(), tokens_, static_cast<std::uint32_t>(b), ~sep & prev);
-      flatten(ends_.data(), ends, static_cast<std::uint32_t>(b), sep & ~prev);
       for (; nl; nl &= nl - 1)
         newlines_[lines_++] = static_cast<std::uint32_t>(b) + std::countr_zero(nl);
     }
@@ -58,9 +55,9 @@ class TokenIndex {
 
   std::size_t tokens() const { return tokens_; }
   std::size_t lines() const { return lines_; }  ///< whole lines: 0 if none ends in the n bytes
-  /// Offsets from p: token k is [start(k), end(k)); line k ends at its '\n', newline(k).
+  /// Offsets from p: token k starts at start(k); line k ends at its '\n', newline(k). A
+  /// token's end is not kept: one separator usually follows it, so the next start tells it.
   std::uint32_t start(std::size_t k) const { return starts_[k]; }
-  std::uint32_t end(std::size_t k) const { return ends_[k]; }
   std::uint32_t newline(std::size_t k) const { return newlines_[k]; }
   /// A '\r' not followed by '\n' somewhere in the chunk.
   bool stray_cr() const { return stray_cr_; }
@@ -102,7 +99,7 @@ class TokenIndex {
     n += static_cast<std::size_t>(count);
   }
 
-  std::vector<std::uint32_t> starts_, ends_, newlines_;
+  std::vector<std::uint32_t> starts_, newlines_;
   std::size_t tokens_ = 0, lines_ = 0;
   bool stray_cr_ = false;
 };
