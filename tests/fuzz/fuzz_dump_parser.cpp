@@ -31,9 +31,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const std::string frame = text.substr(fr.offset, fr.length);
       const FrameOrigin at{path, static_cast<std::int64_t>(k), fr.offset, fr.line};
       const DumpHeader h = parse_header(frame, at);
-      std::vector<std::size_t> all;
-      for (std::size_t c = 0; c < h.columns.size() && c < 64; ++c) all.push_back(c);
-      if (h.rows <= 100000) parse_data(frame, h, at, all, {}, all);
+      // Even columns as integers, odd ones as finite floats: both conversions, and past 64
+      // rows (the seed rows200.dump) the chunked path of parse_rows too.
+      std::vector<std::size_t> floats, ints;
+      for (std::size_t c = 0; c < h.columns.size() && c < 64; ++c)
+        (c % 2 ? floats : ints).push_back(c);
+      if (h.rows <= 100000) parse_data(frame, h, at, floats, ints, floats);
     }
   } catch (const granpipe::Error&) {
     // A clear error is the expected answer to bad input.
