@@ -13,6 +13,28 @@
 
 namespace granpipe::io::lammps {
 
+/// Powers of ten exactly representable: as doubles up to 10^22, as integers up to 10^16.
+inline constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+inline constexpr std::uint64_t kScale[] = {1,
+                                           10,
+                                           100,
+                                           1000,
+                                           10000,
+                                           100000,
+                                           1000000,
+                                           10000000,
+                                           100000000,
+                                           1000000000,
+                                           10000000000,
+                                           100000000000,
+                                           1000000000000,
+                                           10000000000000,
+                                           100000000000000,
+                                           1000000000000000,
+                                           10000000000000000};
+
 /// The value of the eight ASCII bytes of v (first character lowest), digits known.
 inline std::uint64_t swar_value(std::uint64_t v) {
   v = (v & 0x0F0F0F0F0F0F0F0F) * 2561 >> 8;
@@ -37,8 +59,6 @@ inline int digit_run(const char* p, std::uint64_t& value) {
 
 /// Digits at p into w (w = w * 10^n + run), n returned; by eight where 8 bytes are readable.
 inline const char* digits(const char* p, const char* end, std::uint64_t& w) {
-  static constexpr std::uint64_t kScale[] = {1,      10,      100,      1000,     10000,
-                                             100000, 1000000, 10000000, 100000000};
   while (end - p >= 8) {
     std::uint64_t v;
     const int n = digit_run(p, v);
@@ -70,9 +90,6 @@ inline const char* fast_int(const char* p, const char* end, std::int64_t& out) {
 /// Returns the end of the number, or nullptr when the text is not such a decimal (inf, nan,
 /// hex, too many digits, a large exponent): the caller then uses from_chars.
 inline const char* fast_double(const char* p, const char* end, double& out) {
-  static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                      1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                                      1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
   const bool neg = p < end && *p == '-';
   if (neg) ++p;
   // Every digit goes into w (it may wrap; then the count below declines the number). Runs
@@ -130,8 +147,6 @@ inline std::uint64_t leading_digits(const char* p, unsigned k) {
 
 /// The value of the k <= 16 digits at p (16 readable bytes).
 inline std::uint64_t digits_value(const char* p, unsigned k) {
-  static constexpr std::uint64_t kScale[] = {1,      10,      100,      1000,     10000,
-                                             100000, 1000000, 10000000, 100000000};
   return k <= 8 ? leading_digits(p, k)
                 : leading_digits(p, 8) * kScale[k - 8] + leading_digits(p + 8, k - 8);
 }
@@ -180,40 +195,34 @@ inline double with_sign(double v, bool neg) {
 
 }  // namespace detail
 
+/// A token after its sign: 1 to 16 bytes at t, with the masks of its digits and dots.
+struct Unsigned {
+  const char* t;
+  unsigned len, digit, dot;
+  bool neg;
+};
+inline bool unsigned_part(const char* t, std::size_t len, Unsigned& u) {
+  u.neg = *t == '-';
+  u.t = t + u.neg;
+  len -= u.neg;
+  if (len == 0 || len > 16) return false;
+  u.len = static_cast<unsigned>(len);
+  detail::digit_dot_masks(u.t, u.digit, u.dot);
+  return true;
+}
+
 /// The token [t, t + len) as a double, the very double fast_double and from_chars give, by
 /// the same exact fast path (Clinger's: an exact integer below 2^53 and an exact power of
 /// ten, one rounding): at most 16 bytes after the sign, so at most 15 digits. Needs 32 readable
 /// bytes at t, whatever len. false: not such a decimal (the caller then uses fast_double and
 /// from_chars, which decide and report).
 inline bool delimited_double(const char* t, std::size_t len, double& out) {
-  static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                      1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                                      1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-  static constexpr std::uint64_t kScale[] = {1,
-                                             10,
-                                             100,
-                                             1000,
-                                             10000,
-                                             100000,
-                                             1000000,
-                                             10000000,
-                                             100000000,
-                                             1000000000,
-                                             10000000000,
-                                             100000000000,
-                                             1000000000000,
-                                             10000000000000,
-                                             100000000000000,
-                                             1000000000000000,
-                                             10000000000000000};
-  const bool neg = *t == '-';
-  t += neg;
-  len -= neg;
-  if (len == 0 || len > 16) return false;
-  unsigned digit, dot;
-  detail::digit_dot_masks(t, digit, dot);
-  const unsigned inside = (1u << len) - 1;
-  const unsigned other = ~(digit | dot) & inside;
+  Unsigned u;
+  if (!unsigned_part(t, len, u)) return false;
+  t = u.t;
+  len = u.len;
+  const unsigned dot = u.dot, inside = (1u << len) - 1;
+  const unsigned other = ~(u.digit | dot) & inside;
   const unsigned m = other ? static_cast<unsigned>(std::countr_zero(other)) : len;  // mantissa
   int exp10 = 0;
   if (other) {  // an exponent: e or E, a sign or none, one to three digits, nothing else
@@ -245,23 +254,19 @@ inline bool delimited_double(const char* t, std::size_t len, double& out) {
   if (exp10 > 22) return false;
   double v = static_cast<double>(w);
   v = exp10 < 0 ? v / kPow10[-exp10] : v * kPow10[exp10];
-  out = detail::with_sign(v, neg);
+  out = detail::with_sign(v, u.neg);
   return true;
 }
 
 /// The token [t, t + len) as an integer of at most 16 digits. Needs 32 readable bytes at t.
 /// false: not such an integer (the caller then decides, accepting "3.0" or reporting).
 inline bool delimited_int(const char* t, std::size_t len, std::int64_t& out) {
-  const bool neg = *t == '-';
-  t += neg;
-  len -= neg;
-  if (len == 0 || len > 16) return false;
-  unsigned digit, dot;
-  detail::digit_dot_masks(t, digit, dot);
-  const unsigned inside = (1u << len) - 1;
-  if ((digit & inside) != inside) return false;
-  const auto w = static_cast<std::int64_t>(detail::digits_value(t, static_cast<unsigned>(len)));
-  out = neg ? -w : w;
+  Unsigned u;
+  if (!unsigned_part(t, len, u)) return false;
+  const unsigned inside = (1u << u.len) - 1;
+  if ((u.digit & inside) != inside) return false;
+  const auto w = static_cast<std::int64_t>(detail::digits_value(u.t, u.len));
+  out = u.neg ? -w : w;
   return true;
 }
 #endif  // GRANPIPE_DELIMITED_DECIMALS
