@@ -77,12 +77,34 @@ Table detect(const Table& particles, const Cell& cell, double tol) {
     for (std::size_t k = 0; k < n; ++k) order[fill[flat(bins[k])]++] = k;
   }
 
+  // The particles in bin order, so that a bin's are contiguous in memory: a particle's
+  // candidates are then a few short runs, not scattered reads.
+  std::vector<Vec> sb(n);
+  std::vector<double> rb(n);
+  for (std::size_t q = 0; q < n; ++q) {
+    sb[q] = s[order[q]];
+    rb[q] = rad[order[q]];
+  }
+  struct Hit {
+    std::int64_t j;
+    IVec shift;
+    double overlap;
+  };
   std::vector<std::int64_t> ci, cj;
   std::vector<IVec> cs;
   std::vector<double> ov;
-  IVec o = -stencil;
-  while (true) {
-    for (std::size_t k = 0; k < n; ++k) {
+  std::vector<Hit> hits;
+  // A packing has about n d / 2 + n contacts or fewer; growing from empty would copy (and,
+  // where page faults are dear, fault in) the lists several times over.
+  const std::size_t expect = n * (D == 2 ? 3 : 4);
+  ci.reserve(expect);
+  cj.reserve(expect);
+  cs.reserve(expect);
+  ov.reserve(expect);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec xi = h * s[k];
+    hits.clear();
+    for (IVec o = -stencil;;) {
       // Target bin and the periodic shift needed to reach it.
       IVec tb, shift = IVec::Zero();
       bool ok = true;
@@ -96,35 +118,47 @@ Table detect(const Table& particles, const Cell& cell, double tol) {
         }
         tb[a] = t;
       }
-      if (!ok) continue;
-      const std::size_t fb = flat(tb);
-      const Vec xi = h * s[k];
-      for (std::size_t q = start[fb]; q < start[fb + 1]; ++q) {
+      const bool own_image_kept = [&] {  // of the pair (shift, -shift), the positive one
+        int a = 0;
+        while (a < D && shift[a] == 0) ++a;
+        return a < D && shift[a] > 0;
+      }();
+      const std::size_t fb = ok ? flat(tb) : 0;
+      const Vec sh = shift.template cast<double>();
+      for (std::size_t q = ok ? start[fb] : 0, qe = ok ? start[fb + 1] : 0; q < qe; ++q) {
         const std::size_t j = order[q];
-        if (j < k || (j == k && shift == IVec::Zero())) continue;
-        if (j == k) {  // own image: keep one of the pair (shift, -shift)
-          int a = 0;
-          while (a < D && shift[a] == 0) ++a;
-          if (shift[a] < 0) continue;
-        }
-        const Vec d = h * (s[j] + shift.template cast<double>()) - xi;
-        const double gap = d.norm() - rad[k] - rad[j];
-        if (gap < tol) {
-          ci.push_back(static_cast<std::int64_t>(k));
-          cj.push_back(static_cast<std::int64_t>(j));
-          cs.push_back(shift + wrap[k] - wrap[j]);  // relative to the stored positions
-          ov.push_back(-gap);
-        }
+        if (j < k || (j == k && !own_image_kept)) continue;
+        const Vec d = h * (sb[q] + sh) - xi;
+        // A squared prefilter, loose by 1e-9, spares the square root of most candidates; the
+        // decision itself is the exact one below.
+        const double r = rad[k] + rb[q] + tol;
+        if (d.squaredNorm() > r * r * (1 + 1e-9)) continue;
+        const double gap = d.norm() - rad[k] - rb[q];
+        if (gap < tol) hits.push_back({static_cast<std::int64_t>(j), shift, -gap});
       }
+      // Next stencil offset, odometer style.
+      int a = 0;
+      while (a < D && o[a] == stencil[a]) {
+        o[a] = -stencil[a];
+        ++a;
+      }
+      if (a == D) break;
+      ++o[a];
     }
-    // Next stencil offset, odometer style.
-    int a = 0;
-    while (a < D && o[a] == stencil[a]) {
-      o[a] = -stencil[a];
-      ++a;
+    // Each particle's contacts by partner and image: the table's order does not depend on
+    // the binning.
+    std::sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) {
+      if (x.j != y.j) return x.j < y.j;
+      return std::lexicographical_compare(x.shift.data(), x.shift.data() + D, y.shift.data(),
+                                          y.shift.data() + D);
+    });
+    for (const Hit& hit : hits) {
+      ci.push_back(static_cast<std::int64_t>(k));
+      cj.push_back(hit.j);
+      cs.push_back(hit.shift + wrap[k] -
+                   wrap[static_cast<std::size_t>(hit.j)]);  // stored positions
+      ov.push_back(hit.overlap);
     }
-    if (a == D) break;
-    ++o[a];
   }
   Table t(RowKind::kContact, ci.size(), D);
   auto ti = t.add_values<std::int64_t>(contact_col::kI);
