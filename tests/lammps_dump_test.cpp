@@ -117,6 +117,34 @@ TEST(LammpsDumpTest, AnyAtomOrderGivesTheSameFrame) {
         << c;
 }
 
+// Ids 1..N (LAMMPS's own) in any order are placed by id, without a sort; ids with gaps are
+// sorted. Both give the frame in id order, and both refuse a duplicate.
+TEST(LammpsDumpTest, DenseAndSparseIdsInAnyOrderAndTheirDuplicates) {
+  auto dump = [](const std::vector<std::int64_t>& ids) {
+    std::string s = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n" + std::to_string(ids.size()) +
+                    "\nITEM: BOX BOUNDS pp pp pp\n0 1000\n0 9\n0 9\nITEM: ATOMS id x y z\n";
+    for (std::int64_t id : ids) s += std::to_string(id) + " " + std::to_string(id) + " 1 2\n";
+    return s;
+  };
+  std::mt19937 rng(12);
+  for (const std::int64_t gap : {1, 7}) {  // dense (1..N), sparse (every 7th)
+    std::vector<std::int64_t> ids(300);
+    for (std::size_t k = 0; k < ids.size(); ++k) ids[k] = 5 + gap * static_cast<std::int64_t>(k);
+    std::shuffle(ids.begin(), ids.end(), rng);
+    const Frame f = open(write("ids.dump", dump(ids)))->read(0, {});
+    const auto id = f.particles.column("id").values<std::int64_t>();
+    const auto x = f.particles.column("position").values<double>();
+    for (std::size_t k = 0; k < id.size(); ++k) {
+      ASSERT_EQ(id[k], 5 + gap * static_cast<std::int64_t>(k)) << "gap " << gap;
+      ASSERT_EQ(x[3 * k], static_cast<double>(id[k])) << "gap " << gap;  // the row moved whole
+    }
+    ids[100] = ids[200];
+    const std::string e = error_reading(write("dup_ids.dump", dump(ids)), 0);
+    EXPECT_NE(e.find("duplicate atom id " + std::to_string(ids[200])), std::string::npos)
+        << "gap " << gap << ": " << e;
+  }
+}
+
 TEST(LammpsDumpTest, RestrictedTriclinicBoundsBecomeTheBox) {
   // Bounding box x [-1, 101] with xy = -1, xz = 0: xlo = -1 - min(0,-1) = 0, xhi = 101 - 0.
   const Frame f = open(write("tri.dump", make_dump(1, 2, true)))->read(0, {});

@@ -502,8 +502,8 @@ class LammpsSource final : public TrajectorySource {
   }
 
   /// Rows in id order, so that any atom order in the file gives the same frame. A dump already
-  /// in id order (dump_modify sort id) costs one pass over the ids; others are permuted
-  /// column by column through one reused buffer.
+  /// in id order (dump_modify sort id) costs one pass over the ids. Others are placed by id
+  /// when the ids are as dense as the rows (1..N), else sorted, then gathered column by column.
   void sort_by_id(Table& t, const FrameOrigin& at, std::int64_t index) {
     const auto ids = t.column(particle_col::kId).values<std::int64_t>();
     const std::size_t n = ids.size();
@@ -515,18 +515,52 @@ class LammpsSource final : public TrajectorySource {
     if (r >= n) return;
     if (ids[r - 1] == ids[r]) throw duplicate(ids[r]);
     order_.resize(n);
-    std::iota(order_.begin(), order_.end(), 0);
-    std::sort(order_.begin(), order_.end(),
-              [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
-    for (std::size_t k = 1; k < n; ++k)
-      if (ids[order_[k]] == ids[order_[k - 1]]) throw duplicate(ids[order_[k]]);
+    const auto [lo, hi] = std::minmax_element(ids.begin(), ids.end());
+    if (static_cast<std::uint64_t>(*hi) - static_cast<std::uint64_t>(*lo) < n) {
+      // Ids as dense as the rows (LAMMPS's 1..N): each row's place is its id, no sort.
+      std::fill(order_.begin(), order_.end(), n);
+      for (std::size_t k = 0; k < n; ++k) {
+        std::size_t& slot = order_[static_cast<std::size_t>(ids[k] - *lo)];
+        if (slot != n) throw duplicate(ids[k]);
+        slot = k;
+      }
+    } else {
+      std::iota(order_.begin(), order_.end(), 0);
+      std::sort(order_.begin(), order_.end(),
+                [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
+      for (std::size_t k = 1; k < n; ++k)
+        if (ids[order_[k]] == ids[order_[k - 1]]) throw duplicate(ids[order_[k]]);
+    }
+    // Each column gathered into a fresh one (from the recycled large buffers), with the row's
+    // size fixed at compile time for the usual sizes: a memcpy call per row was half the cost.
     for (Column& c : t.columns()) {
-      const std::size_t row_bytes = c.size_bytes() / n;
-      scratch_.resize(c.size_bytes());
+      Column sorted(c.name(), c.dtype(), c.shape(), c.components(), n, Column::Uninitialized{});
       const auto* src = static_cast<const std::byte*>(c.data());
-      for (std::size_t k = 0; k < n; ++k)
-        std::memcpy(scratch_.data() + k * row_bytes, src + order_[k] * row_bytes, row_bytes);
-      std::memcpy(c.data(), scratch_.data(), c.size_bytes());
+      auto* dst = static_cast<std::byte*>(sorted.data());
+      auto gather = [&](auto row_bytes) {
+        for (std::size_t k = 0; k < n; ++k)
+          std::memcpy(dst + k * row_bytes, src + order_[k] * row_bytes, row_bytes);
+      };
+      switch (const std::size_t row_bytes = c.size_bytes() / n; row_bytes) {
+        case 4:
+          gather(std::integral_constant<std::size_t, 4>{});
+          break;
+        case 8:
+          gather(std::integral_constant<std::size_t, 8>{});
+          break;
+        case 12:
+          gather(std::integral_constant<std::size_t, 12>{});
+          break;
+        case 16:
+          gather(std::integral_constant<std::size_t, 16>{});
+          break;
+        case 24:
+          gather(std::integral_constant<std::size_t, 24>{});
+          break;
+        default:
+          gather(row_bytes);
+      }
+      c = std::move(sorted);
     }
   }
 
@@ -916,7 +950,6 @@ class LammpsSource final : public TrajectorySource {
   // Reused across frames (the source reads one frame at a time, on one thread).
   std::string text_;
   std::vector<std::size_t> order_;
-  std::vector<std::byte> scratch_;
   bool warned_flags_ = false, warned_dropped_ = false, warned_precision_ = false;
   bool warned_box_ = false;
   bool times_known_ = false;            // timestep given or ITEM: TIME: times in time units
