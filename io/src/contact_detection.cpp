@@ -94,8 +94,9 @@ Table detect(const Table& particles, const Cell& cell, double tol) {
   std::vector<IVec> cs;
   std::vector<double> ov;
   std::vector<Hit> hits;
-  // A packing has about n d / 2 + n contacts or fewer; growing from empty would copy (and,
-  // where page faults are dear, fault in) the lists several times over.
+  // A packing has n z / 2 contacts: this covers a coordination z up to 6 in 2D and 8 in
+  // 3D. Growing from empty would copy (and, where page faults are dear, fault in) the lists
+  // several times over.
   const std::size_t expect = n * (D == 2 ? 3 : 4);
   ci.reserve(expect);
   cj.reserve(expect);
