@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -838,13 +839,29 @@ class LammpsSource final : public TrajectorySource {
     // every neighbour pair within the cutoff (2 r_max), touching or not; the ones that do not
     // touch carry zero force and are dropped. One that does not touch but carries a force
     // means the two dumps disagree, and is refused.
-    auto sum_cols = [&](const std::vector<int>& cols, std::size_t row) {
+    // Each '+'-summed expression as its columns' values, looked up once per frame.
+    using Sum = std::vector<const double*>;
+    auto values_of = [&](const std::vector<int>& cols) {
+      Sum v;
+      for (int c : cols) v.push_back(data.values.at(static_cast<std::size_t>(c)).data());
+      return v;
+    };
+    auto sums_of = [&](const std::vector<std::vector<int>>& exprs) {
+      std::vector<Sum> v;
+      for (const auto& e : exprs) v.push_back(values_of(e));
+      return v;
+    };
+    const std::vector<Sum> force_v = sums_of(force), point_v = sums_of(point);
+    const Sum overlap_v = values_of(overlap), periodic_v = values_of(periodic_flag);
+    auto sum_cols = [](const Sum& cols, std::size_t row) {
       double s = 0;
-      for (int c : cols) s += data.values.at(static_cast<std::size_t>(c))[row];
+      for (const double* c : cols) s += c[row];
       return s;
     };
     const Column* pos = f.particles.find(particle_col::kPosition);
     const Column* rad = f.particles.find(particle_col::kRadius);
+    const double* pos_v = pos ? pos->values<double>().data() : nullptr;
+    const Eigen::Matrix3d hmat = f.info.cell.h(), hinv = f.info.cell.h_inverse();
     const double slack = 1e-5 * f.info.cell.h().topLeftCorner(d, d).colwise().norm().maxCoeff();
     std::vector<std::int64_t> ri, rj;
     std::vector<std::int32_t> rs;
@@ -852,20 +869,24 @@ class LammpsSource final : public TrajectorySource {
     std::size_t dropped = 0;
     for (std::size_t k = 0; k < m; ++k) {
       const std::int64_t a = row_of(id1[k], id2[k]), b = row_of(id2[k], id1[k]);
-      std::vector<std::int32_t> shift(d, 0);
+      std::array<std::int32_t, 3> shift{0, 0, 0};
       if (pos) {
         // The periodic image from geometry (dumps carry none).
-        Eigen::VectorXd dx = pos->row<double>(b) - pos->row<double>(a);
-        const Eigen::VectorXd sfrac = f.info.cell.h_inverse().topLeftCorner(d, d) * dx;
+        const double* xa = pos_v + a * d;
+        const double* xb = pos_v + b * d;
+        Eigen::Vector3d dx = Eigen::Vector3d::Zero(), sfrac = Eigen::Vector3d::Zero();
+        for (int q = 0; q < d; ++q) dx[q] = xb[q] - xa[q];
+        for (int q = 0; q < d; ++q)
+          for (int p = 0; p < d; ++p) sfrac[q] += hinv(q, p) * dx[p];
         for (int q = 0; q < d; ++q) {
           shift[q] =
               f.info.cell.periodic(q) ? -static_cast<std::int32_t>(std::nearbyint(sfrac[q])) : 0;
-          dx += f.info.cell.h().topLeftCorner(d, d).col(q) * shift[q];
+          dx += hmat.col(q) * shift[q];
         }
         if (rad) {
           const double sum = rad->values<double>()[a] + rad->values<double>()[b];
           double fmag = 0;
-          for (const auto& cols : force) fmag += std::abs(sum_cols(cols, k));
+          for (const auto& cols : force_v) fmag += std::abs(sum_cols(cols, k));
           // With forces, a forceless entry beyond the radii sum is a neighbour, not a contact;
           // without them, geometry alone decides (to the dump's precision).
           if (!force.empty() && fmag == 0.0 && dx.norm() >= sum) {
@@ -889,8 +910,9 @@ class LammpsSource final : public TrajectorySource {
         }
       }
       if (!periodic_flag.empty()) {
-        const bool across = std::any_of(shift.begin(), shift.end(), [](int v) { return v != 0; });
-        if (across != (sum_cols(periodic_flag, k) != 0))
+        const bool across =
+            std::any_of(shift.begin(), shift.begin() + d, [](int v) { return v != 0; });
+        if (across != (sum_cols(periodic_v, k) != 0))
           throw FileIOError(
               cf.path,
               "contact of atoms " + std::to_string(id1[k]) + " and " + std::to_string(id2[k]) +
@@ -902,7 +924,7 @@ class LammpsSource final : public TrajectorySource {
       }
       ri.push_back(a);
       rj.push_back(b);
-      rs.insert(rs.end(), shift.begin(), shift.end());
+      rs.insert(rs.end(), shift.begin(), shift.begin() + d);
       kept.push_back(k);
     }
     if (dropped && !warned_dropped_) {
@@ -927,16 +949,16 @@ class LammpsSource final : public TrajectorySource {
       const double sign = cc.force_on == "id2" ? 1.0 : -1.0;
       auto v = t.add_values<double>(contact_col::kForce, Shape::kVector);
       for (std::size_t r = 0; r < kept.size(); ++r)
-        for (int a = 0; a < d; ++a) v[r * d + a] = sign * sum_cols(force[a], kept[r]);
+        for (int a = 0; a < d; ++a) v[r * d + a] = sign * sum_cols(force_v[a], kept[r]);
     }
     if (!point.empty()) {
       auto v = t.add_values<double>(contact_col::kPoint, Shape::kVector);
       for (std::size_t r = 0; r < kept.size(); ++r)
-        for (int a = 0; a < d; ++a) v[r * d + a] = sum_cols(point[a], kept[r]);
+        for (int a = 0; a < d; ++a) v[r * d + a] = sum_cols(point_v[a], kept[r]);
     }
     if (!overlap.empty()) {
       auto v = t.add_values<double>("overlap");
-      for (std::size_t r = 0; r < kept.size(); ++r) v[r] = sum_cols(overlap, kept[r]);
+      for (std::size_t r = 0; r < kept.size(); ++r) v[r] = sum_cols(overlap_v, kept[r]);
     }
     return t;
   }
