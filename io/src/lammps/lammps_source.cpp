@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <numeric>
 #include <set>
+#include <utility>
 
 #include "dump_frame.hpp"
 #include "dump_index.hpp"
@@ -542,25 +543,13 @@ class LammpsSource final : public TrajectorySource {
         for (std::size_t k = 0; k < n; ++k)
           std::memcpy(dst + k * row_bytes, src + order_[k] * row_bytes, row_bytes);
       };
-      switch (const std::size_t row_bytes = c.size_bytes() / n; row_bytes) {
-        case 4:
-          gather(std::integral_constant<std::size_t, 4>{});
-          break;
-        case 8:
-          gather(std::integral_constant<std::size_t, 8>{});
-          break;
-        case 12:
-          gather(std::integral_constant<std::size_t, 12>{});
-          break;
-        case 16:
-          gather(std::integral_constant<std::size_t, 16>{});
-          break;
-        case 24:
-          gather(std::integral_constant<std::size_t, 24>{});
-          break;
-        default:
-          gather(row_bytes);
-      }
+      const std::size_t row_bytes = c.size_bytes() / n;
+      // The first of the usual sizes that matches, else the size as it is.
+      auto fixed = [&]<std::size_t... S>(std::index_sequence<S...>) {
+        return ((row_bytes == S && (gather(std::integral_constant<std::size_t, S>{}), true)) ||
+                ...);
+      };
+      if (!fixed(std::index_sequence<4, 8, 12, 16, 24>{})) gather(row_bytes);
       c = std::move(sorted);
     }
   }
