@@ -4,6 +4,7 @@
 // Peak memory is measured for half and for all the frames (separate processes).
 // Usage: bench_dump_ingest [--mb SIZE] [--particles N] [--shuffled] [--no-mdanalysis]
 //                          [--repeat K] [--dump FILE]   (FILE instead of a generated dump; 3D)
+//        bench_dump_ingest --contacts [--particles N]   (joining a contact dump instead)
 // Each figure but MDAnalysis's is the best of K runs (3): this machine's noise is +-20%.
 // --shuffled writes each frame's atoms in a random order (LAMMPS's default without
 // dump_modify sort id), which costs granpipe a sort and a permutation per frame.
@@ -14,6 +15,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -41,41 +43,53 @@ double run_seconds(const std::string& cmd) {
 
 struct Read {
   double open = -1, total = -1, rss_mib = -1;  ///< seconds to open (index), all; peak RSS
-  std::int64_t particles = 0;
+  std::int64_t particles = 0, contacts = 0;
 };
 
-/// granpipe reads frames [0, frames) with every column, in a fresh process (so that peak
-/// memory is this read's alone). cold: the frame index is built first, inside the time.
-Read granpipe_read(const fs::path& dump, std::int64_t frames, bool cold) {
+/// Reads frames [0, frames) of the source `o` with every column, in a fresh process (so that
+/// peak memory is this read's alone). `drop` (an index file) is removed first, inside the
+/// time, when not empty.
+Read timed_read(const granpipe::io::LammpsSourceOptions& o, std::int64_t frames,
+                const std::string& drop) {
   int fds[2];
   if (pipe(fds) != 0) return {};
   const pid_t pid = fork();
   if (pid == 0) {
     close(fds[0]);
-    if (cold) fs::remove(dump.string() + ".gpidx");
+    if (!drop.empty()) fs::remove(drop);
     const auto t0 = Clock::now();
-    granpipe::io::LammpsSourceOptions o;
-    o.atoms = {dump.string()};
-    o.dimension = 3;
-    o.detect_contacts = false;
     auto src = granpipe::io::open_lammps(o);
     const double opened = since(t0);
-    std::int64_t n = 0;
-    for (std::int64_t k = 0; k < std::min(frames, src->info().frames); ++k)
-      n += static_cast<std::int64_t>(src->read(k, {}).particles.rows());
+    std::int64_t n = 0, m = 0;
+    for (std::int64_t k = 0; k < std::min(frames, src->info().frames); ++k) {
+      const granpipe::Frame f = src->read(k, {});
+      n += static_cast<std::int64_t>(f.particles.rows());
+      if (f.contacts) m += static_cast<std::int64_t>(f.contacts->rows());
+    }
     const double s = since(t0);
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
-    const double out[4] = {opened, s, u.ru_maxrss / 1024.0, static_cast<double>(n)};
+    const double out[5] = {opened, s, u.ru_maxrss / 1024.0, static_cast<double>(n),
+                           static_cast<double>(m)};
     (void)!write(fds[1], out, sizeof out);
     _exit(0);
   }
   close(fds[1]);
-  double in[4] = {-1, -1, -1, 0};
+  double in[5] = {-1, -1, -1, 0, 0};
   (void)!read(fds[0], in, sizeof in);
   close(fds[0]);
   waitpid(pid, nullptr, 0);
-  return {in[0], in[1], in[2], static_cast<std::int64_t>(in[3])};
+  return {in[0], in[1], in[2], static_cast<std::int64_t>(in[3]), static_cast<std::int64_t>(in[4])};
+}
+
+/// granpipe reads the 3D dump's frames [0, frames); cold: the frame index is built first,
+/// inside the time.
+Read granpipe_read(const fs::path& dump, std::int64_t frames, bool cold) {
+  granpipe::io::LammpsSourceOptions o;
+  o.atoms = {dump.string()};
+  o.dimension = 3;
+  o.detect_contacts = false;
+  return timed_read(o, frames, cold ? dump.string() + ".gpidx" : "");
 }
 
 /// The fastest of `repeat` runs (the machine's noise only ever adds time).
@@ -91,10 +105,81 @@ auto best_of(int repeat, F&& f) {
 
 }  // namespace
 
+/// --contacts: one frame of side^2 disks on a jittered triangular lattice (radii 0.5,
+/// spacing 0.98, periodic), its atom dump and a LAMMPS dump local of its 3 side^2 lattice
+/// contacts with forces; read without contacts, with the contact dump joined, and with the
+/// contacts detected from geometry instead.
+void contact_join(const fs::path& dir, int side, int repeat) {
+  const std::int64_t n = static_cast<std::int64_t>(side) * side;
+  const double a = 0.98, w = a * side, hgt = a * side * std::sqrt(3.0) / 2;
+  const fs::path atoms = dir / "join.atoms.dump", local = dir / "join.contacts.dump";
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::FILE* f = std::fopen(atoms.c_str(), "w");
+  std::fprintf(f,
+               "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n%lld\nITEM: BOX BOUNDS pp pp pp\n0 "
+               "%.17g\n0 %.17g\n-0.5 0.5\nITEM: ATOMS id type x y z radius\n",
+               static_cast<long long>(n), w, hgt);
+  for (std::int64_t k = 0; k < n; ++k) {
+    const int row = static_cast<int>(k / side), col = static_cast<int>(k % side);
+    std::fprintf(f, "%lld 1 %.10g %.10g 0 0.5\n", static_cast<long long>(k + 1),
+                 a * (col + 0.5 * (row % 2)) + 0.005 * u(rng),
+                 a * row * std::sqrt(3.0) / 2 + 0.005 * u(rng));
+  }
+  std::fclose(f);
+  f = std::fopen(local.c_str(), "w");
+  std::fprintf(f,
+               "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n%lld\nITEM: BOX BOUNDS pp pp pp\n0 "
+               "%.17g\n0 %.17g\n-0.5 0.5\nITEM: ENTRIES c_ppl[1] c_ppl[2] c_pl[1] c_pl[2]\n",
+               static_cast<long long>(3 * n), w, hgt);
+  for (std::int64_t k = 0; k < n; ++k) {
+    const int row = static_cast<int>(k / side), col = static_cast<int>(k % side);
+    // The right, upper and upper-diagonal neighbours (the diagonal's side alternates by row).
+    const int up_col = row % 2 ? (col + 1) % side : col,
+              up_left = row % 2 ? col : (col + side - 1) % side;
+    const std::int64_t right = row * side + (col + 1) % side;
+    const std::int64_t up = ((row + 1) % side) * side + up_col;
+    const std::int64_t diag = ((row + 1) % side) * side + up_left;
+    for (std::int64_t j : {right, up, diag})
+      std::fprintf(f, "%lld %lld %.6g %.6g\n", static_cast<long long>(k + 1),
+                   static_cast<long long>(j + 1), u(rng), u(rng));
+  }
+  std::fclose(f);
+  granpipe::io::LammpsSourceOptions o;
+  o.atoms = {atoms.string()};
+  o.dimension = 2;
+  o.detect_contacts = false;
+  auto best = [&](const granpipe::io::LammpsSourceOptions& opt) {
+    return best_of(repeat, [&] { return timed_read(opt, 1, ""); });
+  };
+  const Read plain = best(o);
+  granpipe::io::LammpsSourceOptions joined = o;
+  joined.contacts = {local.string()};
+  joined.has_contact_columns = true;
+  joined.contact_columns.id1 = "c_ppl[1]";
+  joined.contact_columns.id2 = "c_ppl[2]";
+  joined.contact_columns.force = {"c_pl[1]", "c_pl[2]"};
+  const Read join = best(joined);
+  granpipe::io::LammpsSourceOptions detected = o;
+  detected.detect_contacts = true;
+  const Read detect = best(detected);
+  std::printf("contact join: %lld disks, %lld contact lines (%.0f + %.0f MiB); best of %d runs\n",
+              static_cast<long long>(n), static_cast<long long>(3 * n),
+              static_cast<double>(fs::file_size(atoms)) / 1048576.0,
+              static_cast<double>(fs::file_size(local)) / 1048576.0, repeat);
+  std::printf("atoms alone           : %.3f s\n", plain.total);
+  std::printf(
+      "atoms + contact dump  : %.3f s, %lld contacts joined: %.3f s more = %.3g contacts/s\n",
+      join.total, static_cast<long long>(join.contacts), join.total - plain.total,
+      join.contacts / (join.total - plain.total));
+  std::printf("atoms + detection     : %.3f s, %lld contacts detected from geometry\n",
+              detect.total, static_cast<long long>(detect.contacts));
+}
+
 int main(int argc, char** argv) {
   double mb = 1024;
   long n = 1000000;
-  bool mdanalysis = true, shuffled = false;
+  bool mdanalysis = true, shuffled = false, contacts = false;
   int repeat = 3;
   std::string given;
   for (int k = 1; k < argc; ++k) {
@@ -107,6 +192,8 @@ int main(int argc, char** argv) {
       mdanalysis = false;
     else if (a == "--repeat" && k + 1 < argc)
       repeat = std::max(1, std::stoi(argv[++k]));
+    else if (a == "--contacts")
+      contacts = true;
     else if (a == "--shuffled")
       shuffled = true;
     else if (a == "--dump" && k + 1 < argc)
@@ -115,6 +202,11 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
   const fs::path dir = fs::temp_directory_path() / ("granpipe_ingest_" + std::to_string(getpid()));
   fs::create_directories(dir);
+  if (contacts) {
+    contact_join(dir, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n)))), repeat);
+    fs::remove_all(dir);
+    return 0;
+  }
   const fs::path dump = given.empty() ? dir / "big.dump" : fs::path(given);
   if (given.empty()) {
     std::FILE* f = std::fopen(dump.c_str(), "w");

@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "granpipe/table.hpp"
+
 namespace granpipe::io::lammps {
 
 struct DumpBox {
@@ -68,8 +70,12 @@ void parse_rows(std::string_view text, const DumpHeader& h, const FrameOrigin& a
 /// The data as numbers: for each wanted column index, rows values (row order of the file).
 /// Integer-looking columns parse exactly up to 2^53.
 struct DumpData {
-  std::map<std::size_t, std::vector<double>> values;
-  std::map<std::size_t, std::vector<std::int64_t>> ints;
+  /// Storage every value of which parse_rows writes: not zeroed first (a contact dump's
+  /// columns are tens of MB), and large buffers recycled between frames.
+  template <class T>
+  using Values = std::vector<T, Column::DefaultInitAllocator<T>>;
+  std::map<std::size_t, Values<double>> values;
+  std::map<std::size_t, Values<std::int64_t>> ints;
   /// Max significant digits seen per float column (for the low-precision warning).
   std::map<std::size_t, int> digits;
 };

@@ -778,7 +778,7 @@ class LammpsSource final : public TrajectorySource {
     }
     const DumpFile& cf = contacts_[it->second.first];
     const auto& fr = cf.index.frames[it->second.second];
-    const std::string text = cf.file->read_range(fr.offset, fr.length);
+    const std::string_view text = cf.file->view(fr.offset, fr.length, contact_text_);
     const FrameOrigin at{cf.path, index, fr.offset, fr.line};
     const DumpHeader h = lammps::parse_header(text, at);
     const ContactColumns cc = contact_map_for(cf, it->second.second);
@@ -814,8 +814,14 @@ class LammpsSource final : public TrajectorySource {
     const std::size_t m = id1.size();
 
     const auto ids = f.particles.column(particle_col::kId).values<std::int64_t>();  // sorted
+    // Rows are in id order; ids as dense as the rows (LAMMPS's 1..N) give the row directly.
+    const bool dense = !ids.empty() && static_cast<std::uint64_t>(ids.back()) -
+                                               static_cast<std::uint64_t>(ids.front()) ==
+                                           ids.size() - 1;
     auto row_of = [&](std::int64_t id, std::int64_t other) {
-      auto p = std::lower_bound(ids.begin(), ids.end(), id);
+      auto p = dense ? (id >= ids.front() && id <= ids.back() ? ids.begin() + (id - ids.front())
+                                                              : ids.end())
+                     : std::lower_bound(ids.begin(), ids.end(), id);
       if (p == ids.end() || *p != id)
         throw FileIOError(cf.path,
                           "a contact of atoms " + std::to_string(id) + " and " +
@@ -855,6 +861,10 @@ class LammpsSource final : public TrajectorySource {
     std::vector<std::int64_t> ri, rj;
     std::vector<std::int32_t> rs;
     std::vector<std::size_t> kept;
+    ri.reserve(m);  // growing from empty would copy and fault in each list several times
+    rj.reserve(m);
+    rs.reserve(m * static_cast<std::size_t>(d));
+    kept.reserve(m);
     std::size_t dropped = 0;
     for (std::size_t k = 0; k < m; ++k) {
       const std::int64_t a = row_of(id1[k], id2[k]), b = row_of(id2[k], id1[k]);
@@ -959,7 +969,7 @@ class LammpsSource final : public TrajectorySource {
   std::map<std::int64_t, std::pair<std::size_t, std::size_t>> contact_steps_;
   SourceInfo info_;
   // Reused across frames (the source reads one frame at a time, on one thread).
-  std::string text_;
+  std::string text_, contact_text_;
   std::vector<std::size_t> order_;
   bool warned_flags_ = false, warned_dropped_ = false, warned_precision_ = false;
   bool warned_box_ = false;
