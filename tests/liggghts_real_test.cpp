@@ -141,6 +141,10 @@ TEST(LiggghtsReal, SixDigitBoxBoundsAreWarnedAbout) {
   EXPECT_NE(m.find("box bounds have 6 significant digits (LIGGGHTS writes them"), std::string::npos)
       << m;
   EXPECT_EQ(m.find("box bounds"), m.rfind("box bounds")) << "once";
+  // The contact forces' precision is the contact dump's, and the warning names that file.
+  EXPECT_NE(m.find("all.contacts.dump: contact forces have at most 6 significant digits"),
+            std::string::npos)
+      << m;
 }
 
 // A subset of keywords; and keywords that do not match the dumped columns are refused.

@@ -401,7 +401,7 @@ class LammpsSource final : public TrajectorySource {
       if (wanted(name)) add(name.c_str(), {c}, DType::kFloat64, Shape::kScalar, false);
     lammps::parse_rows(text, h, at, sinks);
     if (k == 0 && !warned_precision_) {
-      warn_precision(pos_digits, "positions", "atom");
+      warn_precision(pos_digits, "positions", "atom", info_.path);
       warned_precision_ = true;
     }
 
@@ -710,13 +710,14 @@ class LammpsSource final : public TrajectorySource {
     return 2;
   }
 
-  void warn_precision(int digits, const char* what, const char* dump) {
+  /// `path`: the dump the columns are in (the atom dump's or the contact dump's).
+  void warn_precision(int digits, const char* what, const char* dump, const std::string& path) {
     if (digits == 6)  // %g leaves exactly 6 in a sample of rounded values; fewer means exact values
       spdlog::warn(
           "{}: {} have at most {} significant digits (LAMMPS writes %g by default), about the size "
           "of DEM "
           "overlaps; for full precision add to the {} dump: dump_modify ID format float %.16g",
-          info_.path, what, digits, dump);
+          path, what, digits, dump);
   }
 
   ContactColumns contact_map_for(const DumpFile& cf, std::size_t frame) {
@@ -807,7 +808,7 @@ class LammpsSource final : public TrajectorySource {
     if (index == 0 && !force.empty()) {
       int digits = 0;
       for (int c : force[0]) digits = std::max(digits, data.digits.at(static_cast<std::size_t>(c)));
-      warn_precision(digits, "contact forces", "local");
+      warn_precision(digits, "contact forces", "local", cf.path);
     }
     const auto& id1 = data.ints.at(in[0]);
     const auto& id2 = data.ints.at(in[1]);
