@@ -294,6 +294,25 @@ TEST(DumpRows, BigFramesAgreeWithAPlainTokenizerInEveryFormatting) {
   }
 }
 
+// A run of empty lines among the rows has a line end in every byte: more line ends than a
+// chunk can hold tokens. They are skipped, and the rows after them still read.
+TEST(DumpRows, LongRunsOfEmptyLinesAmongTheRows) {
+  std::string text =
+      "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n300\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 "
+      "1\nITEM: ATOMS id type x y z q ix\n";
+  for (int r = 0; r < 300; ++r) {
+    if (r == 150) text += std::string(200000, '\n');
+    text += std::to_string(1 + 3 * r) + " 1 0.5 -0.25 " + std::to_string(r) + " 0 " +
+            std::to_string(r % 3 - 1) + "\n";
+  }
+  const Parsed p = parse(text, 300);
+  for (int r = 0; r < 300; ++r) {
+    ASSERT_EQ(p.id[r], 1 + 3 * r);
+    ASSERT_EQ(p.xyz[3 * r + 2], r);
+    ASSERT_EQ(p.image[r], r % 3 - 1);
+  }
+}
+
 TEST(DumpRows, AnErrorDeepInAFrameNamesItsLineByteAndValue) {
   std::vector<std::string> lines;
   const std::string good = make_frame(12000, 99, lines);

@@ -20,11 +20,10 @@ class TokenIndex {
   /// ends up to the last '\n'; what follows it is left for the next chunk. Reads n rounded up
   /// to 64 bytes, which must be readable.
   void build(const char* p, std::size_t n) {
-    const std::size_t cap = n / 2 + 80;  // a token is one byte at least, then a separator
-    if (starts_.size() < cap) {
-      starts_.resize(cap);
-      newlines_.resize(cap);
-    }
+    // A token is one byte at least, then a separator (and 8 starts are written per block);
+    // a line end can be every byte (empty lines).
+    if (starts_.size() < n / 2 + 80) starts_.resize(n / 2 + 80);
+    if (newlines_.size() < n) newlines_.resize(n);
     tokens_ = lines_ = 0;
     stray_cr_ = false;
     std::uint64_t before = 1;  // the byte before p ends a line
