@@ -495,12 +495,11 @@ class LammpsSource final : public TrajectorySource {
     }
   }
 
-  /// The frame's bytes: a view into the mapped file, or into text_ for a .gz. Valid until the
-  /// next call.
+  /// The frame's bytes, read into text_. Valid until the next call.
   std::string_view frame_view(std::int64_t k) {
     const Ref r = frames_[k];
     const auto& fr = atoms_[r.file].index.frames[r.frame];
-    return atoms_[r.file].file->view(fr.offset, fr.length, text_);
+    return atoms_[r.file].file->read_into(fr.offset, fr.length, text_);
   }
 
   /// Rows in id order, so that any atom order in the file gives the same frame. A dump already
@@ -779,7 +778,7 @@ class LammpsSource final : public TrajectorySource {
     }
     const DumpFile& cf = contacts_[it->second.first];
     const auto& fr = cf.index.frames[it->second.second];
-    const std::string_view text = cf.file->view(fr.offset, fr.length, contact_text_);
+    const std::string_view text = cf.file->read_into(fr.offset, fr.length, contact_text_);
     const FrameOrigin at{cf.path, index, fr.offset, fr.line};
     const DumpHeader h = lammps::parse_header(text, at);
     const ContactColumns cc = contact_map_for(cf, it->second.second);
@@ -970,7 +969,7 @@ class LammpsSource final : public TrajectorySource {
   std::map<std::int64_t, std::pair<std::size_t, std::size_t>> contact_steps_;
   SourceInfo info_;
   // Reused across frames (the source reads one frame at a time, on one thread).
-  std::string text_, contact_text_;
+  lammps::TextFile::Buffer text_, contact_text_;  // the frames' bytes, storage reused
   std::vector<std::size_t> order_;
   bool warned_flags_ = false, warned_dropped_ = false, warned_precision_ = false;
   bool warned_box_ = false;

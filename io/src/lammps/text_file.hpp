@@ -1,12 +1,15 @@
 // Byte access to a text file that may be gzip-compressed, with seek to an (uncompressed)
 // offset. Plain files seek directly; .gz files seek by decompressing (zlib's gzseek), so
-// random access into a .gz is O(offset) while streaming through it is not. Frames of plain
-// files are viewed through a memory map: parsing reads the page cache with no copy.
+// random access into a .gz is O(offset) while streaming through it is not. A frame is read
+// into a buffer the caller keeps from frame to frame (see read_into for why not a memory map).
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
+
+#include "granpipe/table.hpp"
 
 namespace granpipe::io::lammps {
 
@@ -27,17 +30,17 @@ class TextFile {
   std::string read_range(std::uint64_t offset, std::size_t n);
   /// The same into `out`, reusing its storage (no zeroing or page faults once it is big enough).
   void read_range(std::uint64_t offset, std::size_t n, std::string& out);
-  /// [offset, offset + n) without a copy where possible: a plain file is memory-mapped and the
-  /// view points into the mapping (valid until the next view() or the file's destruction); a
-  /// .gz is decompressed into `scratch`. Fewer bytes at the end of the file.
-  std::string_view view(std::uint64_t offset, std::size_t n, std::string& scratch);
+  /// Bytes recycled between frames: not zeroed, and on huge pages once large.
+  using Buffer = std::vector<char, Column::DefaultInitAllocator<char>>;
+  /// Reads [offset, offset + n) (fewer at the end of the file) into `into`, reusing its
+  /// storage, and returns a view of it (valid until `into` changes).
+  std::string_view read_into(std::uint64_t offset, std::size_t n, Buffer& into);
 
  private:
   std::string path_;
   void* gz_ = nullptr;  // gzFile
   int fd_ = -1;
-  void* map_ = nullptr;
-  std::size_t map_size_ = 0;
+  std::uint64_t offset_ = 0;  // of the next read(), plain files
 };
 
 }  // namespace granpipe::io::lammps
