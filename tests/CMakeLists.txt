@@ -90,6 +90,10 @@ granpipe_test(kinematics_test SOURCES kinematics_test.cpp LIBS granpipe_io)
 target_include_directories(lammps_dump_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
 granpipe_test(dump_rows_test SOURCES dump_rows_test.cpp LIBS granpipe_io)
 target_include_directories(dump_rows_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
+# Again with the AVX-512 conversions off, so that the baseline path is tested on the machines
+# that have them too.
+gtest_discover_tests(dump_rows_test TEST_PREFIX "NoAvx512." DISCOVERY_TIMEOUT 30
+  PROPERTIES ENVIRONMENT "GRANPIPE_NO_AVX512=1")
 add_executable(cli_lammps_test cli_lammps_test.cpp)
 target_link_libraries(cli_lammps_test PRIVATE GTest::gtest_main)
 target_compile_definitions(cli_lammps_test PRIVATE ${TEST_DEFS} LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}")

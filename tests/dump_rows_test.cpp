@@ -17,6 +17,7 @@
 
 #include "granpipe/error.hpp"
 #include "lammps/decimal.hpp"
+#include "lammps/decimal_avx512.hpp"
 #include "lammps/dump_frame.hpp"
 #include "lammps/dump_index.hpp"
 
@@ -160,6 +161,112 @@ TEST(Decimal, DelimitedIntegersAgreeWithFromChars) {
     const Padded p(s, " 1\n");
     std::int64_t a = 0;
     EXPECT_FALSE(delimited_int(p.buf, std::strlen(s), a)) << s;
+  }
+}
+#endif
+
+#if GRANPIPE_AVX512_DECIMALS
+/// What the four-at-a-time conversion must take, decided without it: [-]digits[.digits] or
+/// [-][digits].digits, at least one digit, 15 bytes at most.
+bool plain_decimal(const std::string& t) {
+  if (t.empty() || t.size() > 15) return false;
+  std::size_t k = t[0] == '-', digits = 0, dots = 0;
+  for (; k < t.size(); ++k) {
+    if (t[k] >= '0' && t[k] <= '9')
+      ++digits;
+    else if (t[k] == '.')
+      ++dots;
+    else
+      return false;
+  }
+  return digits > 0 && dots <= 1;
+}
+
+// Every token of the plain form is converted, to the double from_chars gives, and every
+// other token is declined (and left alone), whatever the separators and the stride.
+TEST(Decimal, FourAtATimeTakesExactlyThePlainDecimalsBitForBit) {
+  if (!avx512::available()) GTEST_SKIP() << "this CPU has no AVX-512 (or GRANPIPE_NO_AVX512)";
+  std::mt19937_64 rng(23);
+  std::vector<std::string> tokens = {"0",
+                                     "-0",
+                                     "1",
+                                     "5.",
+                                     ".5",
+                                     "-.5",
+                                     "-5.",
+                                     "123456789012345",
+                                     "-12345678901234",
+                                     "999999999999999",
+                                     "9.99999999999999",
+                                     "0.1",
+                                     "-0.0",
+                                     "007",
+                                     "00000000000001.",
+                                     "900719925474099",
+                                     ".00000000000001",
+                                     "-",
+                                     ".",
+                                     "-.",
+                                     "1e5",
+                                     "+1",
+                                     "1.2.3",
+                                     "--1",
+                                     "1-",
+                                     "nan",
+                                     "inf",
+                                     "1234567890123456",
+                                     "1.23456789012345",
+                                     "1.5e-3",
+                                     "1,5",
+                                     "0x10",
+                                     "5\x01"};
+  std::uniform_int_distribution<int> len(1, 17), digit(0, 9), form(0, 20);
+  for (int k = 0; k < 400000; ++k) {
+    const int f = form(rng);
+    std::string t;
+    if (f < 4) {
+      t = random_number(rng);
+    } else {
+      const int n = len(rng), dot = f < 16 ? static_cast<int>(rng() % (n + 1)) : -1;
+      if (f < 10) t += '-';
+      for (int j = 0; j < n; ++j) {
+        if (j == dot) t += '.';
+        t += static_cast<char>('0' + digit(rng));
+      }
+      if (f == 20) t[rng() % t.size()] = "e+-.x\x01"[rng() % 6];
+    }
+    tokens.push_back(t);
+  }
+  const char* separators[] = {" ", "\n", "\t", "\r\n", "   "};
+  std::string text;
+  std::vector<std::uint32_t> starts;
+  for (const std::string& t : tokens) {
+    starts.push_back(static_cast<std::uint32_t>(text.size()));
+    starts.push_back(0);  // a second column, skipped: step 2
+    text += t + separators[rng() % 5];
+  }
+  text.append(64, ' ');
+  for (const std::size_t stride : {1, 3}) {
+    std::vector<double> out(tokens.size() * stride, -7.0);
+    std::vector<std::uint32_t> declined(tokens.size());
+    const std::size_t n = avx512::doubles(text.data(), starts.data(), 2, tokens.size(), out.data(),
+                                          stride, declined.data());
+    std::size_t d = 0, taken = 0;
+    for (std::size_t k = 0; k < tokens.size(); ++k) {
+      const std::string& t = tokens[k];
+      const bool was_declined = d < n && declined[d] == k;
+      d += was_declined;
+      const bool in_last_group = k >= tokens.size() / 4 * 4;  // fewer than four: declined
+      ASSERT_EQ(was_declined, in_last_group || !plain_decimal(t)) << "'" << t << "'";
+      if (was_declined) continue;
+      double want = 0;
+      const auto r = std::from_chars(t.data(), t.data() + t.size(), want);
+      ASSERT_EQ(r.ptr, t.data() + t.size()) << t;
+      ASSERT_EQ(bits(out[k * stride]), bits(want)) << "'" << t << "' stride " << stride;
+      ++taken;
+    }
+    EXPECT_EQ(d, n);
+    EXPECT_GT(taken, tokens.size() / 2);
   }
 }
 #endif

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "decimal.hpp"
+#include "decimal_avx512.hpp"
 #include "granpipe/error.hpp"
 #include "token_index.hpp"
 
@@ -426,15 +427,17 @@ class RowReader {
       line_start_ = p + (k ? index_.newline(k - 1) + 1 : 0);
       value(tb, c);
     };
-    // Converts every value of the column with `convert`, which declines what is not its.
+    // Converts value k with `convert`, which declines what is not its.
+    auto one = [&](std::size_t k, auto&& convert) {
+      const std::size_t t = k * ncols_ + c;
+      const char* tb = p + index_.start(t);
+      const std::size_t len = span(p, t, c, k);
+      if (convert(k, tb, len)) return;
+      const std::size_t shorter = trimmed(tb, len);
+      if (shorter == len || !convert(k, tb, shorter)) decline(k, tb);
+    };
     auto each = [&](auto&& convert) {
-      for (std::size_t k = 0, t = c; k < lines; ++k, t += ncols_) {
-        const char* tb = p + index_.start(t);
-        const std::size_t len = span(p, t, c, k);
-        if (convert(k, tb, len)) continue;
-        const std::size_t shorter = trimmed(tb, len);
-        if (shorter == len || !convert(k, tb, shorter)) decline(k, tb);
-      }
+      for (std::size_t k = 0; k < lines; ++k) one(k, convert);
     };
     const std::size_t at = static_cast<std::size_t>(row0) * s.stride, stride = s.stride;
     switch (s.kind) {
@@ -442,9 +445,19 @@ class RowReader {
         return;
       case ColumnSink::Kind::kF64: {
         double* out = static_cast<double*>(s.base) + at;
-        each([&](std::size_t k, const char* tb, std::size_t len) {
+        auto convert = [&](std::size_t k, const char* tb, std::size_t len) {
           return delimited_double(tb, len, out[k * stride]);
-        });
+        };
+#if GRANPIPE_AVX512_DECIMALS
+        if (avx512::available()) {  // four at a time; what it declines, one at a time
+          declined_.resize(lines);
+          const std::size_t n =
+              avx512::doubles(p, index_.starts() + c, ncols_, lines, out, stride, declined_.data());
+          for (std::size_t q = 0; q < n; ++q) one(declined_[q], convert);
+          return;
+        }
+#endif
+        each(convert);
         return;
       }
       case ColumnSink::Kind::kI64: {
@@ -467,6 +480,7 @@ class RowReader {
   }
 
   TokenIndex index_;
+  std::vector<std::uint32_t> declined_;  // by the four-at-a-time conversion
 #endif
 
   const DumpHeader& h_;

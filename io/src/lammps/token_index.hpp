@@ -57,6 +57,7 @@ class TokenIndex {
   /// Offsets from p: token k starts at start(k); line k ends at its '\n', newline(k). A
   /// token's end is not kept: one separator usually follows it, so the next start tells it.
   std::uint32_t start(std::size_t k) const { return starts_[k]; }
+  const std::uint32_t* starts() const { return starts_.data(); }
   std::uint32_t newline(std::size_t k) const { return newlines_[k]; }
   /// A '\r' not followed by '\n' somewhere in the chunk.
   bool stray_cr() const { return stray_cr_; }

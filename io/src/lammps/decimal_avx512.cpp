@@ -1,0 +1,136 @@
+#include "decimal_avx512.hpp"
+
+#if GRANPIPE_AVX512_DECIMALS
+// GCC 12's own intrinsics start some results from an "undefined" register, which its
+// uninitialised-use warnings then report inside this file's functions (a known false
+// positive of those headers).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#include <immintrin.h>
+
+#include <cstdlib>
+
+namespace granpipe::io::lammps::avx512 {
+
+bool available() {
+  // libgcc's check includes the operating system's support of the zmm state (XCR0).
+  // GRANPIPE_NO_AVX512 (set, not empty) turns the path off: to compare, and for the tests
+  // of the baseline path on machines that have it.
+  static const bool yes = [] {
+    const char* off = std::getenv("GRANPIPE_NO_AVX512");
+    return !(off && *off) && __builtin_cpu_supports("avx512f") &&
+           __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq");
+  }();
+  return yes;
+}
+
+namespace {
+
+// Four tokens sit in the four 16-byte lanes of a zmm register, each from its first byte;
+// their byte masks are 64-bit integers whose 16-bit fields are the lanes, so the per-token
+// bookkeeping is a handful of integer operations for all four (L: the low bit of each
+// field, H: the high bit).
+constexpr std::uint64_t L = 0x0001000100010001, H = 0x8000800080008000;
+
+/// Bit 15 of each field of x set where that field is not zero.
+inline std::uint64_t nonzero(std::uint64_t x) {
+  return (((x & ~H) + ~H) | x) & H;
+}
+
+}  // namespace
+
+__attribute__((target("avx512f,avx512bw,avx512dq"))) std::size_t doubles(
+    const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count, double* out,
+    std::size_t stride, std::uint32_t* declined) {
+  // A separator is one of the token index's four: the byte equals its entry in a table
+  // indexed by its low nibble (no other byte does: simdjson's classification).
+  const __m512i separators = _mm512_broadcast_i32x4(
+      _mm_setr_epi8(' ', 0, 0, 0, 0, 0, 0, 0, 0, '\t', '\n', 0, 0, '\r', 0, 0));
+  const __m512i zero = _mm512_set1_epi8('0'), ten = _mm512_set1_epi8(10);
+  const __m512i dot = _mm512_set1_epi8('.'), minus = _mm512_set1_epi8('-');
+  const __m512i ones = _mm512_set1_epi8(1), sign_byte = _mm512_set1_epi8(static_cast<char>(0x80));
+  const __m512i by10 = _mm512_set1_epi16(0x010A);       // byte pairs: 10 a + b
+  const __m512i by100 = _mm512_set1_epi32(0x00010064);  // word pairs: 100 a + b
+  const __m512i by1e4 = _mm512_set1_epi32(0x00012710);  // word pairs: 10^4 a + b
+  const __m512i by1e8 = _mm512_set1_epi64(100000000);
+  const __m512d pow_lo = _mm512_setr_pd(1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7);
+  const __m512d pow_hi = _mm512_setr_pd(1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15);
+  const __m512i sign_bit = _mm512_set1_epi64(static_cast<long long>(0x8000000000000000ull));
+  const __m512i lane_firsts = _mm512_setr_epi64(0, 2, 4, 6, 0, 2, 4, 6);
+
+  std::size_t n = 0, k = 0;
+  for (; k + 4 <= count; k += 4) {
+    const std::uint32_t* s = starts + k * step;
+    __m512i z = _mm512_castsi128_si512(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[0])));
+    z = _mm512_inserti32x4(z, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[step])), 1);
+    z = _mm512_inserti32x4(z, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[2 * step])),
+                           2);
+    z = _mm512_inserti32x4(z, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[3 * step])),
+                           3);
+    const std::uint64_t sep = _mm512_cmpeq_epi8_mask(_mm512_shuffle_epi8(separators, z), z);
+    const std::uint64_t digit = _mm512_cmplt_epu8_mask(_mm512_sub_epi8(z, zero), ten);
+    const std::uint64_t dots = _mm512_cmpeq_epi8_mask(z, dot);
+    const std::uint64_t minuses = _mm512_cmpeq_epi8_mask(z, minus);
+
+    // The token: the bytes before its lane's first separator. The bit 15 put in each field
+    // keeps the subtraction's borrow inside it; a field that had no separator (a token of
+    // 16 bytes or more) is declined below.
+    const std::uint64_t e = sep | H;
+    const std::uint64_t inside = ~e & (e - L);
+    const std::uint64_t dot_in = dots & inside;
+    // p: the first dot, else the end. Bytes 0..p move up one (the dot is squeezed out, a
+    // zero enters at byte 0), and the digits are then a 16-digit number, its first digit 0,
+    // whose last digit is at byte p (no dot) or at the token's last byte (a dot): the value
+    // times 10^(15 - p), below 10^15 and so an exact double.
+    const std::uint64_t dot_or_end = dot_in | (inside + L);
+    const std::uint64_t moved = dot_or_end ^ (dot_or_end - L);  // bytes 0..p
+    const std::uint64_t valid = inside | moved;
+    const std::uint64_t second_dot = dot_or_end & (dot_or_end - L) & dot_in;
+    const std::uint64_t stray = inside & ~(digit | dots | (minuses & L));  // '-' only first
+    const std::uint64_t refused =
+        nonzero(second_dot | stray) | (H & ~(nonzero(sep) & nonzero(digit & inside)));
+
+    const __m512i merged = _mm512_mask_blend_epi8(moved, z, _mm512_bslli_epi128(z, 1));
+    const __m512i digits = _mm512_maskz_subs_epu8(valid, merged, zero);  // '-' becomes 0
+    const __m512i pairs = _mm512_maddubs_epi16(digits, by10);
+    const __m512i fours = _mm512_madd_epi16(pairs, by100);
+    const __m512i eights = _mm512_madd_epi16(_mm512_packus_epi32(fours, fours), by1e4);
+    // Lane qword 0: the first eight digits in its low half, the last eight in its high.
+    const __m512i w =
+        _mm512_add_epi64(_mm512_mul_epu32(eights, by1e8), _mm512_srli_epi64(eights, 32));
+    // Per lane: 15 - p (the bytes after p, counted) plus 128 for a sign, in both qwords.
+    const __m512i marks =
+        _mm512_mask_mov_epi8(_mm512_maskz_mov_epi8(~moved, ones), minuses & L, sign_byte);
+    __m512i tally = _mm512_sad_epu8(marks, _mm512_setzero_si512());
+    tally = _mm512_add_epi64(tally, _mm512_shuffle_epi32(tally, _MM_PERM_BADC));
+    // One IEEE division by an exact power of ten rounds the exact value once (Clinger).
+    const __m512d scale = _mm512_permutex2var_pd(pow_lo, tally, pow_hi);  // index: low 4 bits
+    const __m512d v = _mm512_div_pd(_mm512_cvtepu64_pd(w), scale);
+    const __m512i signed_v =
+        _mm512_ternarylogic_epi64(_mm512_castpd_si512(v), _mm512_slli_epi64(tally, 56), sign_bit,
+                                  0xF8);  // a | (b & c)
+    const __m256d four = _mm512_castpd512_pd256(
+        _mm512_castsi512_pd(_mm512_permutexvar_epi64(lane_firsts, signed_v)));
+    double* o = out + k * stride;
+    if (stride == 1) {
+      _mm256_storeu_pd(o, four);
+    } else {
+      const __m128d lo = _mm256_castpd256_pd128(four), hi = _mm256_extractf128_pd(four, 1);
+      _mm_storel_pd(o, lo);
+      _mm_storeh_pd(o + stride, lo);
+      _mm_storel_pd(o + 2 * stride, hi);
+      _mm_storeh_pd(o + 3 * stride, hi);
+    }
+    if (refused) [[unlikely]] {
+      for (unsigned q = 0; q < 4; ++q)
+        if ((refused >> (16 * q)) & 0x8000) declined[n++] = static_cast<std::uint32_t>(k + q);
+    }
+  }
+  for (; k < count; ++k) declined[n++] = static_cast<std::uint32_t>(k);  // fewer than four
+  return n;
+}
+
+}  // namespace granpipe::io::lammps::avx512
+#endif
