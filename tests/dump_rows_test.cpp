@@ -13,6 +13,7 @@
 #include <cstring>
 #include <random>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "granpipe/error.hpp"
@@ -166,9 +167,11 @@ TEST(Decimal, DelimitedIntegersAgreeWithFromChars) {
 #endif
 
 #if GRANPIPE_AVX512_DECIMALS
+namespace {
+
 /// What the four-at-a-time conversion must take, decided without it: [-]digits[.digits] or
-/// [-][digits].digits, at least one digit, 15 bytes at most.
-bool plain_decimal(const std::string& t) {
+/// [-][digits].digits (no dot for an integer), at least one digit, 15 bytes at most.
+bool plain(const std::string& t, bool integer) {
   if (t.empty() || t.size() > 15) return false;
   std::size_t k = t[0] == '-', digits = 0, dots = 0;
   for (; k < t.size(); ++k) {
@@ -179,14 +182,12 @@ bool plain_decimal(const std::string& t) {
     else
       return false;
   }
-  return digits > 0 && dots <= 1;
+  return digits > 0 && dots <= (integer ? 0u : 1u);
 }
 
-// Every token of the plain form is converted, to the double from_chars gives, and every
-// other token is declined (and left alone), whatever the separators and the stride.
-TEST(Decimal, FourAtATimeTakesExactlyThePlainDecimalsBitForBit) {
-  if (!avx512::available()) GTEST_SKIP() << "this CPU has no AVX-512 (or GRANPIPE_NO_AVX512)";
-  std::mt19937_64 rng(23);
+/// Tokens of every kind: written by printf, hand-made digit strings with and without a sign
+/// and a dot, some with a stray byte, and the edge cases.
+std::vector<std::string> four_at_a_time_tokens(std::mt19937_64& rng) {
   std::vector<std::string> tokens = {"0",
                                      "-0",
                                      "1",
@@ -219,7 +220,11 @@ TEST(Decimal, FourAtATimeTakesExactlyThePlainDecimalsBitForBit) {
                                      "1.5e-3",
                                      "1,5",
                                      "0x10",
-                                     "5\x01"};
+                                     "5\x01",
+                                     "2147483647",
+                                     "-2147483648",
+                                     "2147483648",
+                                     "-2147483649"};
   std::uniform_int_distribution<int> len(1, 17), digit(0, 9), form(0, 20);
   for (int k = 0; k < 400000; ++k) {
     const int f = form(rng);
@@ -227,7 +232,7 @@ TEST(Decimal, FourAtATimeTakesExactlyThePlainDecimalsBitForBit) {
     if (f < 4) {
       t = random_number(rng);
     } else {
-      const int n = len(rng), dot = f < 16 ? static_cast<int>(rng() % (n + 1)) : -1;
+      const int n = len(rng), dot = f < 14 ? static_cast<int>(rng() % (n + 1)) : -1;
       if (f < 10) t += '-';
       for (int j = 0; j < n; ++j) {
         if (j == dot) t += '.';
@@ -237,6 +242,16 @@ TEST(Decimal, FourAtATimeTakesExactlyThePlainDecimalsBitForBit) {
     }
     tokens.push_back(t);
   }
+  return tokens;
+}
+
+/// Converts the tokens as a column of T (between other, skipped columns, with random
+/// separators, at strides 1 and 3) and checks each taken one against from_chars and each
+/// declined one against plain(); `taken`: how many were taken.
+template <class T>
+void check_four_at_a_time(const std::vector<std::string>& tokens, std::mt19937_64& rng,
+                          std::size_t& taken) {
+  constexpr bool kInteger = !std::is_same_v<T, double>;
   const char* separators[] = {" ", "\n", "\t", "\r\n", "   "};
   std::string text;
   std::vector<std::uint32_t> starts;
@@ -246,28 +261,50 @@ TEST(Decimal, FourAtATimeTakesExactlyThePlainDecimalsBitForBit) {
     text += t + separators[rng() % 5];
   }
   text.append(64, ' ');
+  taken = 0;
   for (const std::size_t stride : {1, 3}) {
-    std::vector<double> out(tokens.size() * stride, -7.0);
+    std::vector<T> out(tokens.size() * stride, T(-7));
     std::vector<std::uint32_t> declined(tokens.size());
-    const std::size_t n = avx512::doubles(text.data(), starts.data(), 2, tokens.size(), out.data(),
+    const std::size_t n = avx512::convert(text.data(), starts.data(), 2, tokens.size(), out.data(),
                                           stride, declined.data());
-    std::size_t d = 0, taken = 0;
+    std::size_t d = 0;
     for (std::size_t k = 0; k < tokens.size(); ++k) {
       const std::string& t = tokens[k];
       const bool was_declined = d < n && declined[d] == k;
       d += was_declined;
-      const bool in_last_group = k >= tokens.size() / 4 * 4;  // fewer than four: declined
-      ASSERT_EQ(was_declined, in_last_group || !plain_decimal(t)) << "'" << t << "'";
-      if (was_declined) continue;
-      double want = 0;
+      T want{};
       const auto r = std::from_chars(t.data(), t.data() + t.size(), want);
-      ASSERT_EQ(r.ptr, t.data() + t.size()) << t;
-      ASSERT_EQ(bits(out[k * stride]), bits(want)) << "'" << t << "' stride " << stride;
-      ++taken;
+      const bool fits = r.ec == std::errc() && r.ptr == t.data() + t.size();
+      const bool in_last_group = k >= tokens.size() / 4 * 4;  // fewer than four: declined
+      ASSERT_EQ(was_declined, in_last_group || !plain(t, kInteger) || (kInteger && !fits))
+          << "'" << t << "'";
+      if (was_declined) continue;
+      ASSERT_TRUE(fits) << t;
+      if constexpr (kInteger)
+        ASSERT_EQ(out[k * stride], want) << "'" << t << "' stride " << stride;
+      else
+        ASSERT_EQ(bits(out[k * stride]), bits(want)) << "'" << t << "' stride " << stride;
+      taken += stride == 1;
     }
     EXPECT_EQ(d, n);
-    EXPECT_GT(taken, tokens.size() / 2);
   }
+}
+
+}  // namespace
+
+// Every token of the plain form is converted, to the value from_chars gives (bit for bit),
+// and every other token is declined and left alone, whatever the separators and the stride.
+TEST(Decimal, FourAtATimeTakesExactlyThePlainNumbersBitForBit) {
+  if (!avx512::available()) GTEST_SKIP() << "this CPU has no AVX-512 (or GRANPIPE_NO_AVX512)";
+  std::mt19937_64 rng(23);
+  const std::vector<std::string> tokens = four_at_a_time_tokens(rng);
+  std::size_t taken = 0;
+  check_four_at_a_time<double>(tokens, rng, taken);
+  EXPECT_GT(taken, tokens.size() / 2);
+  check_four_at_a_time<std::int64_t>(tokens, rng, taken);
+  EXPECT_GT(taken, tokens.size() / 8);
+  check_four_at_a_time<std::int32_t>(tokens, rng, taken);
+  EXPECT_GT(taken, tokens.size() / 20);
 }
 #endif
 

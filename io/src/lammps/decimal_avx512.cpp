@@ -11,6 +11,7 @@
 #include <immintrin.h>
 
 #include <cstdlib>
+#include <type_traits>
 
 namespace granpipe::io::lammps::avx512 {
 
@@ -21,7 +22,8 @@ bool available() {
   static const bool yes = [] {
     const char* off = std::getenv("GRANPIPE_NO_AVX512");
     return !(off && *off) && __builtin_cpu_supports("avx512f") &&
-           __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq");
+           __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
+           __builtin_cpu_supports("avx512vl");
   }();
   return yes;
 }
@@ -39,11 +41,16 @@ inline std::uint64_t nonzero(std::uint64_t x) {
   return (((x & ~H) + ~H) | x) & H;
 }
 
-}  // namespace
+#define GRANPIPE_AVX512 __attribute__((target("avx512f,avx512bw,avx512dq,avx512vl")))
 
-__attribute__((target("avx512f,avx512bw,avx512dq"))) std::size_t doubles(
-    const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count, double* out,
-    std::size_t stride, std::uint32_t* declined) {
+/// convert() for T = double, std::int64_t or std::int32_t: integers are the tokens without a
+/// dot (a "3.0" in an integer column is declined, and its caller accepts it), and an int32
+/// out of range is declined (its caller reports it).
+template <class T>
+GRANPIPE_AVX512 std::size_t convert_all(const char* p, const std::uint32_t* starts,
+                                        std::size_t step, std::size_t count, T* out,
+                                        std::size_t stride, std::uint32_t* declined) {
+  constexpr bool kInteger = !std::is_same_v<T, double>;
   // A separator is one of the token index's four: the byte equals its entry in a table
   // indexed by its low nibble (no other byte does: simdjson's classification).
   const __m512i separators = _mm512_broadcast_i32x4(
@@ -59,16 +66,18 @@ __attribute__((target("avx512f,avx512bw,avx512dq"))) std::size_t doubles(
   const __m512d pow_hi = _mm512_setr_pd(1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15);
   const __m512i sign_bit = _mm512_set1_epi64(static_cast<long long>(0x8000000000000000ull));
   const __m512i lane_firsts = _mm512_setr_epi64(0, 2, 4, 6, 0, 2, 4, 6);
+  const __m512d int32_max = _mm512_set1_pd(2147483647.0), int32_min = _mm512_set1_pd(-2147483648.0);
 
   std::size_t n = 0, k = 0;
   for (; k + 4 <= count; k += 4) {
     const std::uint32_t* s = starts + k * step;
-    __m512i z = _mm512_castsi128_si512(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[0])));
-    z = _mm512_inserti32x4(z, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[step])), 1);
-    z = _mm512_inserti32x4(z, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[2 * step])),
-                           2);
-    z = _mm512_inserti32x4(z, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[3 * step])),
-                           3);
+    auto at = [&](std::size_t q) {
+      return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[q * step]));
+    };
+    __m512i z = _mm512_castsi128_si512(at(0));
+    z = _mm512_inserti32x4(z, at(1), 1);
+    z = _mm512_inserti32x4(z, at(2), 2);
+    z = _mm512_inserti32x4(z, at(3), 3);
     const std::uint64_t sep = _mm512_cmpeq_epi8_mask(_mm512_shuffle_epi8(separators, z), z);
     const std::uint64_t digit = _mm512_cmplt_epu8_mask(_mm512_sub_epi8(z, zero), ten);
     const std::uint64_t dots = _mm512_cmpeq_epi8_mask(z, dot);
@@ -89,8 +98,8 @@ __attribute__((target("avx512f,avx512bw,avx512dq"))) std::size_t doubles(
     const std::uint64_t valid = inside | moved;
     const std::uint64_t second_dot = dot_or_end & (dot_or_end - L) & dot_in;
     const std::uint64_t stray = inside & ~(digit | dots | (minuses & L));  // '-' only first
-    const std::uint64_t refused =
-        nonzero(second_dot | stray) | (H & ~(nonzero(sep) & nonzero(digit & inside)));
+    const std::uint64_t refused = nonzero(second_dot | stray | (kInteger ? dot_in : 0)) |
+                                  (H & ~(nonzero(sep) & nonzero(digit & inside)));
 
     const __m512i merged = _mm512_mask_blend_epi8(moved, z, _mm512_bslli_epi128(z, 1));
     const __m512i digits = _mm512_maskz_subs_epu8(valid, merged, zero);  // '-' becomes 0
@@ -107,29 +116,61 @@ __attribute__((target("avx512f,avx512bw,avx512dq"))) std::size_t doubles(
     tally = _mm512_add_epi64(tally, _mm512_shuffle_epi32(tally, _MM_PERM_BADC));
     // One IEEE division by an exact power of ten rounds the exact value once (Clinger).
     const __m512d scale = _mm512_permutex2var_pd(pow_lo, tally, pow_hi);  // index: low 4 bits
-    const __m512d v = _mm512_div_pd(_mm512_cvtepu64_pd(w), scale);
-    const __m512i signed_v =
-        _mm512_ternarylogic_epi64(_mm512_castpd_si512(v), _mm512_slli_epi64(tally, 56), sign_bit,
-                                  0xF8);  // a | (b & c)
-    const __m256d four = _mm512_castpd512_pd256(
-        _mm512_castsi512_pd(_mm512_permutexvar_epi64(lane_firsts, signed_v)));
-    double* o = out + k * stride;
-    if (stride == 1) {
-      _mm256_storeu_pd(o, four);
+    const __m512d v = _mm512_castsi512_pd(_mm512_ternarylogic_epi64(
+        _mm512_castpd_si512(_mm512_div_pd(_mm512_cvtepu64_pd(w), scale)),
+        _mm512_slli_epi64(tally, 56), sign_bit, 0xF8));  // a | (b & c): the sign
+    // The four values, lane qword 0 each, to the low 256 bits.
+    const __m512i firsts = _mm512_permutexvar_epi64(
+        lane_firsts, kInteger ? _mm512_cvttpd_epi64(v) : _mm512_castpd_si512(v));
+    std::uint32_t range = 0;  // bit 2q: lane q outside int32
+    T* o = out + k * stride;
+    if constexpr (std::is_same_v<T, std::int32_t>) {
+      range = _mm512_cmp_pd_mask(v, int32_max, _CMP_GT_OQ) |
+              _mm512_cmp_pd_mask(v, int32_min, _CMP_LT_OQ);
+      const __m128i four = _mm256_cvtepi64_epi32(_mm512_castsi512_si256(firsts));
+      if (stride == 1) {
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(o), four);
+      } else {
+        o[0] = _mm_extract_epi32(four, 0);
+        o[stride] = _mm_extract_epi32(four, 1);
+        o[2 * stride] = _mm_extract_epi32(four, 2);
+        o[3 * stride] = _mm_extract_epi32(four, 3);
+      }
     } else {
-      const __m128d lo = _mm256_castpd256_pd128(four), hi = _mm256_extractf128_pd(four, 1);
-      _mm_storel_pd(o, lo);
-      _mm_storeh_pd(o + stride, lo);
-      _mm_storel_pd(o + 2 * stride, hi);
-      _mm_storeh_pd(o + 3 * stride, hi);
+      const __m256i four = _mm512_castsi512_si256(firsts);
+      if (stride == 1) {
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(o), four);
+      } else {
+        const __m128i lo = _mm256_castsi256_si128(four), hi = _mm256_extracti128_si256(four, 1);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(o), lo);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(o + stride), _mm_unpackhi_epi64(lo, lo));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(o + 2 * stride), hi);
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(o + 3 * stride), _mm_unpackhi_epi64(hi, hi));
+      }
     }
-    if (refused) [[unlikely]] {
+    if (refused | range) [[unlikely]] {
       for (unsigned q = 0; q < 4; ++q)
-        if ((refused >> (16 * q)) & 0x8000) declined[n++] = static_cast<std::uint32_t>(k + q);
+        if (((refused >> (16 * q)) & 0x8000) || ((range >> (2 * q)) & 1))
+          declined[n++] = static_cast<std::uint32_t>(k + q);
     }
   }
   for (; k < count; ++k) declined[n++] = static_cast<std::uint32_t>(k);  // fewer than four
   return n;
+}
+
+}  // namespace
+
+std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
+                    double* out, std::size_t stride, std::uint32_t* declined) {
+  return convert_all(p, starts, step, count, out, stride, declined);
+}
+std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
+                    std::int64_t* out, std::size_t stride, std::uint32_t* declined) {
+  return convert_all(p, starts, step, count, out, stride, declined);
+}
+std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
+                    std::int32_t* out, std::size_t stride, std::uint32_t* declined) {
+  return convert_all(p, starts, step, count, out, stride, declined);
 }
 
 }  // namespace granpipe::io::lammps::avx512

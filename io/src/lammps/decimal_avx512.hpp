@@ -13,16 +13,21 @@
 #define GRANPIPE_AVX512_DECIMALS 1
 namespace granpipe::io::lammps::avx512 {
 
-/// This CPU (and its operating system) runs AVX-512 F, BW and DQ.
+/// This CPU (and its operating system) runs AVX-512 F, BW, DQ and VL.
 bool available();
 
 /// Converts the tokens p + starts[k * step] for k < count into out[k * stride]. A token is
-/// `[-]digits[.digits]`, 15 bytes at most, ended by ' ', '\t', '\r' or '\n' (an exponent,
-/// a '+', inf, nan, a longer token: declined). The k of the declined tokens go to `declined`
-/// (room for count), in order, and their out[k * stride] is left to the caller; returns
-/// their number. Reads 16 bytes at each token. Call only where available().
-std::size_t doubles(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
+/// `[-]digits[.digits]` (no dot for the integers), 15 bytes at most, ended by ' ', '\t',
+/// '\r' or '\n'; others (an exponent, a '+', inf, nan, a longer token, an int32 out of
+/// range) are declined: their k go to `declined` (room for count), in order, and their
+/// out[k * stride] is left to the caller. Returns the number declined. Reads 16 bytes at
+/// each token. Call only where available().
+std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
                     double* out, std::size_t stride, std::uint32_t* declined);
+std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
+                    std::int64_t* out, std::size_t stride, std::uint32_t* declined);
+std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
+                    std::int32_t* out, std::size_t stride, std::uint32_t* declined);
 
 }  // namespace granpipe::io::lammps::avx512
 #endif

@@ -440,36 +440,41 @@ class RowReader {
       for (std::size_t k = 0; k < lines; ++k) one(k, convert);
     };
     const std::size_t at = static_cast<std::size_t>(row0) * s.stride, stride = s.stride;
+    // Four values at a time where the CPU can; what that declines, and everything
+    // elsewhere, one at a time by `convert`.
+    auto fast = [&](auto* out, auto&& convert) {
+#if GRANPIPE_AVX512_DECIMALS
+      if (avx512::available()) {
+        declined_.resize(lines);
+        const std::size_t n =
+            avx512::convert(p, index_.starts() + c, ncols_, lines, out, stride, declined_.data());
+        for (std::size_t q = 0; q < n; ++q) one(declined_[q], convert);
+        return;
+      }
+#endif
+      (void)out;
+      each(convert);
+    };
     switch (s.kind) {
       case ColumnSink::Kind::kSkip:
         return;
       case ColumnSink::Kind::kF64: {
         double* out = static_cast<double*>(s.base) + at;
-        auto convert = [&](std::size_t k, const char* tb, std::size_t len) {
+        fast(out, [&](std::size_t k, const char* tb, std::size_t len) {
           return delimited_double(tb, len, out[k * stride]);
-        };
-#if GRANPIPE_AVX512_DECIMALS
-        if (avx512::available()) {  // four at a time; what it declines, one at a time
-          declined_.resize(lines);
-          const std::size_t n =
-              avx512::doubles(p, index_.starts() + c, ncols_, lines, out, stride, declined_.data());
-          for (std::size_t q = 0; q < n; ++q) one(declined_[q], convert);
-          return;
-        }
-#endif
-        each(convert);
+        });
         return;
       }
       case ColumnSink::Kind::kI64: {
         auto* out = static_cast<std::int64_t*>(s.base) + at;
-        each([&](std::size_t k, const char* tb, std::size_t len) {
+        fast(out, [&](std::size_t k, const char* tb, std::size_t len) {
           return delimited_int(tb, len, out[k * stride]);
         });
         return;
       }
       case ColumnSink::Kind::kI32: {
         auto* out = static_cast<std::int32_t*>(s.base) + at;
-        each([&](std::size_t k, const char* tb, std::size_t len) {
+        fast(out, [&](std::size_t k, const char* tb, std::size_t len) {
           std::int64_t v;
           if (!delimited_int(tb, len, v) || v < INT32_MIN || v > INT32_MAX) return false;
           out[k * stride] = static_cast<std::int32_t>(v);
