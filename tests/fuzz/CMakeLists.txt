@@ -5,6 +5,7 @@ add_executable(fuzz_dump_parser fuzz_dump_parser.cpp
   ${CMAKE_SOURCE_DIR}/io/src/lammps/dump_index.cpp
   ${CMAKE_SOURCE_DIR}/io/src/lammps/dump_frame.cpp
   ${CMAKE_SOURCE_DIR}/io/src/lammps/decimal_avx512.cpp
+  ${CMAKE_SOURCE_DIR}/io/src/lammps/token_index_avx512.cpp
   ${CMAKE_SOURCE_DIR}/io/src/lammps/text_file.cpp)
 target_link_libraries(fuzz_dump_parser PRIVATE granpipe_sdk ZLIB::ZLIB)
 target_compile_options(fuzz_dump_parser PRIVATE -fsanitize=fuzzer,address,undefined -g -O1)

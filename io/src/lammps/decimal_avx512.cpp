@@ -1,14 +1,7 @@
 #include "decimal_avx512.hpp"
 
 #if GRANPIPE_AVX512_DECIMALS
-// GCC 12's own intrinsics start some results from an "undefined" register, which its
-// uninitialised-use warnings then report inside this file's functions (a known false
-// positive of those headers).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-#include <immintrin.h>
+#include "avx512_target.hpp"
 
 #include <cstdlib>
 #include <type_traits>
@@ -23,7 +16,8 @@ bool available() {
     const char* off = std::getenv("GRANPIPE_NO_AVX512");
     return !(off && *off) && __builtin_cpu_supports("avx512f") &&
            __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
-           __builtin_cpu_supports("avx512vl");
+           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("popcnt") &&
+           __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
   }();
   return yes;
 }
@@ -40,8 +34,6 @@ constexpr std::uint64_t L = 0x0001000100010001, H = 0x8000800080008000;
 inline std::uint64_t nonzero(std::uint64_t x) {
   return (((x & ~H) + ~H) | x) & H;
 }
-
-#define GRANPIPE_AVX512 __attribute__((target("avx512f,avx512bw,avx512dq,avx512vl")))
 
 /// convert() for T = double, std::int64_t or std::int32_t: integers are the tokens without a
 /// dot (a "3.0" in an integer column is declined, and its caller accepts it), and an int32

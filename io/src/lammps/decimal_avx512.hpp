@@ -13,7 +13,7 @@
 #define GRANPIPE_AVX512_DECIMALS 1
 namespace granpipe::io::lammps::avx512 {
 
-/// This CPU (and its operating system) runs AVX-512 F, BW, DQ and VL.
+/// This CPU (and its operating system) runs AVX-512 F, BW, DQ and VL (and POPCNT, BMI1/2).
 bool available();
 
 /// Converts the tokens p + starts[k * step] for k < count into out[k * stride]. A token is

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "byte_masks.hpp"
+#include "decimal_avx512.hpp"
 
 #if GRANPIPE_DELIMITED_DECIMALS
 namespace granpipe::io::lammps {
@@ -18,38 +19,21 @@ class TokenIndex {
  public:
   /// Indexes the whole lines among the n bytes at p (p starts a line): the tokens and line
   /// ends up to the last '\n'; what follows it is left for the next chunk. Reads n rounded up
-  /// to 64 bytes, which must be readable.
-  void build(const char* p, std::size_t n) {
-    // A token is one byte at least, then a separator (and 8 starts are written per block);
-    // a line end can be every byte (empty lines).
-    if (starts_.size() < n / 2 + 80) starts_.resize(n / 2 + 80);
-    if (newlines_.size() < n) newlines_.resize(n);
-    tokens_ = lines_ = 0;
-    stray_cr_ = false;
-    std::uint64_t before = 1;  // the byte before p ends a line
-    bool cr_at_63 = false;
+  /// to 64 bytes, which must be readable. With AVX-512 where the CPU has it.
+  void build(const char* p, std::size_t n);
+
+  /// build() with SSE2 only.
+  void build_baseline(const char* p, std::size_t n) {
+    Scan scan = begin(n);
     for (std::size_t b = 0; b < n; b += 64) {
       std::uint64_t sep, nl, cr;
       masks(p + b, sep, nl, cr);
-      if (n - b < 64) {  // the bytes past the n are separators and not line ends
-        const std::uint64_t valid = (std::uint64_t{1} << (n - b)) - 1;
-        sep |= ~valid;
-        nl &= valid;
-        cr &= valid;
-      }
-      // A carriage return is a separator only right before a line feed ("\r\n"); elsewhere
-      // the chunk is left to the line-by-line parser, which reports it as it always has.
-      stray_cr_ |= ((cr & ~(nl >> 1)) & ~(std::uint64_t{1} << 63)) != 0 || (cr_at_63 && !(nl & 1));
-      cr_at_63 = (cr >> 63) & 1;
-      const std::uint64_t prev = (sep << 1) | before;  // bit i: byte i - 1 separates
-      before = sep >> 63;
-      flatten(starts_.data(), tokens_, static_cast<std::uint32_t>(b), ~sep & prev);
+      const std::uint64_t first = scan.block(b, n, sep, nl, cr);
+      flatten(starts_.data(), tokens_, static_cast<std::uint32_t>(b), first);
       for (; nl; nl &= nl - 1)
         newlines_[lines_++] = static_cast<std::uint32_t>(b) + std::countr_zero(nl);
     }
-    // The tokens of the unfinished last line are not the chunk's.
-    const std::uint32_t last = lines_ ? newlines_[lines_ - 1] : 0;
-    while (tokens_ && (!lines_ || starts_[tokens_ - 1] > last)) --tokens_;
+    end(scan);
   }
 
   std::size_t tokens() const { return tokens_; }
@@ -63,6 +47,51 @@ class TokenIndex {
   bool stray_cr() const { return stray_cr_; }
 
  private:
+  friend struct TokenIndexAvx512;
+
+  /// The state carried from one 64-byte block to the next.
+  struct Scan {
+    TokenIndex& index;
+    std::uint64_t before = 1;  // the byte before p ends a line
+    bool cr_at_63 = false;
+
+    /// Block b's masks of separators, line feeds and carriage returns, made final (bytes past
+    /// n are separators and not line ends; stray carriage returns noted); returns the mask of
+    /// the bytes that start a token.
+    std::uint64_t block(std::size_t b, std::size_t n, std::uint64_t& sep, std::uint64_t& nl,
+                        std::uint64_t& cr) {
+      if (n - b < 64) {
+        const std::uint64_t valid = (std::uint64_t{1} << (n - b)) - 1;
+        sep |= ~valid;
+        nl &= valid;
+        cr &= valid;
+      }
+      // A carriage return is a separator only right before a line feed ("\r\n"); elsewhere
+      // the chunk is left to the line-by-line parser, which reports it as it always has.
+      index.stray_cr_ |=
+          ((cr & ~(nl >> 1)) & ~(std::uint64_t{1} << 63)) != 0 || (cr_at_63 && !(nl & 1));
+      cr_at_63 = (cr >> 63) & 1;
+      const std::uint64_t prev = (sep << 1) | before;  // bit i: byte i - 1 separates
+      before = sep >> 63;
+      return ~sep & prev;
+    }
+  };
+
+  Scan begin(std::size_t n) {
+    // A token is one byte at least, then a separator (and up to 16 starts are written past
+    // the count); a line end can be every byte (empty lines).
+    if (starts_.size() < n / 2 + 80) starts_.resize(n / 2 + 80);
+    if (newlines_.size() < n) newlines_.resize(n);
+    tokens_ = lines_ = 0;
+    stray_cr_ = false;
+    return Scan{*this};
+  }
+  void end(const Scan&) {
+    // The tokens of the unfinished last line are not the chunk's.
+    const std::uint32_t last = lines_ ? newlines_[lines_ - 1] : 0;
+    while (tokens_ && (!lines_ || starts_[tokens_ - 1] > last)) --tokens_;
+  }
+
   static void masks(const char* p, std::uint64_t& sep, std::uint64_t& nl, std::uint64_t& cr) {
     sep = nl = cr = 0;
     for (int q = 0; q < 4; ++q) {
@@ -103,6 +132,19 @@ class TokenIndex {
   std::size_t tokens_ = 0, lines_ = 0;
   bool stray_cr_ = false;
 };
+
+#if GRANPIPE_AVX512_DECIMALS
+/// TokenIndex::build with AVX-512: 64-byte masks in one compare each, the token starts
+/// written sixteen at a time (token_index_avx512.cpp). Call only where avx512::available().
+void build_avx512(TokenIndex& index, const char* p, std::size_t n);
+#endif
+
+inline void TokenIndex::build(const char* p, std::size_t n) {
+#if GRANPIPE_AVX512_DECIMALS
+  if (avx512::available()) return build_avx512(*this, p, n);
+#endif
+  build_baseline(p, n);
+}
 
 }  // namespace granpipe::io::lammps
 #endif  // GRANPIPE_DELIMITED_DECIMALS
