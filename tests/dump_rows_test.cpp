@@ -21,6 +21,7 @@
 #include "lammps/decimal_avx512.hpp"
 #include "lammps/dump_frame.hpp"
 #include "lammps/dump_index.hpp"
+#include "lammps/token_index.hpp"
 
 using namespace granpipe::io::lammps;
 
@@ -291,6 +292,33 @@ void check_four_at_a_time(const std::vector<std::string>& tokens, std::mt19937_6
 }
 
 }  // namespace
+
+// The AVX-512 token index finds what the SSE2 one finds: the same token starts, line ends
+// and stray carriage returns, in text of every byte the dumps hold (and some they don't),
+// whatever its length.
+TEST(TokenIndex, Avx512BuildAgreesWithTheBaseline) {
+  if (!avx512::available()) GTEST_SKIP() << "this CPU has no AVX-512 (or GRANPIPE_NO_AVX512)";
+  std::mt19937_64 rng(31);
+  const char alphabet[] = "0123456789.-e+  \t\n\n\r#x\x01";
+  std::size_t strays = 0;
+  for (int round = 0; round < 3000; ++round) {
+    const std::size_t n = 1 + rng() % 700;
+    std::string text(n + 64, ' ');
+    const std::size_t kinds = round % 2 ? sizeof alphabet - 1 : 20;  // some without \r
+    for (std::size_t k = 0; k < n; ++k) text[k] = alphabet[rng() % kinds];
+    TokenIndex a, b;
+    build_avx512(a, text.data(), n);
+    b.build_baseline(text.data(), n);
+    ASSERT_EQ(a.tokens(), b.tokens()) << round;
+    ASSERT_EQ(a.lines(), b.lines()) << round;
+    ASSERT_EQ(a.stray_cr(), b.stray_cr()) << round;
+    strays += a.stray_cr();
+    for (std::size_t k = 0; k < a.tokens(); ++k) ASSERT_EQ(a.start(k), b.start(k)) << round;
+    for (std::size_t k = 0; k < a.lines(); ++k) ASSERT_EQ(a.newline(k), b.newline(k)) << round;
+  }
+  EXPECT_GT(strays, 100u);
+  EXPECT_LT(strays, 2900u);
+}
 
 // Every token of the plain form is converted, to the value from_chars gives (bit for bit),
 // and every other token is declined and left alone, whatever the separators and the stride.
