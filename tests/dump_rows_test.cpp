@@ -304,7 +304,7 @@ TEST(TokenIndex, Avx512BuildAgreesWithTheBaseline) {
   for (int round = 0; round < 3000; ++round) {
     const std::size_t n = 1 + rng() % 700;
     std::string text(n + 64, ' ');
-    const std::size_t kinds = round % 2 ? sizeof alphabet - 1 : 20;  // some without \r
+    const std::size_t kinds = round % 2 ? sizeof alphabet - 1 : 19;  // some without \r
     for (std::size_t k = 0; k < n; ++k) text[k] = alphabet[rng() % kinds];
     TokenIndex a, b;
     build_avx512(a, text.data(), n);
@@ -317,7 +317,7 @@ TEST(TokenIndex, Avx512BuildAgreesWithTheBaseline) {
     for (std::size_t k = 0; k < a.lines(); ++k) ASSERT_EQ(a.newline(k), b.newline(k)) << round;
   }
   EXPECT_GT(strays, 100u);
-  EXPECT_LT(strays, 2900u);
+  EXPECT_LT(strays, 2000u);
 }
 
 // Every token of the plain form is converted, to the value from_chars gives (bit for bit),
