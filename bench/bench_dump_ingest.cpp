@@ -244,6 +244,7 @@ int main(int argc, char** argv) {
   if (!given.empty()) {
     granpipe::io::LammpsSourceOptions o;
     o.atoms = {dump.string()};
+    o.dimension = 3;  // not detected: that reads a frame, whose memory the children below inherit
     frames = granpipe::io::open_lammps(o)->info().frames;
     n = static_cast<long>(particles / std::max<std::int64_t>(1, frames));
   }

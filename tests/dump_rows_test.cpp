@@ -415,6 +415,15 @@ struct Parsed {
   int digits = 0;
 };
 
+/// How parse() hands the frame to parse_rows: all at once (window 0), or streamed, its first
+/// bytes the header and `first` more, then windows of `window` bytes read in pieces of
+/// random sizes (a file's short reads).
+struct Feed {
+  std::size_t first = 0, window = 0;
+  std::uint64_t seed = 1;
+};
+Feed feed;  // the one the tests below use
+
 Parsed parse(const std::string& text, std::int64_t rows) {
   const FrameOrigin at{"big.dump", 3, 1000, 101};
   const DumpHeader h = parse_header(text, at);
@@ -429,8 +438,37 @@ Parsed parse(const std::string& text, std::int64_t rows) {
   for (int c = 0; c < 3; ++c)
     s[2 + c] = {ColumnSink::Kind::kF64, p.xyz.data() + c, 3, true, &p.digits};
   s[6] = {ColumnSink::Kind::kI32, p.image.data(), 1, false, nullptr};
-  parse_rows(text, h, at, s);
+  if (!feed.window) {
+    parse_rows(text, h, at, s);
+    return p;
+  }
+  ByteBuffer buffer(text.begin(), text.begin() + std::min(text.size(), h.data_offset + feed.first));
+  FrameStream stream;
+  stream.buffer = &buffer;
+  stream.filled = buffer.size();
+  stream.complete = buffer.size() == text.size();
+  stream.window = feed.window;
+  std::mt19937_64 rng(feed.seed);
+  stream.more = [&, at = buffer.size()](char* out, std::size_t n) mutable {
+    n = std::min({n, text.size() - at, static_cast<std::size_t>(1 + rng() % 9000)});
+    std::memcpy(out, text.data() + at, n);
+    at += n;
+    return n;
+  };
+  parse_rows(stream, h, at, s);
   return p;
+}
+
+/// Runs `body` with the frame given whole, then streamed in small windows (so that lines,
+/// chunks and errors fall across the windows' ends) and in large ones.
+template <class Body>
+void whole_and_streamed(Body&& body) {
+  for (const Feed f : {Feed{}, Feed{0, 5000, 3}, Feed{700, 70000, 4}, Feed{200000, 1 << 20, 5}}) {
+    feed = f;
+    SCOPED_TRACE("window " + std::to_string(f.window));
+    body();
+  }
+  feed = Feed{};
 }
 
 std::string error_of(const std::string& text, std::int64_t rows) {
@@ -452,18 +490,20 @@ std::pair<std::size_t, std::int64_t> where(const std::string& text, const std::s
 }  // namespace
 
 TEST(DumpRows, BigFramesAgreeWithAPlainTokenizerInEveryFormatting) {
-  for (const int rows : {20000, 63, 64, 65, 700}) {
-    std::vector<std::string> lines;
-    const std::string text = make_frame(rows, 17 + rows, lines);
-    const Expected e = expected(lines);
-    const Parsed p = parse(text, rows);
-    ASSERT_EQ(p.id, e.id) << rows;
-    ASSERT_EQ(p.type, e.type) << rows;
-    ASSERT_EQ(p.image, e.image) << rows;
-    for (std::size_t k = 0; k < e.xyz.size(); ++k)
-      ASSERT_EQ(bits(p.xyz[k]), bits(e.xyz[k])) << "row " << k / 3 << ": " << lines[k / 3];
-    EXPECT_GE(p.digits, 15) << "the sampled rows include %.17g numbers";
-  }
+  whole_and_streamed([] {
+    for (const int rows : {20000, 63, 64, 65, 700}) {
+      std::vector<std::string> lines;
+      const std::string text = make_frame(rows, 17 + rows, lines);
+      const Expected e = expected(lines);
+      const Parsed p = parse(text, rows);
+      ASSERT_EQ(p.id, e.id) << rows;
+      ASSERT_EQ(p.type, e.type) << rows;
+      ASSERT_EQ(p.image, e.image) << rows;
+      for (std::size_t k = 0; k < e.xyz.size(); ++k)
+        ASSERT_EQ(bits(p.xyz[k]), bits(e.xyz[k])) << "row " << k / 3 << ": " << lines[k / 3];
+      EXPECT_GE(p.digits, 15) << "the sampled rows include %.17g numbers";
+    }
+  });
 }
 
 // A run of empty lines among the rows has a line end in every byte: more line ends than a
@@ -486,42 +526,60 @@ TEST(DumpRows, LongRunsOfEmptyLinesAmongTheRows) {
 }
 
 TEST(DumpRows, AnErrorDeepInAFrameNamesItsLineByteAndValue) {
+  whole_and_streamed([] {
+    std::vector<std::string> lines;
+    const std::string good = make_frame(12000, 99, lines);
+    const auto replace = [&](std::string text, std::size_t row, const std::string& with) {
+      const std::size_t b = text.find("\n" + lines[row]) + 1;
+      return text.replace(b, lines[row].size(), with);
+    };
+    // `line` is the text of the bad line, which must be the one named.
+    const auto expect_at = [&](const std::string& text, const std::string& line,
+                               const std::string& what) {
+      const std::string e = error_of(text, 12000);
+      const auto [byte, number] = where(text, line);
+      EXPECT_NE(e.find("big.dump:" + std::to_string(number) + " (frame 3)"), std::string::npos)
+          << e << "\nexpected line " << number;
+      EXPECT_NE(e.find("(byte " + std::to_string(1000 + byte) + ")"), std::string::npos) << e;
+      EXPECT_NE(e.find(what), std::string::npos) << e;
+    };
+    const std::string l5000 = "15001 1 0.5 1.2.3 0.5 1 0";
+    expect_at(replace(good, 5000, l5000), l5000, "column 'y': expected a number, got '1.2.3'");
+    // Two bad values: a late column of one row and an early column of the next. The first in
+    // the file is reported, though a chunk is converted a column at a time.
+    const std::string l4000 = "12001 1 0.5 0.5 0.5 1 x", l4001 = "12004 y 0.5 0.5 0.5 1 0";
+    expect_at(replace(replace(good, 4000, l4000), 4001, l4001), l4000,
+              "column 'ix': expected an integer, got 'x'");
+    const std::string l7000 = "21001 1 0.5 0.5 0.5 1", l7001 = "21004 1 0.5 0.5 0.5 1 2 3";
+    expect_at(replace(good, 7000, l7000), l7000, "line has 6 values, the header names 7 columns");
+    expect_at(replace(good, 7001, l7001), l7001, "line has more than 7 values");
+    const std::string l9000 = "27001 1 0.5 0.5 0.5 1 3000000000";
+    expect_at(replace(good, 9000, l9000), l9000, "column 'ix': 3000000000 does not fit 32 bits");
+    const std::string l9500 = "28501 1 0.5 -inf 0.5 1 0";
+    expect_at(replace(good, 9500, l9500), l9500, "column 'y' is not finite ('-inf')");
+    // A carriage return inside a line ends a value, and the line then lacks the rest.
+    const std::string l11000 = "33001 1 0.5 0.5\r0.5 1 0";
+    expect_at(replace(good, 11000, l11000), l11000, "line has 4 values");
+    // Cut inside row 11,500: the message names that line.
+    const std::size_t cut = good.find("\n" + lines[11500]) + 4;
+    expect_at(good.substr(0, cut), lines[11500].substr(0, 3), "line has 1 values");
+  });
+}
+
+// A line longer than the window (a comment of 300 kB) grows it; the rows after it read.
+TEST(DumpRows, ALineLongerThanTheWindow) {
   std::vector<std::string> lines;
-  const std::string good = make_frame(12000, 99, lines);
-  const auto replace = [&](std::string text, std::size_t row, const std::string& with) {
-    const std::size_t b = text.find("\n" + lines[row]) + 1;
-    return text.replace(b, lines[row].size(), with);
-  };
-  // `line` is the text of the bad line, which must be the one named.
-  const auto expect_at = [&](const std::string& text, const std::string& line,
-                             const std::string& what) {
-    const std::string e = error_of(text, 12000);
-    const auto [byte, number] = where(text, line);
-    EXPECT_NE(e.find("big.dump:" + std::to_string(number) + " (frame 3)"), std::string::npos)
-        << e << "\nexpected line " << number;
-    EXPECT_NE(e.find("(byte " + std::to_string(1000 + byte) + ")"), std::string::npos) << e;
-    EXPECT_NE(e.find(what), std::string::npos) << e;
-  };
-  const std::string l5000 = "15001 1 0.5 1.2.3 0.5 1 0";
-  expect_at(replace(good, 5000, l5000), l5000, "column 'y': expected a number, got '1.2.3'");
-  // Two bad values: a late column of one row and an early column of the next. The first in
-  // the file is reported, though a chunk is converted a column at a time.
-  const std::string l4000 = "12001 1 0.5 0.5 0.5 1 x", l4001 = "12004 y 0.5 0.5 0.5 1 0";
-  expect_at(replace(replace(good, 4000, l4000), 4001, l4001), l4000,
-            "column 'ix': expected an integer, got 'x'");
-  const std::string l7000 = "21001 1 0.5 0.5 0.5 1", l7001 = "21004 1 0.5 0.5 0.5 1 2 3";
-  expect_at(replace(good, 7000, l7000), l7000, "line has 6 values, the header names 7 columns");
-  expect_at(replace(good, 7001, l7001), l7001, "line has more than 7 values");
-  const std::string l9000 = "27001 1 0.5 0.5 0.5 1 3000000000";
-  expect_at(replace(good, 9000, l9000), l9000, "column 'ix': 3000000000 does not fit 32 bits");
-  const std::string l9500 = "28501 1 0.5 -inf 0.5 1 0";
-  expect_at(replace(good, 9500, l9500), l9500, "column 'y' is not finite ('-inf')");
-  // A carriage return inside a line ends a value, and the line then lacks the rest.
-  const std::string l11000 = "33001 1 0.5 0.5\r0.5 1 0";
-  expect_at(replace(good, 11000, l11000), l11000, "line has 4 values");
-  // Cut inside row 11,500: the message names that line.
-  const std::size_t cut = good.find("\n" + lines[11500]) + 4;
-  expect_at(good.substr(0, cut), lines[11500].substr(0, 3), "line has 1 values");
+  std::string text = make_frame(3000, 7, lines);
+  const std::size_t at = text.find("\n" + lines[2000]) + 1;
+  text.insert(at, "# " + std::string(300000, 'x') + "\n");
+  const Parsed whole = parse(text, 3000);
+  feed = Feed{10, 4096, 9};
+  const Parsed streamed = parse(text, 3000);
+  feed = Feed{};
+  EXPECT_EQ(streamed.id, whole.id);
+  EXPECT_EQ(streamed.xyz, whole.xyz);
+  EXPECT_EQ(streamed.image, whole.image);
+  EXPECT_EQ(whole.id.back(), 1 + 3 * 2999);
 }
 
 namespace {

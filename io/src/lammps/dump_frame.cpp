@@ -226,6 +226,7 @@ namespace {
 /// a chunk at a time through the token index.
 class RowReader {
  public:
+  /// The whole frame in memory.
   RowReader(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
             std::span<const ColumnSink> sinks)
       : h_(h),
@@ -234,28 +235,80 @@ class RowReader {
         ncols_(h.columns.size()),
         begin_(text.data()),
         end_(text.data() + text.size()),
+        base_(at.offset),
         line_(h.data_line - 1) {}
+
+  /// The frame read on as the rows are converted, through a window that moves along it.
+  RowReader(FrameStream& stream, const DumpHeader& h, const FrameOrigin& at,
+            std::span<const ColumnSink> sinks)
+      : RowReader(std::string_view(stream.buffer->data(), stream.filled), h, at, sinks) {
+    stream_ = &stream;
+    complete_ = stream.complete;
+  }
 
   void run() {
     const char* p = begin_ + h_.data_offset;
     // The first rows go line by line: they also sample the digits written (a sample is
     // enough to tell %g output), which the chunked path does not.
-    while (row_ < h_.rows && row_ < 64) p = line(p);
+    while (row_ < h_.rows && row_ < 64) p = line(whole_line(p));
 #if GRANPIPE_DELIMITED_DECIMALS
     // Chunks of whole lines ending at least 64 bytes before the text's end, so that the
     // index's and the conversions' wide reads stay inside the text.
     constexpr std::size_t kChunk = 1 << 16;
-    while (row_ < h_.rows && end_ - p > 64 + 1) {
+    while (row_ < h_.rows) {
+      p = at_least(p, kChunk + 64 + 1);
+      if (end_ - p <= 64 + 1) break;
       index_.build(p, std::min<std::size_t>(kChunk, static_cast<std::size_t>(end_ - 64 - p)));
-      p = index_.lines() ? chunk(p) : line(p);  // a line longer than a chunk goes alone
+      p = index_.lines() ? chunk(p) : line(whole_line(p));  // a line longer than a chunk
     }
 #endif
-    while (row_ < h_.rows) p = line(p);
+    while (row_ < h_.rows) p = line(whole_line(p));
+  }
+
+ private:
+  // The window: what is in memory of a streamed frame. Reading on keeps the bytes from the
+  // current line on, moved to the front of the buffer; every pointer into the window is
+  // taken again after it (line() and chunk() never read on).
+
+  /// p, or where its bytes are after reading on, with at least n bytes from it in the
+  /// window unless the frame ends sooner.
+  const char* at_least(const char* p, std::size_t n) {
+    if (complete_ || static_cast<std::size_t>(end_ - p) >= n) return p;
+    read_on(p);
+    return begin_;
+  }
+  /// The same, with the whole line at p in the window (its '\n', or the frame's end).
+  const char* whole_line(const char* p) {
+    while (!complete_ && !std::memchr(p, '\n', static_cast<std::size_t>(end_ - p))) {
+      read_on(p);
+      p = begin_;
+    }
+    return p;
+  }
+  void read_on(const char* keep) {
+    ByteBuffer& buf = *stream_->buffer;
+    const std::size_t kept = static_cast<std::size_t>(end_ - keep);
+    base_ += static_cast<std::uint64_t>(keep - begin_);
+    std::memmove(buf.data(), keep, kept);
+    // A window's worth after what is kept (which is one line at most, or under a chunk).
+    const std::size_t want = kept + stream_->window;
+    if (buf.size() < want) buf.resize(want);
+    std::size_t got = kept;
+    while (got < want) {
+      const std::size_t more = stream_->more(buf.data() + got, want - got);
+      if (more == 0) {
+        complete_ = true;
+        break;
+      }
+      got += more;
+    }
+    begin_ = buf.data();
+    end_ = begin_ + got;
   }
 
  private:
   std::uint64_t byte_of(const char* q) const {
-    return at_.offset + static_cast<std::uint64_t>(q - begin_);
+    return base_ + static_cast<std::uint64_t>(q - begin_);
   }
   std::uint64_t here() const {
     return byte_of(line_start_);
@@ -492,9 +545,12 @@ class RowReader {
   const FrameOrigin& at_;
   std::span<const ColumnSink> sinks_;
   const std::size_t ncols_;
-  const char* const begin_;
-  const char* const end_;
-  std::int64_t line_;  // line number of the line being read
+  const char* begin_;  // the window
+  const char* end_;
+  std::uint64_t base_;             // file offset of begin_
+  FrameStream* stream_ = nullptr;  // null: the whole frame is in the window
+  bool complete_ = true;           // end_ is the frame's end
+  std::int64_t line_;              // line number of the line being read
   const char* line_start_ = nullptr;
   std::int64_t row_ = 0;
 };
@@ -508,6 +564,14 @@ void parse_rows(std::string_view text, const DumpHeader& h, const FrameOrigin& a
     throw InternalError("parse_rows: " + std::to_string(sinks.size()) + " sinks for " +
                         std::to_string(ncols) + " columns");
   RowReader(text, h, at, sinks).run();
+}
+
+void parse_rows(FrameStream& stream, const DumpHeader& h, const FrameOrigin& at,
+                std::span<const ColumnSink> sinks) {
+  if (sinks.size() != h.columns.size())
+    throw InternalError("parse_rows: " + std::to_string(sinks.size()) + " sinks for " +
+                        std::to_string(h.columns.size()) + " columns");
+  RowReader(stream, h, at, sinks).run();
 }
 
 DumpData parse_data(std::string_view text, const DumpHeader& h, const FrameOrigin& at,

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <span>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "granpipe/table.hpp"
+#include "text_file.hpp"
 
 namespace granpipe::io::lammps {
 
@@ -65,6 +67,21 @@ struct ColumnSink {
 /// @throws FileIOError: wrong token count, non-numeric token, a value that does not fit,
 ///         each naming the line, byte offset and column.
 void parse_rows(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
+                std::span<const ColumnSink> sinks);
+
+/// A frame read in pieces as its rows are converted, so that only a window of it is in
+/// memory (a frame of 10^6 atoms is 100 MB of text).
+struct FrameStream {
+  ByteBuffer* buffer;  ///< holds the frame's first `filled` bytes; reused, and grown if need be
+  std::size_t filled = 0;
+  bool complete = false;                      ///< those are all of the frame
+  std::size_t window = std::size_t{1} << 20;  ///< bytes read on at a time
+  /// Reads up to n of the frame's next bytes into out; returns the count, 0 at its end.
+  std::function<std::size_t(char* out, std::size_t n)> more;
+};
+
+/// parse_rows over a streamed frame whose first bytes hold its header (h).
+void parse_rows(FrameStream& stream, const DumpHeader& h, const FrameOrigin& at,
                 std::span<const ColumnSink> sinks);
 
 /// The data as numbers: for each wanted column index, rows values (row order of the file).

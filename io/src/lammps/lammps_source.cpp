@@ -228,11 +228,12 @@ class LammpsSource final : public TrajectorySource {
       }
       throw FileIOError(info_.path, "no frame in the dump (empty file?)");
     }
-    // Dimension and columns from the first frame.
-    const std::string_view text = frame_view(0);
+    // Dimension and columns from the first frame: its header, and all of it only to
+    // detect the dimension (the buffer is then given back).
     const FrameOrigin at = origin(0);
-    const DumpHeader h = lammps::parse_header(text, at);
-    info_.dim = o.dimension ? o.dimension : detect_dimension(text, h, at);
+    const DumpHeader h = header(0);
+    info_.dim = o.dimension ? o.dimension : detect_dimension(frame_view(0), h, at);
+    lammps::ByteBuffer().swap(text_);
     const AtomMap m = map_atoms(h, info_.dim, o.columns, at);
     atom_map_wrapped_ = m.pos_kind == AtomMap::Pos::kWrapped || m.pos_kind == AtomMap::Pos::kScaled;
     auto col = [&](const char* name, DType t, Shape s) {
@@ -338,9 +339,10 @@ class LammpsSource final : public TrajectorySource {
   /// from the box change to that dump frame (finite differences) instead of the neighbours.
   template <class Wanted>
   Table particles_of(std::int64_t k, std::int64_t partner, FrameInfo& fi, const Wanted& wanted) {
-    const std::string_view text = frame_view(k);
+    lammps::FrameStream text = frame_stream(k);
     const FrameOrigin at = origin(k);
-    const DumpHeader h = lammps::parse_header(text, at);  // from the text: no second read
+    const DumpHeader h =  // from the frame's first bytes: no second read
+        lammps::parse_header(std::string_view(text.buffer->data(), text.filled), at);
     Eigen::Vector3d origin_rate = Eigen::Vector3d::Zero();
     fi = frame_info(k, h, partner, &origin_rate);
     const int d = info_.dim;
@@ -500,6 +502,30 @@ class LammpsSource final : public TrajectorySource {
     const Ref r = frames_[k];
     const auto& fr = atoms_[r.file].index.frames[r.frame];
     return atoms_[r.file].file->read_into(fr.offset, fr.length, text_);
+  }
+
+  /// The frame as parse_rows streams it, its first MiB (the header and more) read into
+  /// text_. Why not all of it: a frame of 10^6 atoms is 100 MB, which is then written to
+  /// memory and read back, and first touched by each process (0.1 s and more on the
+  /// virtual machines measured), for bytes that are converted once.
+  lammps::FrameStream frame_stream(std::int64_t k) {
+    const Ref r = frames_[k];
+    const auto& fr = atoms_[r.file].index.frames[r.frame];
+    lammps::TextFile& file = *atoms_[r.file].file;
+    constexpr std::uint64_t kFirst = std::uint64_t{1} << 20;
+    const std::string_view first =
+        file.read_into(fr.offset, static_cast<std::size_t>(std::min(fr.length, kFirst)), text_);
+    lammps::FrameStream s;
+    s.buffer = &text_;
+    s.filled = first.size();
+    s.complete = first.size() == fr.length;
+    s.more = [&file, left = fr.length - first.size()](char* out, std::size_t n) mutable {
+      const std::size_t got =
+          left ? file.read(out, static_cast<std::size_t>(std::min<std::uint64_t>(n, left))) : 0;
+      left -= got;
+      return got;
+    };
+    return s;
   }
 
   /// Rows in id order, so that any atom order in the file gives the same frame. A dump already

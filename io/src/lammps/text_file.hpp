@@ -13,6 +13,9 @@
 
 namespace granpipe::io::lammps {
 
+/// Bytes recycled between frames: not zeroed, and on huge pages once large.
+using ByteBuffer = std::vector<char, Column::DefaultInitAllocator<char>>;
+
 class TextFile {
  public:
   /// @throws FileIOError when the file cannot be opened.
@@ -30,8 +33,7 @@ class TextFile {
   std::string read_range(std::uint64_t offset, std::size_t n);
   /// The same into `out`, reusing its storage (no zeroing or page faults once it is big enough).
   void read_range(std::uint64_t offset, std::size_t n, std::string& out);
-  /// Bytes recycled between frames: not zeroed, and on huge pages once large.
-  using Buffer = std::vector<char, Column::DefaultInitAllocator<char>>;
+  using Buffer = ByteBuffer;
   /// Reads [offset, offset + n) (fewer at the end of the file) into `into`, reusing its
   /// storage, and returns a view of it (valid until `into` changes).
   std::string_view read_into(std::uint64_t offset, std::size_t n, Buffer& into);
