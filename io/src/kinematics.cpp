@@ -14,7 +14,8 @@ void set_mean_field(Frame& f) {
   if (f.info.cell_velocity_gradient) {
     f.info.mean_velocity_gradient = f.info.cell_velocity_gradient;
     f.info.mean_field = MeanFieldSource::kCell;
-  } else if (auto fit = granpipe::fit_velocity_gradient(f.particles, f.info.dim)) {
+  } else if (auto fit = granpipe::fit_velocity_gradient(f.particles, f.info.dim,
+                                                        /*residual=*/false)) {
     f.info.mean_velocity_gradient = fit->L;
     f.info.mean_field = MeanFieldSource::kFit;
   } else {
