@@ -6,15 +6,61 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <string>
+#include <vector>
 
 #include "../../io/src/lammps/dump_frame.hpp"
 #include "../../io/src/lammps/dump_index.hpp"
 #include "granpipe/error.hpp"
 
+namespace {
+
+using namespace granpipe::io::lammps;
+
+/// The frame's rows, even columns as integers and odd ones as finite floats, parsed whole
+/// or streamed through a window of `window` bytes read in pieces of up to `piece`; returns
+/// the values as bits, or the error's message.
+std::string rows_of(const std::string& frame, const DumpHeader& h, const FrameOrigin& at,
+                    std::size_t window, std::size_t piece, std::vector<std::uint64_t>& out) {
+  const std::size_t ncols = std::min<std::size_t>(h.columns.size(), 64);
+  const auto rows = static_cast<std::size_t>(h.rows);
+  out.assign(rows * h.columns.size(), 0);
+  std::vector<ColumnSink> sinks(h.columns.size());
+  for (std::size_t c = 0; c < ncols; ++c) {
+    sinks[c].kind = c % 2 ? ColumnSink::Kind::kF64 : ColumnSink::Kind::kI64;
+    sinks[c].base = out.data() + c * rows;
+    sinks[c].finite = c % 2;
+  }
+  try {
+    if (!window) {
+      parse_rows(frame, h, at, sinks);
+      return "";
+    }
+    ByteBuffer buffer(frame.begin(), frame.begin() + std::min(frame.size(), h.data_offset + 1));
+    FrameStream stream;
+    stream.buffer = &buffer;
+    stream.filled = buffer.size();
+    stream.complete = buffer.size() == frame.size();
+    stream.window = window;
+    stream.more = [&, at = buffer.size()](char* o, std::size_t n) mutable {
+      n = std::min({n, frame.size() - at, piece});
+      std::memcpy(o, frame.data() + at, n);
+      at += n;
+      return n;
+    };
+    parse_rows(stream, h, at, sinks);
+  } catch (const granpipe::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  using namespace granpipe::io::lammps;
   const int fd = memfd_create("dump", 0);
   if (fd < 0) return 0;
   if (size && write(fd, data, size) != static_cast<ssize_t>(size)) {
@@ -37,6 +83,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       for (std::size_t c = 0; c < h.columns.size() && c < 64; ++c)
         (c % 2 ? floats : ints).push_back(c);
       if (h.rows <= 100000) parse_data(frame, h, at, floats, ints, floats);
+      // Streamed through a small window, the frame gives the same values or the same error.
+      if (h.rows <= 20000) {
+        std::vector<std::uint64_t> whole, streamed;
+        const std::string a = rows_of(frame, h, at, 0, 0, whole);
+        const std::string b = rows_of(frame, h, at, 64 + size % 300, 1 + size % 97, streamed);
+        if (a != b || (a.empty() && whole != streamed)) __builtin_trap();
+      }
     }
   } catch (const granpipe::Error&) {
     // A clear error is the expected answer to bad input.
