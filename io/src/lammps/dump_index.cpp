@@ -219,8 +219,10 @@ class Scanner {
 DumpIndex scan(const std::string& path) {
   TextFile f(path);
   Scanner sc;
-  // 4 MiB chunks, or the whole file when it is smaller (many small dumps, the fuzzer).
-  std::size_t chunk = 4 << 20;
+  // 256 KiB chunks, which stay in the processor's cache between the copy out of the page
+  // cache and the scan (4 MiB ones made the scan of a 315 MB dump 0.10 s against 0.085 s),
+  // or the whole file when it is smaller (many small dumps, the fuzzer).
+  std::size_t chunk = 256 << 10;
   if (!f.compressed()) {
     struct stat st {};
     if (::stat(path.c_str(), &st) == 0)
