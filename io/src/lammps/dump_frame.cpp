@@ -252,8 +252,8 @@ class RowReader {
     // enough to tell %g output), which the chunked path does not.
     while (row_ < h_.rows && row_ < 64) p = line(whole_line(p));
 #if GRANPIPE_DELIMITED_DECIMALS
-    // Chunks of whole lines ending at least 64 bytes before the text's end, so that the
-    // index's and the conversions' wide reads stay inside the text.
+    // Chunks of whole lines ending at least 64 bytes before the window's end, so that the
+    // index's and the conversions' wide reads stay inside it.
     constexpr std::size_t kChunk = 1 << 16;
     while (row_ < h_.rows) {
       p = at_least(p, kChunk + 64 + 1);
@@ -306,7 +306,6 @@ class RowReader {
     end_ = begin_ + got;
   }
 
- private:
   std::uint64_t byte_of(const char* q) const {
     return base_ + static_cast<std::uint64_t>(q - begin_);
   }
@@ -557,20 +556,23 @@ class RowReader {
 
 }  // namespace
 
+namespace {
+void check_sinks(const DumpHeader& h, std::span<const ColumnSink> sinks) {
+  if (sinks.size() != h.columns.size())
+    throw InternalError("parse_rows: " + std::to_string(sinks.size()) + " sinks for " +
+                        std::to_string(h.columns.size()) + " columns");
+}
+}  // namespace
+
 void parse_rows(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
                 std::span<const ColumnSink> sinks) {
-  const std::size_t ncols = h.columns.size();
-  if (sinks.size() != ncols)
-    throw InternalError("parse_rows: " + std::to_string(sinks.size()) + " sinks for " +
-                        std::to_string(ncols) + " columns");
+  check_sinks(h, sinks);
   RowReader(text, h, at, sinks).run();
 }
 
 void parse_rows(FrameStream& stream, const DumpHeader& h, const FrameOrigin& at,
                 std::span<const ColumnSink> sinks) {
-  if (sinks.size() != h.columns.size())
-    throw InternalError("parse_rows: " + std::to_string(sinks.size()) + " sinks for " +
-                        std::to_string(h.columns.size()) + " columns");
+  check_sinks(h, sinks);
   RowReader(stream, h, at, sinks).run();
 }
 
