@@ -543,8 +543,11 @@ class LammpsSource final : public TrajectorySource {
     if (ids[r - 1] == ids[r]) throw duplicate(ids[r]);
     order_.resize(n);
     const auto [lo, hi] = std::minmax_element(ids.begin(), ids.end());
-    if (static_cast<std::uint64_t>(*hi) - static_cast<std::uint64_t>(*lo) < n) {
-      // Ids as dense as the rows (LAMMPS's 1..N): each row's place is its id, no sort.
+    // Ids as dense as the rows (LAMMPS's 1..N): each row's place is its id, no sort, and
+    // the rows are scattered there (reading in file order: the random accesses are then
+    // writes, which do not stall the loop as random reads do).
+    const bool dense = static_cast<std::uint64_t>(*hi) - static_cast<std::uint64_t>(*lo) < n;
+    if (dense) {
       std::fill(order_.begin(), order_.end(), n);
       for (std::size_t k = 0; k < n; ++k) {
         std::size_t& slot = order_[static_cast<std::size_t>(ids[k] - *lo)];
@@ -558,25 +561,35 @@ class LammpsSource final : public TrajectorySource {
       for (std::size_t k = 1; k < n; ++k)
         if (ids[order_[k]] == ids[order_[k - 1]]) throw duplicate(ids[order_[k]]);
     }
-    // Each column gathered into a fresh one (from the recycled large buffers), with the row's
+    // Each column moved into a fresh one (from the recycled large buffers), with the row's
     // size fixed at compile time for the usual sizes: a memcpy call per row was half the cost.
-    for (Column& c : t.columns()) {
+    // The ids go last: the scatter reads them.
+    auto reorder = [&](Column& c) {
       Column sorted(c.name(), c.dtype(), c.shape(), c.components(), n, Column::Uninitialized{});
       const auto* src = static_cast<const std::byte*>(c.data());
       auto* dst = static_cast<std::byte*>(sorted.data());
-      auto gather = [&](auto row_bytes) {
-        for (std::size_t k = 0; k < n; ++k)
-          std::memcpy(dst + k * row_bytes, src + order_[k] * row_bytes, row_bytes);
+      const std::int64_t first = *lo;
+      auto move_rows = [&](auto row_bytes) {
+        if (dense)
+          for (std::size_t k = 0; k < n; ++k)
+            std::memcpy(dst + static_cast<std::size_t>(ids[k] - first) * row_bytes,
+                        src + k * row_bytes, row_bytes);
+        else
+          for (std::size_t k = 0; k < n; ++k)
+            std::memcpy(dst + k * row_bytes, src + order_[k] * row_bytes, row_bytes);
       };
       const std::size_t row_bytes = c.size_bytes() / n;
       // The first of the usual sizes that matches, else the size as it is.
       auto fixed = [&]<std::size_t... S>(std::index_sequence<S...>) {
-        return ((row_bytes == S && (gather(std::integral_constant<std::size_t, S>{}), true)) ||
+        return ((row_bytes == S && (move_rows(std::integral_constant<std::size_t, S>{}), true)) ||
                 ...);
       };
-      if (!fixed(std::index_sequence<4, 8, 12, 16, 24>{})) gather(row_bytes);
+      if (!fixed(std::index_sequence<4, 8, 12, 16, 24>{})) move_rows(row_bytes);
       c = std::move(sorted);
-    }
+    };
+    for (Column& c : t.columns())
+      if (c.name() != particle_col::kId) reorder(c);
+    reorder(t.column(particle_col::kId));
   }
 
   DumpHeader header(std::int64_t k) const {
