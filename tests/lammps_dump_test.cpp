@@ -443,3 +443,74 @@ TEST(LammpsDumpTest, FiniteDifferenceRatesPairFramesByStep) {
   EXPECT_EQ(plain->read(0, {}).info.rates, RateSource::kNone);
   EXPECT_EQ(plain->info().rates, "none");
 }
+
+// Frames larger than the reader's 1 MiB window stream through it: the atoms and the joined
+// contacts come out whole, from a plain file and from a .gz alike, and a bad value far into
+// a frame is named by its line and byte, as in a small one.
+TEST(LammpsDumpTest, FramesLargerThanTheWindowStreamThroughIt) {
+  const int n = 40000;  // about 1.8 MB a frame
+  const std::string text = make_dump(3, n);
+  std::ostringstream contacts;
+  contacts.precision(17);
+  for (int f = 0; f < 3; ++f) {
+    contacts << "ITEM: TIMESTEP\n"
+             << (3000000000LL + 100 * f) << "\nITEM: NUMBER OF ENTRIES\n"
+             << n - 1 << "\nITEM: BOX BOUNDS pp pp pp\n0 100\n0 50\n0 50\n"
+             << "ITEM: ENTRIES c_1 c_2 c_fx c_fy c_fz\n";
+    for (int k = 0; k < n - 1; ++k)
+      contacts << 10 * (k + 1) << " " << 10 * (k + 2) << " " << 0.001 * k << " " << -1.5 * f
+               << " 0.123456789\n";
+  }
+  ASSERT_GT(contacts.str().size(), std::size_t{3} << 20);
+  const fs::path atoms = write("window.atoms.dump", text);
+  const fs::path joined = write("window.contacts.dump", contacts.str());
+  ASSERT_EQ(std::system(("gzip -kf " + atoms.string()).c_str()), 0);
+  for (const std::string& name : {atoms.string(), atoms.string() + ".gz"}) {
+    io::LammpsSourceOptions o;
+    o.atoms = {name};
+    o.contacts = {joined.string()};
+    o.dimension = 3;
+    o.has_contact_columns = true;
+    o.contact_columns.id1 = "c_1";
+    o.contact_columns.id2 = "c_2";
+    o.contact_columns.force = {"c_fx", "c_fy", "c_fz"};
+    auto s = io::open_lammps(o);
+    ASSERT_EQ(s->info().frames, 3) << name;
+    for (std::int64_t f = 0; f < 3; ++f) {
+      const Frame fr = s->read(f, {});
+      const auto ids = fr.particles.column("id").values<std::int64_t>();
+      const auto x = fr.particles.column("position").values<double>();
+      const auto extra = fr.particles.column("c_extra").values<double>();
+      ASSERT_EQ(ids.size(), static_cast<std::size_t>(n)) << name;
+      for (int r = 0; r < n; ++r) {
+        const int id = 10 * (r + 1);  // in id order, though written reversed
+        ASSERT_EQ(ids[r], id) << name << " frame " << f;
+        ASSERT_EQ(x[3 * r], id / 10.0 + 0.25 * static_cast<double>(f)) << name << " row " << r;
+        ASSERT_EQ(extra[r], 7 * id) << name << " row " << r;
+      }
+      ASSERT_TRUE(fr.contacts);
+      ASSERT_EQ(fr.contacts->rows(), static_cast<std::size_t>(n - 1));
+      const auto force = fr.contacts->column("force").values<double>();
+      const auto i = fr.contacts->column("i").values<std::int64_t>();
+      // The dump lists the force on id1 (i); granpipe's is the force i exerts on j.
+      for (int k = 0; k < n - 1; ++k) {
+        ASSERT_EQ(i[k], k) << "contact " << k;
+        ASSERT_EQ(force[3 * k], -0.001 * k) << "contact " << k;
+        ASSERT_EQ(force[3 * k + 1], 1.5 * static_cast<double>(f)) << "contact " << k;
+      }
+    }
+  }
+  // A bad value 1.5 MB into frame 1: the line and byte of the file are named.
+  std::string bad = text;
+  const std::size_t frame1 = bad.find("ITEM: TIMESTEP", 1);
+  const std::size_t at = bad.find("\n100 1 0.5", frame1) + 1;  // atom 100, near frame 1's end
+  ASSERT_GT(at - frame1, std::size_t{1} << 20);
+  bad.replace(bad.find(" 2 3 ", at), 5, " 2 z ");
+  const std::string e = error_reading(write("window.bad.dump", bad), 1);
+  const auto line =
+      1 + std::count(bad.begin(), bad.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+  EXPECT_NE(e.find("window.bad.dump:" + std::to_string(line) + " (frame 1)"), std::string::npos)
+      << e << "\nexpected line " << line;
+  EXPECT_NE(e.find("(byte " + std::to_string(at) + ")"), std::string::npos) << e;
+  EXPECT_NE(e.find("column 'z': expected a number, got 'z'"), std::string::npos) << e;
+}

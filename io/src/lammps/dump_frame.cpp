@@ -576,10 +576,12 @@ void parse_rows(FrameStream& stream, const DumpHeader& h, const FrameOrigin& at,
   RowReader(stream, h, at, sinks).run();
 }
 
-DumpData parse_data(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
-                    const std::vector<std::size_t>& float_cols,
-                    const std::vector<std::size_t>& int_cols,
-                    const std::vector<std::size_t>& finite_cols) {
+namespace {
+/// parse_data's storage and sinks; `parse` runs parse_rows on the sinks.
+template <class Parse>
+DumpData parse_data_with(const DumpHeader& h, const std::vector<std::size_t>& float_cols,
+                         const std::vector<std::size_t>& int_cols,
+                         const std::vector<std::size_t>& finite_cols, Parse&& parse) {
   DumpData d;
   std::vector<ColumnSink> sinks(h.columns.size());
   for (auto c : float_cols) {
@@ -596,8 +598,25 @@ DumpData parse_data(std::string_view text, const DumpHeader& h, const FrameOrigi
     sinks[c].base = v.data();
   }
   for (auto c : finite_cols) sinks[c].finite = true;
-  parse_rows(text, h, at, sinks);
+  parse(std::span<const ColumnSink>(sinks));
   return d;
+}
+}  // namespace
+
+DumpData parse_data(std::string_view text, const DumpHeader& h, const FrameOrigin& at,
+                    const std::vector<std::size_t>& float_cols,
+                    const std::vector<std::size_t>& int_cols,
+                    const std::vector<std::size_t>& finite_cols) {
+  return parse_data_with(h, float_cols, int_cols, finite_cols,
+                         [&](std::span<const ColumnSink> s) { parse_rows(text, h, at, s); });
+}
+
+DumpData parse_data(FrameStream& stream, const DumpHeader& h, const FrameOrigin& at,
+                    const std::vector<std::size_t>& float_cols,
+                    const std::vector<std::size_t>& int_cols,
+                    const std::vector<std::size_t>& finite_cols) {
+  return parse_data_with(h, float_cols, int_cols, finite_cols,
+                         [&](std::span<const ColumnSink> s) { parse_rows(stream, h, at, s); });
 }
 
 }  // namespace granpipe::io::lammps

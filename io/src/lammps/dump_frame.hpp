@@ -104,5 +104,10 @@ DumpData parse_data(std::string_view text, const DumpHeader& h, const FrameOrigi
                     const std::vector<std::size_t>& float_cols,
                     const std::vector<std::size_t>& int_cols,
                     const std::vector<std::size_t>& finite_cols);
+/// The same over a streamed frame.
+DumpData parse_data(FrameStream& stream, const DumpHeader& h, const FrameOrigin& at,
+                    const std::vector<std::size_t>& float_cols,
+                    const std::vector<std::size_t>& int_cols,
+                    const std::vector<std::size_t>& finite_cols);
 
 }  // namespace granpipe::io::lammps

@@ -510,13 +510,16 @@ class LammpsSource final : public TrajectorySource {
   /// virtual machines measured), for bytes that are converted once.
   lammps::FrameStream frame_stream(std::int64_t k) {
     const Ref r = frames_[k];
-    const auto& fr = atoms_[r.file].index.frames[r.frame];
-    lammps::TextFile& file = *atoms_[r.file].file;
+    return stream_of(*atoms_[r.file].file, atoms_[r.file].index.frames[r.frame], text_);
+  }
+  /// Frame `fr` of `file` as parse_rows streams it, its first MiB read into `buffer`.
+  static lammps::FrameStream stream_of(lammps::TextFile& file, const lammps::DumpFrame& fr,
+                                       lammps::ByteBuffer& buffer) {
     constexpr std::uint64_t kFirst = std::uint64_t{1} << 20;
     const std::string_view first =
-        file.read_into(fr.offset, static_cast<std::size_t>(std::min(fr.length, kFirst)), text_);
+        file.read_into(fr.offset, static_cast<std::size_t>(std::min(fr.length, kFirst)), buffer);
     lammps::FrameStream s;
-    s.buffer = &text_;
+    s.buffer = &buffer;
     s.filled = first.size();
     s.complete = first.size() == fr.length;
     s.more = [&file, left = fr.length - first.size()](char* out, std::size_t n) mutable {
@@ -817,9 +820,10 @@ class LammpsSource final : public TrajectorySource {
     }
     const DumpFile& cf = contacts_[it->second.first];
     const auto& fr = cf.index.frames[it->second.second];
-    const std::string_view text = cf.file->read_into(fr.offset, fr.length, contact_text_);
+    lammps::FrameStream text = stream_of(*cf.file, fr, contact_text_);
     const FrameOrigin at{cf.path, index, fr.offset, fr.line};
-    const DumpHeader h = lammps::parse_header(text, at);
+    const DumpHeader h =
+        lammps::parse_header(std::string_view(text.buffer->data(), text.filled), at);
     const ContactColumns cc = contact_map_for(cf, it->second.second);
     const std::vector<int> c1 = expr_columns(h, cc.id1, at), c2 = expr_columns(h, cc.id2, at);
     std::vector<std::vector<int>> force, point;
