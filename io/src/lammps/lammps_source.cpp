@@ -532,8 +532,9 @@ class LammpsSource final : public TrajectorySource {
   }
 
   /// Rows in id order, so that any atom order in the file gives the same frame. A dump already
-  /// in id order (dump_modify sort id) costs one pass over the ids. Others are placed by id
-  /// when the ids are as dense as the rows (1..N), else sorted, then gathered column by column.
+  /// in id order (dump_modify sort id) costs one pass over the ids. Others are scattered
+  /// column by column to the places their ids give when the ids are as dense as the rows
+  /// (1..N), else sorted and gathered.
   void sort_by_id(Table& t, const FrameOrigin& at, std::int64_t index) {
     const auto ids = t.column(particle_col::kId).values<std::int64_t>();
     const std::size_t n = ids.size();
