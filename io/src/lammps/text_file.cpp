@@ -65,15 +65,10 @@ void TextFile::seek(std::uint64_t offset) {
 }
 
 std::string TextFile::read_range(std::uint64_t offset, std::size_t n) {
-  std::string s;
-  read_range(offset, n, s);
-  return s;
-}
-
-void TextFile::read_range(std::uint64_t offset, std::size_t n, std::string& out) {
+  std::string out(n, '\0');
   seek(offset);
-  out.resize(n);
   out.resize(read(out.data(), n));
+  return out;
 }
 
 // Why a copy and not a memory map of the frame (which this was): a fresh mapping costs a

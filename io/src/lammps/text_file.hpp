@@ -31,8 +31,6 @@ class TextFile {
   void seek(std::uint64_t offset);
   /// Reads [offset, offset + n) (fewer at the end of the file).
   std::string read_range(std::uint64_t offset, std::size_t n);
-  /// The same into `out`, reusing its storage (no zeroing or page faults once it is big enough).
-  void read_range(std::uint64_t offset, std::size_t n, std::string& out);
   using Buffer = ByteBuffer;
   /// Reads [offset, offset + n) (fewer at the end of the file) into `into`, reusing its
   /// storage, and returns a view of it (valid until `into` changes).
