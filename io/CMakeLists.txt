@@ -11,6 +11,7 @@ add_library(granpipe_io STATIC
   src/lammps/dump_frame.cpp
   src/lammps/decimal_avx512.cpp
   src/lammps/token_index_avx512.cpp
+  src/lammps/line_masks_avx512.cpp
   src/lammps/lammps_source.cpp
   src/lammps/lammps_writer.cpp)
 find_package(ZLIB REQUIRED)

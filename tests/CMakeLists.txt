@@ -93,7 +93,7 @@ target_include_directories(dump_rows_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
 # Again with the AVX-512 conversions off, so that the baseline path is tested on the machines
 # that have them too.
 gtest_discover_tests(dump_rows_test TEST_PREFIX "NoAvx512." DISCOVERY_TIMEOUT 30
-  TEST_FILTER "-Decimal.FourAtATime*:TokenIndex.Avx512*"
+  TEST_FILTER "-Decimal.FourAtATime*:TokenIndex.Avx512*:LineMasks.Avx512*"
   PROPERTIES ENVIRONMENT "GRANPIPE_NO_AVX512=1")
 add_executable(cli_lammps_test cli_lammps_test.cpp)
 target_link_libraries(cli_lammps_test PRIVATE GTest::gtest_main)

@@ -21,6 +21,7 @@
 #include "lammps/decimal_avx512.hpp"
 #include "lammps/dump_frame.hpp"
 #include "lammps/dump_index.hpp"
+#include "lammps/line_masks.hpp"
 #include "lammps/token_index.hpp"
 
 using namespace granpipe::io::lammps;
@@ -318,6 +319,40 @@ TEST(TokenIndex, Avx512BuildAgreesWithTheBaseline) {
   }
   EXPECT_GT(strays, 100u);
   EXPECT_LT(strays, 2000u);
+}
+
+// The frame index's line masks: the same bits and counts by AVX-512 as by SSE2, on texts of
+// the bytes that matter to them (digits, '-', '\n') and of those that must not (the bytes
+// either side of the digits, '+', '.', and bytes above 0x7f, which SSE2 compares as
+// negative).
+TEST(LineMasks, Avx512AgreesWithTheBaseline) {
+  if (!avx512::available()) GTEST_SKIP() << "this CPU has no AVX-512 (or GRANPIPE_NO_AVX512)";
+  std::mt19937_64 rng(37);
+  const char alphabet[] = "0123456789-\n\n /:+.\x80\xb9\xff";
+  std::size_t newlines = 0, starts = 0;
+  for (int round = 0; round < 500; ++round) {
+    const std::size_t blocks = 1 + rng() % LineMasks::kBlocks;
+    std::string text(64 * blocks + 1, ' ');
+    for (char& c : text) c = alphabet[rng() % (sizeof alphabet - 1)];
+    LineMasks a, b;
+    line_masks_avx512(text.data(), blocks, a);
+    line_masks_baseline(text.data(), blocks, b);
+    for (std::size_t i = 0; i < blocks; ++i) {
+      ASSERT_EQ(a.newlines[i], b.newlines[i]) << round << " block " << i;
+      ASSERT_EQ(a.starts[i], b.starts[i]) << round << " block " << i;
+      ASSERT_EQ(a.counts[i], b.counts[i]) << round << " block " << i;
+      ASSERT_EQ(a.counts[i], std::popcount(a.newlines[i]));
+      for (int j = 0; j < 64; ++j) {  // and both are what they say
+        const char c = text[64 * i + static_cast<std::size_t>(j) + 1];
+        ASSERT_EQ((a.newlines[i] >> j) & 1, text[64 * i + static_cast<std::size_t>(j)] == '\n');
+        ASSERT_EQ((a.starts[i] >> j) & 1, (c >= '0' && c <= '9') || c == '-');
+      }
+      newlines += a.counts[i];
+      starts += static_cast<std::size_t>(std::popcount(a.starts[i]));
+    }
+  }
+  EXPECT_GT(newlines, 1000u);
+  EXPECT_GT(starts, 1000u);
 }
 
 // Every token of the plain form is converted, to the value from_chars gives (bit for bit),

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "byte_masks.hpp"
+#include "line_masks.hpp"
 #include "text_file.hpp"
 
 namespace granpipe::io::lammps {
@@ -112,25 +112,33 @@ class Scanner {
   /// row, at a line that begins otherwise, or 65 bytes before `end`; returns the start of
   /// the first line not consumed, for line(). `at` is the file offset of p.
   const char* data_lines(const char* p, const char* end, std::uint64_t at, std::int64_t& lineno) {
-    if (state_ != State::kData) return p;
+    if (state_ != State::kData || !is_data_start(*p)) return p;
     const char* line = p;  // start of the first line not consumed
-    for (const char* b = p; end - b >= 65 && is_data_start(*line); b += 64) {
-      std::uint64_t nl = byte_mask(b, '\n');
-      const std::uint64_t bad = nl & ~data_start_mask(b + 1);  // a line after it is not plain
-      if (bad) nl &= bad ^ (bad - 1);                          // the newlines up to that one
-      const std::int64_t count = bit_count(nl), left = cur_.rows - seen_;
-      if (count >= left) {  // the frame ends in this block, at its left-th newline
-        for (std::int64_t k = 1; k < left; ++k) nl &= nl - 1;
-        const char* after = b + std::countr_zero(nl) + 1;
-        seen_ = cur_.rows;
-        lineno += left;
-        finish_frame(at + static_cast<std::uint64_t>(after - p));
-        return after;
+    // The masks of a batch of blocks at a time: a stop early in one (a blank or comment
+    // line among the data) wastes at most 4 KiB of them.
+    LineMasks m;
+    for (const char* b = p; end - b >= 65;) {
+      const std::size_t blocks =
+          std::min(LineMasks::kBlocks, static_cast<std::size_t>(end - b - 65) / 64 + 1);
+      line_masks(b, blocks, m);
+      for (std::size_t i = 0; i < blocks; ++i, b += 64) {
+        std::uint64_t nl = m.newlines[i];
+        const std::uint64_t bad = nl & ~m.starts[i];  // a line after it is not plain
+        if (bad) nl &= bad ^ (bad - 1);               // the newlines up to that one
+        const std::int64_t count = bad ? bit_count(nl) : m.counts[i], left = cur_.rows - seen_;
+        if (count >= left) {  // the frame ends in this block, at its left-th newline
+          for (std::int64_t k = 1; k < left; ++k) nl &= nl - 1;
+          const char* after = b + std::countr_zero(nl) + 1;
+          seen_ = cur_.rows;
+          lineno += left;
+          finish_frame(at + static_cast<std::uint64_t>(after - p));
+          return after;
+        }
+        seen_ += count;
+        lineno += count;
+        if (count) line = b + (63 - std::countl_zero(nl)) + 1;
+        if (bad) return line;
       }
-      seen_ += count;
-      lineno += count;
-      if (count) line = b + (63 - std::countl_zero(nl)) + 1;
-      if (bad) return line;
     }
     return line;
   }
@@ -192,18 +200,6 @@ class Scanner {
 #if GRANPIPE_DELIMITED_DECIMALS
   static bool is_data_start(char c) {
     return (c >= '0' && c <= '9') || c == '-';
-  }
-  /// Bit i: p[i] is a digit or '-'.
-  static std::uint64_t data_start_mask(const char* p) {
-    std::uint64_t m = 0;
-    for (int q = 0; q < 4; ++q) {
-      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * q));
-      const __m128i digit = _mm_and_si128(_mm_cmpgt_epi8(b, _mm_set1_epi8('0' - 1)),
-                                          _mm_cmplt_epi8(b, _mm_set1_epi8('9' + 1)));
-      const __m128i start = _mm_or_si128(digit, _mm_cmpeq_epi8(b, _mm_set1_epi8('-')));
-      m |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm_movemask_epi8(start))) << 16 * q;
-    }
-    return m;
   }
 #endif
 
