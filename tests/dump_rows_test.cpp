@@ -300,25 +300,53 @@ void check_four_at_a_time(const std::vector<std::string>& tokens, std::mt19937_6
 TEST(TokenIndex, Avx512BuildAgreesWithTheBaseline) {
   if (!avx512::available()) GTEST_SKIP() << "this CPU has no AVX-512 (or GRANPIPE_NO_AVX512)";
   std::mt19937_64 rng(31);
+  // Every third text is of one-byte tokens and empty lines only: blocks with more than 16,
+  // 32 and 48 line ends, and with 32 token starts ("0 0 0"), which the VBMI2 build widens
+  // in several steps.
   const char alphabet[] = "0123456789.-e+  \t\n\n\r#x\x01";
-  std::size_t strays = 0;
+  std::string zeros;  // "0 0 0 ... 0 \n", long enough for blocks of 32 token starts
+  for (int k = 0; k < 40; ++k) zeros += "0 ";
+  const std::string dense[] = {"0 \n", "\n\n\n\n\n\n\n0", zeros + "\n"};
+  std::size_t strays = 0, most_starts = 0, most_lines = 0;
   for (int round = 0; round < 3000; ++round) {
     const std::size_t n = 1 + rng() % 700;
     std::string text(n + 64, ' ');
     const std::size_t kinds = round % 2 ? sizeof alphabet - 1 : 19;  // some without \r
-    for (std::size_t k = 0; k < n; ++k) text[k] = alphabet[rng() % kinds];
-    TokenIndex a, b;
-    build_avx512(a, text.data(), n);
+    const std::string_view pattern = dense[rng() % 3];
+    for (std::size_t k = 0; k < n; ++k)
+      text[k] = round % 3 == 0 ? (pattern.size() > 10 ? pattern[k % pattern.size()]
+                                                      : pattern[rng() % pattern.size()])
+                               : alphabet[rng() % kinds];
+    TokenIndex b;
     b.build_baseline(text.data(), n);
-    ASSERT_EQ(a.tokens(), b.tokens()) << round;
-    ASSERT_EQ(a.lines(), b.lines()) << round;
-    ASSERT_EQ(a.stray_cr(), b.stray_cr()) << round;
-    strays += a.stray_cr();
-    for (std::size_t k = 0; k < a.tokens(); ++k) ASSERT_EQ(a.start(k), b.start(k)) << round;
-    for (std::size_t k = 0; k < a.lines(); ++k) ASSERT_EQ(a.newline(k), b.newline(k)) << round;
+    auto same = [&](const TokenIndex& a, const char* which) {
+      ASSERT_EQ(a.tokens(), b.tokens()) << which << " " << round;
+      ASSERT_EQ(a.lines(), b.lines()) << which << " " << round;
+      ASSERT_EQ(a.stray_cr(), b.stray_cr()) << which << " " << round;
+      for (std::size_t k = 0; k < a.tokens(); ++k)
+        ASSERT_EQ(a.start(k), b.start(k)) << which << " " << round;
+      for (std::size_t k = 0; k < a.lines(); ++k)
+        ASSERT_EQ(a.newline(k), b.newline(k)) << which << " " << round;
+    };
+    TokenIndex a;
+    build_avx512(a, text.data(), n);
+    same(a, "AVX-512");
+    if (avx512::vbmi2()) {
+      TokenIndex v;
+      build_avx512_vbmi2(v, text.data(), n);
+      same(v, "VBMI2");
+    }
+    strays += b.stray_cr();
+    std::vector<std::size_t> starts(n / 64 + 1), lines(n / 64 + 1);
+    for (std::size_t k = 0; k < b.tokens(); ++k) ++starts[b.start(k) / 64];
+    for (std::size_t k = 0; k < b.lines(); ++k) ++lines[b.newline(k) / 64];
+    most_starts = std::max(most_starts, *std::max_element(starts.begin(), starts.end()));
+    most_lines = std::max(most_lines, *std::max_element(lines.begin(), lines.end()));
   }
   EXPECT_GT(strays, 100u);
   EXPECT_LT(strays, 2000u);
+  EXPECT_EQ(most_starts, 32u);
+  EXPECT_GT(most_lines, 48u);
 }
 
 // The frame index's line masks: the same bits and counts by AVX-512 as by SSE2, on texts of

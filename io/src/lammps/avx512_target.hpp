@@ -15,3 +15,6 @@
 
 #define GRANPIPE_AVX512 \
   __attribute__((target("avx512f,avx512bw,avx512dq,avx512vl,popcnt,bmi,bmi2")))
+/// With VBMI2 as well (byte compression): Ice Lake, Zen 4 and later, not Skylake.
+#define GRANPIPE_AVX512_VBMI2 \
+  __attribute__((target("avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi2,popcnt,bmi,bmi2")))

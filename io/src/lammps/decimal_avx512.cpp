@@ -22,6 +22,11 @@ bool available() {
   return yes;
 }
 
+bool vbmi2() {
+  static const bool yes = available() && __builtin_cpu_supports("avx512vbmi2");
+  return yes;
+}
+
 namespace {
 
 // Four tokens sit in the four 16-byte lanes of a zmm register, each from its first byte;

@@ -15,6 +15,8 @@ namespace granpipe::io::lammps::avx512 {
 
 /// This CPU (and its operating system) runs AVX-512 F, BW, DQ and VL (and POPCNT, BMI1/2).
 bool available();
+/// available(), and VBMI2 too.
+bool vbmi2();
 
 /// Converts the tokens p + starts[k * step] for k < count into out[k * stride]. A token is
 /// `[-]digits[.digits]` (no dot for the integers), 15 bytes at most, ended by ' ', '\t',

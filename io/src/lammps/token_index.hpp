@@ -78,10 +78,10 @@ class TokenIndex {
   };
 
   Scan begin(std::size_t n) {
-    // A token is one byte at least, then a separator (and up to 16 starts are written past
-    // the count); a line end can be every byte (empty lines).
+    // A token is one byte at least, then a separator; a line end can be every byte (empty
+    // lines); and up to 16 of each are written past their count.
     if (starts_.size() < n / 2 + 80) starts_.resize(n / 2 + 80);
-    if (newlines_.size() < n) newlines_.resize(n);
+    if (newlines_.size() < n + 16) newlines_.resize(n + 16);
     tokens_ = lines_ = 0;
     stray_cr_ = false;
     return Scan{*this};
@@ -137,10 +137,13 @@ class TokenIndex {
 /// TokenIndex::build with AVX-512: 64-byte masks in one compare each, the token starts
 /// written sixteen at a time (token_index_avx512.cpp). Call only where avx512::available().
 void build_avx512(TokenIndex& index, const char* p, std::size_t n);
+/// The same with VBMI2: the offsets packed as bytes. Call only where avx512::vbmi2().
+void build_avx512_vbmi2(TokenIndex& index, const char* p, std::size_t n);
 #endif
 
 inline void TokenIndex::build(const char* p, std::size_t n) {
 #if GRANPIPE_AVX512_DECIMALS
+  if (avx512::vbmi2()) return build_avx512_vbmi2(*this, p, n);
   if (avx512::available()) return build_avx512(*this, p, n);
 #endif
   build_baseline(p, n);
