@@ -255,40 +255,45 @@ void check_four_at_a_time(const std::vector<std::string>& tokens, std::mt19937_6
                           std::size_t& taken) {
   constexpr bool kInteger = !std::is_same_v<T, double>;
   const char* separators[] = {" ", "\n", "\t", "\r\n", "   "};
-  std::string text;
-  std::vector<std::uint32_t> starts;
-  for (const std::string& t : tokens) {
-    starts.push_back(static_cast<std::uint32_t>(text.size()));
-    starts.push_back(0);  // a second column, skipped: step 2
-    text += t + separators[rng() % 5];
-  }
-  text.append(64, ' ');
-  taken = 0;
-  for (const std::size_t stride : {1, 3}) {
-    std::vector<T> out(tokens.size() * stride, T(-7));
-    std::vector<std::uint32_t> declined(tokens.size());
-    const std::size_t n = avx512::convert(text.data(), starts.data(), 2, tokens.size(), out.data(),
-                                          stride, declined.data());
-    std::size_t d = 0;
+  // Value k's token is at starts[index(k)] by the pattern: a column of lines of two tokens
+  // (the second skipped), or three columns of lines of four, row by row (a vector's x y z).
+  for (const bool rows : {false, true}) {
+    const auto pattern = rows ? avx512::TokenPattern::rows(4, 3) : avx512::TokenPattern::column(2);
+    auto index = [&](std::size_t k) { return k / 12 * pattern.block + pattern.offset[k % 12]; };
+    std::string text;
+    std::vector<std::uint32_t> starts(index(tokens.size() + 11) + 1, 0);
     for (std::size_t k = 0; k < tokens.size(); ++k) {
-      const std::string& t = tokens[k];
-      const bool was_declined = d < n && declined[d] == k;
-      d += was_declined;
-      T want{};
-      const auto r = std::from_chars(t.data(), t.data() + t.size(), want);
-      const bool fits = r.ec == std::errc() && r.ptr == t.data() + t.size();
-      const bool in_last_group = k >= tokens.size() / 4 * 4;  // fewer than four: declined
-      ASSERT_EQ(was_declined, in_last_group || !plain(t, kInteger) || (kInteger && !fits))
-          << "'" << t << "'";
-      if (was_declined) continue;
-      ASSERT_TRUE(fits) << t;
-      if constexpr (kInteger)
-        ASSERT_EQ(out[k * stride], want) << "'" << t << "' stride " << stride;
-      else
-        ASSERT_EQ(bits(out[k * stride]), bits(want)) << "'" << t << "' stride " << stride;
-      taken += stride == 1;
+      starts[index(k)] = static_cast<std::uint32_t>(text.size());
+      text += tokens[k] + separators[rng() % 5];
     }
-    EXPECT_EQ(d, n);
+    text.append(64, ' ');
+    taken = 0;
+    for (const std::size_t stride : {1, 3}) {
+      std::vector<T> out(tokens.size() * stride, T(-7));
+      std::vector<std::uint32_t> declined(tokens.size());
+      const std::size_t n = avx512::convert(text.data(), starts.data(), pattern, tokens.size(),
+                                            out.data(), stride, declined.data());
+      std::size_t d = 0;
+      for (std::size_t k = 0; k < tokens.size(); ++k) {
+        const std::string& t = tokens[k];
+        const bool was_declined = d < n && declined[d] == k;
+        d += was_declined;
+        T want{};
+        const auto r = std::from_chars(t.data(), t.data() + t.size(), want);
+        const bool fits = r.ec == std::errc() && r.ptr == t.data() + t.size();
+        const bool in_last_group = k >= tokens.size() / 4 * 4;  // fewer than four: declined
+        ASSERT_EQ(was_declined, in_last_group || !plain(t, kInteger) || (kInteger && !fits))
+            << "'" << t << "'";
+        if (was_declined) continue;
+        ASSERT_TRUE(fits) << t;
+        if constexpr (kInteger)
+          ASSERT_EQ(out[k * stride], want) << "'" << t << "' stride " << stride;
+        else
+          ASSERT_EQ(bits(out[k * stride]), bits(want)) << "'" << t << "' stride " << stride;
+        taken += stride == 1;
+      }
+      EXPECT_EQ(d, n);
+    }
   }
 }
 

@@ -20,9 +20,10 @@ namespace {
 
 using namespace granpipe::io::lammps;
 
-/// The frame's rows, even columns as integers and odd ones as finite floats, parsed whole
-/// or streamed through a window of `window` bytes read in pieces of up to `piece`; returns
-/// the values as bits, or the error's message.
+/// The frame's rows, even columns as integers and odd ones as finite floats, except columns
+/// 1-3, a vector of finite floats stored together (as x y z are, converted row by row), parsed
+/// whole or streamed through a window of `window` bytes read in pieces of up to `piece`;
+/// returns the values as bits, or the error's message.
 std::string rows_of(const std::string& frame, const DumpHeader& h, const FrameOrigin& at,
                     std::size_t window, std::size_t piece, std::vector<std::uint64_t>& out) {
   const std::size_t ncols = std::min<std::size_t>(h.columns.size(), 64);
@@ -34,6 +35,13 @@ std::string rows_of(const std::string& frame, const DumpHeader& h, const FrameOr
     sinks[c].base = out.data() + c * rows;
     sinks[c].finite = c % 2;
   }
+  if (ncols >= 4)
+    for (std::size_t q = 0; q < 3; ++q) {
+      sinks[1 + q].kind = ColumnSink::Kind::kF64;
+      sinks[1 + q].base = out.data() + rows + q;
+      sinks[1 + q].stride = 3;
+      sinks[1 + q].finite = true;
+    }
   try {
     if (!window) {
       parse_rows(frame, h, at, sinks);

@@ -45,7 +45,7 @@ inline std::uint64_t nonzero(std::uint64_t x) {
 /// out of range is declined (its caller reports it).
 template <class T>
 GRANPIPE_AVX512 std::size_t convert_all(const char* p, const std::uint32_t* starts,
-                                        std::size_t step, std::size_t count, T* out,
+                                        const TokenPattern& pattern, std::size_t count, T* out,
                                         std::size_t stride, std::uint32_t* declined) {
   constexpr bool kInteger = !std::is_same_v<T, double>;
   // A separator is one of the token index's four: the byte equals its entry in a table
@@ -66,10 +66,11 @@ GRANPIPE_AVX512 std::size_t convert_all(const char* p, const std::uint32_t* star
   const __m512d int32_max = _mm512_set1_pd(2147483647.0), int32_min = _mm512_set1_pd(-2147483648.0);
 
   std::size_t n = 0, k = 0;
-  for (; k + 4 <= count; k += 4) {
-    const std::uint32_t* s = starts + k * step;
+  const std::uint32_t* s = starts;  // of the current block of twelve values
+  for (std::size_t third = 0; k + 4 <= count; k += 4) {
+    const std::uint32_t* offset = pattern.offset + 4 * third;
     auto at = [&](std::size_t q) {
-      return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[q * step]));
+      return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[offset[q]]));
     };
     __m512i z = _mm512_castsi128_si512(at(0));
     z = _mm512_inserti32x4(z, at(1), 1);
@@ -150,6 +151,10 @@ GRANPIPE_AVX512 std::size_t convert_all(const char* p, const std::uint32_t* star
         if (((refused >> (16 * q)) & 0x8000) || ((range >> (2 * q)) & 1))
           declined[n++] = static_cast<std::uint32_t>(k + q);
     }
+    if (++third == 3) {
+      third = 0;
+      s += pattern.block;
+    }
   }
   for (; k < count; ++k) declined[n++] = static_cast<std::uint32_t>(k);  // fewer than four
   return n;
@@ -157,17 +162,19 @@ GRANPIPE_AVX512 std::size_t convert_all(const char* p, const std::uint32_t* star
 
 }  // namespace
 
-std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
-                    double* out, std::size_t stride, std::uint32_t* declined) {
-  return convert_all(p, starts, step, count, out, stride, declined);
+std::size_t convert(const char* p, const std::uint32_t* starts, const TokenPattern& pattern,
+                    std::size_t count, double* out, std::size_t stride, std::uint32_t* declined) {
+  return convert_all(p, starts, pattern, count, out, stride, declined);
 }
-std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
-                    std::int64_t* out, std::size_t stride, std::uint32_t* declined) {
-  return convert_all(p, starts, step, count, out, stride, declined);
+std::size_t convert(const char* p, const std::uint32_t* starts, const TokenPattern& pattern,
+                    std::size_t count, std::int64_t* out, std::size_t stride,
+                    std::uint32_t* declined) {
+  return convert_all(p, starts, pattern, count, out, stride, declined);
 }
-std::size_t convert(const char* p, const std::uint32_t* starts, std::size_t step, std::size_t count,
-                    std::int32_t* out, std::size_t stride, std::uint32_t* declined) {
-  return convert_all(p, starts, step, count, out, stride, declined);
+std::size_t convert(const char* p, const std::uint32_t* starts, const TokenPattern& pattern,
+                    std::size_t count, std::int32_t* out, std::size_t stride,
+                    std::uint32_t* declined) {
+  return convert_all(p, starts, pattern, count, out, stride, declined);
 }
 
 }  // namespace granpipe::io::lammps::avx512

@@ -427,7 +427,11 @@ class RowReader {
     }
     const std::int64_t row0 = row_, line0 = line_;
     try {
-      for (std::size_t c = 0; c < ncols_; ++c) column(p, c, lines, row0, line0);
+      for (std::size_t c = 0; c < ncols_;) {
+        const std::size_t width = run_width(c);
+        columns(p, c, width, lines, row0, line0);
+        c += width;
+      }
     } catch (const FileIOError&) {
       row_ = row0;  // the first error in file order is the one to report
       line_ = line0;
@@ -468,68 +472,97 @@ class RowReader {
     return len;
   }
 
-  /// Column c of every line of a regular chunk.
-  void column(const char* p, std::size_t c, std::size_t lines, std::int64_t row0,
-              std::int64_t line0) {
+  /// How many columns from c are converted together: with AVX-512, the adjacent columns of
+  /// one float vector that is stored together (x y z of a position), so that their values
+  /// are converted row by row into its storage in order (stored four at a time, where
+  /// column by column each value is a store of its own); else 1.
+  std::size_t run_width(std::size_t c) const {
+#if GRANPIPE_AVX512_DECIMALS
     const ColumnSink& s = sinks_[c];
-    // The slow path for value k: value() reads row_, line_ and line_start_.
-    auto decline = [&](std::size_t k, const char* tb) {
+    const std::size_t width = s.stride;
+    if (!avx512::available() || s.kind != ColumnSink::Kind::kF64 || width < 2 || 12 % width ||
+        c + width > ncols_)
+      return 1;
+    for (std::size_t q = 1; q < width; ++q) {
+      const ColumnSink& t = sinks_[c + q];
+      if (t.kind != s.kind || t.stride != width ||
+          t.base != static_cast<double*>(s.base) + q)  // the next component, in the same row
+        return 1;
+    }
+    return width;
+#else
+    (void)c;
+    return 1;
+#endif
+  }
+
+  /// Columns [c, c + width) of every line of a regular chunk; width > 1 only where
+  /// run_width() says.
+  void columns(const char* p, std::size_t c, std::size_t width, std::size_t lines,
+               std::int64_t row0, std::int64_t line0) {
+    const ColumnSink& s = sinks_[c];
+    // The slow path for value k of column cq: value() reads row_, line_ and line_start_.
+    auto decline = [&](std::size_t cq, std::size_t k, const char* tb) {
       row_ = row0 + static_cast<std::int64_t>(k);
       line_ = line0 + static_cast<std::int64_t>(k) + 1;
       line_start_ = p + (k ? index_.newline(k - 1) + 1 : 0);
-      value(tb, c);
+      value(tb, cq);
     };
-    // Converts value k with `convert`, which declines what is not its.
-    auto one = [&](std::size_t k, auto&& convert) {
-      const std::size_t t = k * ncols_ + c;
+    // Converts value k of column c + q with `convert`, which declines what is not its.
+    auto one = [&](std::size_t q, std::size_t k, auto&& convert) {
+      const std::size_t t = k * ncols_ + c + q;
       const char* tb = p + index_.start(t);
-      const std::size_t len = span(p, t, c, k);
-      if (convert(k, tb, len)) return;
+      const std::size_t len = span(p, t, c + q, k);
+      if (convert(k * s.stride + q, tb, len)) return;
       const std::size_t shorter = trimmed(tb, len);
-      if (shorter == len || !convert(k, tb, shorter)) decline(k, tb);
+      if (shorter == len || !convert(k * s.stride + q, tb, shorter)) decline(c + q, k, tb);
     };
-    auto each = [&](auto&& convert) {
-      for (std::size_t k = 0; k < lines; ++k) one(k, convert);
-    };
-    const std::size_t at = static_cast<std::size_t>(row0) * s.stride, stride = s.stride;
+    // `out` is the place of column c's value of the chunk's first line; value k of column
+    // c + q goes to out[k * stride + q].
+    const std::size_t at = static_cast<std::size_t>(row0) * s.stride;
     // Four values at a time where the CPU can; what that declines, and everything
     // elsewhere, one at a time by `convert`.
     auto fast = [&](auto* out, auto&& convert) {
 #if GRANPIPE_AVX512_DECIMALS
       if (avx512::available()) {
-        declined_.resize(lines);
-        const std::size_t n =
-            avx512::convert(p, index_.starts() + c, ncols_, lines, out, stride, declined_.data());
-        for (std::size_t q = 0; q < n; ++q) one(declined_[q], convert);
+        const std::size_t count = lines * width;
+        declined_.resize(count);
+        const auto pattern = width > 1 ? avx512::TokenPattern::rows(ncols_, width)
+                                       : avx512::TokenPattern::column(ncols_);
+        const std::size_t n = avx512::convert(p, index_.starts() + c, pattern, count, out,
+                                              width > 1 ? 1 : s.stride, declined_.data());
+        for (std::size_t d = 0; d < n; ++d)
+          one(declined_[d] % width, declined_[d] / width, convert);
         return;
       }
 #endif
       (void)out;
-      each(convert);
+      for (std::size_t k = 0; k < lines; ++k) one(0, k, convert);
     };
+    // Each convert(i, tb, len) writes out[i].
     switch (s.kind) {
       case ColumnSink::Kind::kSkip:
         return;
       case ColumnSink::Kind::kF64: {
         double* out = static_cast<double*>(s.base) + at;
-        fast(out, [&](std::size_t k, const char* tb, std::size_t len) {
-          return delimited_double(tb, len, out[k * stride]);
+        fast(out, [&](std::size_t i, const char* tb, std::size_t len) {
+          return delimited_double(tb, len, out[i]);
         });
         return;
       }
       case ColumnSink::Kind::kI64: {
         auto* out = static_cast<std::int64_t*>(s.base) + at;
-        fast(out, [&](std::size_t k, const char* tb, std::size_t len) {
-          return delimited_int(tb, len, out[k * stride]);
+        fast(out, [&](std::size_t i, const char* tb, std::size_t len) {
+          return delimited_int(tb, len, out[i]);
         });
         return;
       }
       case ColumnSink::Kind::kI32: {
         auto* out = static_cast<std::int32_t*>(s.base) + at;
-        fast(out, [&](std::size_t k, const char* tb, std::size_t len) {
+        fast(out, [&](std::size_t i, const char* tb, std::size_t len) {
           std::int64_t v;
           if (!delimited_int(tb, len, v) || v < INT32_MIN || v > INT32_MAX) return false;
-          out[k * stride] = static_cast<std::int32_t>(v);
+          out[i] = static_cast<std::int32_t>(v);
           return true;  // out of range: value() reports it
         });
       }
