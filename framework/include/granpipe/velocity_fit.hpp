@@ -72,10 +72,6 @@ std::optional<VelocityFit> fit_velocity_gradient(std::span<const double> x,
 
 /// Fits v = L x + c over the particles (positions as stored). nullopt without position and
 /// velocity columns, or when the positions do not span the dimension (fewer than d + 1
-/// particles, all on a line, ...). Sums are centred in two passes: coordinates 1e8 from the
-/// origin would otherwise cancel.
-/// Fits v = L x + c over the particles (positions as stored). nullopt without position and
-/// velocity columns, or when the positions do not span the dimension (fewer than d + 1
 /// particles, all on a line, ...). `residual` false: relative_residual is not computed (NaN),
 /// which saves a pass over the particles.
 inline std::optional<VelocityFit> fit_velocity_gradient(const Table& particles, int d,
