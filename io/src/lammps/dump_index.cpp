@@ -113,32 +113,37 @@ class Scanner {
   /// the first line not consumed, for line(). `at` is the file offset of p.
   const char* data_lines(const char* p, const char* end, std::uint64_t at, std::int64_t& lineno) {
     if (state_ != State::kData || !is_data_start(*p)) return p;
+#if GRANPIPE_AVX512_DECIMALS
+    if (avx512::available()) return data_lines_with(p, end, at, lineno, Batched{});
+#endif
+    return data_lines_with(p, end, at, lineno, BlockByBlock{});
+  }
+
+  /// data_lines with the masks from `masks` (line_masks.hpp).
+  template <class Masks>
+  const char* data_lines_with(const char* p, const char* end, std::uint64_t at,
+                              std::int64_t& lineno, Masks&& masks) {
     const char* line = p;  // start of the first line not consumed
-    // The masks of a batch of blocks at a time: a stop early in one (a blank or comment
-    // line among the data) wastes at most 4 KiB of them.
-    LineMasks m;
-    for (const char* b = p; end - b >= 65;) {
-      const std::size_t blocks =
-          std::min(LineMasks::kBlocks, static_cast<std::size_t>(end - b - 65) / 64 + 1);
-      line_masks(b, blocks, m);
-      for (std::size_t i = 0; i < blocks; ++i, b += 64) {
-        std::uint64_t nl = m.newlines[i];
-        const std::uint64_t bad = nl & ~m.starts[i];  // a line after it is not plain
-        if (bad) nl &= bad ^ (bad - 1);               // the newlines up to that one
-        const std::int64_t count = bad ? bit_count(nl) : m.counts[i], left = cur_.rows - seen_;
-        if (count >= left) {  // the frame ends in this block, at its left-th newline
-          for (std::int64_t k = 1; k < left; ++k) nl &= nl - 1;
-          const char* after = b + std::countr_zero(nl) + 1;
-          seen_ = cur_.rows;
-          lineno += left;
-          finish_frame(at + static_cast<std::uint64_t>(after - p));
-          return after;
-        }
-        seen_ += count;
-        lineno += count;
-        if (count) line = b + (63 - std::countl_zero(nl)) + 1;
-        if (bad) return line;
+    for (const char* b = p; end - b >= 65; b += 64) {
+      std::uint64_t nl, starts;
+      int newlines;
+      masks.next(b, end, nl, starts, newlines);
+      const std::uint64_t bad = nl & ~starts;  // a line after it is not plain
+      if (bad) nl &= bad ^ (bad - 1);          // the newlines up to that one
+      const std::int64_t count = bad || newlines < 0 ? bit_count(nl) : newlines;
+      const std::int64_t left = cur_.rows - seen_;
+      if (count >= left) {  // the frame ends in this block, at its left-th newline
+        for (std::int64_t k = 1; k < left; ++k) nl &= nl - 1;
+        const char* after = b + std::countr_zero(nl) + 1;
+        seen_ = cur_.rows;
+        lineno += left;
+        finish_frame(at + static_cast<std::uint64_t>(after - p));
+        return after;
       }
+      seen_ += count;
+      lineno += count;
+      if (count) line = b + (63 - std::countl_zero(nl)) + 1;
+      if (bad) return line;
     }
     return line;
   }
