@@ -6,6 +6,7 @@ add_library(granpipe_io STATIC
   src/finite_difference_source.cpp
   src/contact_detection.cpp
   src/kinematics.cpp
+  src/fit_sums_avx512.cpp
   src/lammps/text_file.cpp
   src/lammps/dump_index.cpp
   src/lammps/dump_frame.cpp

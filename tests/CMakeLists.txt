@@ -86,6 +86,7 @@ granpipe_warnings(lammps_real_test)
 gtest_discover_tests(lammps_real_test PROPERTIES FIXTURES_REQUIRED lammps_scenes)
 granpipe_test(lammps_dump_test SOURCES lammps_dump_test.cpp LIBS granpipe_io)
 granpipe_test(kinematics_test SOURCES kinematics_test.cpp LIBS granpipe_io)
+target_include_directories(kinematics_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
 # The reader's internals (the decimal fast path) are tested directly.
 target_include_directories(lammps_dump_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
 granpipe_test(dump_rows_test SOURCES dump_rows_test.cpp LIBS granpipe_io)

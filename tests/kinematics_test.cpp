@@ -5,6 +5,7 @@
 
 #include <random>
 
+#include "fit_sums_avx512.hpp"
 #include "granpipe_io/kinematics.hpp"
 
 using namespace granpipe;
@@ -201,3 +202,52 @@ TEST(Kinematics, FiniteDifferencesAtTheExtremes) {
   io::finite_difference_velocity(none, tiny, particles({}, {}), tiny, 1.0, true, "empty");
   EXPECT_EQ(none.column(particle_col::kVelocity).rows(), 0u);
 }
+
+#if GRANPIPE_AVX512_DECIMALS
+// The mean-field fit's AVX-512 sums (io/src/fit_sums_avx512.cpp), which the sources use where
+// the CPU has them, are the one-pass sums up to rounding: for every row count (whole batches
+// of eight and every tail), in 2D and 3D, with the cloud 1e8 from the origin; and so is the
+// fit made from them.
+template <int D>
+void check_fit_sums(std::size_t n, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<double> x(n * D), v(n * D);
+  for (std::size_t r = 0; r < n; ++r)
+    for (int a = 0; a < D; ++a) {
+      x[r * D + a] = 1e8 + 100 * u(rng);
+      v[r * D + a] = 0.01 * (x[r * D + (a + 1) % D] - 1e8) + 1e-3 * u(rng);
+    }
+  const auto one = detail::VelocityFitSums<D>::of(x.data(), v.data(), n);
+  detail::VelocityFitSums<D> wide;
+  io::fit_sums_avx512(x.data(), v.data(), n, wide);
+  ASSERT_EQ(wide.n, n);
+  EXPECT_EQ(wide.x0, one.x0) << n;
+  EXPECT_EQ(wide.v0, one.v0) << n;
+  auto near = [&](double a, double b, const char* what) {
+    EXPECT_NEAR(a, b, 1e-12 * (1 + std::abs(b))) << what << ", " << D << "D, " << n << " rows";
+  };
+  for (int a = 0; a < D; ++a) {
+    near(wide.sx(a), one.sx(a), "sx");
+    near(wide.sv(a), one.sv(a), "sv");
+    for (int b = 0; b < D; ++b) {
+      near(wide.sxx(a, b), one.sxx(a, b), "sxx");
+      near(wide.svx(a, b), one.svx(a, b), "svx");
+    }
+  }
+  near(wide.svv, one.svv, "svv");
+  const auto fa = one.fit(), fb = wide.fit();
+  ASSERT_EQ(fa.has_value(), fb.has_value()) << n;
+  if (fa) {
+    EXPECT_LT((fa->L - fb->L).cwiseAbs().maxCoeff(), 1e-9) << D << "D, " << n << " rows";
+  }
+}
+
+TEST(Kinematics, Avx512FitSumsAreTheOnePassSums) {
+  if (!io::lammps::avx512::available()) GTEST_SKIP() << "no AVX-512 here (or GRANPIPE_NO_AVX512)";
+  std::mt19937_64 rng(11);
+  for (std::size_t n : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 15, 16, 17, 23, 24, 25, 1000, 100003}) {
+    check_fit_sums<2>(n, rng);
+    check_fit_sums<3>(n, rng);
+  }
+}
+#endif

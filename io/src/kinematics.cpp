@@ -5,17 +5,37 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "fit_sums_avx512.hpp"
 #include "granpipe/error.hpp"
 #include "granpipe/ports.hpp"
 
 namespace granpipe::io {
 
+namespace {
+
+/// fit_velocity_gradient(particles, d, false), its sums by AVX-512 where the CPU has it.
+std::optional<VelocityFit> fitted(const Table& particles, int d) {
+#if GRANPIPE_AVX512_DECIMALS
+  const Column* xc = particles.find(particle_col::kPosition);
+  const Column* vc = particles.find(particle_col::kVelocity);
+  const std::size_t n = particles.rows();
+  if (lammps::avx512::available() && xc && vc && n >= static_cast<std::size_t>(d) + 1)
+    return with_dimension(d, [&](auto dim) {
+      detail::VelocityFitSums<decltype(dim)::value> s;
+      fit_sums_avx512(xc->values<double>().data(), vc->values<double>().data(), n, s);
+      return s.fit();
+    });
+#endif
+  return fit_velocity_gradient(particles, d, /*residual=*/false);
+}
+
+}  // namespace
+
 void set_mean_field(Frame& f) {
   if (f.info.cell_velocity_gradient) {
     f.info.mean_velocity_gradient = f.info.cell_velocity_gradient;
     f.info.mean_field = MeanFieldSource::kCell;
-  } else if (auto fit = granpipe::fit_velocity_gradient(f.particles, f.info.dim,
-                                                        /*residual=*/false)) {
+  } else if (auto fit = fitted(f.particles, f.info.dim)) {
     f.info.mean_velocity_gradient = fit->L;
     f.info.mean_field = MeanFieldSource::kFit;
   } else {

@@ -23,49 +23,80 @@ struct VelocityFit {
 };
 
 namespace detail {
-/// The fit over n particles' positions x and velocities v (D per row). One pass: the sums are
-/// of offsets from the first particle, so that coordinates 1e8 from the origin do not
-/// cancel (an offset between two points of the cloud loses nothing to their distance from
-/// the origin, and the mean offset is within the cloud's size). The residual, on request, is
-/// a second pass.
+/// The fit's sums over rows of D positions x and D velocities v. They are of offsets from
+/// the first row, so that coordinates 1e8 from the origin do not cancel (an offset between
+/// two points of the cloud loses nothing to their distance from the origin, and the mean
+/// offset is within the cloud's size). A reader may fill them its own way (io/'s AVX-512
+/// sums) and take fit() from them.
+template <int D>
+struct VelocityFitSums {
+  using Vec = Eigen::Matrix<double, D, 1>;
+  using Mat = Eigen::Matrix<double, D, D>;
+  Vec x0 = Vec::Zero(), v0 = Vec::Zero();  ///< the first row's
+  Vec sx = Vec::Zero(), sv = Vec::Zero();
+  Mat sxx = Mat::Zero(), svx = Mat::Zero();
+  double svv = 0.0;
+  std::size_t n = 0;
+
+  /// The sums over n rows, in one pass.
+  static VelocityFitSums of(const double* x, const double* v, std::size_t n) {
+    VelocityFitSums s;
+    s.n = n;
+    if (!n) return s;
+    s.x0 = Eigen::Map<const Vec>(x);
+    s.v0 = Eigen::Map<const Vec>(v);
+    for (std::size_t r = 0; r < n; ++r) {
+      const Vec dx = Eigen::Map<const Vec>(x + r * D) - s.x0;
+      const Vec dv = Eigen::Map<const Vec>(v + r * D) - s.v0;
+      s.sx += dx;
+      s.sv += dv;
+      s.sxx.noalias() += dx * dx.transpose();
+      s.svx.noalias() += dv * dx.transpose();
+      s.svv += dv.squaredNorm();
+    }
+    return s;
+  }
+
+  /// The fit (without its residual); nullopt when the positions do not span D dimensions.
+  std::optional<VelocityFit> fit() const {
+    if (n < static_cast<std::size_t>(D) + 1) return std::nullopt;
+    const double count = static_cast<double>(n);
+    const Vec mx = sx / count, mv = sv / count;  // means, as offsets
+    const Mat xx = sxx - count * mx * mx.transpose(), vx = svx - count * mv * mx.transpose();
+    // A singular spread (a line of particles in 2D): the gradient across it is unknowable.
+    Eigen::FullPivLU<Mat> lu(xx);
+    lu.setThreshold(1e-12);
+    if (lu.rank() < D) return std::nullopt;
+    const Mat L = vx * lu.inverse();
+    const Vec xm = x0 + mx, vm = v0 + mv;
+    VelocityFit fit;
+    fit.L.template topLeftCorner<D, D>() = L;
+    fit.c.template head<D>() = vm - L * xm;
+    return fit;
+  }
+};
+
+/// The fit over n particles' positions x and velocities v (D per row): one pass for the
+/// sums, and on request a second for the residual.
 template <int D>
 std::optional<VelocityFit> fit_velocity_gradient(std::span<const double> x,
                                                  std::span<const double> v, std::size_t n,
                                                  bool residual) {
   using Vec = Eigen::Matrix<double, D, 1>;
-  using Mat = Eigen::Matrix<double, D, D>;
+  const auto s = VelocityFitSums<D>::of(x.data(), v.data(), n);
+  auto fit = s.fit();
+  if (!fit || !residual) return fit;
   auto xr = [&](std::size_t r) { return Eigen::Map<const Vec>(x.data() + r * D); };
   auto vr = [&](std::size_t r) { return Eigen::Map<const Vec>(v.data() + r * D); };
-  const Vec x0 = xr(0), v0 = vr(0);
-  Vec sx = Vec::Zero(), sv = Vec::Zero();
-  Mat sxx = Mat::Zero(), svx = Mat::Zero();
-  double svv = 0.0;
-  for (std::size_t r = 0; r < n; ++r) {
-    const Vec dx = xr(r) - x0, dv = vr(r) - v0;
-    sx += dx;
-    sv += dv;
-    sxx.noalias() += dx * dx.transpose();
-    svx.noalias() += dv * dx.transpose();
-    svv += dv.squaredNorm();
-  }
   const double count = static_cast<double>(n);
-  const Vec mx = sx / count, mv = sv / count;  // means, as offsets
-  const Mat xx = sxx - count * mx * mx.transpose(), vx = svx - count * mv * mx.transpose();
-  const double vv = svv - count * mv.squaredNorm();
-  // A singular spread (a line of particles in 2D): the gradient across it is unknowable.
-  Eigen::FullPivLU<Mat> lu(xx);
-  lu.setThreshold(1e-12);
-  if (lu.rank() < D) return std::nullopt;
-  const Mat L = vx * lu.inverse();
-  const Vec xm = x0 + mx, vm = v0 + mv;
-  VelocityFit fit;
-  fit.L.topLeftCorner<D, D>() = L;
-  fit.c.head<D>() = vm - L * xm;
-  if (!residual) return fit;
+  const Vec mx = s.sx / count, mv = s.sv / count;
+  const Eigen::Matrix<double, D, D> L = fit->L.template topLeftCorner<D, D>();
+  const double vv = s.svv - count * mv.squaredNorm();
   // Summed, not taken from the sums above: for a nearly affine field those cancel to noise.
   double rr = 0.0;
-  for (std::size_t r = 0; r < n; ++r) rr += (vr(r) - v0 - mv - L * (xr(r) - x0 - mx)).squaredNorm();
-  if (vv > 0.0) fit.relative_residual = std::sqrt(rr / vv);
+  for (std::size_t r = 0; r < n; ++r)
+    rr += (vr(r) - s.v0 - mv - L * (xr(r) - s.x0 - mx)).squaredNorm();
+  if (vv > 0.0) fit->relative_residual = std::sqrt(rr / vv);
   return fit;
 }
 }  // namespace detail
