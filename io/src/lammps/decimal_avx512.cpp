@@ -40,6 +40,74 @@ inline std::uint64_t nonzero(std::uint64_t x) {
   return (((x & ~H) + ~H) | x) & H;
 }
 
+/// Integer tokens of at most 7 bytes, eight at a time, one per 8-byte lane: there the digits
+/// are right-aligned by a shift and summed by multiply-adds, with no division, and no value
+/// leaves int32. Writes out[q * stride] for the eight tokens at p + s0[o0[0..3]] and
+/// p + s1[o1[0..3]]; returns the mask of those not `[-]digits` of at most 7 bytes (bit q),
+/// whose out the caller writes again.
+template <class T>
+GRANPIPE_AVX512 inline unsigned eight_short_integers(const char* p, const std::uint32_t* s0,
+                                                     const std::uint32_t* o0,
+                                                     const std::uint32_t* s1,
+                                                     const std::uint32_t* o1, T* out,
+                                                     std::size_t stride) {
+  // The 16-byte lanes' bookkeeping with 8-bit fields (L8, H8: their low and high bits).
+  constexpr std::uint64_t L8 = 0x0101010101010101, H8 = 0x8080808080808080;
+  auto nonzero8 = [](std::uint64_t x) { return (((x & ~H8) + ~H8) | x) & H8; };
+  const __m512i separators = _mm512_broadcast_i32x4(
+      _mm_setr_epi8(' ', 0, 0, 0, 0, 0, 0, 0, 0, '\t', '\n', 0, 0, '\r', 0, 0));
+  const __m512i zero = _mm512_set1_epi8('0'), ten = _mm512_set1_epi8(10);
+  auto at = [&](const std::uint32_t* s, const std::uint32_t* o, int q) GRANPIPE_AVX512 {
+    return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + s[o[q]]));
+  };
+  __m512i z = _mm512_castsi128_si512(_mm_unpacklo_epi64(at(s0, o0, 0), at(s0, o0, 1)));
+  z = _mm512_inserti64x2(z, _mm_unpacklo_epi64(at(s0, o0, 2), at(s0, o0, 3)), 1);
+  z = _mm512_inserti64x2(z, _mm_unpacklo_epi64(at(s1, o1, 0), at(s1, o1, 1)), 2);
+  z = _mm512_inserti64x2(z, _mm_unpacklo_epi64(at(s1, o1, 2), at(s1, o1, 3)), 3);
+  const std::uint64_t sep = _mm512_cmpeq_epi8_mask(_mm512_shuffle_epi8(separators, z), z);
+  const std::uint64_t digit = _mm512_cmplt_epu8_mask(_mm512_sub_epi8(z, zero), ten);
+  const std::uint64_t minuses = _mm512_cmpeq_epi8_mask(z, _mm512_set1_epi8('-'));
+  const std::uint64_t e = sep | H8;
+  const std::uint64_t inside = ~e & (e - L8);  // the bytes before the first separator
+  const std::uint64_t stray = inside & ~(digit | (minuses & L8));  // '-' only first
+  const std::uint64_t refused =
+      nonzero8(stray) | (H8 & ~(nonzero8(sep) & nonzero8(digit & inside)));
+
+  // The digits ('-' becomes a leading 0) moved up by 8 - length bytes, so that the last is
+  // byte 7, then 10 a + b, 100 a + b and 10^4 a + b.
+  const __m512i digits = _mm512_maskz_subs_epu8(inside, z, zero);
+  const __m512i length =
+      _mm512_sad_epu8(_mm512_maskz_mov_epi8(inside, _mm512_set1_epi8(1)), _mm512_setzero_si512());
+  const __m512i aligned = _mm512_sllv_epi64(
+      digits, _mm512_sub_epi64(_mm512_set1_epi64(64), _mm512_slli_epi64(length, 3)));
+  const __m512i fours = _mm512_madd_epi16(_mm512_maddubs_epi16(aligned, _mm512_set1_epi16(0x010A)),
+                                          _mm512_set1_epi32(0x00010064));
+  __m512i v = _mm512_add_epi64(_mm512_mul_epu32(fours, _mm512_set1_epi64(10000)),
+                               _mm512_srli_epi64(fours, 32));
+  const __mmask8 negative =
+      _mm512_cmpeq_epi64_mask(_mm512_and_si512(z, _mm512_set1_epi64(0xFF)), _mm512_set1_epi64('-'));
+  v = _mm512_mask_sub_epi64(v, negative, _mm512_setzero_si512(), v);
+  if constexpr (std::is_same_v<T, std::int32_t>) {
+    const __m256i eight = _mm512_cvtepi64_epi32(v);
+    if (stride == 1) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), eight);
+    } else {
+      alignas(32) std::int32_t values[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(values), eight);
+      for (std::size_t q = 0; q < 8; ++q) out[q * stride] = values[q];
+    }
+  } else {
+    if (stride == 1) {
+      _mm512_storeu_si512(out, v);
+    } else {
+      alignas(64) std::int64_t values[8];
+      _mm512_store_si512(values, v);
+      for (std::size_t q = 0; q < 8; ++q) out[q * stride] = values[q];
+    }
+  }
+  return static_cast<unsigned>(_pext_u64(refused, H8));
+}
+
 /// convert() for T = double, std::int64_t or std::int32_t: integers are the tokens without a
 /// dot (a "3.0" in an integer column is declined, and its caller accepts it), and an int32
 /// out of range is declined (its caller reports it).
@@ -65,11 +133,11 @@ GRANPIPE_AVX512 std::size_t convert_all(const char* p, const std::uint32_t* star
   const __m512i lane_firsts = _mm512_setr_epi64(0, 2, 4, 6, 0, 2, 4, 6);
   const __m512d int32_max = _mm512_set1_pd(2147483647.0), int32_min = _mm512_set1_pd(-2147483648.0);
 
-  std::size_t n = 0, k = 0;
-  const std::uint32_t* s = starts;  // of the current block of twelve values
-  for (std::size_t third = 0; k + 4 <= count; k += 4) {
-    const std::uint32_t* offset = pattern.offset + 4 * third;
-    auto at = [&](std::size_t q) {
+  std::size_t n = 0;
+  // Values k to k + 3, their tokens at p + s[offset[0..3]].
+  auto four = [&](std::size_t k, const std::uint32_t* s,
+                  const std::uint32_t* offset) GRANPIPE_AVX512 {
+    auto at = [&](std::size_t q) GRANPIPE_AVX512 {
       return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + s[offset[q]]));
     };
     __m512i z = _mm512_castsi128_si512(at(0));
@@ -151,10 +219,32 @@ GRANPIPE_AVX512 std::size_t convert_all(const char* p, const std::uint32_t* star
         if (((refused >> (16 * q)) & 0x8000) || ((range >> (2 * q)) & 1))
           declined[n++] = static_cast<std::uint32_t>(k + q);
     }
+  };
+
+  // The values four by four, their tokens by the pattern's thirds of a block of twelve.
+  const std::uint32_t* s = starts;  // of the current block
+  std::size_t third = 0, k = 0;
+  auto next = [&] {
     if (++third == 3) {
       third = 0;
       s += pattern.block;
     }
+  };
+  if constexpr (kInteger) {
+    // Eight at a time where all eight are short; the four of a half that is not, as floats.
+    for (; k + 8 <= count; k += 8) {
+      const std::uint32_t *s0 = s, *o0 = pattern.offset + 4 * third;
+      next();
+      const std::uint32_t *s1 = s, *o1 = pattern.offset + 4 * third;
+      next();
+      const unsigned refused = eight_short_integers(p, s0, o0, s1, o1, out + k * stride, stride);
+      if (refused & 0x0F) four(k, s0, o0);
+      if (refused & 0xF0) four(k + 4, s1, o1);
+    }
+  }
+  for (; k + 4 <= count; k += 4) {
+    four(k, s, pattern.offset + 4 * third);
+    next();
   }
   for (; k < count; ++k) declined[n++] = static_cast<std::uint32_t>(k);  // fewer than four
   return n;

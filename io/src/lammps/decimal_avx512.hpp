@@ -1,5 +1,6 @@
 // The bulk of a dump's float columns converted four tokens per instruction, with AVX-512,
-// on the CPUs that have it (checked at run time; the build stays baseline x86-64). Exact:
+// on the CPUs that have it (checked at run time; the build stays baseline x86-64), and of
+// its integer columns (ids, types) eight, where the tokens are of 7 bytes at most. Exact:
 // each value is the double from_chars gives, by the same Clinger fast path as
 // delimited_double (decimal.hpp), and what this path cannot prove exact it declines.
 #pragma once
