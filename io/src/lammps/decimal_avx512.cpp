@@ -231,7 +231,7 @@ GRANPIPE_AVX512 std::size_t convert_all(const char* p, const std::uint32_t* star
     }
   };
   if constexpr (kInteger) {
-    // Eight at a time where all eight are short; the four of a half that is not, as floats.
+    // Eight at a time; a half with a token that path refuses goes four at a time below.
     for (; k + 8 <= count; k += 8) {
       const std::uint32_t *s0 = s, *o0 = pattern.offset + 4 * third;
       next();
