@@ -190,43 +190,14 @@ bool plain(const std::string& t, bool integer) {
 /// Tokens of every kind: written by printf, hand-made digit strings with and without a sign
 /// and a dot, some with a stray byte, and the edge cases.
 std::vector<std::string> four_at_a_time_tokens(std::mt19937_64& rng) {
-  std::vector<std::string> tokens = {"0",
-                                     "-0",
-                                     "1",
-                                     "5.",
-                                     ".5",
-                                     "-.5",
-                                     "-5.",
-                                     "123456789012345",
-                                     "-12345678901234",
-                                     "999999999999999",
-                                     "9.99999999999999",
-                                     "0.1",
-                                     "-0.0",
-                                     "007",
-                                     "00000000000001.",
-                                     "900719925474099",
-                                     ".00000000000001",
-                                     "-",
-                                     ".",
-                                     "-.",
-                                     "1e5",
-                                     "+1",
-                                     "1.2.3",
-                                     "--1",
-                                     "1-",
-                                     "nan",
-                                     "inf",
-                                     "1234567890123456",
-                                     "1.23456789012345",
-                                     "1.5e-3",
-                                     "1,5",
-                                     "0x10",
-                                     "5\x01",
-                                     "2147483647",
-                                     "-2147483648",
-                                     "2147483648",
-                                     "-2147483649"};
+  std::vector<std::string> tokens = {
+      "0", "-0", "1", "5.", ".5", "-.5", "-5.", "123456789012345", "-12345678901234",
+      "999999999999999", "9.99999999999999", "0.1", "-0.0", "007", "00000000000001.",
+      "900719925474099", ".00000000000001", "-", ".", "-.", "1e5", "+1", "1.2.3", "--1", "1-",
+      "nan", "inf", "1234567890123456", "1.23456789012345", "1.5e-3", "1,5", "0x10", "5\x01",
+      "2147483647", "-2147483648", "2147483648", "-2147483649",
+      // 7 bytes and 8: the longest integers eight at a time
+      "9999999", "-999999", "0000000", "99999999", "-9999999", "1234567.", "-0000000"};
   std::uniform_int_distribution<int> len(1, 17), digit(0, 9), form(0, 20);
   for (int k = 0; k < 400000; ++k) {
     const int f = form(rng);
@@ -367,13 +338,14 @@ TEST(LineMasks, Avx512AgreesWithTheBaseline) {
     const std::size_t blocks = 1 + rng() % LineMasks::kBlocks;
     std::string text(64 * blocks + 1, ' ');
     for (char& c : text) c = alphabet[rng() % (sizeof alphabet - 1)];
-    LineMasks a, b;
+    LineMasks a;
     line_masks_avx512(text.data(), blocks, a);
-    line_masks_baseline(text.data(), blocks, b);
     for (std::size_t i = 0; i < blocks; ++i) {
-      ASSERT_EQ(a.newlines[i], b.newlines[i]) << round << " block " << i;
-      ASSERT_EQ(a.starts[i], b.starts[i]) << round << " block " << i;
-      ASSERT_EQ(a.counts[i], b.counts[i]) << round << " block " << i;
+      std::uint64_t b_newlines, b_starts;
+      block_masks(text.data() + 64 * i, b_newlines, b_starts);
+      ASSERT_EQ(a.newlines[i], b_newlines) << round << " block " << i;
+      ASSERT_EQ(a.starts[i], b_starts) << round << " block " << i;
+      ASSERT_EQ(a.counts[i], bit_count(b_newlines)) << round << " block " << i;
       ASSERT_EQ(a.counts[i], std::popcount(a.newlines[i]));
       for (int j = 0; j < 64; ++j) {  // and both are what they say
         const char c = text[64 * i + static_cast<std::size_t>(j) + 1];

@@ -39,15 +39,6 @@ struct LineMasks {
   std::uint8_t counts[kBlocks];
 };
 
-/// The masks of the `blocks` (at most LineMasks::kBlocks) 64-byte blocks from p, by
-/// block_masks. Reads 64 blocks + 1 bytes.
-inline void line_masks_baseline(const char* p, std::size_t blocks, LineMasks& out) {
-  for (std::size_t i = 0; i < blocks; ++i, p += 64) {
-    block_masks(p, out.newlines[i], out.starts[i]);
-    out.counts[i] = static_cast<std::uint8_t>(bit_count(out.newlines[i]));
-  }
-}
-
 /// The scan's masks block by block, with SSE2, as it asks for them (`count` -1: the scan
 /// counts the newlines it takes, once).
 struct BlockByBlock {
@@ -59,8 +50,9 @@ struct BlockByBlock {
 };
 
 #if GRANPIPE_AVX512_DECIMALS
-/// line_masks_baseline with AVX-512 (line_masks_avx512.cpp). Call only where
-/// avx512::available().
+/// The masks of the `blocks` (at most LineMasks::kBlocks) 64-byte blocks from p, as
+/// block_masks makes them, and their newline counts, with AVX-512 (line_masks_avx512.cpp).
+/// Reads 64 blocks + 1 bytes. Call only where avx512::available().
 void line_masks_avx512(const char* p, std::size_t blocks, LineMasks& out);
 
 /// The scan's masks by line_masks_avx512, a batch ahead: 4 KiB, so that a stop early in one
