@@ -85,6 +85,8 @@ target_compile_definitions(lammps_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS_
 granpipe_warnings(lammps_real_test)
 gtest_discover_tests(lammps_real_test PROPERTIES FIXTURES_REQUIRED lammps_scenes)
 granpipe_test(lammps_dump_test SOURCES lammps_dump_test.cpp LIBS granpipe_io)
+find_package(ZLIB REQUIRED)
+granpipe_test(outside_dumps_test SOURCES outside_dumps_test.cpp LIBS granpipe_io spdlog::spdlog ZLIB::ZLIB)
 granpipe_test(kinematics_test SOURCES kinematics_test.cpp LIBS granpipe_io)
 target_include_directories(kinematics_test PRIVATE ${CMAKE_SOURCE_DIR}/io/src)
 # The reader's internals (the decimal fast path) are tested directly.

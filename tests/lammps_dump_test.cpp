@@ -95,7 +95,11 @@ TEST(LammpsDumpTest, ReadsSortedByIdWithExtrasAndBigTimesteps) {
   EXPECT_TRUE(fs::exists(dir() / "basic.dump.gpidx")) << "the index is persisted";
   // The persisted index is used again, and rebuilt when the file changes.
   EXPECT_EQ(open(dir() / "basic.dump")->info().frames, 3);
-  { std::ofstream(dir() / "basic.dump", std::ios::app) << make_dump(1, 5); }
+  {  // one frame more, 1000 steps on
+    std::string more = make_dump(1, 5);
+    more.replace(more.find("3000000000"), 10, "3000001000");
+    std::ofstream(dir() / "basic.dump", std::ios::app) << more;
+  }
   EXPECT_EQ(open(dir() / "basic.dump")->info().frames, 4);
 }
 
@@ -201,6 +205,14 @@ TEST(LammpsDumpTest, ACutAtAnyByteYieldsEveryCompleteFrameAndNamesTheDamage) {
     while (complete < frame_ends.size() && frame_ends[complete] <= at) ++complete;
     const bool exact_boundary =
         std::find(frame_ends.begin(), frame_ends.end(), at) != frame_ends.end();
+    if (complete == 0) {  // nothing to keep: opening is the error, and names the cut
+      const std::string e = error_reading(p, 0);
+      EXPECT_NE(e.find("cut.dump:"), std::string::npos) << e;
+      EXPECT_NE(e.find("(frame 0)"), std::string::npos) << e;
+      EXPECT_NE(e.find("byte "), std::string::npos) << e;
+      EXPECT_NE(e.find("no frame before it is complete"), std::string::npos) << e;
+      continue;
+    }
     auto s = open(p);
     ASSERT_EQ(s->info().frames, static_cast<std::int64_t>(complete + (exact_boundary ? 0 : 1)))
         << "cut at " << at;

@@ -65,3 +65,39 @@ TEST(CellTest, RefusesSingularAndBadDimension) {
   EXPECT_THROW(Cell(2, h, V3::Zero(), {true, true, false}), InputError);
   EXPECT_THROW(Cell(4, Eigen::Matrix3d::Identity(), V3::Zero(), {true, true, true}), InputError);
 }
+
+// A tilt flip (xy -> xy - lx, LAMMPS's flip yes) is a change of basis of one lattice:
+// h' = h M with M integer and det 1. Differenced cells must be taken in one basis.
+TEST(CellTest, AFlippedTiltIsTheSameLatticeInAnotherBasis) {
+  Eigen::Matrix3d h;
+  h << 10, 4.9, 0, 0, 8, 0, 0, 0, 1;
+  const Cell before(2, h, V3(1, 2, 0), {true, true, false});
+  Eigen::Matrix3d flipped = h;
+  flipped(0, 1) = 4.95 - 10;  // a little more shear, then the flip
+  const Cell after(2, flipped, V3(1, 2, 0), {true, true, false});
+  const Eigen::Matrix3i m = after.basis_change_towards(before);
+  EXPECT_EQ(m(0, 1), 1);
+  EXPECT_EQ(m(0, 0), 1);
+  EXPECT_EQ(m(1, 1), 1);
+  EXPECT_EQ(m(1, 0), 0);
+  const Cell same = after.in_basis_of(before);
+  EXPECT_NEAR(same.h()(0, 1), 4.95, 1e-12);
+  EXPECT_NEAR(same.volume(), after.volume(), 1e-12);
+  EXPECT_EQ(same.origin(), after.origin());
+  // The same cell, or one deformed a little, needs no change.
+  EXPECT_EQ(before.basis_change_towards(before), Eigen::Matrix3i::Identity());
+  EXPECT_EQ(before.basis_change_towards(Cell(2, h * 1.01, V3::Zero(), {true, true, false})),
+            Eigen::Matrix3i::Identity());
+  // 3D: flips in xy, xz and yz at once (xz flips by the x vector, yz by the y vector).
+  Eigen::Matrix3d h3;
+  h3 << 10, 4.9, -4.8, 0, 9, 4.4, 0, 0, 8;
+  Eigen::Matrix3i flip3;
+  flip3 << 1, -1, 1, 0, 1, -1, 0, 0, 1;
+  const Cell a3(3, h3, V3::Zero(), {true, true, true});
+  const Cell b3(3, h3 * flip3.cast<double>(), V3::Zero(), {true, true, true});
+  EXPECT_TRUE(b3.in_basis_of(a3).h().isApprox(h3, 1e-12));
+  EXPECT_EQ(b3.basis_change_towards(a3) * flip3, Eigen::Matrix3i::Identity());
+  // A non-periodic axis is never recombined.
+  const Cell open_y(2, flipped, V3::Zero(), {true, false, false});
+  EXPECT_EQ(open_y.basis_change_towards(before), Eigen::Matrix3i::Identity());
+}

@@ -92,7 +92,7 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
     c.check_keys(src, "source (format " + spec.source.format + ")",
                  {"format", "atoms", "contacts", "dimension", "timestep", "velocity", "rates",
                   "rate_interval", "columns", "contact_columns", "contact_keywords",
-                  "contact_tolerance", "detect_contacts", "frames"});
+                  "contact_tolerance", "detect_contacts", "frames", "repeated_steps"});
     if (!src["atoms"]) c.fail(src, "source: missing required key 'atoms' (a dump file or pattern)");
   } else {
     c.fail(src["format"],

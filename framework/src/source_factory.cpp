@@ -65,6 +65,14 @@ io::LammpsSourceOptions lammps_options(const PipelineSpec& spec) {
     o.contact_tolerance = scalar<double>(s["contact_tolerance"], spec, "source.contact_tolerance", "a number >= 0");
     if (!(o.contact_tolerance >= 0)) pipeline_error(spec.file, mark_of(s["contact_tolerance"]), "source.contact_tolerance must be >= 0");
   }
+  if (s["repeated_steps"]) {
+    o.repeated_steps = scalar<std::string>(s["repeated_steps"], spec, "source.repeated_steps",
+                                           "refuse or keep_later");
+    if (o.repeated_steps != "refuse" && o.repeated_steps != "keep_later")
+      pipeline_error(
+          spec.file, mark_of(s["repeated_steps"]),
+          "source.repeated_steps must be refuse or keep_later (got '" + o.repeated_steps + "')");
+  }
   if (s["detect_contacts"]) o.detect_contacts = scalar<bool>(s["detect_contacts"], spec, "source.detect_contacts", "true or false");
   if (const YAML::Node cols = s["columns"]) {
     if (!cols.IsMap()) pipeline_error(spec.file, mark_of(cols), "source.columns must map granpipe names to dump columns");

@@ -81,8 +81,9 @@ Frame FiniteDifferenceSource::read(std::int64_t index, const ColumnRequest& requ
   if (f.info.cell_velocity_gradient) {
     const int d = f.info.dim;
     Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
+    const Cell later_cell = later.info.cell.in_basis_of(f.info.cell);  // across a tilt flip
     L.topLeftCorner(d, d) =
-        (later.info.cell.h().topLeftCorner(d, d) * f.info.cell.h_inverse().topLeftCorner(d, d) -
+        (later_cell.h().topLeftCorner(d, d) * f.info.cell.h_inverse().topLeftCorner(d, d) -
          Eigen::MatrixXd::Identity(d, d)) /
         dt;
     f.info.cell_velocity_gradient = L;

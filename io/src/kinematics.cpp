@@ -63,9 +63,20 @@ void finite_difference_velocity(std::span<double> v, std::span<const std::int64_
                                 std::span<const std::int64_t> ids2, std::span<const double> x,
                                 std::span<const double> x2, const std::int32_t* im,
                                 const std::int32_t* im2, const Cell& cell_now,
-                                const Cell& cell_later, double dt, const std::string& what) {
+                                const Cell& later_as_given, double dt, const std::string& what) {
   using Vec = Eigen::Matrix<double, D, 1>;
   using Mat = Eigen::Matrix<double, D, D>;
+  // Both states in one basis (a tilt flip in between changes the later cell's basis, and
+  // LAMMPS changes the image flags with it): h2 = h2_given M, image = M^-1 image_given.
+  const Eigen::Matrix3i m = later_as_given.basis_change_towards(cell_now);
+  const Cell cell_later = later_as_given.in_basis_of(cell_now);
+  const Eigen::Matrix<int, D, D> m_inv =
+      Eigen::Matrix<double, D, D>(m.template topLeftCorner<D, D>().template cast<double>())
+          .inverse()
+          .array()
+          .round()
+          .matrix()
+          .template cast<int>();
   const Mat h2 = cell_later.h().topLeftCorner<D, D>();
   const Mat h_inv = cell_now.h_inverse().topLeftCorner<D, D>();
   const Mat h2_inv = cell_later.h_inverse().topLeftCorner<D, D>();
@@ -79,8 +90,9 @@ void finite_difference_velocity(std::span<double> v, std::span<const std::int64_
     const Eigen::Map<const Vec> a(x.data() + r * D), b(x2.data() + k2 * D);
     Vec disp;
     if (im) {
-      Vec di;
-      for (int q = 0; q < D; ++q) di[q] = im2[k2 * D + q] - im[r * D + q];
+      Eigen::Matrix<int, D, 1> given, now_image;
+      for (int q = 0; q < D; ++q) given[q] = im2[k2 * D + q], now_image[q] = im[r * D + q];
+      const Vec di = (m_inv * given - now_image).template cast<double>();
       // The copy of the particle that was at a, in the later cell: the image difference is
       // taken in the later cell (unwrapping both states with their own cells would add the
       // cell's motion h-dot * image, the velocity of a far image, not of this copy).

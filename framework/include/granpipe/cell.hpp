@@ -100,6 +100,37 @@ class Cell {
     return n;
   }
 
+  /// The integer matrix M (det ±1) for which `h M` is the basis of this cell's lattice
+  /// nearest to `reference`'s. Two cells related so (h' = h M) are one periodic space in two
+  /// bases: LAMMPS's tilt flip (xy -> xy - Lx) is such a change. A rate or displacement that
+  /// differences two cells must take both in one basis first, or a flip reads as a jump of a
+  /// whole cell vector. Only periodic axes are recombined; M is the identity when no unimodular
+  /// M comes nearer (cells that deformed by more than half a cell vector).
+  Eigen::Matrix3i basis_change_towards(const Cell& reference) const {
+    Eigen::Matrix3i m = Eigen::Matrix3i::Identity();
+    const Mat t = hinv_ * reference.h();  // h t = h_ref: t is integer iff the lattices agree
+    for (int p = 0; p < dim_; ++p)
+      for (int q = 0; q < dim_; ++q)
+        if (p != q && periodic_[p] && periodic_[q] && reference.periodic(p) &&
+            reference.periodic(q))
+          m(p, q) = static_cast<int>(std::nearbyint(t(p, q)));
+    for (int p = 0; p < dim_; ++p)
+      if (periodic_[p] && reference.periodic(p))
+        m(p, p) = static_cast<int>(std::nearbyint(t(p, p)));
+    const int det =
+        static_cast<int>(std::lround(m.topLeftCorner(dim_, dim_).cast<double>().determinant()));
+    if (det != 1 && det != -1) return Eigen::Matrix3i::Identity();
+    return m;
+  }
+
+  /// This cell in the basis nearest to `reference`'s (see basis_change_towards): the same
+  /// periodic space, with the same origin.
+  Cell in_basis_of(const Cell& reference) const {
+    const Eigen::Matrix3i m = basis_change_towards(reference);
+    if (m == Eigen::Matrix3i::Identity()) return *this;
+    return Cell(dim_, h_ * m.cast<double>(), origin_, periodic_);
+  }
+
   /// The point x seen through image n: x + h n.
   template <int D>
   Eigen::Matrix<double, D, 1> unwrap(const Eigen::Matrix<double, D, 1>& x,

@@ -38,10 +38,13 @@ class FileIOError : public Error {
               std::optional<std::int64_t> frame = {})
       : Error(format(path, what, line, frame)),
         path_(std::move(path)),
+        reason_(std::move(what)),
         line_(line),
         frame_(frame) {}
 
   const std::string& path() const { return path_; }
+  /// What is wrong, without the path, line and frame in front.
+  const std::string& reason() const { return reason_; }
   std::optional<std::int64_t> line() const { return line_; }
   std::optional<std::int64_t> frame() const { return frame_; }
 
@@ -53,7 +56,7 @@ class FileIOError : public Error {
     if (frame) s += " (frame " + std::to_string(*frame) + ")";
     return s + ": " + what;
   }
-  std::string path_;
+  std::string path_, reason_;
   std::optional<std::int64_t> line_, frame_;
 };
 

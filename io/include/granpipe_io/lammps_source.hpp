@@ -53,6 +53,10 @@ struct LammpsSourceOptions {
   std::vector<std::string> contact_keywords;
   double contact_tolerance = 0.0;  ///< for contacts detected from geometry, x mean diameter
   bool detect_contacts = true;     ///< detect contacts when no contact dump is given
+  /// A step that does not come after the one before it (a dump appended after a restart
+  /// from an earlier step): "refuse" (an error naming file, step and byte) or "keep_later"
+  /// (the earlier copies of the repeated steps are dropped, with a warning).
+  std::string repeated_steps = "refuse";
   std::string base_dir;            ///< relative paths resolve against it
 };
 

@@ -143,6 +143,7 @@ DumpHeader parse_header(std::string_view text, const FrameOrigin& at) {
       for (int a = 0; a < 3; ++a) box.periodic[a] = !box.has_flags || flags[a] == "pp";
       double v[3][4] = {};
       const int want = abc ? 4 : tilt ? 3 : 2;
+      const std::int64_t box_line = line_no() + 1;
       for (int a = 0; a < 3; ++a) {
         const std::string l = value_line("ITEM: BOX BOUNDS");
         const auto t = split(l.data(), l.size());
@@ -182,9 +183,21 @@ DumpHeader parse_header(std::string_view text, const FrameOrigin& at) {
           box.origin[a] = v[a][0];
         }
       }
+      // LAMMPS never writes an empty or inverted box; one means the header is damaged (and
+      // a negative length would turn every volume and fractional coordinate inside out).
+      if (!abc)
+        for (int a = 0; a < 3; ++a)
+          if (!(box.h(a, a) > 0)) {
+            const char* ax = "xyz";
+            fail(at, box_line + a, byte_of(b),
+                 std::string("box: ") + ax[a] + "hi must exceed " + ax[a] + "lo (got " + ax[a] +
+                     "lo " + std::to_string(box.origin[a]) + ", length " +
+                     std::to_string(box.h(a, a)) + ")");
+          }
       have_box = true;
     } else if (line.rfind("ITEM: ATOMS", 0) == 0 || line.rfind("ITEM: ENTRIES", 0) == 0) {
       const std::size_t skip = line.rfind("ITEM: ATOMS", 0) == 0 ? 11 : 13;
+      h.local = skip == 13;
       h.columns = split(p + skip, n - skip);
       if (!have_step || !have_rows)
         fail(at, line_no(), byte_of(b),

@@ -14,19 +14,11 @@
 #include <string_view>
 #include <vector>
 
+#include "dump_box.hpp"
 #include "granpipe/table.hpp"
 #include "text_file.hpp"
 
 namespace granpipe::io::lammps {
-
-struct DumpBox {
-  Eigen::Matrix3d h = Eigen::Matrix3d::Identity();  ///< cell vectors as columns
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-  std::array<bool, 3> periodic{true, true, true};
-  bool has_flags = true;  ///< false for old dumps without boundary flags
-  bool triclinic = false;
-  bool general = false;  ///< "abc origin" form: coordinates are in the general frame
-};
 
 struct DumpHeader {
   std::int64_t step = 0;
@@ -36,6 +28,7 @@ struct DumpHeader {
   DumpBox box;
   std::vector<std::string> columns;  ///< names after ITEM: ATOMS / ITEM: ENTRIES
   int box_digits = 0;                ///< most significant digits of a box bound (%g: 6)
+  bool local = false;                ///< ITEM: ENTRIES (a dump local), not ITEM: ATOMS
   std::size_t data_offset = 0;       ///< byte of the first data line within the frame text
   std::int64_t data_line = 0;        ///< its line number in the file
 };

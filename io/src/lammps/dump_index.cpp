@@ -1,6 +1,7 @@
 #include "dump_index.hpp"
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
@@ -9,6 +10,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include <spdlog/spdlog.h>
+
+#include "dump_frame.hpp"
+#include "granpipe/error.hpp"
 #include "line_masks.hpp"
 #include "text_file.hpp"
 
@@ -19,6 +24,13 @@ namespace {
 bool starts_with(const char* p, std::size_t n, const char* prefix) {
   const std::size_t k = std::strlen(prefix);
   return n >= k && std::memcmp(p, prefix, k) == 0;
+}
+
+/// A line that starts as a number would (not the cut-off start of an ITEM line).
+bool looks_like_data(const char* p, std::size_t n) {
+  std::size_t k = 0;
+  while (k < n && (p[k] == ' ' || p[k] == '\t')) ++k;
+  return k < n && ((p[k] >= '0' && p[k] <= '9') || p[k] == '-' || p[k] == '+' || p[k] == '.');
 }
 
 bool blank_or_comment(const char* p, std::size_t n) {
@@ -45,8 +57,11 @@ class Scanner {
  public:
   DumpIndex index;
 
+  explicit Scanner(std::string path) : path_(std::move(path)) {}
+
   // Returns false to stop (damage recorded).
   bool line(const char* p, std::size_t n, std::uint64_t offset, std::int64_t lineno) {
+    if (state_ != State::kData && in_frame_) header_.append(p, n).push_back('\n');
     switch (state_) {
       case State::kData:
         if (blank_or_comment(p, n)) return true;  // tolerated between data lines
@@ -68,14 +83,19 @@ class Scanner {
         break;
     }
     if (blank_or_comment(p, n)) return true;
-    if (!starts_with(p, n, "ITEM:"))
+    if (!starts_with(p, n, "ITEM:")) {
+      if (after_frame_ && !index.frames.empty() && looks_like_data(p, n))
+        return surplus_rows(offset, lineno);
       return damage(offset, lineno, "expected an 'ITEM:' line, got '" + preview(p, n) + "'");
+    }
     if (!in_frame_) {
       in_frame_ = true;
+      after_frame_ = false;
       cur_ = DumpFrame{};
       cur_.offset = offset;
       cur_.line = lineno;
       has_step_ = has_rows_ = false;
+      header_.assign(p, n).push_back('\n');
     }
     if (starts_with(p, n, "ITEM: TIMESTEP")) return expect(Value::kStep);
     if (starts_with(p, n, "ITEM: NUMBER OF ATOMS") ||
@@ -95,6 +115,7 @@ class Scanner {
         return damage(offset, lineno,
                       "'" + preview(p, n) + "' before ITEM: TIMESTEP and ITEM: NUMBER OF ...");
       seen_ = 0;
+      if (!header_parsed()) return false;
       if (cur_.rows == 0) {
         finish_frame(offset + n + 1);
         return true;
@@ -164,6 +185,35 @@ class Scanner {
   enum class State { kHeader, kValue, kBox, kData };
   enum class Value { kStep, kRows, kSkip };
 
+  /// The frame's header parsed as the frame reader will parse it (dump_frame.cpp), for its
+  /// time and box; one that does not parse is damage here, so that the frames before it stay.
+  bool header_parsed() {
+    try {
+      const DumpHeader h =
+          parse_header(header_, FrameOrigin{path_, static_cast<std::int64_t>(index.frames.size()),
+                                            cur_.offset, cur_.line});
+      cur_.time = h.time ? *h.time : NAN;
+      cur_.box = h.box;
+      return true;
+    } catch (const FileIOError& e) {
+      return damage(cur_.offset, e.line().value_or(cur_.line), frame_text() + ": " + e.reason());
+    }
+  }
+
+  /// A data line right after a frame's last row: the frame's NUMBER OF line counts fewer
+  /// rows than it has, so that frame (not the next) is the damaged one.
+  bool surplus_rows(std::uint64_t offset, std::int64_t lineno) {
+    const DumpFrame last = index.frames.back();
+    index.frames.pop_back();
+    return damage(last.offset, last.line,
+                  "frame " + std::to_string(index.frames.size()) + " (step " +
+                      std::to_string(last.step) + "): its NUMBER OF " +
+                      (kind_ == "atom" ? "ATOMS" : "ENTRIES") + " says " +
+                      std::to_string(last.rows) + ", but more " + kind_ +
+                      " lines follow, from line " + std::to_string(lineno) + " at byte " +
+                      std::to_string(offset) + ", where the next frame's ITEM: TIMESTEP was due");
+  }
+
   bool expect(Value v) {
     value_ = v;
     state_ = State::kValue;
@@ -191,6 +241,7 @@ class Scanner {
     cur_.length = end_offset - cur_.offset;
     index.frames.push_back(cur_);
     in_frame_ = false;
+    after_frame_ = true;
     state_ = State::kHeader;
   }
   std::string frame_text() const {
@@ -208,10 +259,13 @@ class Scanner {
   }
 #endif
 
+  std::string path_;
+  std::string header_;  // the current frame's header lines, up to its ITEM: ATOMS / ENTRIES
   State state_ = State::kHeader;
   Value value_ = Value::kSkip;
   DumpFrame cur_;
   bool in_frame_ = false, has_step_ = false, has_rows_ = false;
+  bool after_frame_ = false;  // a frame ended and no ITEM line has come since
   std::int64_t seen_ = 0;
   int box_lines_ = 0;
   std::string kind_ = "atom";
@@ -219,7 +273,7 @@ class Scanner {
 
 DumpIndex scan(const std::string& path) {
   TextFile f(path);
-  Scanner sc;
+  Scanner sc(path);
   // 256 KiB chunks, which stay in the processor's cache between the copy out of the page
   // cache and the scan (4 MiB ones made the scan of a 315 MB dump 0.10 s against 0.085 s),
   // or the whole file when it is smaller (many small dumps, the fuzzer).
@@ -234,7 +288,23 @@ DumpIndex scan(const std::string& path) {
   std::uint64_t base = 0;  // offset of buf[0] (after carry)
   std::int64_t lineno = 0;
   while (true) {
-    const std::size_t got = f.read(buf.data(), buf.size());
+    std::size_t got = 0;
+    try {
+      got = f.read(buf.data(), buf.size());
+    } catch (const FileIOError& e) {
+      // A damaged .gz: what came out before the damage was checked frame by frame as usual,
+      // so those frames are kept (a check-sum failure is only found at the stream's end).
+      if (!sc.index.damage)
+        sc.index.damage = DumpDamage{
+            base, lineno, e.reason() + " (after " + std::to_string(base) + " uncompressed bytes)"};
+      if (e.reason().find("incorrect data check") != std::string::npos)
+        spdlog::warn(
+            "{}: the gzip stream's check value does not match: some byte of it is wrong, and "
+            "gzip cannot tell which; the {} frames that decompressed are read, and any of them "
+            "may hold a wrong value",
+            path, sc.index.frames.size());
+      return sc.index;
+    }
     if (got == 0) break;
     const char* p = buf.data();
     const char* end = p + got;
@@ -287,70 +357,130 @@ DumpIndex scan(const std::string& path) {
   return sc.index;
 }
 
-constexpr char kMagic[8] = {'G', 'P', 'I', 'D', 'X', '0', '0', '1'};
+constexpr char kMagic[8] = {'G', 'P', 'I', 'D', 'X', '0', '0', '2'};
 
+/// What the saved index was built from: the file's size and mtime, and a hash of sampled
+/// bytes (its first and last 4 KiB as stored, and for a plain file the first bytes of up to
+/// 64 of the indexed frames), so that a file rewritten with the same size and mtime is seen.
 struct Stamp {
   std::uint64_t size = 0;
   std::int64_t mtime_ns = 0;
+  std::uint64_t content = 0;
+  bool operator==(const Stamp&) const = default;
 };
 
 Stamp stamp_of(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return {};
   return {static_cast<std::uint64_t>(st.st_size),
-          st.st_mtim.tv_sec * 1000000000LL + st.st_mtim.tv_nsec};
+          st.st_mtim.tv_sec * 1000000000LL + st.st_mtim.tv_nsec, 0};
 }
 
-std::optional<DumpIndex> load(const std::string& idx, const Stamp& s) {
+/// FNV-1a over the sampled bytes: a change detector, not a seal.
+std::uint64_t content_hash(const std::string& path, std::uint64_t size, const DumpIndex& d) {
+  std::ifstream in(path, std::ios::binary);
+  std::uint64_t hash = 1469598103934665603ULL;
+  std::string buf;
+  auto mix = [&](std::uint64_t at, std::size_t n) {
+    if (at >= size) return;
+    buf.resize(static_cast<std::size_t>(std::min<std::uint64_t>(n, size - at)));
+    in.seekg(static_cast<std::streamoff>(at));
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    for (const char c : buf) hash = (hash ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
+  };
+  mix(0, 4096);
+  mix(size > 4096 ? size - 4096 : 0, 4096);
+  const bool gz = path.size() > 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
+  if (!gz && !d.frames.empty()) {  // a .gz's offsets are of the uncompressed text
+    const std::size_t n = d.frames.size(), samples = std::min<std::size_t>(n, 64);
+    for (std::size_t k = 0; k < samples; ++k)
+      mix(d.frames[k * (n - 1) / std::max<std::size_t>(samples - 1, 1)].offset, 48);
+  }
+  return hash;
+}
+
+template <class T>
+void put(std::ostream& out, const T& v) {
+  out.write(reinterpret_cast<const char*>(&v), sizeof v);
+}
+template <class T>
+void get(std::istream& in, T& v) {
+  in.read(reinterpret_cast<char*>(&v), sizeof v);
+}
+
+void put_frame(std::ostream& out, const DumpFrame& f) {
+  put(out, f.offset), put(out, f.length), put(out, f.line), put(out, f.step), put(out, f.rows);
+  put(out, f.time);
+  for (int k = 0; k < 9; ++k) put(out, f.box.h.data()[k]);
+  for (int k = 0; k < 3; ++k) put(out, f.box.origin[k]);
+  const std::uint8_t flags = (f.box.periodic[0] ? 1 : 0) | (f.box.periodic[1] ? 2 : 0) |
+                             (f.box.periodic[2] ? 4 : 0) | (f.box.has_flags ? 8 : 0) |
+                             (f.box.triclinic ? 16 : 0) | (f.box.general ? 32 : 0);
+  put(out, flags);
+}
+
+void get_frame(std::istream& in, DumpFrame& f) {
+  get(in, f.offset), get(in, f.length), get(in, f.line), get(in, f.step), get(in, f.rows);
+  get(in, f.time);
+  for (int k = 0; k < 9; ++k) get(in, f.box.h.data()[k]);
+  for (int k = 0; k < 3; ++k) get(in, f.box.origin[k]);
+  std::uint8_t flags = 0;
+  get(in, flags);
+  for (int a = 0; a < 3; ++a) f.box.periodic[a] = flags & (1 << a);
+  f.box.has_flags = flags & 8;
+  f.box.triclinic = flags & 16;
+  f.box.general = flags & 32;
+}
+
+std::optional<DumpIndex> load(const std::string& path, const std::string& idx, Stamp s) {
   std::ifstream in(idx, std::ios::binary);
   if (!in) return std::nullopt;
   char magic[8];
   Stamp old;
   std::uint64_t n = 0;
   in.read(magic, 8);
-  in.read(reinterpret_cast<char*>(&old), sizeof old);
-  in.read(reinterpret_cast<char*>(&n), sizeof n);
-  if (!in || std::memcmp(magic, kMagic, 8) != 0 || old.size != s.size || old.mtime_ns != s.mtime_ns)
+  get(in, old.size), get(in, old.mtime_ns), get(in, old.content);
+  get(in, n);
+  if (!in || std::memcmp(magic, kMagic, 8) != 0 || old.size != s.size ||
+      old.mtime_ns != s.mtime_ns || n > s.size)
     return std::nullopt;
   DumpIndex d;
   d.frames.resize(n);
-  in.read(reinterpret_cast<char*>(d.frames.data()),
-          static_cast<std::streamsize>(n * sizeof(DumpFrame)));
+  for (DumpFrame& f : d.frames) get_frame(in, f);
   std::uint8_t has_damage = 0;
-  in.read(reinterpret_cast<char*>(&has_damage), 1);
+  get(in, has_damage);
   if (has_damage) {
     DumpDamage dd;
     std::uint64_t len = 0;
-    in.read(reinterpret_cast<char*>(&dd.offset), sizeof dd.offset);
-    in.read(reinterpret_cast<char*>(&dd.line), sizeof dd.line);
-    in.read(reinterpret_cast<char*>(&len), sizeof len);
+    get(in, dd.offset), get(in, dd.line), get(in, len);
     if (!in || len > (1u << 20)) return std::nullopt;
     dd.what.resize(len);
     in.read(dd.what.data(), static_cast<std::streamsize>(len));
     d.damage = dd;
   }
   if (!in) return std::nullopt;
+  s.content = content_hash(path, s.size, d);
+  if (!(s == old)) return std::nullopt;
   return d;
 }
 
-void save(const std::string& idx, const Stamp& s, const DumpIndex& d) {
-  const std::string tmp = idx + ".tmp";
+void save(const std::string& path, const std::string& idx, Stamp s, const DumpIndex& d) {
+  s.content = content_hash(path, s.size, d);
+  // Per process: two runs opening one new dump at once must not write into one file.
+  const std::string tmp = idx + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) return;  // read-only folder: the index is an optimisation, not a requirement
     const std::uint64_t n = d.frames.size();
     out.write(kMagic, 8);
-    out.write(reinterpret_cast<const char*>(&s), sizeof s);
-    out.write(reinterpret_cast<const char*>(&n), sizeof n);
-    out.write(reinterpret_cast<const char*>(d.frames.data()),
-              static_cast<std::streamsize>(n * sizeof(DumpFrame)));
+    put(out, s.size), put(out, s.mtime_ns), put(out, s.content);
+    put(out, n);
+    for (const DumpFrame& f : d.frames) put_frame(out, f);
     const std::uint8_t has_damage = d.damage ? 1 : 0;
-    out.write(reinterpret_cast<const char*>(&has_damage), 1);
+    put(out, has_damage);
     if (d.damage) {
       const std::uint64_t len = d.damage->what.size();
-      out.write(reinterpret_cast<const char*>(&d.damage->offset), sizeof d.damage->offset);
-      out.write(reinterpret_cast<const char*>(&d.damage->line), sizeof d.damage->line);
-      out.write(reinterpret_cast<const char*>(&len), sizeof len);
+      put(out, d.damage->offset), put(out, d.damage->line), put(out, len);
       out.write(d.damage->what.data(), static_cast<std::streamsize>(len));
     }
     if (!out) return;
@@ -365,9 +495,9 @@ DumpIndex index_dump(const std::string& path, bool persist) {
   const Stamp s = stamp_of(path);
   const std::string idx = path + ".gpidx";
   if (persist)
-    if (auto d = load(idx, s)) return *d;
+    if (auto d = load(path, idx, s)) return *d;
   DumpIndex d = scan(path);
-  if (persist) save(idx, s, d);
+  if (persist) save(path, idx, s, d);
   return d;
 }
 

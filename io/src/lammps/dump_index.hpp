@@ -1,13 +1,18 @@
 // The frame index of a LAMMPS/LIGGGHTS text dump (atom or local): where each frame starts,
-// its line, timestep and row count. Built by one streaming pass that skips data lines
-// without parsing them, and persisted beside the dump as FILE.gpidx (rebuilt when the dump's
-// size or mtime changes), so that any frame of a 10 GB dump is one seek away.
+// its line, timestep, row count, time and box. Built by one streaming pass that parses each
+// header and skips data lines without parsing them, and persisted beside the dump as
+// FILE.gpidx (rebuilt when the dump's size, mtime or sampled content changes), so that any
+// frame of a 10 GB dump is one seek away, and a deforming box's neighbour frames (for the
+// cell's rate) need no read at all.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "dump_box.hpp"
 
 namespace granpipe::io::lammps {
 
@@ -17,6 +22,8 @@ struct DumpFrame {
   std::int64_t line = 0;     ///< 1-based line number of that first line
   std::int64_t step = 0;
   std::int64_t rows = 0;  ///< NUMBER OF ATOMS or NUMBER OF ENTRIES
+  double time = NAN;      ///< ITEM: TIME, NaN when the header has none
+  DumpBox box;            ///< ITEM: BOX BOUNDS (identity with has_flags false when absent)
 };
 
 /// Where and why the scan stopped early; frames before it are complete.
@@ -31,7 +38,9 @@ struct DumpIndex {
   std::optional<DumpDamage> damage;
 };
 
-/// Scans `path` (plain or .gz). Uses or refreshes PATH.gpidx when `persist` is set.
+/// Scans `path` (plain or .gz). Uses or refreshes PATH.gpidx when `persist` is set. A header
+/// that does not parse, a count of rows that disagrees with the lines that follow, or a gzip
+/// stream that breaks off is damage: the frames before it are complete.
 DumpIndex index_dump(const std::string& path, bool persist = true);
 
 }  // namespace granpipe::io::lammps

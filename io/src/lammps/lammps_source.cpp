@@ -93,6 +93,11 @@ struct AtomMap {
 AtomMap map_atoms(const DumpHeader& h, int dim,
                   const std::map<std::string, std::vector<std::string>>& user,
                   const FrameOrigin& at) {
+  if (h.local)
+    throw FileIOError(at.path,
+                      "this is a dump local (ITEM: ENTRIES), not a dump of atoms: name it under "
+                      "'contacts:' in the source block, beside the atom dump under 'atoms:'",
+                      h.data_line - 1, at.frame);
   AtomMap m;
   std::set<int> used;
   const char* axes = "xyz";
@@ -201,13 +206,23 @@ class LammpsSource final : public TrajectorySource {
       throw InputError("source: rates must be velocity or finite_difference (got " + o.rates + ")");
     if (o.rates == "finite_difference" && o.rate_interval <= 0)
       throw InputError("source: rate_interval must be a positive number of steps");
+    if (o.repeated_steps != "refuse" && o.repeated_steps != "keep_later")
+      throw InputError("source: repeated_steps must be refuse or keep_later (got " +
+                       o.repeated_steps + ")");
     atoms_ = expand(o.atoms, o.base_dir, "atom dump");
     for (std::size_t f = 0; f < atoms_.size(); ++f) {
-      for (std::size_t k = 0; k < atoms_[f].index.frames.size(); ++k) frames_.push_back({f, k});
+      for (std::size_t k = 0; k < atoms_[f].index.frames.size(); ++k) add_frame({f, k});
       if (atoms_[f].index.damage) {
         damaged_ = f;
         break;  // frames after damage are not trusted
       }
+    }
+    if (frames_.empty() && damaged_) {  // nothing to keep: the damage is the answer
+      const auto& f = atoms_[*damaged_];
+      throw FileIOError(f.path,
+                        f.index.damage->what + " (byte " + std::to_string(f.index.damage->offset) +
+                            "); no frame before it is complete",
+                        f.index.damage->line, 0);
     }
     if (!o.contacts.empty()) {
       contacts_ = expand(o.contacts, o.base_dir, "contact dump");
@@ -221,13 +236,7 @@ class LammpsSource final : public TrajectorySource {
     info_.format = o.format;
     pair_frames();
     info_.frames = static_cast<std::int64_t>(analysis_.size()) + (damaged_ ? 1 : 0);
-    if (frames_.empty()) {
-      if (damaged_) {
-        info_.dim = o.dimension ? o.dimension : 3;
-        return;
-      }
-      throw FileIOError(info_.path, "no frame in the dump (empty file?)");
-    }
+    if (frames_.empty()) throw FileIOError(info_.path, "no frame in the dump (empty file?)");
     // Dimension and columns from the first frame: its header, and all of it only to
     // detect the dimension (the buffer is then given back).
     const FrameOrigin at = origin(0);
@@ -292,7 +301,7 @@ class LammpsSource final : public TrajectorySource {
 
   FrameInfo read_info(std::int64_t index) override {
     const std::int64_t k = dump_of(index);
-    FrameInfo fi = frame_info(k, header(k), fd_ ? partner_[index] : -1);
+    FrameInfo fi = frame_info(k, fd_ ? partner_[index] : -1);
     fi.index = index;
     return fi;
   }
@@ -343,8 +352,14 @@ class LammpsSource final : public TrajectorySource {
     const FrameOrigin at = origin(k);
     const DumpHeader h =  // from the frame's first bytes: no second read
         lammps::parse_header(std::string_view(text.buffer->data(), text.filled), at);
+    if (h.step != dump_frame(k).step)  // the saved index no longer describes the file
+      throw FileIOError(at.path,
+                        "the frame index says step " + std::to_string(dump_frame(k).step) +
+                            " here, the file says " + std::to_string(h.step) + " (delete " +
+                            at.path + ".gpidx to rebuild it)",
+                        at.line, at.frame);
     Eigen::Vector3d origin_rate = Eigen::Vector3d::Zero();
-    fi = frame_info(k, h, partner, &origin_rate);
+    fi = frame_info(k, partner, &origin_rate);
     const int d = info_.dim;
     if (h.box_digits == 6 && !warned_box_) {
       warned_box_ = true;
@@ -448,6 +463,44 @@ class LammpsSource final : public TrajectorySource {
     return {atoms_[r.file].path, index, fr.offset, fr.line};
   }
 
+  /// Dump frame k as the index has it: offset, step, time, box.
+  const lammps::DumpFrame& dump_frame(std::int64_t k) const {
+    const Ref r = frames_[static_cast<std::size_t>(k)];
+    return atoms_[r.file].index.frames[r.frame];
+  }
+
+  /// Appends a dump frame in file order. A step that does not come after the last one (a
+  /// dump appended after a restart from an earlier step, or overlapping files) is refused, or
+  /// with repeated_steps: keep_later replaces the frames from that step on.
+  void add_frame(Ref r) {
+    const lammps::DumpFrame& fr = atoms_[r.file].index.frames[r.frame];
+    if (!frames_.empty() &&
+        fr.step <= dump_frame(static_cast<std::int64_t>(frames_.size()) - 1).step) {
+      const std::int64_t prev = dump_frame(static_cast<std::int64_t>(frames_.size()) - 1).step;
+      const std::string& path = atoms_[r.file].path;
+      if (opt_.repeated_steps == "refuse")
+        throw FileIOError(path,
+                          "step " + std::to_string(fr.step) + " (byte " +
+                              std::to_string(fr.offset) + ") does not come after step " +
+                              std::to_string(prev) +
+                              ": a dump appended after a restart from an earlier step? Set "
+                              "repeated_steps: keep_later in the source block to keep the later "
+                              "copy of each step",
+                          fr.line, static_cast<std::int64_t>(frames_.size()));
+      std::size_t dropped = 0;
+      while (!frames_.empty() &&
+             dump_frame(static_cast<std::int64_t>(frames_.size()) - 1).step >= fr.step) {
+        frames_.pop_back();
+        ++dropped;
+      }
+      spdlog::warn(
+          "{}:{}: step {} (byte {}) comes after step {}: the {} earlier frame(s) from step {} on "
+          "are replaced by the later ones (repeated_steps: keep_later)",
+          path, fr.line, fr.step, fr.offset, prev, dropped, fr.step);
+    }
+    frames_.push_back(r);
+  }
+
   /// The dump frame behind source frame `index`; the damage error for the frame after the
   /// last complete one.
   std::int64_t dump_of(std::int64_t index) const {
@@ -522,10 +575,16 @@ class LammpsSource final : public TrajectorySource {
     s.buffer = &buffer;
     s.filled = first.size();
     s.complete = first.size() == fr.length;
-    s.more = [&file, left = fr.length - first.size()](char* out, std::size_t n) mutable {
+    // The stream keeps its own place: anything else read from the file in between (another
+    // frame's header, say) must not move it.
+    s.more = [&file, at = fr.offset + first.size(), left = fr.length - first.size()](
+                 char* out, std::size_t n) mutable {
+      if (!left) return std::size_t{0};
+      file.seek(at);
       const std::size_t got =
-          left ? file.read(out, static_cast<std::size_t>(std::min<std::uint64_t>(n, left))) : 0;
+          file.read(out, static_cast<std::size_t>(std::min<std::uint64_t>(n, left)));
       left -= got;
+      at += got;
       return got;
     };
     return s;
@@ -605,14 +664,14 @@ class LammpsSource final : public TrajectorySource {
         origin(k));
   }
 
-  double time_of(const DumpHeader& h) const {
-    if (h.time) return *h.time;
-    return opt_.timestep > 0 ? opt_.timestep * static_cast<double>(h.step)
-                             : static_cast<double>(h.step);
+  double time_of(const lammps::DumpFrame& fr) const {
+    if (!std::isnan(fr.time)) return fr.time;
+    return opt_.timestep > 0 ? opt_.timestep * static_cast<double>(fr.step)
+                             : static_cast<double>(fr.step);
   }
 
-  Cell cell_of(const DumpHeader& h, const FrameOrigin& at) {
-    if (!h.box.has_flags && !warned_flags_) {
+  Cell cell_of(const lammps::DumpBox& box, const FrameOrigin& at) {
+    if (!box.has_flags && !warned_flags_) {
       spdlog::warn(
           "{}: ITEM: BOX BOUNDS has no boundary flags (an old dump); assuming periodic on every "
           "axis",
@@ -620,40 +679,43 @@ class LammpsSource final : public TrajectorySource {
       warned_flags_ = true;
     }
     try {
-      return Cell(info_.dim, h.box.h, h.box.origin, h.box.periodic);
+      return Cell(info_.dim, box.h, box.origin, box.periodic);
     } catch (const InputError& e) {
       throw FileIOError(at.path, std::string("box: ") + e.what(), at.line, at.frame);
     }
   }
 
-  /// Metadata of dump frame k from its parsed header; `origin_rate` receives the cell
-  /// origin's velocity when the box changes (for peculiar velocities). The cell's velocity
-  /// gradient, only when the box does change (a fixed box has no cell-derived mean field),
-  /// is from the box change to `partner` when it is >= 0 (a forward difference over the same
-  /// interval as the finite-difference rates: exact for fix deform's linear box motion), else
-  /// a central difference over the neighbouring frames (one-sided at the ends).
-  FrameInfo frame_info(std::int64_t k, const DumpHeader& h, std::int64_t partner,
+  /// Metadata of dump frame k from the index (its header as the scan parsed it: no read);
+  /// `origin_rate` receives the cell origin's velocity when the box changes (for peculiar
+  /// velocities). The cell's velocity gradient, only when the box does change (a fixed box has
+  /// no cell-derived mean field), is from the box change to `partner` when it is >= 0 (a
+  /// forward difference over the same interval as the finite-difference rates: exact for fix
+  /// deform's linear box motion), else a central difference over the neighbouring frames
+  /// (one-sided at the ends). The cells are differenced in one basis, frame k's, so that a
+  /// tilt flip between them is no jump.
+  FrameInfo frame_info(std::int64_t k, std::int64_t partner,
                        Eigen::Vector3d* origin_rate = nullptr) {
+    const lammps::DumpFrame& fr = dump_frame(k);
     FrameInfo fi;
     fi.index = k;
-    fi.step = h.step;
-    fi.time = time_of(h);
+    fi.step = fr.step;
+    fi.time = time_of(fr);
     fi.dim = info_.dim;
-    fi.cell = cell_of(h, origin(k));
+    fi.cell = cell_of(fr.box, origin(k));
     if (info_.has_cell_velocity_gradient && frames_.size() > 1) {
       const auto last = static_cast<std::int64_t>(frames_.size()) - 1;
       const std::int64_t a = partner >= 0 ? k : std::max<std::int64_t>(0, k - 1);
       const std::int64_t b = partner >= 0 ? partner : std::min<std::int64_t>(last, k + 1);
-      const DumpHeader ha = a == k ? h : header(a), hb = b == k ? h : header(b);
-      const double dt = time_of(hb) - time_of(ha);
+      const double dt = time_of(dump_frame(b)) - time_of(dump_frame(a));
       if (dt > 0) {
-        const Eigen::Matrix3d hdot = (hb.box.h - ha.box.h) / dt;
+        const int d = info_.dim;
+        const Cell ca = cell_of(dump_frame(a).box, origin(a)).in_basis_of(fi.cell);
+        const Cell cb = cell_of(dump_frame(b).box, origin(b)).in_basis_of(fi.cell);
         Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
-        L.topLeftCorner(info_.dim, info_.dim) =
-            hdot.topLeftCorner(info_.dim, info_.dim) *
-            h.box.h.topLeftCorner(info_.dim, info_.dim).inverse();
+        L.topLeftCorner(d, d) =
+            (cb.h() - ca.h()).topLeftCorner(d, d) / dt * fi.cell.h_inverse().topLeftCorner(d, d);
         fi.cell_velocity_gradient = L;
-        if (origin_rate) *origin_rate = (hb.box.origin - ha.box.origin) / dt;
+        if (origin_rate) *origin_rate = (cb.origin() - ca.origin()) / dt;
       }
     }
     return fi;
@@ -727,11 +789,10 @@ class LammpsSource final : public TrajectorySource {
           info_.path, a);
   }
 
-  bool box_changes() {
-    if (frames_.size() < 2) return false;
-    const Eigen::Matrix3d h0 = header(0).box.h;
-    return header(static_cast<std::int64_t>(frames_.size()) - 1).box.h != h0 ||
-           (frames_.size() > 2 && header(1).box.h != h0);
+  bool box_changes() const {
+    for (std::size_t k = 1; k < frames_.size(); ++k)
+      if (dump_frame(static_cast<std::int64_t>(k)).box.h != dump_frame(0).box.h) return true;
+    return false;
   }
 
   int detect_dimension(std::string_view text, const DumpHeader& h, const FrameOrigin& at) {

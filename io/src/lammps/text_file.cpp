@@ -32,11 +32,27 @@ TextFile::~TextFile() {
 
 std::size_t TextFile::read(char* out, std::size_t n) {
   if (gz_) {
+    const z_off_t at = gztell(static_cast<gzFile>(gz_));
     const int got = gzread(static_cast<gzFile>(gz_), out, static_cast<unsigned>(n));
     if (got < 0) {
       int err = 0;
-      const char* msg = gzerror(static_cast<gzFile>(gz_), &err);
-      throw FileIOError(path_, std::string("gzip stream is damaged: ") + (msg ? msg : "?"));
+      std::string msg = gzerror(static_cast<gzFile>(gz_), &err);
+      // zlib names the stream it was given, "<fd:4>: ...": the path is ours to name.
+      if (msg.rfind("<fd:", 0) == 0 && msg.find(": ") != std::string::npos)
+        msg.erase(0, msg.find(": ") + 2);
+      // zlib drops all it decompressed in the failing call (up to its 2 MiB buffer): read the
+      // same bytes again in small steps, so that what precedes the damage is not lost. The
+      // stream is then opened afresh, since zlib's stays failed; a read that reaches the
+      // damage again fails again.
+      const std::size_t saved = salvage(static_cast<std::uint64_t>(at), out, n);
+      gzclose(static_cast<gzFile>(gz_));
+      gz_ = gzopen(path_.c_str(), "rb");
+      if (!gz_) throw FileIOError(path_, "cannot open as gzip again after: " + msg);
+      gzbuffer(static_cast<gzFile>(gz_), 1 << 20);
+      seek(static_cast<std::uint64_t>(at) + saved);
+      if (saved) return saved;
+      throw FileIOError(path_, "the gzip stream is damaged: " + msg + " (at uncompressed byte " +
+                                   std::to_string(at) + ")");
     }
     return static_cast<std::size_t>(got);
   }
@@ -51,6 +67,22 @@ std::size_t TextFile::read(char* out, std::size_t n) {
     total += static_cast<std::size_t>(got);
     offset_ += static_cast<std::uint64_t>(got);
   }
+  return total;
+}
+
+std::size_t TextFile::salvage(std::uint64_t at, char* out, std::size_t n) {
+  gzFile g = gzopen(path_.c_str(), "rb");
+  if (!g) return 0;
+  gzbuffer(g, 4096);
+  std::size_t total = 0;
+  if (gzseek(g, static_cast<z_off_t>(at), SEEK_SET) >= 0)
+    while (total < n) {
+      const int got =
+          gzread(g, out + total, static_cast<unsigned>(std::min<std::size_t>(n - total, 4096)));
+      if (got <= 0) break;
+      total += static_cast<std::size_t>(got);
+    }
+  gzclose(g);
   return total;
 }
 

@@ -37,6 +37,10 @@ class TextFile {
   std::string_view read_into(std::uint64_t offset, std::size_t n, Buffer& into);
 
  private:
+  /// After a gzip error: the bytes from uncompressed offset `at` that a fresh stream read in
+  /// small steps still gives, up to n.
+  std::size_t salvage(std::uint64_t at, char* out, std::size_t n);
+
   std::string path_;
   void* gz_ = nullptr;  // gzFile
   int fd_ = -1;
