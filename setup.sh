@@ -15,7 +15,7 @@ packages=(
   chromium                                      # the test that opens report.html headless
   python3-vtk9                                  # the test that reads output.vtu back with VTK
   python3 python3-h5py python3-mdanalysis       # outside readers the tests compare with
-  lammps                                        # real LAMMPS output for the reader tests
+  lammps openmpi-bin                            # real LAMMPS output for the reader tests (and by 2 MPI ranks)
   liggghts                                      # real LIGGGHTS output for the reader tests
 )
 missing=()

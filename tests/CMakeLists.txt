@@ -120,7 +120,8 @@ add_test(NAME liggghts_make_scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ligg
 set_tests_properties(liggghts_make_scenes PROPERTIES FIXTURES_SETUP liggghts_scenes TIMEOUT 300)
 add_executable(liggghts_real_test liggghts_real_test.cpp)
 target_link_libraries(liggghts_real_test PRIVATE granpipe_io spdlog::spdlog GTest::gtest_main)
-target_compile_definitions(liggghts_real_test PRIVATE LIGGGHTS_SCENES_DIR="${LIGGGHTS_SCENES_DIR}")
+target_compile_definitions(liggghts_real_test PRIVATE ${TEST_DEFS} LIGGGHTS_SCENES_DIR="${LIGGGHTS_SCENES_DIR}")
+target_include_directories(liggghts_real_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 granpipe_warnings(liggghts_real_test)
 gtest_discover_tests(liggghts_real_test PROPERTIES FIXTURES_REQUIRED liggghts_scenes)
 
@@ -132,6 +133,21 @@ target_compile_definitions(statics_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS
 granpipe_warnings(statics_real_test)
 add_dependencies(statics_real_test coordination fabric particle_stress void_cells delaunay_cells)
 gtest_discover_tests(statics_real_test PROPERTIES FIXTURES_REQUIRED "lammps_scenes;liggghts_scenes")
+
+# Outside output at the size users have: paper-size deforming boxes by 1 and 2 MPI
+# processes, a tilt flip, a restart appended (Debian's lmp, about 30 s).
+set(OUTSIDE_SCENES_DIR ${CMAKE_CURRENT_BINARY_DIR}/outside_scenes)
+add_test(NAME lammps_make_outside_scenes
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lammps/make_outside_scenes.sh ${OUTSIDE_SCENES_DIR})
+set_tests_properties(lammps_make_outside_scenes PROPERTIES FIXTURES_SETUP outside_scenes TIMEOUT 600)
+add_executable(outside_real_test outside_real_test.cpp)
+target_link_libraries(outside_real_test PRIVATE granpipe_plugin_testing granpipe_io)
+target_compile_definitions(outside_real_test PRIVATE ${TEST_DEFS}
+  OUTSIDE_SCENES_DIR="${OUTSIDE_SCENES_DIR}")
+target_include_directories(outside_real_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+granpipe_warnings(outside_real_test)
+add_dependencies(outside_real_test granpipe coordination particle_stress)
+gtest_discover_tests(outside_real_test PROPERTIES FIXTURES_REQUIRED outside_scenes)
 
 # The kinematic measures on real LAMMPS output, through the loader.
 add_executable(kinematics_real_test kinematics_real_test.cpp)

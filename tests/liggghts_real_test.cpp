@@ -4,9 +4,12 @@
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "granpipe_io/lammps_source.hpp"
+#include "shell.hpp"
 
 using namespace granpipe;
 
@@ -18,10 +21,11 @@ const std::vector<std::string> kAll = {
     "torque", "history", "contactArea", "contactPoint", "delta"};
 
 std::unique_ptr<io::TrajectorySource> open(const std::string& run,
-                                           std::vector<std::string> keywords) {
+                                           std::vector<std::string> keywords,
+                                           const std::string& dir = kScenes) {
   io::LammpsSourceOptions o;
   o.format = "liggghts";
-  o.base_dir = kScenes;
+  o.base_dir = dir;
   o.atoms = {run + ".atoms.dump"};
   o.contacts = {run + ".contacts.dump"};
   o.contact_keywords = std::move(keywords);
@@ -165,4 +169,45 @@ TEST(LiggghtsReal, KeywordSubsetsAndMismatchesAreHandled) {
         << e.what();
   }
   EXPECT_THROW(open("some", {"id", "forces"}), InputError);
+}
+
+// The advice for full precision is a dump_modify line that Debian's LIGGGHTS 3.8 accepts (it
+// refuses LAMMPS's "format float %.16g"): the scene is run again with the line granpipe gave,
+// and its contact forces then have their 16 digits and no warning.
+TEST(LiggghtsReal, TheFullPrecisionAdviceIsALineLiggghtsAccepts) {
+  auto capture = [](const std::function<void()>& f) {
+    auto messages = std::make_shared<std::ostringstream>();
+    auto previous = spdlog::default_logger();
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>(
+        "capture", std::make_shared<spdlog::sinks::ostream_sink_mt>(*messages)));
+    f();
+    spdlog::set_default_logger(previous);
+    return messages->str();
+  };
+  const std::string m = capture([] { open("some", {"force", "id", "delta"})->read(0, {}); });
+  const std::size_t at = m.find("dump_modify ID format \"");
+  ASSERT_NE(at, std::string::npos) << m;
+  std::string line = m.substr(at, m.find('\n', at) - at);
+  line.replace(line.find(" ID "), 4, " d2 ");
+  EXPECT_EQ(line, "dump_modify d2 format \"" +
+                      std::string("%.16g %.16g %.16g %.16g %.16g %.16g %.16g") + "\"");
+  const auto dir = test::scratch("liggghts_advice", "run");
+  std::ifstream in(std::string(GRANPIPE_SOURCE_DIR) + "/tests/liggghts/gran3d.in");
+  std::ofstream out(dir / "advised.in");
+  for (std::string l; std::getline(in, l);) {
+    out << l << "\n";
+    if (l.rfind("dump            d2", 0) == 0) out << line << "\n";
+  }
+  out.close();
+  std::string cols;
+  for (int q = 1; q <= 7; ++q) cols += " c_cp[" + std::to_string(q) + "]";
+  const auto r = test::sh("cd " + dir.string() +
+                          " && liggghts -in advised.in -log advised.log -screen none -var kw "
+                          "'force id delta' -var out some -var cols '" +
+                          cols + "'");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string again = capture([&] {
+    open("some", {"force", "id", "delta"}, dir.string())->read(0, {});
+  });
+  EXPECT_EQ(again.find("contact forces have at most 6"), std::string::npos) << again;
 }

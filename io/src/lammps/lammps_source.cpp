@@ -418,7 +418,7 @@ class LammpsSource final : public TrajectorySource {
       if (wanted(name)) add(name.c_str(), {c}, DType::kFloat64, Shape::kScalar, false);
     lammps::parse_rows(text, h, at, sinks);
     if (k == 0 && !warned_precision_) {
-      warn_precision(pos_digits, "positions", "atom", info_.path);
+      warn_precision(pos_digits, "positions", "atom", info_.path, h);
       warned_precision_ = true;
     }
 
@@ -789,6 +789,19 @@ class LammpsSource final : public TrajectorySource {
           info_.path, a);
   }
 
+  /// The largest change of a cell vector in one step between dump frame k and its neighbours.
+  double box_change_per_step(std::int64_t k) {
+    double most = 0;
+    for (const std::int64_t n : {k - 1, k + 1}) {
+      if (n < 0 || n >= static_cast<std::int64_t>(frames_.size())) continue;
+      const double steps = std::abs(static_cast<double>(dump_frame(n).step - dump_frame(k).step));
+      const Cell a = cell_of(dump_frame(k).box, origin(k));
+      const Cell b = cell_of(dump_frame(n).box, origin(n)).in_basis_of(a);  // a flip is no change
+      if (steps > 0) most = std::max(most, (b.h() - a.h()).colwise().norm().maxCoeff() / steps);
+    }
+    return most;
+  }
+
   bool box_changes() const {
     for (std::size_t k = 1; k < frames_.size(); ++k)
       if (dump_frame(static_cast<std::int64_t>(k)).box.h != dump_frame(0).box.h) return true;
@@ -813,14 +826,28 @@ class LammpsSource final : public TrajectorySource {
     return 2;
   }
 
-  /// `path`: the dump the columns are in (the atom dump's or the contact dump's).
-  void warn_precision(int digits, const char* what, const char* dump, const std::string& path) {
+  /// `path`: the dump the columns are in (the atom dump's or the contact dump's); `h` its
+  /// header, for the dump_modify line to give.
+  void warn_precision(int digits, const char* what, const char* dump, const std::string& path,
+                      const DumpHeader& h) {
     if (digits == 6)  // %g leaves exactly 6 in a sample of rounded values; fewer means exact values
       spdlog::warn(
-          "{}: {} have at most {} significant digits (LAMMPS writes %g by default), about the size "
-          "of DEM "
-          "overlaps; for full precision add to the {} dump: dump_modify ID format float %.16g",
-          path, what, digits, dump);
+          "{}: {} have at most {} significant digits ({} writes %g by default), about the size "
+          "of DEM overlaps; for full precision add to the {} dump: {}",
+          path, what, digits, opt_.format == "liggghts" ? "LIGGGHTS" : "LAMMPS", dump,
+          full_precision_line(h));
+  }
+
+  /// The dump_modify line that writes every float with 16 digits. LAMMPS takes the short
+  /// form; LIGGGHTS 3.8 refuses it and takes only one format per column, in one string.
+  std::string full_precision_line(const DumpHeader& h) const {
+    if (opt_.format != "liggghts") return "dump_modify ID format float %.16g";
+    static const std::set<std::string> kInts = {"id",     "type", "mol", "proc",
+                                                "procp1", "ix",   "iy",  "iz"};
+    std::string f;
+    for (const std::string& c : h.columns)
+      f += (f.empty() ? "" : " ") + std::string(kInts.count(c) ? "%d" : "%.16g");
+    return "dump_modify ID format \"" + f + "\"";
   }
 
   ContactColumns contact_map_for(const DumpFile& cf, std::size_t frame) {
@@ -912,7 +939,7 @@ class LammpsSource final : public TrajectorySource {
     if (index == 0 && !force.empty()) {
       int digits = 0;
       for (int c : force[0]) digits = std::max(digits, data.digits.at(static_cast<std::size_t>(c)));
-      warn_precision(digits, "contact forces", "local", cf.path);
+      warn_precision(digits, "contact forces", "local", cf.path, h);
     }
     const auto& id1 = data.ints.at(in[0]);
     const auto& id2 = data.ints.at(in[1]);
@@ -962,7 +989,11 @@ class LammpsSource final : public TrajectorySource {
     const Column* rad = f.particles.find(particle_col::kRadius);
     const double* pos_v = pos ? pos->values<double>().data() : nullptr;
     const Eigen::Matrix3d hmat = f.info.cell.h(), hinv = f.info.cell.h_inverse();
-    const double slack = 1e-5 * f.info.cell.h().topLeftCorner(d, d).colwise().norm().maxCoeff();
+    // The dumps' rounding, and under fix deform ... remap x LAMMPS's own lag: its output-time
+    // computes see periodic images (and other processes' atoms) where they were before the
+    // step's remap, up to one step's change of the box away.
+    const double slack = 1e-5 * f.info.cell.h().topLeftCorner(d, d).colwise().norm().maxCoeff() +
+                         2 * box_change_per_step(dump_of(index));
     std::vector<std::int64_t> ri, rj;
     std::vector<std::int32_t> rs;
     std::vector<std::size_t> kept;

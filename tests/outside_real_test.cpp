@@ -1,0 +1,303 @@
+// Real outside output at the size users have (tests/lammps/make_outside_scenes.sh runs
+// Debian's lmp): 10,816 disks in a box that deforms between 3 MB frames, written by 1 and by
+// 2 MPI processes; a shear across a tilt flip; a dump continued from a restart. Each is
+// checked against LAMMPS's own numbers: contact/atom, the per-atom forces, stress/atom, and
+// the fix deform rate.
+#include <gtest/gtest.h>
+#include <plugin_harness.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "granpipe_io/lammps_source.hpp"
+#include "shell.hpp"
+
+using namespace granpipe;
+using namespace granpipe::testing;
+
+namespace {
+
+const std::string kScenes = OUTSIDE_SCENES_DIR;
+
+io::LammpsSourceOptions deforming(const std::string& prefix) {
+  io::LammpsSourceOptions o;
+  o.base_dir = kScenes;
+  o.atoms = {prefix + ".atoms.dump"};
+  o.contacts = {prefix + ".contacts.dump"};
+  o.has_contact_columns = true;
+  // compute pair/local dist fx fy fz p1 p2 p3: the normal force on atom 1, then the
+  // tangential part (granular pair styles).
+  o.contact_columns.id1 = "c_ppl[1]";
+  o.contact_columns.id2 = "c_ppl[2]";
+  o.contact_columns.force = {"c_pl[2]+c_pl[5]", "c_pl[3]+c_pl[6]"};
+  o.contact_columns.force_on = "id1";
+  o.timestep = 0.002;
+  o.velocity = "peculiar";  // fix deform ... remap x
+  return o;
+}
+
+/// The thermo table's columns after "Step" by step, from a LAMMPS log.
+std::map<std::int64_t, std::vector<double>> thermo(const std::string& log,
+                                                   const std::string& head) {
+  std::ifstream in(kScenes + "/" + log);
+  std::map<std::int64_t, std::vector<double>> rows;
+  bool on = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find(head) != std::string::npos) {
+      on = true;
+      continue;
+    }
+    if (!on) continue;
+    std::istringstream ss(line);
+    std::int64_t step;
+    if (!(ss >> step)) {
+      on = false;
+      continue;
+    }
+    std::vector<double> v;
+    for (double x; ss >> x;) v.push_back(x);
+    rows[step] = v;
+  }
+  return rows;
+}
+
+OutputTables run_measure(const std::string& id, const Frame& f, const ParamValues& p = {}) {
+  LoadedMeasure m(id, p);
+  InputTables in;
+  in.set("particles", &f.particles);
+  in.set("contacts", &*f.contacts);
+  return m.compute(f.info, in);
+}
+
+bool ids_sorted_in_file(const std::string& dump) {
+  std::ifstream in(kScenes + "/" + dump);
+  std::int64_t last = -1;
+  bool data = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("ITEM:", 0) == 0) {
+      data = line.rfind("ITEM: ATOMS", 0) == 0;
+      last = -1;
+      continue;
+    }
+    if (!data) continue;
+    const std::int64_t id = std::stoll(line);
+    if (id < last) return false;
+    last = id;
+  }
+  return true;
+}
+
+}  // namespace
+
+// The reported defect: frames above the 1 MiB read window in a box that changes between
+// frames. By 1 process with dump_modify sort id, and by 2 without (atoms in rank order).
+TEST(OutsideReal, PaperSizeDeformingBoxMatchesLammpsFrameByFrame) {
+  EXPECT_TRUE(ids_sorted_in_file("deform1.atoms.dump"));
+  EXPECT_FALSE(ids_sorted_in_file("deform2.atoms.dump")) << "2 ranks write in rank order";
+  for (const std::string scene : {"deform1", "deform2"}) {
+    auto src = io::open_lammps(deforming(scene));
+    ASSERT_EQ(src->info().frames, 5) << scene;
+    ASSERT_GT(std::filesystem::file_size(kScenes + "/" + scene + ".atoms.dump") / 5,
+              std::uintmax_t{2} << 20)
+        << "frames above 2 MiB";
+    const auto lx = thermo(scene + ".log", "Step Lx Ly");
+    const double lx0 = lx.begin()->second.at(0);  // the rate's reference: the run's first box
+    double worst_force = 0, worst_stress = 0;
+    for (std::int64_t k = 0; k < 5; ++k) {
+      const Frame f = src->read(k, {});
+      const std::string where = scene + " frame " + std::to_string(k);
+      ASSERT_EQ(f.particles.rows(), 10816u) << where;
+      // The mean field is fix deform's: x and y erate -0.02 of the run's first box.
+      const double want = -0.02 * lx0 / lx.at(f.info.step).at(0);
+      const Eigen::Matrix3d L = *f.info.mean_velocity_gradient;
+      EXPECT_NEAR(L(0, 0), want, 1e-6 * std::abs(want)) << where;
+      EXPECT_NEAR(L(1, 1), want, 1e-6 * std::abs(want)) << where;
+      EXPECT_EQ(L(0, 1), 0.0) << where;
+      // Coordination from the contact dump is contact/atom's, atom by atom.
+      ParamValues p;
+      p.set("min_contacts", std::int64_t{0});
+      const OutputTables coord = run_measure("coordination", f, p);
+      const auto n = coord.find("particles")->column("n").values<std::int32_t>();
+      const auto cn = f.particles.column("c_cn").values<double>();
+      // LAMMPS's dump-time computes see periodic images, and with 2 processes the other
+      // process's atoms, where they were before the step's remap (ghosts are sent at the
+      // next step), up to the box's change in a step away: only atoms far from the cell's
+      // edges and its middle lines (where 2 processes split it) are compared exactly.
+      const auto x = f.particles.column("position").values<double>();
+      const Eigen::Matrix2d hinv = f.info.cell.h_inverse().topLeftCorner<2, 2>();
+      const Eigen::Vector2d o = f.info.cell.origin().head<2>();
+      const double margin = (2 * 0.85 + 0.3) / f.info.cell.h()(0, 0);  // 2 r_max + skin
+      auto interior = [&](std::size_t r) {
+        const Eigen::Vector2d sf = hinv * (Eigen::Vector2d(x[2 * r], x[2 * r + 1]) - o);
+        for (int a = 0; a < 2; ++a)
+          for (double edge : {0.0, 0.5, 1.0})
+            if (std::abs(sf[a] - edge) < margin) return false;
+        return true;
+      };
+      std::int64_t contacts = 0, compared = 0, edge_differ = 0, edge_atoms = 0;
+      for (std::size_t r = 0; r < n.size(); ++r) {
+        contacts += n[r];
+        if (!interior(r)) {
+          ++edge_atoms;
+          edge_differ += n[r] != static_cast<int>(cn[r]);
+          continue;
+        }
+        ASSERT_EQ(n[r], static_cast<int>(cn[r])) << where << " row " << r;
+        ++compared;
+      }
+      EXPECT_GT(compared, 9000) << where;
+      if (k == 1)
+        std::printf(
+            "%s: coordination = contact/atom for %lld interior atoms; %lld of %lld edge "
+            "atoms differ\n",
+            where.c_str(), static_cast<long long>(compared), static_cast<long long>(edge_differ),
+            static_cast<long long>(edge_atoms));
+      EXPECT_GT(contacts, 2 * 10816) << where << ": a packing with contacts";
+      // The contact forces sum to each atom's f. While fix deform remaps the atoms after the
+      // forces are computed, pair/local's output-time forces differ by the remap's share.
+      const auto i = f.contacts->column("i").values<std::int64_t>();
+      const auto j = f.contacts->column("j").values<std::int64_t>();
+      const auto F = f.contacts->column("force").values<double>();
+      std::vector<double> sum(2 * f.particles.rows(), 0.0);
+      for (std::size_t c = 0; c < i.size(); ++c)
+        for (int a = 0; a < 2; ++a) {
+          sum[2 * j[c] + a] += F[2 * c + a];
+          sum[2 * i[c] + a] -= F[2 * c + a];
+        }
+      const auto fa = f.particles.column("force").values<double>();
+      double fmax = 0;
+      for (double v : fa) fmax = std::max(fmax, std::abs(v));
+      for (std::size_t q = 0; q < sum.size(); ++q)
+        if (interior(q / 2)) worst_force = std::max(worst_force, std::abs(sum[q] - fa[q]) / fmax);
+      // particle_stress with the half-branch lever is stress/atom's pair virial, with the
+      // sign (compression positive) and the volume taken out: A sigma = -S.
+      ParamValues ps;
+      ps.set("lever", std::string("half_branch"));
+      const OutputTables st = run_measure("particle_stress", f, ps);
+      const auto sigma = st.find("particles")->column("stress").values<double>();
+      const auto area = st.find("particles")->column("area").values<double>();
+      const int comp[2][2] = {{1, 4}, {4, 2}};
+      double smax = 0;
+      for (int c : {1, 2, 4})
+        for (double v : f.particles.column("c_sa[" + std::to_string(c) + "]").values<double>())
+          smax = std::max(smax, std::abs(v));
+      for (std::size_t r = 0; r < f.particles.rows(); ++r)
+        for (int a = 0; a < 2 && interior(r); ++a)
+          for (int b = a; b < 2; ++b) {
+            const double S =
+                f.particles.column("c_sa[" + std::to_string(comp[a][b]) + "]").values<double>()[r];
+            worst_stress =
+                std::max(worst_stress, std::abs(area[r] * sigma[r * 4 + a * 2 + b] + S) / smax);
+          }
+    }
+    // While fix deform runs, the forces pair/local evaluates at output time see the atoms
+    // after the step's remap (4e-5 of the box here), while f and stress/atom were computed
+    // before it: they differ by the remap's share of the overlaps. Measured on this scene:
+    // 4.9e-2 of the largest force, 1.1e-3 of the largest stress, by 1 and 2 processes alike.
+    // The static scenes of lammps_real_test check the same sums to 1e-9.
+    EXPECT_LT(worst_force, 0.1) << scene;
+    EXPECT_LT(worst_stress, 5e-3) << scene;
+    std::printf("%s: contact forces vs f %.2e, stress vs stress/atom %.2e of the largest\n",
+                scene.c_str(), worst_force, worst_stress);
+  }
+}
+
+TEST(OutsideReal, TheCliInspectsThePaperSizeDump) {
+  const auto r = test::sh(std::string(GRANPIPE_BINARY_DIR) + "/granpipe inspect " + kScenes +
+                          "/deform2.atoms.dump");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("frames: 5"), std::string::npos) << r.out;
+}
+
+// fix deform 1 xy erate 0.02 remap x flip yes: the tilt passes Lx/2 and LAMMPS flips it
+// (xy -> xy - Lx, image flags changed with it). The rate stays 0.02 through the flip.
+TEST(OutsideReal, TiltFlipKeepsTheShearRate) {
+  const auto xy = thermo("flip.log", "Step Lx Ly Xy");
+  bool flipped = false;
+  for (auto it = std::next(xy.begin()); it != xy.end(); ++it)
+    flipped |= it->second.at(2) < 0 && std::prev(it)->second.at(2) > 0;
+  ASSERT_TRUE(flipped) << "the scene must flip";
+  auto source = [](const std::string& rates) {
+    io::LammpsSourceOptions o;
+    o.base_dir = kScenes;
+    o.atoms = {"flip.atoms.dump"};
+    o.timestep = 0.002;
+    o.velocity = "peculiar";
+    o.rates = rates;
+    if (rates == "finite_difference") o.rate_interval = 200;
+    return io::open_lammps(o);
+  };
+  auto columns = source("velocity"), fd = source("finite_difference");
+  ASSERT_EQ(fd->info().frames + 1, columns->info().frames);
+  std::vector<double> worst;  // per frame pair
+  std::int64_t flip_pair = -1;
+  for (std::int64_t k = 0; k < columns->info().frames; ++k) {
+    const Frame f = columns->read(k, {});
+    const Eigen::Matrix3d L = *f.info.mean_velocity_gradient;
+    EXPECT_NEAR(L(0, 1), 0.02, 1e-9) << "frame " << k;
+    EXPECT_NEAR(L(0, 0), 0.0, 1e-12) << "frame " << k;
+    EXPECT_NEAR(L(1, 1), 0.0, 1e-12) << "frame " << k;
+    if (k == fd->info().frames) break;
+    const Frame g = fd->read(k, {});
+    const Eigen::Matrix3d Lg = *g.info.mean_velocity_gradient;
+    EXPECT_NEAR(Lg(0, 1), 0.02, 1e-9) << "frame pair " << k;
+    EXPECT_NEAR(Lg(0, 0), 0.0, 1e-12) << "frame pair " << k;
+    // Finite differences over 200 steps follow each particle through the flip: they differ
+    // from the velocity columns (plus the affine part) by what the particles accelerate in 0.4
+    // time units, never by a cell vector over the interval (Lx / 0.4 = 40).
+    const auto v = f.particles.column("velocity").values<double>();
+    const auto w = g.particles.column("velocity").values<double>();
+    double pair_worst = 0;
+    for (std::size_t q = 0; q < v.size(); ++q)
+      pair_worst = std::max(pair_worst, std::abs(v[q] - w[q]));
+    worst.push_back(pair_worst);
+    if (f.info.cell.h()(0, 1) > 0 && columns->read_info(k + 1).cell.h()(0, 1) < 0) flip_pair = k;
+    std::printf("flip pair %lld (xy %.3f -> %.3f): finite differences vs velocity columns %.3g\n",
+                static_cast<long long>(k), f.info.cell.h()(0, 1),
+                columns->read_info(k + 1).cell.h()(0, 1), pair_worst);
+  }
+  // Measured: 0.079 over the flip pair, 0.088 and 0.058 over its neighbours (the first pairs
+  // carry the transient of the change_box that set the tilt).
+  ASSERT_GT(flip_pair, 0);
+  const auto k = static_cast<std::size_t>(flip_pair);
+  ASSERT_LT(k + 1, worst.size());
+  EXPECT_LT(worst[k], 2 * std::max(worst[k - 1], worst[k + 1])) << "no jump over the flip";
+  EXPECT_LT(worst[k], 0.5) << "no jump of a cell vector";
+}
+
+// A run continued from a restart at step 800 and appended to its own dump: steps 0 400 800
+// 1200 800 1200 1600. Refused by default; with keep_later the continuation's frames are kept.
+TEST(OutsideReal, ARestartAppendedDumpIsRefusedOrKeepsTheContinuation) {
+  io::LammpsSourceOptions o;
+  o.base_dir = kScenes;
+  o.atoms = {"restarted.atoms.dump"};
+  try {
+    io::open_lammps(o);
+    ADD_FAILURE() << "accepted";
+  } catch (const FileIOError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("restarted.atoms.dump:"), std::string::npos) << m;
+    EXPECT_NE(m.find("step 800 (byte "), std::string::npos) << m;
+    EXPECT_NE(m.find("after step 1200"), std::string::npos) << m;
+  }
+  o.repeated_steps = "keep_later";
+  auto src = io::open_lammps(o);
+  io::LammpsSourceOptions second = o;
+  second.atoms = {"second_run.atoms.dump"};
+  auto cont = io::open_lammps(second);
+  ASSERT_EQ(src->info().frames, 5);
+  ASSERT_EQ(cont->info().frames, 3);
+  const std::vector<std::int64_t> steps{0, 400, 800, 1200, 1600};
+  for (std::int64_t k = 0; k < 5; ++k) {
+    const Frame f = src->read(k, {});
+    EXPECT_EQ(f.info.step, steps[static_cast<std::size_t>(k)]);
+    if (k < 2) continue;
+    const Frame c = cont->read(k - 2, {});
+    const auto a = f.particles.column("position").values<double>();
+    const auto b = c.particles.column("position").values<double>();
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << "frame " << k;
+  }
+}
