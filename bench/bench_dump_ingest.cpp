@@ -179,7 +179,7 @@ void contact_join(const fs::path& dir, int side, int repeat) {
 int main(int argc, char** argv) {
   double mb = 1024;
   long n = 1000000;
-  bool mdanalysis = true, shuffled = false, contacts = false;
+  bool mdanalysis = true, shuffled = false, contacts = false, deforming = false;
   int repeat = 3;
   std::string given;
   for (int k = 1; k < argc; ++k) {
@@ -196,6 +196,8 @@ int main(int argc, char** argv) {
       contacts = true;
     else if (a == "--shuffled")
       shuffled = true;
+    else if (a == "--deforming")  // the box shrinks 0.1% a frame, atoms with it
+      deforming = true;
     else if (a == "--dump" && k + 1 < argc)
       given = argv[++k];
   }
@@ -214,18 +216,19 @@ int main(int argc, char** argv) {
     std::uniform_real_distribution<double> u(0, 1);
     std::int64_t frames = 0;
     for (; static_cast<double>(fs::exists(dump) ? std::ftell(f) : 0) < mb * 1048576.0; ++frames) {
+      const double l = deforming ? 100.0 * (1.0 - 0.001 * static_cast<double>(frames)) : 100.0;
       std::fprintf(f,
                    "ITEM: TIMESTEP\n%lld\nITEM: NUMBER OF ATOMS\n%ld\nITEM: BOX BOUNDS pp pp pp\n0 "
-                   "100\n0 100\n0 100\n"
+                   "%.17g\n0 %.17g\n0 %.17g\n"
                    "ITEM: ATOMS id type x y z vx vy vz fx fy fz radius\n",
-                   static_cast<long long>(1000 * frames), n);
+                   static_cast<long long>(1000 * frames), n, l, l, l);
       std::vector<long> ids(n);
       std::iota(ids.begin(), ids.end(), 1L);
       if (shuffled) std::shuffle(ids.begin(), ids.end(), rng);
       for (long k = 0; k < n; ++k)
         std::fprintf(f, "%ld 1 %.8g %.8g %.8g %.6g %.6g %.6g %.6g %.6g %.6g %.6g\n", ids[k],
-                     100 * u(rng), 100 * u(rng), 100 * u(rng), u(rng) - 0.5, u(rng) - 0.5,
-                     u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, 0.5 + 0.1 * u(rng));
+                     l * u(rng), l * u(rng), l * u(rng), u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5,
+                     u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, 0.5 + 0.1 * u(rng));
     }
     std::fclose(f);
   }
@@ -250,9 +253,9 @@ int main(int argc, char** argv) {
   }
   const std::int64_t half_frames = std::max<std::int64_t>(1, frames / 2);
   const Read half = granpipe_read(dump, half_frames, false);
-  std::printf("dump: %.0f MiB, %lld frames of %ld particles, 12 columns%s; best of %d runs\n",
+  std::printf("dump: %.0f MiB, %lld frames of %ld particles, 12 columns%s%s; best of %d runs\n",
               size_mb, static_cast<long long>(frames), n, shuffled ? ", atoms in random order" : "",
-              repeat);
+              deforming ? ", a box that shrinks every frame" : "", repeat);
   std::printf("wc -l        : %.3f s = %.0f MiB/s\n", wc, size_mb / wc);
   std::printf(
       "granpipe     : %.3f s = %.0f MiB/s, %.3g particles/s (index + parse, all columns, one "

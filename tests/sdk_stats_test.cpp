@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "granpipe/stats.hpp"
@@ -198,4 +199,61 @@ TEST(StatsTest, HugeAndTinyMagnitudesKeepParticipationAndNonconformity) {
   }
   // Nearly parallel: the direct form keeps the tiny perpendicular part.
   EXPECT_NEAR(nonconformity(V2(1.0, 1e-9), V2(1.0, 0.0)), 1e-9, 1e-24);
+}
+
+// QuantileSketch: exact while the set fits (equal to stats::quantile); beyond, a sample chosen
+// by key, identical however the set is split and merged, and within its stated rank error.
+TEST(QuantileSketchTest, ExactSmallSetsAndOrderFreeSamples) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(3.0, 2.0);
+  std::vector<double> xs(1000);
+  for (auto& x : xs) x = g(rng);
+  stats::QuantileSketch exact;
+  for (std::size_t k = 0; k < xs.size(); ++k) exact.add(xs[k], k);
+  exact.add(stats::kNaN, 99999);  // skipped
+  EXPECT_EQ(exact.count(), 1000);
+  EXPECT_TRUE(exact.exact());
+  for (double q : {0.0, 0.25, 0.5, 0.75, 1.0}) EXPECT_EQ(exact.quantile(q), stats::quantile(xs, q));
+  EXPECT_TRUE(std::isnan(stats::QuantileSketch().median()));
+  stats::QuantileSketch one;
+  one.add(4.0, 1);
+  EXPECT_EQ(one.median(), 4.0);
+  EXPECT_EQ(one.iqr(), 0.0);
+
+  const std::size_t n = 1000000, cap = 16384;
+  std::vector<double> big(n);
+  for (auto& x : big) x = g(rng);
+  stats::QuantileSketch whole(cap), a(cap), b(cap), c(cap);
+  for (std::size_t k = 0; k < n; ++k) {
+    whole.add(big[k], k);
+    (k % 3 == 0 ? a : k % 3 == 1 ? b : c).add(big[n - 1 - k], n - 1 - k);  // other order, split
+  }
+  stats::QuantileSketch merged(cap);
+  merged.merge(c);
+  merged.merge(a);
+  merged.merge(b);
+  EXPECT_FALSE(whole.exact());
+  EXPECT_EQ(merged.count(), static_cast<std::int64_t>(n));
+  for (double q : {0.1, 0.25, 0.5, 0.75, 0.9}) {
+    EXPECT_EQ(whole.quantile(q), merged.quantile(q)) << q;
+    // Rank error about 0.5/sqrt(16384) = 0.4%: a few thousandths of sigma here.
+    EXPECT_NEAR(whole.quantile(q), stats::quantile(big, q), 0.05) << q;
+  }
+  // Normal(3, 2): median 3, interquartile range 2 x 1.34898 = 2.69796.
+  EXPECT_NEAR(whole.median(), 3.0, 0.05);
+  EXPECT_NEAR(whole.iqr(), 2.69796, 0.08);
+}
+
+// HeterogeneityStats reports medians and interquartile ranges beside the means.
+TEST(QuantileSketchTest, HeterogeneityStatsReportRobustStatistics) {
+  stats::HeterogeneityStats h;
+  for (double a : {1.0, 2.0, 3.0, 4.0, 100.0}) h.add(a, 2.0);  // participation a / 2
+  std::vector<std::pair<std::string, double>> out;
+  h.report(out, "x_");
+  std::map<std::string, double> m(out.begin(), out.end());
+  EXPECT_EQ(out.size(), stats::HeterogeneityStats::names("x_").size());
+  EXPECT_DOUBLE_EQ(m.at("x_par_mean"), 11.0);
+  EXPECT_DOUBLE_EQ(m.at("x_par_median"), 1.5);  // the outlier does not move it
+  EXPECT_DOUBLE_EQ(m.at("x_par_iqr"), 1.0);     // quartiles 1 and 2
+  EXPECT_DOUBLE_EQ(m.at("x_align_median"), 1.0);
 }

@@ -78,17 +78,26 @@ struct DepthLimitedQueue {
   }
 };
 
+/// Mean-type statistics without their own quantiles (those are sampled per thread).
+stats::HeterogeneityStats quantile_free() {
+  stats::HeterogeneityStats h;
+  h.quantiles = stats::HeterogeneityQuantiles(0);
+  return h;
+}
+
 /// Statistics of one chunk of sources (merged in chunk order: thread-count independent).
 struct Accumulator {
   std::vector<stats::HeterogeneityStats> het;        // per rho
   std::vector<stats::RunningStats> length;           // |l| per rho
   std::vector<std::int64_t> pairs;                   // per rho
+  std::vector<std::int64_t> ill;                     // per rho: |L-bar l| < 0.1 |L-bar| |l|
   std::vector<double> n_sum, t_sum, mn_sum, mt_sum;  // per (rho, theta bin)
   std::vector<std::int64_t> bin_count;
   Accumulator(int rho_max, int bins)
-      : het(rho_max + 1),
+      : het(rho_max + 1, quantile_free()),
         length(rho_max + 1),
         pairs(rho_max + 1, 0),
+        ill(rho_max + 1, 0),
         n_sum((rho_max + 1) * bins, 0.0),
         t_sum(n_sum.size(), 0.0),
         mn_sum(n_sum.size(), 0.0),
@@ -99,6 +108,7 @@ struct Accumulator {
       het[r].merge(o.het[r]);
       length[r].merge(o.length[r]);
       pairs[r] += o.pairs[r];
+      ill[r] += o.ill[r];
     }
     for (std::size_t b = 0; b < n_sum.size(); ++b) {
       n_sum[b] += o.n_sum[b];
@@ -110,7 +120,8 @@ struct Accumulator {
   }
 };
 
-constexpr std::size_t kChunk = 256;  // sources per chunk
+constexpr std::size_t kChunk = 256;      // sources per chunk
+constexpr std::size_t kSampled = 16384;  // values per rho kept for medians and quartiles
 
 /// Calls f on every BFS tree edge: the pair at its target is first reached through it. The
 /// callable is held by reference (no std::function on the hot path, no copy per source).
@@ -163,6 +174,17 @@ MeasureSpec DiscreteMetric::spec() {
        {},
        "fraction of attached particles used as BFS sources (seeded; 1 = exact)"},
       {"seed", ParamType::kInt, std::int64_t{1}, "", 0.0, 9.2e18, {}, "seed of the sampling"},
+      {"normalisation",
+       ParamType::kString,
+       std::string("mean_field"),
+       "",
+       {},
+       {},
+       {"mean_field", "magnitudes"},
+       "mean_field: v-hat || L-bar l = v-hat . L-bar l / |L-bar l|^2 and v-hat ⊥ L-bar l over "
+       "|L-bar l| (the paper; ill-posed for pairs nearly perpendicular to a rank-deficient "
+       "L-bar); magnitudes: over (|L-bar| |l|)^2 and |L-bar| |l| instead, well-posed for "
+       "every L-bar (alignment is the same)"},
       {"threads",
        ParamType::kInt,
        std::int64_t{1},
@@ -179,8 +201,10 @@ MeasureSpec DiscreteMetric::spec() {
        "the frame's particles"},
       ports::graph(),
   };
-  const char* per_rho[] = {"pairs",      "par_mean",  "par_std",  "perp_mean",  "perp_std",
-                           "align_mean", "align_std", "neg_frac", "length_mean"};
+  const char* per_rho[] = {"pairs",       "par_mean",     "par_std",   "perp_mean",
+                           "perp_std",    "align_mean",   "align_std", "neg_frac",
+                           "length_mean", "par_median",   "par_iqr",   "perp_median",
+                           "perp_iqr",    "align_median", "align_iqr", "ill_conditioned"};
   std::vector<ColumnSpec> rho_cols = {{"rho", DType::kInt32, Shape::kScalar, "contacts", "rho"}};
   for (const char* c : per_rho)
     rho_cols.push_back({c, DType::kFloat64, Shape::kScalar, "", "see README"});
@@ -218,6 +242,7 @@ DiscreteMetric::DiscreteMetric(const ParamValues& params)
       theta_bins_(static_cast<int>(params.get_int("theta_bins"))),
       threads_(static_cast<int>(params.get_int("threads"))),
       sample_(params.get_float("sample_sources")),
+      by_magnitudes_(params.get_string("normalisation") == "magnitudes"),
       seed_(static_cast<std::uint64_t>(params.get_int("seed"))) {
   if (rho_max_ < 1) throw InputError("discrete_metric: rho_max must be >= 1");
   if (!(sample_ > 0.0 && sample_ <= 1.0))
@@ -270,8 +295,17 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   const bool exact = sample_ >= 1.0;
   const std::size_t chunks = (sources.size() + kChunk - 1) / kChunk;
   std::vector<Accumulator> acc(chunks, Accumulator(rho_max_, bins));
+  const int nt = std::max(1, std::min<int>(threads_, static_cast<int>(chunks)));
+  // Medians and quartiles per rho from a bounded sample per thread (a paper-size frame has
+  // 250,000 pairs at rho = 10); bottom-k samples merge to the same set for any thread count.
+  std::vector<std::vector<stats::HeterogeneityQuantiles>> quantiles(
+      static_cast<std::size_t>(nt),
+      std::vector<stats::HeterogeneityQuantiles>(static_cast<std::size_t>(rho_max_) + 1,
+                                                 stats::HeterogeneityQuantiles(kSampled)));
+  const double L_norm = L.norm();
 
-  auto worker = [&](std::atomic<std::size_t>& next) {
+  auto worker = [&](std::atomic<std::size_t>& next, int thread) {
+    auto& q = quantiles[static_cast<std::size_t>(thread)];
     std::vector<std::uint32_t> stamp(n, 0);
     std::vector<boost::default_color_type> color(n);
     std::vector<std::int32_t> depth(n, 0);
@@ -299,8 +333,22 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
           const V vhat =
               Eigen::Map<const V>(vel.data() + t * D) + hL * ssum[t].template cast<double>() - vs;
           const V m = L * l;
-          a.het[r].add(vhat, m);
           const double len = l.norm();
+          double par, perp;
+          const double align = stats::alignment(vhat, m);
+          if (by_magnitudes_) {
+            const double scale = L_norm * len;
+            const double mm = m.squaredNorm();
+            par = vhat.dot(m) / (scale * scale);
+            perp = (mm > 0 ? V(vhat - (vhat.dot(m) / mm) * m) : vhat).norm() / scale;
+          } else {
+            par = stats::participation(vhat, m);
+            perp = stats::nonconformity(vhat, m);
+          }
+          a.het[r].add_values(par, perp, align);
+          q[static_cast<std::size_t>(r)].add(
+              par, perp, align, static_cast<std::uint64_t>(std::min(s, t)) * n + std::max(s, t));
+          a.ill[r] += m.norm() < 0.1 * L_norm * len;
           a.length[r].add(len);
           ++a.pairs[r];
           if constexpr (D == 2) {
@@ -323,10 +371,9 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   };
   {
     std::atomic<std::size_t> next{0};
-    const int nt = std::max(1, std::min<int>(threads_, static_cast<int>(chunks)));
     std::vector<std::thread> pool;
-    for (int t = 1; t < nt; ++t) pool.emplace_back(worker, std::ref(next));
-    worker(next);
+    for (int t = 1; t < nt; ++t) pool.emplace_back(worker, std::ref(next), t);
+    worker(next, 0);
     for (auto& t : pool) t.join();
   }
   Accumulator total(rho_max_, bins);
@@ -340,8 +387,12 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   Table rt(RowKind::kBin, static_cast<std::size_t>(rho_max_), D);
   auto o_rho = rt.add_values<std::int32_t>("rho");
   std::vector<std::span<double>> cols;
-  const char* names[] = {"pairs",      "par_mean",  "par_std",  "perp_mean",  "perp_std",
-                         "align_mean", "align_std", "neg_frac", "length_mean"};
+  for (std::size_t t = 1; t < quantiles.size(); ++t)
+    for (std::size_t r = 0; r < quantiles[0].size(); ++r) quantiles[0][r].merge(quantiles[t][r]);
+  const char* names[] = {"pairs",       "par_mean",     "par_std",   "perp_mean",
+                         "perp_std",    "align_mean",   "align_std", "neg_frac",
+                         "length_mean", "par_median",   "par_iqr",   "perp_median",
+                         "perp_iqr",    "align_median", "align_iqr", "ill_conditioned"};
   for (const char* c : names) cols.push_back(rt.add_values<double>(c));
   FrameRow row(D);
   row.add("sources", static_cast<double>(sources.size()))
@@ -349,15 +400,25 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
       .add("L22", L(1, 1));
   for (int r = 1; r <= rho_max_; ++r) {
     const auto& h = total.het[r];
-    const double v[] = {static_cast<double>(total.pairs[r]) * pair_scale,
-                        h.par.mean(),
-                        h.par.std(),
-                        h.perp.mean(),
-                        h.perp.std(),
-                        h.align.mean(),
-                        h.align.std(),
-                        h.neg_frac(),
-                        total.length[r].mean()};
+    const auto& qr = quantiles[0][static_cast<std::size_t>(r)];
+    const double v[] = {
+        static_cast<double>(total.pairs[r]) * pair_scale,
+        h.par.mean(),
+        h.par.std(),
+        h.perp.mean(),
+        h.perp.std(),
+        h.align.mean(),
+        h.align.std(),
+        h.neg_frac(),
+        total.length[r].mean(),
+        qr.par.median(),
+        qr.par.iqr(),
+        qr.perp.median(),
+        qr.perp.iqr(),
+        qr.align.median(),
+        qr.align.iqr(),
+        total.pairs[r] > 0 ? static_cast<double>(total.ill[r]) / static_cast<double>(total.pairs[r])
+                           : nan};
     o_rho[r - 1] = r;
     for (std::size_t c = 0; c < cols.size(); ++c) {
       cols[c][r - 1] = v[c];

@@ -19,6 +19,7 @@ class DiscreteMetric final : public Measure {
   void compute_d(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs);
   int rho_max_, theta_bins_, threads_;
   double sample_;
+  bool by_magnitudes_;  // normalisation: magnitudes (|L-bar| |l|) instead of |L-bar l|
   std::uint64_t seed_;
 };
 

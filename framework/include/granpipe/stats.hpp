@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "granpipe/error.hpp"
+#include "granpipe/quantile_sketch.hpp"
 
 namespace granpipe::stats {
 
@@ -142,13 +143,49 @@ class RunningStats {
   double mean_ = 0.0, m2_ = 0.0;
 };
 
+/// Median and interquartile range of the three heterogeneity measures (robust beside Mean and
+/// Std: a few pairs with a near-zero |abar| do not move them).
+struct HeterogeneityQuantiles {
+  QuantileSketch par, perp, align;
+  explicit HeterogeneityQuantiles(std::size_t capacity = QuantileSketch::kUnbounded)
+      : par(capacity), perp(capacity), align(capacity) {}
+  void add(double p, double n, double a, std::uint64_t key) {
+    par.add(p, key);
+    perp.add(n, key);
+    align.add(a, key);
+  }
+  void merge(const HeterogeneityQuantiles& o) {
+    par.merge(o.par);
+    perp.merge(o.perp);
+    align.merge(o.align);
+  }
+  /// Appends `<prefix>par_median`, `par_iqr`, `perp_median`, `perp_iqr`, `align_median`,
+  /// `align_iqr`.
+  template <class List>
+  void report(List& out, const std::string& prefix) const {
+    out.push_back({prefix + "par_median", par.median()});
+    out.push_back({prefix + "par_iqr", par.iqr()});
+    out.push_back({prefix + "perp_median", perp.median()});
+    out.push_back({prefix + "perp_iqr", perp.iqr()});
+    out.push_back({prefix + "align_median", align.median()});
+    out.push_back({prefix + "align_iqr", align.iqr()});
+  }
+  static std::vector<std::string> names(const std::string& prefix) {
+    return {prefix + "par_median", prefix + "par_iqr",      prefix + "perp_median",
+            prefix + "perp_iqr",   prefix + "align_median", prefix + "align_iqr"};
+  }
+};
+
 /// The three heterogeneity measures of a set of local values against one assembly average,
 /// accumulated together, and the share of values with negative participation (a . abar < 0,
 /// "against the mean"). Undefined values (|abar| = 0, or alignment of a zero value) are
-/// counted as NaN by each RunningStats and left out of its mean.
+/// counted as NaN by each RunningStats and left out of its mean. The quantiles keep every
+/// value (sets of particles or cells); a larger set gives its own HeterogeneityQuantiles a
+/// capacity and adds to them directly.
 struct HeterogeneityStats {
   RunningStats par, perp, align;
   std::int64_t negative = 0;
+  HeterogeneityQuantiles quantiles;
 
   template <class A, class B>
   void add(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
@@ -157,11 +194,15 @@ struct HeterogeneityStats {
   void add(double a, double abar) {
     push(participation(a, abar), nonconformity(a, abar), alignment(a, abar));
   }
+  /// Adds values computed elsewhere (another normalisation); `key` identifies the value for
+  /// the quantiles' sample.
+  void add_values(double p, double n, double a) { push(p, n, a); }
   void merge(const HeterogeneityStats& o) {
     par.merge(o.par);
     perp.merge(o.perp);
     align.merge(o.align);
     negative += o.negative;
+    quantiles.merge(o.quantiles);
   }
   /// negative / (values with a defined participation); NaN for an empty set.
   double neg_frac() const {
@@ -169,7 +210,8 @@ struct HeterogeneityStats {
                            : kNaN;
   }
   /// Appends `<prefix>par_mean`, `par_std`, `perp_mean`, `perp_std`, `align_mean`,
-  /// `align_std`, `neg_frac` to a list of frame scalars (the names every measure uses).
+  /// `align_std`, `neg_frac`, then the medians and interquartile ranges
+  /// (HeterogeneityQuantiles::report) to a list of frame scalars (the names every measure uses).
   template <class List>
   void report(List& out, const std::string& prefix) const {
     out.push_back({prefix + "par_mean", par.mean()});
@@ -179,11 +221,15 @@ struct HeterogeneityStats {
     out.push_back({prefix + "align_mean", align.mean()});
     out.push_back({prefix + "align_std", align.std()});
     out.push_back({prefix + "neg_frac", neg_frac()});
+    quantiles.report(out, prefix);
   }
   /// The names report() writes, in order (for output declarations).
   static std::vector<std::string> names(const std::string& prefix) {
-    return {prefix + "par_mean",   prefix + "par_std",   prefix + "perp_mean", prefix + "perp_std",
-            prefix + "align_mean", prefix + "align_std", prefix + "neg_frac"};
+    std::vector<std::string> n = {prefix + "par_mean", prefix + "par_std",    prefix + "perp_mean",
+                                  prefix + "perp_std", prefix + "align_mean", prefix + "align_std",
+                                  prefix + "neg_frac"};
+    for (auto& q : HeterogeneityQuantiles::names(prefix)) n.push_back(std::move(q));
+    return n;
   }
 
  private:
@@ -192,7 +238,9 @@ struct HeterogeneityStats {
     perp.add(n);
     align.add(a);
     negative += p < 0.0;
+    quantiles.add(p, n, a, static_cast<std::uint64_t>(added_++));
   }
+  std::int64_t added_ = 0;  // the quantiles' keys: values in the order added
 };
 
 /// Fixed-width histogram over [lo, hi) with `bins` bins; values outside go to underflow or

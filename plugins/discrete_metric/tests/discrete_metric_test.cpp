@@ -28,9 +28,11 @@ void affine(SyntheticFrame& f, const Eigen::Matrix2d& L) {
 }
 
 OutputTables run_dm(const SyntheticFrame& f, std::int64_t rho_max = 10, double sample = 1.0,
-                    std::int64_t threads = 1, std::int64_t min_contacts = 0) {
+                    std::int64_t threads = 1, std::int64_t min_contacts = 0,
+                    const std::string& normalisation = "mean_field") {
   const OutputTables coord = coordination(f, min_contacts);
   ParamValues p;
+  p.set("normalisation", normalisation);
   p.set("rho_max", rho_max);
   p.set("sample_sources", sample);
   p.set("threads", threads);
@@ -196,8 +198,13 @@ TEST(DiscreteMetricTest, ThreadsDoNotChangeTheResultsAndSamplingEstimatesThem) {
   auto v = f.particles.column("velocity").values<double>();
   for (auto& c : v) c += g(rng);  // non-affine fluctuations
   const OutputTables one = run_dm(f, 6, 1.0, 1), two = run_dm(f, 6, 1.0, 2);
-  for (const char* c : {"pairs", "par_mean", "par_std", "perp_mean", "align_mean", "neg_frac"})
+  // Medians and quartiles too: at rho = 6 (28,800 pairs) they come from the bounded sample,
+  // which is the same for any thread count.
+  for (const char* c : {"pairs", "par_mean", "par_std", "perp_mean", "align_mean", "neg_frac",
+                        "par_median", "par_iqr", "perp_median", "align_iqr", "ill_conditioned"})
     for (int r = 1; r <= 6; ++r) ASSERT_EQ(at(one, c, r), at(two, c, r)) << c << r;
+  EXPECT_GT(at(one, "pairs", 6), 16384.0);
+  EXPECT_NEAR(at(one, "par_median", 1), 1.0, 0.05);
   // Half the sources: the means within a few percent, the pair counts estimated.
   const OutputTables half = run_dm(f, 6, 0.5, 2);
   for (int r = 1; r <= 6; ++r) {
@@ -237,4 +244,33 @@ TEST(DiscreteMetricTest, EmptyFramesAndRattlers) {
   out = run_dm(r, 3);
   EXPECT_EQ(at(out, "pairs", 1), 0.0);
   EXPECT_TRUE(std::isnan(at(out, "par_mean", 1)));
+}
+
+// Simple shear L = [[0, g], [0, 0]] is rank-deficient: L l = (g l_y, 0) vanishes for the
+// lattice's bonds along x. On the hexagonal lattice (bonds at 0, 60 and 120 degrees) a third of
+// the contacts are so: with the paper's normalisation their participation is undefined (NaN,
+// left out); by magnitudes it is sin^2(theta): 0, 3/4, 3/4, mean 1/2, median 3/4.
+TEST(DiscreteMetricTest, SimpleShearIsIllConditionedForBondsAlongTheFlow) {
+  SyntheticFrame f = hexagonal_lattice(8, 8);
+  Eigen::Matrix2d L;
+  L << 0, 0.01, 0, 0;
+  affine(f, L);
+  const OutputTables paper = run_dm(f, 1), robust = run_dm(f, 1, 1.0, 1, 0, "magnitudes");
+  for (const OutputTables* o : {&paper, &robust})
+    EXPECT_NEAR(at(*o, "ill_conditioned", 1), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(at(paper, "par_mean", 1), 1.0, 1e-9);  // the defined two thirds
+  EXPECT_NEAR(at(paper, "par_median", 1), 1.0, 1e-9);
+  EXPECT_NEAR(at(robust, "par_mean", 1), 0.5, 1e-9);
+  EXPECT_NEAR(at(robust, "par_std", 1), std::sqrt(1.0 / 8.0), 1e-9);  // values 0, 3/4, 3/4
+  EXPECT_NEAR(at(robust, "par_median", 1), 0.75, 1e-9);
+  EXPECT_NEAR(at(robust, "par_iqr", 1), 0.75, 1e-9);  // quartiles 0 and 3/4
+  EXPECT_NEAR(at(robust, "perp_mean", 1), 0.0, 1e-9);
+  EXPECT_NEAR(at(robust, "align_mean", 1), 1.0, 1e-9);
+  // A general (full-rank) L: by magnitudes, affine motion gives |L l|^2 / (|L| |l|)^2 <= 1.
+  const OutputTables full = run_dm(f, 3, 1.0, 1, 0, "magnitudes");
+  EXPECT_EQ(at(full, "ill_conditioned", 1), 1.0 / 3.0);
+  for (int r = 1; r <= 3; ++r) {
+    EXPECT_LE(at(full, "par_mean", r), 1.0 + 1e-12) << r;
+    EXPECT_GE(at(full, "par_mean", r), 0.0) << r;
+  }
 }

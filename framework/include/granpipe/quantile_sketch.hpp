@@ -1,0 +1,85 @@
+// Median and quartiles of a set too large to keep whole, from a bounded sample that merges
+// exactly: the values whose keys hash lowest (a bottom-k sample).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace granpipe::stats {
+
+/// Quantiles (Hyndman-Fan type 7, numpy's default) of the values added, NaN skipped.
+///
+/// Exact while at most `capacity` values were added. Beyond, they are the quantiles of the
+/// `capacity` values whose keys hash lowest: a uniform sample chosen by key, so the result
+/// depends neither on the order of the values nor on how the set was split and merged (frames
+/// over threads give identical bits). A sample of k values puts a quantile within about
+/// 0.5/sqrt(k) of its rank (k = 16384: 0.4%). Keys must identify the values (a row, a pair);
+/// equal keys are kept both. Not thread-safe: one sketch per thread, then merge.
+class QuantileSketch {
+ public:
+  static constexpr std::size_t kUnbounded = std::numeric_limits<std::size_t>::max();
+
+  explicit QuantileSketch(std::size_t capacity = kUnbounded) : capacity_(capacity) {}
+
+  void add(double v, std::uint64_t key) {
+    if (std::isnan(v) || capacity_ == 0) return;
+    ++seen_;
+    items_.emplace_back(mix(key), v);
+    if (capacity_ != kUnbounded && items_.size() >= 2 * capacity_) prune();
+  }
+  void merge(const QuantileSketch& o) {
+    seen_ += o.seen_;
+    items_.insert(items_.end(), o.items_.begin(), o.items_.end());
+    if (capacity_ != kUnbounded && items_.size() >= 2 * capacity_) prune();
+  }
+  /// Values added (NaN left out).
+  std::int64_t count() const { return seen_; }
+  /// True while every value added is in the sample.
+  bool exact() const {
+    return capacity_ == kUnbounded || seen_ <= static_cast<std::int64_t>(capacity_);
+  }
+  /// q in [0, 1]; NaN for an empty set.
+  double quantile(double q) const {
+    std::vector<std::pair<std::uint64_t, double>> s = items_;
+    if (capacity_ != kUnbounded && s.size() > capacity_) {
+      std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(capacity_), s.end());
+      s.resize(capacity_);
+    }
+    if (s.empty() || !(q >= 0.0 && q <= 1.0)) return std::numeric_limits<double>::quiet_NaN();
+    std::vector<double> v(s.size());
+    for (std::size_t k = 0; k < s.size(); ++k) v[k] = s[k].second;
+    std::sort(v.begin(), v.end());
+    const double h = q * static_cast<double>(v.size() - 1);
+    const auto lo = static_cast<std::size_t>(std::floor(h));
+    if (lo + 1 >= v.size()) return v[lo];
+    return v[lo] + (h - static_cast<double>(lo)) * (v[lo + 1] - v[lo]);
+  }
+  double median() const { return quantile(0.5); }
+  /// Interquartile range: quantile(0.75) - quantile(0.25).
+  double iqr() const { return quantile(0.75) - quantile(0.25); }
+
+ private:
+  /// splitmix64: sequential keys (rows 0, 1, 2, ...) hash to a uniform order.
+  static std::uint64_t mix(std::uint64_t x) {
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  }
+  /// Keeps the capacity lowest (hash, value) pairs: the same set whatever the arrival order.
+  void prune() {
+    std::nth_element(items_.begin(), items_.begin() + static_cast<std::ptrdiff_t>(capacity_),
+                     items_.end());
+    items_.resize(capacity_);
+  }
+
+  std::size_t capacity_;
+  std::int64_t seen_ = 0;
+  std::vector<std::pair<std::uint64_t, double>> items_;  // (hashed key, value)
+};
+
+}  // namespace granpipe::stats
