@@ -14,6 +14,11 @@ add_executable(bench_dump_ingest bench_dump_ingest.cpp)
 target_link_libraries(bench_dump_ingest PRIVATE granpipe_io spdlog::spdlog)
 granpipe_warnings(bench_dump_ingest)
 
+add_executable(bench_rate_geometry bench_rate_geometry.cpp)
+target_link_libraries(bench_rate_geometry PRIVATE granpipe_io spdlog::spdlog)
+target_compile_definitions(bench_rate_geometry PRIVATE GRANPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+granpipe_warnings(bench_rate_geometry)
+
 add_executable(bench_dem bench_dem.cpp)
 target_link_libraries(bench_dem PRIVATE granpipe_sim)
 granpipe_warnings(bench_dem)

@@ -368,3 +368,51 @@ TEST(OutsideDumps, AnIndexOfAFileRewrittenWithTheSameSizeAndMtimeIsRebuilt) {
   EXPECT_EQ(src->read(0, {}).particles.rows(), 7u);
   EXPECT_EQ(src->read(1, {}).particles.rows(), 3u);
 }
+
+// rate_geometry: mid puts the frame at the interval's middle: positions x + disp/2, the cell
+// (h1 + h2)/2, and the cell's rate evaluated there. For affine motion in a shrinking box the
+// velocities are then L(mid) x(mid) exactly, as they are L(start) x(start) with the default.
+TEST(OutsideDumps, MidGeometryIsTheIntervalsMiddleAndExactForAffineMotion) {
+  const auto x0 = random_points(500, 100, 100, 9);
+  std::string text;
+  for (int k = 0; k < 3; ++k) {
+    Frame2 f;
+    f.step = 100 * k;
+    f.lx = f.ly = 100 * (1 - 0.01 * k);
+    std::vector<Eigen::Vector2d> x = x0;
+    for (auto& p : x) p *= 1 - 0.01 * k;
+    text += frame_text(f, x);
+  }
+  const fs::path p = write("shrinking.dump", text);
+  for (const std::string geometry : {"start", "mid"}) {
+    io::LammpsSourceOptions o = options({p});
+    o.rates = "finite_difference";
+    o.rate_interval = 100;
+    o.rate_geometry = geometry;
+    auto src = io::open_lammps(o);
+    ASSERT_EQ(src->info().frames, 2);
+    for (std::int64_t k = 0; k < 2; ++k) {
+      const Frame f = src->read(k, {});
+      const double at = 1 - 0.01 * static_cast<double>(k) - (geometry == "mid" ? 0.005 : 0.0);
+      EXPECT_NEAR(f.info.cell.h()(0, 0), 100 * at, 1e-9) << geometry << k;
+      const double L = (*f.info.mean_velocity_gradient)(0, 0);
+      EXPECT_NEAR(L, -1e-4 / at, 1e-15) << geometry << k;
+      const auto x = f.particles.column("position").values<double>();
+      const auto v = f.particles.column("velocity").values<double>();
+      for (std::size_t r = 0; r < f.particles.rows(); ++r)
+        for (int a = 0; a < 2; ++a) {
+          ASSERT_NEAR(v[2 * r + a], -1e-4 * x0[r][a], 1e-12) << geometry << k;
+          ASSERT_NEAR(x[2 * r + a], x0[r][a] * at, 1e-9) << geometry << k;
+          ASSERT_NEAR(v[2 * r + a], L * x[2 * r + a], 1e-12) << geometry << k;
+        }
+    }
+  }
+  io::LammpsSourceOptions o = options({p});
+  o.rate_geometry = "mid";  // without finite differences
+  EXPECT_NE(error_of([&] { io::open_lammps(o); }).find("rate_geometry applies to rates"),
+            std::string::npos);
+  o.rates = "finite_difference";
+  o.rate_geometry = "middle";
+  EXPECT_NE(error_of([&] { io::open_lammps(o); }).find("start or mid (got middle)"),
+            std::string::npos);
+}

@@ -85,14 +85,15 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
   if (src["format"]) spec.source.format = c.scalar(src["format"], "source.format");
   if (spec.source.format == "h5md") {
     c.check_keys(src, "source (format h5md)",
-                 {"format", "path", "frames", "rates", "rate_interval"});
+                 {"format", "path", "frames", "rates", "rate_interval", "rate_geometry"});
     if (!src["path"]) c.fail(src, "source: missing required key 'path'");
   } else if (spec.source.format == "lammps" || spec.source.format == "liggghts") {
     // The values are checked where the source is built (source_factory.cpp).
-    c.check_keys(src, "source (format " + spec.source.format + ")",
-                 {"format", "atoms", "contacts", "dimension", "timestep", "velocity", "rates",
-                  "rate_interval", "columns", "contact_columns", "contact_keywords",
-                  "contact_tolerance", "detect_contacts", "frames", "repeated_steps"});
+    c.check_keys(
+        src, "source (format " + spec.source.format + ")",
+        {"format", "atoms", "contacts", "dimension", "timestep", "velocity", "rates",
+         "rate_interval", "columns", "contact_columns", "contact_keywords", "contact_tolerance",
+         "detect_contacts", "frames", "repeated_steps", "rate_geometry"});
     if (!src["atoms"]) c.fail(src, "source: missing required key 'atoms' (a dump file or pattern)");
   } else {
     c.fail(src["format"],

@@ -30,6 +30,21 @@ T scalar(const YAML::Node& n, const PipelineSpec& spec, const std::string& what,
   pipeline_error(spec.file, mark_of(n), what + " must be " + expected);
 }
 
+/// source.rate_geometry: start (the default) or mid, with rates: finite_difference only.
+std::string rate_geometry(const PipelineSpec& spec, const std::string& rates) {
+  const YAML::Node& s = spec.source.raw;
+  if (!s["rate_geometry"]) return "start";
+  const std::string g =
+      scalar<std::string>(s["rate_geometry"], spec, "source.rate_geometry", "start or mid");
+  if (g != "start" && g != "mid")
+    pipeline_error(spec.file, mark_of(s["rate_geometry"]),
+                   "source.rate_geometry must be start or mid (got '" + g + "')");
+  if (rates != "finite_difference")
+    pipeline_error(spec.file, mark_of(s["rate_geometry"]),
+                   "source.rate_geometry applies to rates: finite_difference only");
+  return g;
+}
+
 io::LammpsSourceOptions lammps_options(const PipelineSpec& spec) {
   const YAML::Node& s = spec.source.raw;
   io::LammpsSourceOptions o;
@@ -65,6 +80,7 @@ io::LammpsSourceOptions lammps_options(const PipelineSpec& spec) {
     o.contact_tolerance = scalar<double>(s["contact_tolerance"], spec, "source.contact_tolerance", "a number >= 0");
     if (!(o.contact_tolerance >= 0)) pipeline_error(spec.file, mark_of(s["contact_tolerance"]), "source.contact_tolerance must be >= 0");
   }
+  o.rate_geometry = rate_geometry(spec, o.rates);
   if (s["repeated_steps"]) {
     o.repeated_steps = scalar<std::string>(s["repeated_steps"], spec, "source.repeated_steps",
                                            "refuse or keep_later");
@@ -144,9 +160,11 @@ std::unique_ptr<io::TrajectorySource> open_pipeline_source(const PipelineSpec& s
     if (rates != "finite_difference")
       pipeline_error(spec.file, mark_of(s["rate_interval"]), "source.rate_interval applies to rates: finite_difference only");
   }
+  const std::string geometry = rate_geometry(spec, rates);
   if (rates == "finite_difference") {
     try {
-      return std::make_unique<io::FiniteDifferenceSource>(std::move(source), interval);
+      return std::make_unique<io::FiniteDifferenceSource>(std::move(source), interval,
+                                                          geometry == "mid");
     } catch (const InputError& e) {
       pipeline_error(spec.file, mark_of(s["rates"]), e.what());
     }

@@ -19,8 +19,8 @@ bool sorted_by_id(const Table& t) {
 }  // namespace
 
 FiniteDifferenceSource::FiniteDifferenceSource(std::unique_ptr<TrajectorySource> inner,
-                                               std::int64_t rate_interval)
-    : inner_(std::move(inner)), interval_(rate_interval), info_(inner_->info()) {
+                                               std::int64_t rate_interval, bool mid)
+    : inner_(std::move(inner)), interval_(rate_interval), mid_(mid), info_(inner_->info()) {
   if (interval_ <= 0)
     throw InputError(info_.path + ": rate_interval must be a positive number of steps");
   std::map<std::int64_t, std::int64_t> by_step;
@@ -74,20 +74,15 @@ Frame FiniteDifferenceSource::read(std::int64_t index, const ColumnRequest& requ
   if (!sorted_by_id(f.particles) || !sorted_by_id(later.particles))
     throw InputError(what + ": finite differences need the particles in increasing id order");
   const double dt = later.info.time - f.info.time;
+  const Cell first = f.info.cell;
+  Cell middle;
   finite_difference_velocity(f.particles, f.info.cell, later.particles, later.info.cell, dt, false,
-                             what);
+                             what, mid_ ? &middle : nullptr);
   f.info.rates = RateSource::kFiniteDifference;
   f.info.rate_steps = later.info.step - f.info.step;
-  if (f.info.cell_velocity_gradient) {
-    const int d = f.info.dim;
-    Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
-    const Cell later_cell = later.info.cell.in_basis_of(f.info.cell);  // across a tilt flip
-    L.topLeftCorner(d, d) =
-        (later_cell.h().topLeftCorner(d, d) * f.info.cell.h_inverse().topLeftCorner(d, d) -
-         Eigen::MatrixXd::Identity(d, d)) /
-        dt;
-    f.info.cell_velocity_gradient = L;
-  }
+  if (mid_) f.info.cell = middle;
+  if (f.info.cell_velocity_gradient)
+    f.info.cell_velocity_gradient = cell_rate(first, later.info.cell, dt, f.info.cell);
   set_mean_field(f);
   return f;
 }

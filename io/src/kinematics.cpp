@@ -60,10 +60,11 @@ namespace {
 
 template <int D>
 void finite_difference_velocity(std::span<double> v, std::span<const std::int64_t> ids,
-                                std::span<const std::int64_t> ids2, std::span<const double> x,
+                                std::span<const std::int64_t> ids2, std::span<double> x,
                                 std::span<const double> x2, const std::int32_t* im,
                                 const std::int32_t* im2, const Cell& cell_now,
-                                const Cell& later_as_given, double dt, const std::string& what) {
+                                const Cell& later_as_given, double dt, const std::string& what,
+                                bool mid) {
   using Vec = Eigen::Matrix<double, D, 1>;
   using Mat = Eigen::Matrix<double, D, D>;
   // Both states in one basis (a tilt flip in between changes the later cell's basis, and
@@ -107,14 +108,32 @@ void finite_difference_velocity(std::span<double> v, std::span<const std::int64_
       disp = (o2 + h2 * (s + ds)) - a;
     }
     for (int q = 0; q < D; ++q) v[r * D + q] = disp[q] / dt;
+    if (mid) {
+      for (int q = 0; q < D; ++q) x[r * D + q] += 0.5 * disp[q];
+    }
   }
 }
 
 }  // namespace
 
+Eigen::Matrix3d cell_rate(const Cell& first, const Cell& second, double dt, const Cell& at) {
+  const int d = first.dim();
+  const Cell b = second.in_basis_of(first);
+  Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
+  L.topLeftCorner(d, d) =
+      (b.h() - first.h()).topLeftCorner(d, d) / dt * at.h_inverse().topLeftCorner(d, d);
+  return L;
+}
+
+bool mid_geometry(const std::string& rate_geometry) {
+  if (rate_geometry != "start" && rate_geometry != "mid")
+    throw InputError("source: rate_geometry must be start or mid (got " + rate_geometry + ")");
+  return rate_geometry == "mid";
+}
+
 void finite_difference_velocity(Table& now, const Cell& cell_now, const Table& later,
                                 const Cell& cell_later, double dt, bool wrapped,
-                                const std::string& what) {
+                                const std::string& what, Cell* mid) {
   if (!(dt > 0))
     throw InputError(what + ": the paired state is not later in time (dt = " + std::to_string(dt) +
                      ")");
@@ -130,8 +149,14 @@ void finite_difference_velocity(Table& now, const Cell& cell_now, const Table& l
         now.column(particle_col::kPosition).values<double>(),
         later.column(particle_col::kPosition).values<double>(),
         images ? im->values<std::int32_t>().data() : nullptr,
-        images ? im2->values<std::int32_t>().data() : nullptr, cell_now, cell_later, dt, what);
+        images ? im2->values<std::int32_t>().data() : nullptr, cell_now, cell_later, dt, what,
+        mid != nullptr);
   });
+  if (mid) {
+    const Cell b = cell_later.in_basis_of(cell_now);
+    *mid = Cell(cell_now.dim(), 0.5 * (cell_now.h() + b.h()),
+                0.5 * (cell_now.origin() + b.origin()), cell_now.periodic_flags());
+  }
 }
 
 }  // namespace granpipe::io

@@ -14,11 +14,13 @@ namespace granpipe::io {
 /// steps later (a frame that is only a partner is not one itself). A frame's velocity is
 /// (x(partner) - x) / dt, particle by particle by id, through periodic boundaries; its cell
 /// velocity gradient is the cell's change over the same pair, (h' h^-1 - I) / dt, so that the
-/// mean field and the rates describe the same interval.
+/// mean field and the rates describe the same interval. With `mid` (rate_geometry: mid) the
+/// frame's positions and cell are those of the interval's middle (kinematics.hpp).
 class FiniteDifferenceSource final : public TrajectorySource {
  public:
   /// @throws InputError when no frame has a partner (naming the steps found).
-  FiniteDifferenceSource(std::unique_ptr<TrajectorySource> inner, std::int64_t rate_interval);
+  FiniteDifferenceSource(std::unique_ptr<TrajectorySource> inner, std::int64_t rate_interval,
+                         bool mid = false);
 
   const SourceInfo& info() const override { return info_; }
   Frame read(std::int64_t index, const ColumnRequest& request) override;
@@ -27,6 +29,7 @@ class FiniteDifferenceSource final : public TrajectorySource {
  private:
   std::unique_ptr<TrajectorySource> inner_;
   std::int64_t interval_;
+  bool mid_;
   SourceInfo info_;
   std::vector<std::int64_t> frame_, partner_;  // inner indices of each frame and its partner
 };

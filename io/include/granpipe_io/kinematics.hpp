@@ -25,9 +25,20 @@ std::string steps_preview(const std::vector<std::int64_t>& sorted_steps);
 /// boundary is followed through it: by image flags when the positions are wrapped and both
 /// tables have an "image" column, else by the nearest image in each cell's fractional
 /// coordinates (which needs motion under half a cell between the two states).
+/// With `mid` set, the positions of `now` are moved to the interval's middle, x + disp/2, and
+/// *mid receives the middle cell ((h1 + h2)/2 in h1's basis, (o1 + o2)/2): the configuration
+/// at which a difference quotient is second-order accurate (rate_geometry: mid).
 /// @throws InputError naming the id when a particle of `now` is missing from `later`.
 void finite_difference_velocity(Table& now, const Cell& cell_now, const Table& later,
                                 const Cell& cell_later, double dt, bool wrapped,
-                                const std::string& what);
+                                const std::string& what, Cell* mid = nullptr);
+
+/// The cell velocity gradient over a frame pair, (h2 - h1)/dt h_at^-1 with h2 taken in h1's
+/// basis (a tilt flip between them is no jump), evaluated at the cell `at` (h1's own for the
+/// start geometry, the middle cell for the mid one).
+Eigen::Matrix3d cell_rate(const Cell& first, const Cell& second, double dt, const Cell& at);
+
+/// "start" or "mid": where finite-difference rates take the geometry (see above).
+bool mid_geometry(const std::string& rate_geometry);
 
 }  // namespace granpipe::io

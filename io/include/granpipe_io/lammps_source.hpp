@@ -45,6 +45,9 @@ struct LammpsSourceOptions {
   /// rate_interval steps apart; only frames with such a partner are source frames)
   std::string rates = "velocity";
   std::int64_t rate_interval = 100;
+  /// finite_difference: "start" (positions and cell of the pair's first frame, first-order
+  /// in the interval) or "mid" (of its middle, second-order; exact for affine motion).
+  std::string rate_geometry = "start";
   std::map<std::string, std::vector<std::string>> columns;  ///< granpipe name -> dump column(s)
   bool has_contact_columns = false;
   ContactColumns contact_columns;

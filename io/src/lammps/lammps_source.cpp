@@ -206,6 +206,9 @@ class LammpsSource final : public TrajectorySource {
       throw InputError("source: rates must be velocity or finite_difference (got " + o.rates + ")");
     if (o.rates == "finite_difference" && o.rate_interval <= 0)
       throw InputError("source: rate_interval must be a positive number of steps");
+    mid_ = mid_geometry(o.rate_geometry);
+    if (mid_ && o.rates != "finite_difference")
+      throw InputError("source: rate_geometry applies to rates: finite_difference only");
     if (o.repeated_steps != "refuse" && o.repeated_steps != "keep_later")
       throw InputError("source: repeated_steps must be refuse or keep_later (got " +
                        o.repeated_steps + ")");
@@ -327,11 +330,20 @@ class LammpsSource final : public TrajectorySource {
       const Table later = particles_of(k2, -1, later_info, [](const std::string& n) {
         return n == particle_col::kPosition || n == "image";
       });
+      const Cell first = f.info.cell;
+      Cell middle;
       finite_difference_velocity(f.particles, f.info.cell, later, later_info.cell,
                                  later_info.time - f.info.time, atom_map_wrapped_,
                                  atoms_[frames_[k].file].path + " (steps " +
                                      std::to_string(f.info.step) + " and " +
-                                     std::to_string(later_info.step) + ")");
+                                     std::to_string(later_info.step) + ")",
+                                 mid_ ? &middle : nullptr);
+      if (mid_) {
+        f.info.cell = middle;
+        if (f.info.cell_velocity_gradient)
+          f.info.cell_velocity_gradient =
+              cell_rate(first, later_info.cell, later_info.time - f.info.time, middle);
+      }
       f.info.rates = RateSource::kFiniteDifference;
       f.info.rate_steps = later_info.step - f.info.step;
     } else if (f.particles.has(particle_col::kVelocity)) {
@@ -1111,6 +1123,7 @@ class LammpsSource final : public TrajectorySource {
   bool warned_box_ = false;
   bool times_known_ = false;            // timestep given or ITEM: TIME: times in time units
   bool fd_ = false;                     // rates by finite differences
+  bool mid_ = false;                    // ... with the geometry at the interval's middle
   bool atom_map_wrapped_ = true;        // positions are wrapped (image flags then apply)
   std::vector<std::int64_t> analysis_;  // source frame -> dump frame
   std::vector<std::int64_t> partner_;   // source frame -> its finite-difference partner
