@@ -1,7 +1,7 @@
 // Finite-difference rates against the velocities LAMMPS integrated, interval by interval:
 // rate_geometry start (the pair's first frame) against mid (its middle). Debian's lmp makes
 // the scene (bench/rate_geometry.in: 2,000 disks compressed at a constant rate, dumped every
-// 10 steps); each rate is compared with the velocity columns at the time it stands for (the
+// 5 steps); each rate is compared with the velocity columns at the time it stands for (the
 // first frame for start, the middle for mid), relative to the rms non-affine velocity.
 // Usage: bench_rate_geometry [SOURCE_DIR]
 #include <spdlog/spdlog.h>
@@ -54,10 +54,10 @@ int main(int argc, char** argv) {
   const std::int64_t first = by_step.begin()->first;
   std::printf("frames: %zu, steps %lld to %lld\n", by_step.size(), static_cast<long long>(first),
               static_cast<long long>(by_step.rbegin()->first));
-  std::printf("2,000 disks, y compressed at 0.05 per time unit (dt 0.002), dump every 10 steps\n");
+  std::printf("2,000 disks, y compressed at 0.05 per time unit (dt 0.002), dump every 5 steps\n");
   std::printf("rms |v_fd - v(t)| / rms |v(t) - L x|, over 8 start frames\n");
   std::printf("%10s %14s %14s\n", "interval", "start", "mid");
-  for (const std::int64_t interval : {20, 40, 100, 200, 400, 1000, 2000}) {
+  for (const std::int64_t interval : {10, 20, 40, 100, 200, 400, 1000, 2000}) {
     double err[2] = {0, 0}, ref[2] = {0, 0};
     int g = 0;
     for (const std::string geometry : {"start", "mid"}) {

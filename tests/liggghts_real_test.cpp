@@ -211,3 +211,22 @@ TEST(LiggghtsReal, TheFullPrecisionAdviceIsALineLiggghtsAccepts) {
   });
   EXPECT_EQ(again.find("contact forces have at most 6"), std::string::npos) << again;
 }
+
+// fix deform 1 x erate -3.7777 y erate -2.3131 remap x over steps 0-1000: the mean field at
+// the frames inside that stretch (central differences of the box) is erate L0 / L(t) on each
+// axis and 0 on z. The box bounds have 6 digits: the rate is known to about 1e-3 of itself.
+TEST(LiggghtsReal, TheMeanFieldIsTheFixDeformRate) {
+  auto s = open("all", kAll);
+  const Frame f0 = s->read(0, {});
+  const double lx0 = f0.info.cell.h()(0, 0), ly0 = f0.info.cell.h()(1, 1);
+  for (std::int64_t k = 1; k <= 3; ++k) {
+    const Frame f = s->read(k, {});
+    ASSERT_TRUE(f.info.mean_velocity_gradient);
+    const Eigen::Matrix3d L = *f.info.mean_velocity_gradient;
+    const double wx = -3.7777 * lx0 / f.info.cell.h()(0, 0);
+    const double wy = -2.3131 * ly0 / f.info.cell.h()(1, 1);
+    EXPECT_NEAR(L(0, 0), wx, 2e-3 * std::abs(wx)) << "frame " << k;
+    EXPECT_NEAR(L(1, 1), wy, 2e-3 * std::abs(wy)) << "frame " << k;
+    EXPECT_NEAR(L(2, 2), 0.0, 1e-3 * std::abs(wy)) << "frame " << k;
+  }
+}

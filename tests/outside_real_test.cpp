@@ -259,6 +259,34 @@ TEST(OutsideReal, TiltFlipKeepsTheShearRate) {
                 static_cast<long long>(k), f.info.cell.h()(0, 1),
                 columns->read_info(k + 1).cell.h()(0, 1), pair_worst);
   }
+  // Coordination from geometry (no contact dump) is contact/atom's for the atoms away from
+  // the cell's edges, across the flip too (LAMMPS's one-step lag: see the test above).
+  io::LammpsSourceOptions o;
+  o.base_dir = kScenes;
+  o.atoms = {"flip.atoms.dump"};
+  auto geo = io::open_lammps(o);
+  std::int64_t compared = 0;
+  for (std::int64_t k = 0; k < geo->info().frames; ++k) {
+    const Frame f = geo->read(k, {});
+    ParamValues p;
+    p.set("min_contacts", std::int64_t{0});
+    const OutputTables coord = run_measure("coordination", f, p);
+    const auto n = coord.find("particles")->column("n").values<std::int32_t>();
+    const auto cn = f.particles.column("c_cn").values<double>();
+    const auto x = f.particles.column("position").values<double>();
+    const Eigen::Matrix2d hinv = f.info.cell.h_inverse().topLeftCorner<2, 2>();
+    const double margin = (2 * 0.85 + 0.3) / f.info.cell.h()(1, 1);
+    for (std::size_t r = 0; r < n.size(); ++r) {
+      const Eigen::Vector2d sf =
+          hinv * (Eigen::Vector2d(x[2 * r], x[2 * r + 1]) - f.info.cell.origin().head<2>());
+      if (std::abs(sf[0] - std::round(sf[0])) < margin ||
+          std::abs(sf[1] - std::round(sf[1])) < margin)
+        continue;
+      ASSERT_EQ(n[r], static_cast<int>(cn[r])) << "frame " << k << " row " << r;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 1000);
   // Measured: 0.079 over the flip pair, 0.088 and 0.058 over its neighbours (the first pairs
   // carry the transient of the change_box that set the tilt).
   ASSERT_GT(flip_pair, 0);
