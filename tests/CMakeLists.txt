@@ -61,6 +61,9 @@ granpipe_test(cli_test SOURCES cli_test.cpp LIBS granpipe_io granpipe_sim)
 add_dependencies(cli_test granpipe testkit coordination fabric particle_stress rotation void_cells
   delaunay_cells mean_field discrete_metric cell_gradient ${ALL_FAULTS} granpipe-pack)
 
+granpipe_test(run_integrity_test SOURCES run_integrity_test.cpp)
+add_dependencies(run_integrity_test granpipe granpipe-pack testkit)
+
 # Outside readers: h5py and MDAnalysis open a 3D file granpipe wrote.
 add_executable(write_h5md_sample tools/write_h5md_sample.cpp)
 target_link_libraries(write_h5md_sample PRIVATE granpipe_io)

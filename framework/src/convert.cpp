@@ -71,6 +71,19 @@ ConvertReport convert(const ConvertOptions& o) {
   if (contacts && info.contacts_from_geometry)
     spdlog::info("{}: no contact dump: the contacts written are detected from geometry", in);
 
+  // An output that is an input (by file identity: a link or another spelling of the name
+  // counts) would be replaced by its own conversion.
+  std::vector<fs::path> outs{o.out};
+  if (of == OutFormat::kLammps && contacts)
+    outs.push_back(o.contacts_out.empty() ? default_contacts(o.out) : o.contacts_out);
+  for (const std::string& input : info.inputs)
+    for (const fs::path& out : outs) {
+      std::error_code ec;
+      if (fs::exists(out, ec) && fs::equivalent(input, out, ec))
+        throw InputError("convert: the output " + out.string() + " is the input " + input +
+                         ": choose another output name");
+    }
+
   ConvertReport report;
   Partial partial;
   const fs::path tmp_out = o.out.string() + ".partial";

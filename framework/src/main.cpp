@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "convert.hpp"
+#include "directory_lock.hpp"
 #include "exit_code.hpp"
 #include "granpipe/version.hpp"
 #include "granpipe_io/open_source.hpp"
@@ -71,7 +72,7 @@ void write_products(const PipelineSpec& spec, const fs::path& dir, io::Trajector
 }
 
 int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet,
-            const std::string& cmdline) {
+            bool wait, const std::string& cmdline) {
   try {
     const PipelineSpec spec = parse_pipeline_file(pipeline);
     PluginRegistry registry;
@@ -79,6 +80,9 @@ int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume
     build_dag(spec, registry, nullptr);  // structural errors first: nothing is opened yet
     auto source = open_pipeline_source(spec);
     const Dag dag = build_dag(spec, registry, &source->info());
+    const fs::path out_dir = out.empty() ? spec.output.dir : out;
+    refuse_inputs_among_outputs(source->info().inputs, out_dir);
+    const DirectoryLock lock(out_dir, wait, cmdline);  // until the last product is written
     for (const auto& p : dag.pruned)
       spdlog::info("node '{}' is not needed by output.want; not run", p);
     RunOptions opt;
@@ -252,9 +256,13 @@ int main(int argc, char** argv) {
   bool resume = false;
   run->add_option("pipeline", pipeline, "The pipeline YAML file")->required();
   run->add_option("--out", out, "Results directory (overrides output.dir)");
-  run->add_option("-j,--jobs", jobs, "Frames in parallel (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  run->add_option("-j,--jobs", jobs, "Frames in parallel (default: all cores; at most 1024)")
+      ->check(CLI::Range(0, 1024));
   run->add_flag("--resume", resume, "Continue an interrupted run, skipping finished frames");
+  bool wait = false;
+  run->add_flag("--wait", wait,
+                "Wait for another granpipe writing into the same output directory, instead of "
+                "refusing (exit 2)");
 
   std::vector<std::string> extra_paths;
   auto* plugins =
@@ -280,7 +288,10 @@ int main(int argc, char** argv) {
                    "Threads (default: the scene's `threads`, else 1); results are "
                    "reproducible for a given count")
       ->check(CLI::Range(1, 256));
-  bool sim_resume = false;
+  bool sim_resume = false, sim_wait = false;
+  simulate->add_flag("--wait", sim_wait,
+                     "Wait for another granpipe writing into the same folder, instead of "
+                     "refusing (exit 2)");
   simulate->add_flag("--resume", sim_resume,
                      "Continue from the last checkpoint (output.checkpoint_every) of a run that "
                      "was stopped; the outputs equal an uninterrupted run's");
@@ -311,11 +322,12 @@ int main(int argc, char** argv) {
   setup_logging(verbose, quiet);
   std::string cmdline;
   for (int k = 0; k < argc; ++k) cmdline += (k ? " " : "") + std::string(argv[k]);
-  if (*run) return cmd_run(pipeline, out, jobs, resume, quiet, cmdline);
+  if (*run) return cmd_run(pipeline, out, jobs, resume, quiet, wait, cmdline);
   if (*plugins) return cmd_plugins(extra_paths);
   if (*describe) return cmd_describe(plugin_id, extra_paths);
   if (*inspect) return cmd_inspect(file, format);
-  if (*simulate) return cmd_simulate({scene_file, sim_out, sim_threads, sim_resume, quiet});
+  if (*simulate)
+    return cmd_simulate({scene_file, sim_out, sim_threads, sim_resume, quiet, sim_wait, cmdline});
   if (*conv) {
     copt.in = conv_in;
     copt.out = conv_out;

@@ -72,8 +72,8 @@ ResultsStore::ResultsStore(fs::path dir, const std::string& run_id, bool resume)
     std::getline(in, old);
     if (old != run_id)
       throw InputError("resume: " + partial_.string() +
-                       " belongs to another run (the pipeline file or the input changed); rerun "
-                       "without --resume");
+                       " belongs to another run (the pipeline file, an input's content or a "
+                       "plugin build changed); rerun without --resume");
   } else {
     if (resume)
       spdlog::warn("resume: nothing to resume in {}; starting from the first frame", dir_.string());

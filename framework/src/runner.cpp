@@ -38,15 +38,34 @@ std::string hostname() {
   return buf;
 }
 
-/// Identifies a run for --resume: the pipeline text and each input's path, size and mtime.
-std::string run_id(const PipelineSpec& spec, const io::SourceInfo& info) {
+/// Each input's SHA-256 ("unreadable" when it cannot be read), computed once a run: it
+/// identifies the run for --resume and goes into the provenance.
+std::vector<std::string> input_hashes(const io::SourceInfo& info) {
+  std::vector<std::string> h;
+  for (const auto& path : info.inputs) {
+    try {
+      h.push_back(sha256_file(path));
+    } catch (const std::exception&) {
+      h.push_back("unreadable");
+    }
+  }
+  return h;
+}
+
+/// Identifies a run for --resume: the pipeline text, each input's path and content (a touch
+/// that changes only the mtime is the same run), and each node's plugin build (id, version and
+/// the library's SHA-256: results of two builds are never mixed).
+std::string run_id(const PipelineSpec& spec, const io::SourceInfo& info,
+                   const std::vector<std::string>& hashes, const Dag& dag) {
   std::string key = spec.text;
-  std::error_code ec;
-  for (const auto& p : info.inputs) {
-    key += "\n" + p;
-    if (fs::exists(p, ec)) {
-      key += "\n" + std::to_string(fs::file_size(p, ec));
-      key += "\n" + std::to_string(fs::last_write_time(p, ec).time_since_epoch().count());
+  for (std::size_t k = 0; k < info.inputs.size(); ++k)
+    key += "\n" + info.inputs[k] + "\n" + hashes[k];
+  for (const auto& n : dag.nodes) {
+    key += "\n" + n.name + " " + n.measure->spec.id + " " + n.measure->spec.version + " ";
+    try {
+      key += sha256_file(n.measure->library->path);
+    } catch (const std::exception&) {
+      key += "unreadable";
     }
   }
   return sha256_hex(key);
@@ -102,7 +121,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   report.frames_total = static_cast<std::int64_t>(selection.size());
 
   const fs::path out_dir = options.out_dir.empty() ? spec.output.dir : options.out_dir;
-  ResultsStore store(out_dir, run_id(spec, info), options.resume);
+  const std::vector<std::string> hashes = input_hashes(info);
+  ResultsStore store(out_dir, run_id(spec, info, hashes, dag), options.resume);
   const auto already = store.finished();
 
   // What each node stores per frame: its written outputs, plus all outputs when it has a
@@ -308,16 +328,12 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   prov.attrs["mean_field"] = info.mean_field;
   prov.attrs["frames_selected"] = std::to_string(report.frames_total);
   prov.pipeline_text = spec.text;
-  for (const auto& path : info.inputs) {
+  for (std::size_t k = 0; k < info.inputs.size(); ++k) {
     Provenance::Input in;
-    in.path = fs::absolute(path).string();
+    in.path = fs::absolute(info.inputs[k]).string();
     std::error_code ec;
-    in.size = fs::file_size(path, ec);
-    try {
-      in.sha256 = sha256_file(path);
-    } catch (const std::exception&) {
-      in.sha256 = "unreadable";
-    }
+    in.size = fs::file_size(info.inputs[k], ec);
+    in.sha256 = hashes[k];
     prov.inputs.push_back(in);
   }
   for (const auto& n : dag.nodes) {

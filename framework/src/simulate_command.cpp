@@ -1,5 +1,7 @@
 #include "simulate_command.hpp"
 
+#include "directory_lock.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -75,7 +77,7 @@ int cmd_simulate(const SimulateOptions& o) {
     sim::dem::Scene scene = sim::dem::parse_scene_file(o.scene);
     if (o.threads > 0) scene.threads = o.threads;
     const fs::path dir = o.out.empty() ? fs::current_path() : o.out;
-    fs::create_directories(dir);
+    const DirectoryLock lock(dir, o.wait, o.command_line);  // one writer per folder
     const fs::path traj = dir / scene.trajectory, thermo_path = dir / scene.thermo;
     sim::dem::CheckpointOptions ck;
     ck.file = traj.string() + ".checkpoint";

@@ -11,6 +11,8 @@ struct SimulateOptions {
   int threads = 0;                   ///< 0: the scene's
   bool resume = false;               ///< continue from the checkpoint
   bool quiet = false;
+  bool wait = false;         ///< wait for another granpipe writing into `out`, not refuse
+  std::string command_line;  ///< for the lock's note of who holds it
 };
 
 /// Returns the exit code (README "Exit codes").

@@ -1,0 +1,167 @@
+// The run directory holds one writer, and no run overwrites its own input: two real granpipe
+// processes into one directory, a trajectory that is an output's path, convert X X, and
+// job counts out of range.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "shell.hpp"
+
+extern char** environ;
+namespace fs = std::filesystem;
+using granpipe::test::sh;
+
+namespace {
+
+const std::string kBin = std::string(GRANPIPE_BINARY_DIR) + "/granpipe";
+
+pid_t spawn(std::vector<std::string> args) {
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  return posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) == 0 ? pid : -1;
+}
+
+/// A 200-disk trajectory of 7 frames in `dir`, and a pipeline over it whose probe node sleeps
+/// `sleep_ms` a frame, writing into `out`.
+fs::path pipeline(const fs::path& dir, const fs::path& traj, const fs::path& out, int sleep_ms) {
+  const fs::path p = dir / "pipeline.yaml";
+  std::ofstream(p) << "source: {format: h5md, path: " << traj.string() << "}\n"
+                   << "plugin_path: [" << TESTKIT_DIR << "]\n"
+                   << "nodes:\n  probe: {plugin: probe, params: {sleep_ms: " << sleep_ms
+                   << "}}\noutput: {dir: " << out.string() << ", want: [probe]}\n";
+  return p;
+}
+
+fs::path trajectory(const fs::path& at) {
+  const auto r = sh(std::string(GRANPIPE_BINARY_DIR) + "/granpipe-pack -o " + at.string() +
+                    " -n 200 --frames 6 --seed 5");
+  EXPECT_EQ(r.code, 0) << r.out;
+  return at;
+}
+
+int wait_for(pid_t pid) {
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+}  // namespace
+
+TEST(RunIntegrity, ASecondRunIntoTheSameDirectoryIsRefusedOrWaits) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "two_runs");
+  const fs::path traj = trajectory(d / "t.h5");
+  const fs::path slow = pipeline(d, traj, d / "out", 300);  // 7 frames: about 2 s
+  const pid_t first = spawn({kBin, "run", "-q", "-j", "1", slow.string()});
+  ASSERT_GT(first, 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!fs::exists(d / "out/.partial") && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const auto second = sh(kBin + " run -q " + slow.string());
+  EXPECT_EQ(second.code, 2) << second.out;
+  EXPECT_NE(second.out.find("is in use by another granpipe (pid " + std::to_string(first)),
+            std::string::npos)
+      << second.out;
+  // With --wait the second starts when the first is done, and both end complete.
+  const auto waited = sh(kBin + " run -q --wait " + slow.string());
+  EXPECT_EQ(waited.code, 0) << waited.out;
+  EXPECT_EQ(wait_for(first), 0);
+  const auto check =
+      sh("/usr/bin/python3 -c \"import h5py; f = h5py.File('" + (d / "out/results.h5").string() +
+         "'); print(len(f['frames/position']), 'failures' in f)\"");
+  EXPECT_EQ(check.out, "7 False\n") << check.out;
+  // Two simulations into one folder: the second is refused while the first runs.
+  const fs::path scene = fs::path(GRANPIPE_SOURCE_DIR) / "examples/quickstart/scene.yaml";
+  const pid_t sim = spawn({kBin, "simulate", "-q", scene.string(), "--out", (d / "sim").string()});
+  ASSERT_GT(sim, 0);
+  while (!fs::exists(d / "sim/.granpipe.lock") && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const auto again = sh(kBin + " simulate -q " + scene.string() + " --out " + (d / "sim").string());
+  kill(sim, SIGKILL);
+  wait_for(sim);
+  EXPECT_EQ(again.code, 2) << again.out;
+  EXPECT_NE(again.out.find("is in use by another granpipe"), std::string::npos) << again.out;
+}
+
+TEST(RunIntegrity, AnInputThatIsAnOutputIsRefusedBeforeTheFirstFrame) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "overwrite");
+  // The trajectory is named results.h5 and the output directory is its folder; and a link
+  // to it (another name, the same file) under series/.
+  const fs::path traj = trajectory(d / "results.h5");
+  const auto size = fs::file_size(traj);
+  auto r = sh(kBin + " run -q " + pipeline(d, traj, d, 0).string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("is the output"), std::string::npos) << r.out;
+  EXPECT_EQ(fs::file_size(traj), size) << "the input is untouched";
+  fs::create_directories(d / "elsewhere/series");
+  fs::create_hard_link(traj, d / "elsewhere/series/t.h5");
+  r = sh(kBin + " run -q " + pipeline(d, d / "elsewhere/series/t.h5", d / "elsewhere", 0).string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("lies in"), std::string::npos) << r.out;
+  // convert X X, and X to a hard link of X.
+  r = sh(kBin + " convert " + traj.string() + " " + traj.string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("is the input"), std::string::npos) << r.out;
+  fs::create_hard_link(traj, d / "same.h5");
+  r = sh(kBin + " convert " + traj.string() + " " + (d / "same.h5").string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_EQ(fs::file_size(traj), size);
+}
+
+TEST(RunIntegrity, AJobCountOutOfRangeIsRefused) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "jobs");
+  const fs::path p = pipeline(d, trajectory(d / "t.h5"), d / "out", 0);
+  for (const char* j : {"100000", "-1"}) {
+    const auto r = sh(kBin + " run -q -j " + std::string(j) + " " + p.string());
+    EXPECT_EQ(r.code, 2) << j << ": " << r.out;
+  }
+  EXPECT_EQ(sh(kBin + " run -q -j 1024 " + p.string()).code, 0);
+}
+
+// --resume identifies a run by its inputs' content (a touch is no change) and by each node's
+// plugin build (a rebuilt library is: its results would mix with the old build's).
+TEST(RunIntegrity, ResumeSeesContentAndPluginBuildsNotMtimes) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "resume_id");
+  const fs::path traj = trajectory(d / "t.h5");
+  fs::create_directories(d / "plugins");
+  fs::copy_file(fs::path(TESTKIT_DIR) / "granpipe_testkit.so", d / "plugins/granpipe_testkit.so");
+  const fs::path p = d / "pipeline.yaml";
+  std::ofstream(p) << "source: {format: h5md, path: " << traj.string() << "}\n"
+                   << "plugin_path: [" << (d / "plugins").string() << "]\n"
+                   << "nodes:\n  probe: {plugin: probe, params: {sleep_ms: 300}}\n"
+                   << "output: {dir: " << (d / "out").string() << ", want: [probe]}\n";
+  auto kill_midway = [&] {
+    const pid_t pid = spawn({kBin, "run", "-q", "-j", "1", p.string()});
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    auto finished = [&] {
+      int n = 0;
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(d / "out/.partial", ec))
+        n += e.path().extension() == ".gpf";
+      return n;
+    };
+    while (finished() < 2 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    kill(pid, SIGKILL);
+    wait_for(pid);
+  };
+  kill_midway();
+  ASSERT_EQ(sh("touch " + traj.string()).code, 0);
+  auto r = sh(kBin + " run -v --resume " + p.string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("already finished"), std::string::npos) << "a touch is no change: " << r.out;
+
+  kill_midway();
+  { std::ofstream(d / "plugins/granpipe_testkit.so", std::ios::app) << "rebuilt"; }
+  r = sh(kBin + " run -q --resume " + p.string());
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("plugin build changed"), std::string::npos) << r.out;
+}
