@@ -416,3 +416,19 @@ TEST(OutsideDumps, MidGeometryIsTheIntervalsMiddleAndExactForAffineMotion) {
   EXPECT_NE(error_of([&] { io::open_lammps(o); }).find("start or mid (got middle)"),
             std::string::npos);
 }
+
+TEST(OutsideDumps, ANegativeRadiusNamesTheFileFrameAndAtom) {
+  const std::string frame0 =
+      "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n"
+      "-0.5 0.5\nITEM: ATOMS id radius x y z\n1 0.5 1 1 0\n2 0.5 3 1 0\n";
+  std::string frame1 = frame0;
+  frame1.replace(frame1.find("TIMESTEP\n0"), 10, "TIMESTEP\n9");
+  frame1.replace(frame1.find("2 0.5 3"), 7, "2 -0.5 3");
+  const fs::path p = write("negative_radius.dump", frame0 + frame1);
+  auto src = io::open_lammps(options({p}));
+  src->read(0, {});
+  const std::string e = error_of([&] { src->read(1, {}); });
+  EXPECT_NE(e.find("negative_radius.dump:"), std::string::npos) << e;
+  EXPECT_NE(e.find("(frame 1)"), std::string::npos) << e;
+  EXPECT_NE(e.find("atom 2 has a negative radius"), std::string::npos) << e;
+}

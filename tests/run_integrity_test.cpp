@@ -165,3 +165,32 @@ TEST(RunIntegrity, ResumeSeesContentAndPluginBuildsNotMtimes) {
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("plugin build changed"), std::string::npos) << r.out;
 }
+
+// A NaN or negative radius, or a NaN contact force, in an H5MD input is refused where it
+// enters, naming the file, the element, the frame and the particle (exit 3), as positions are.
+TEST(RunIntegrity, BadNumbersInH5mdAreRefusedWhereTheyEnter) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "h5md_numbers");
+  const fs::path good = trajectory(d / "good.h5");
+  const fs::path p = d / "pipeline.yaml";
+  for (const auto& [name, edit] :
+       {std::pair<std::string, std::string>{"nan_radius",
+                                            "f['particles/all/radius/value'][2, 5] = float('nan')"},
+        {"negative_radius", "f['particles/all/radius/value'][2, 5] = -0.5"},
+        {"nan_force", "f['connectivity/contacts_force/value'][2, 0, 0] = float('nan')"}}) {
+    const fs::path t = d / (name + ".h5");
+    fs::copy_file(good, t, fs::copy_options::overwrite_existing);
+    const auto py = sh("/usr/bin/python3 -c \"import h5py; f = h5py.File('" + t.string() +
+                       "', 'r+'); " + edit + "\"");
+    ASSERT_EQ(py.code, 0) << py.out;
+    std::ofstream(p) << "source: {format: h5md, path: " << t.string() << "}\n"
+                     << "nodes:\n  stress: {plugin: particle_stress}\n"
+                     << "output: {dir: " << (d / ("out_" + name)).string() << ", want: [stress]}\n";
+    const auto r = sh(kBin + " run -q -j 1 " + p.string());
+    EXPECT_EQ(r.code, 3) << name << ": " << r.out;
+    EXPECT_NE(r.out.find(t.filename().string()), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("(frame 2)"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(name == "nan_force" ? "non-finite force" : "the radius of particle id"),
+              std::string::npos)
+        << r.out;
+  }
+}

@@ -18,9 +18,15 @@ Table detect(const Table& particles, const Cell& cell, double tol) {
   const Eigen::Matrix<double, D, D> h = cell.h().topLeftCorner<D, D>();
   const Eigen::Matrix<double, D, D> hinv = cell.h_inverse().topLeftCorner<D, D>();
   double rmax = 0;
-  for (double r : rad) {
-    if (!(r >= 0)) throw InputError("contact detection: a radius is negative or NaN");
-    rmax = std::max(rmax, r);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!(rad[k] >= 0)) {
+      const Column* id = particles.find(particle_col::kId);
+      throw InputError("contact detection: particle " +
+                       (id ? "id " + std::to_string(id->values<std::int64_t>()[k])
+                           : "row " + std::to_string(k)) +
+                       " has radius " + std::to_string(rad[k]) + " (negative or NaN)");
+    }
+    rmax = std::max(rmax, rad[k]);
   }
   const double reach = 2 * rmax + tol;
 

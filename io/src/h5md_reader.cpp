@@ -417,6 +417,16 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
              index);
   }
 
+  if (auto* rc = f.particles.find(particle_col::kRadius)) {
+    const auto r = rc->values<double>();
+    const auto idv = f.particles.column(particle_col::kId).values<std::int64_t>();
+    for (size_t k = 0; k < r.size(); ++k)
+      if (!(r[k] >= 0) || !std::isfinite(r[k]))
+        fail("element '" + P + "/radius': the radius of particle id " + std::to_string(idv[k]) +
+                 " is " + std::to_string(r[k]) + " (a radius is finite and >= 0)",
+             index);
+  }
+
   if (info_.has_contacts && (request.all || request.contacts)) {
     const std::string C = h5md_names::kContacts;
     Element* ce = find(C);
@@ -464,6 +474,16 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
         for (size_t k = 2; k < e->dims.size(); ++k) comps *= e->dims[k];
         Column& col = ct.add_raw(spec.name, spec.dtype, spec.shape, static_cast<int>(comps));
         read_slots(*e, se, index, cslots, cspan, col);
+        if (spec.dtype == DType::kFloat64) {  // a NaN force would shift every stress silently
+          const auto v = col.values<double>();
+          for (size_t k = 0; k < v.size(); ++k)
+            if (!std::isfinite(v[k]))
+              fail("element '" + e->path + "': contact " + std::to_string(cslots[k / comps]) +
+                       " (particle ids " + std::to_string(pairs[2 * cslots[k / comps]]) + " and " +
+                       std::to_string(pairs[2 * cslots[k / comps] + 1]) + ") has a non-finite " +
+                       spec.name + " (" + std::to_string(v[k]) + ")",
+                   index);
+        }
       }
       if (!ct.has(contact_col::kShift))
         ct.add_raw(contact_col::kShift, DType::kInt32, Shape::kVector, d);

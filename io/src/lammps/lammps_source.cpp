@@ -436,6 +436,17 @@ class LammpsSource final : public TrajectorySource {
 
     if (m.diameter && t.has(particle_col::kRadius))
       for (double& r : t.column(particle_col::kRadius).values<double>()) r *= 0.5;
+    if (const Column* rc = t.find(particle_col::kRadius)) {  // NaN and inf the parser refused
+      const auto r = rc->values<double>();
+      const auto id = t.column(particle_col::kId).values<std::int64_t>();
+      for (std::size_t q = 0; q < r.size(); ++q)
+        if (r[q] < 0)
+          throw FileIOError(at.path,
+                            "atom " + std::to_string(id[q]) + " has a negative " +
+                                (m.diameter ? "diameter" : "radius") + " (" +
+                                std::to_string((m.diameter ? 2 : 1) * r[q]) + ")",
+                            at.line, at.frame);
+    }
     sort_by_id(t, at, k);
     with_dimension(d, [&](auto dim) {
       constexpr int D = decltype(dim)::value;
