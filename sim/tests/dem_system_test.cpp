@@ -1,6 +1,8 @@
 // The DEM system: exact cases and extremes.
 #include <gtest/gtest.h>
+
 #include <unistd.h>
+#include <fstream>
 
 #include <cmath>
 #include <filesystem>
@@ -284,6 +286,7 @@ TEST(DemSystem, ASavedStateContinuesBitForBit) {
   {
     ArchiveReader r(file);
     t.load_state(r);
+    r.finish();
   }
   for (int k = 0; k < 150; ++k) {
     s.step(dt);
@@ -305,6 +308,34 @@ TEST(DemSystem, ASavedStateContinuesBitForBit) {
   EXPECT_EQ(s.counters().builds, t.counters().builds);
   EXPECT_EQ(s.h, t.h);
   EXPECT_EQ(s.time, t.time);
+
+  // One flipped bit anywhere is refused: at 40 offsets spread over the file, each either
+  // breaks the structure (a length, a dimension) or its section's checksum.
+  {
+    std::string bytes;
+    {
+      std::ifstream in(file, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    const auto flipped = std::filesystem::temp_directory_path() /
+                         ("granpipe_state_flip_" + std::to_string(::getpid()) + ".bin");
+    for (int k = 0; k < 40; ++k) {
+      std::string b = bytes;
+      const std::size_t at = (b.size() - 1) * static_cast<std::size_t>(k) / 39;
+      b[at] = static_cast<char>(b[at] ^ (1 << (k % 8)));
+      std::ofstream(flipped, std::ios::binary | std::ios::trunc) << b;
+      System<2> u(cube<2>(1), Vec<2>::Zero(), Material{}, 1.0);
+      try {
+        ArchiveReader r(flipped);
+        u.load_state(r);
+        r.finish();
+        ADD_FAILURE() << "a flipped bit at byte " << at << " was accepted";
+      } catch (const granpipe::FileIOError& e) {
+        EXPECT_NE(std::string(e.what()).find("byte "), std::string::npos) << e.what();
+      }
+    }
+    std::filesystem::remove(flipped);
+  }
 
   std::filesystem::resize_file(file, std::filesystem::file_size(file) / 2);
   ArchiveReader cut(file);

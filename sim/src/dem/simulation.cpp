@@ -161,7 +161,7 @@ void stage_report_fields(Report& r, Visit&& visit) {
 }
 
 constexpr const char* kCheckpointMagic = "granpipe-dem-checkpoint";
-constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint32_t kCheckpointVersion = 2;  // 2: checksummed sections
 
 /// One run of a scene: the system and the protocol's own state (stage, steps done in it,
 /// frames emitted, the rate pair due, the stress targets), all of which a checkpoint holds.
@@ -395,6 +395,7 @@ class Run {
     a.put(std::string(kCheckpointMagic));
     a.put(kCheckpointVersion);
     a.put(ck_.scene_key);
+    a.section();  // "protocol state"
     a.put(static_cast<std::int32_t>(s_.threads()));
     a.put(thermo_bytes);
     a.put(static_cast<std::uint64_t>(stage_));
@@ -431,10 +432,10 @@ class Run {
       a.fail("checkpoint version " + std::to_string(version) + ", this granpipe reads " +
              std::to_string(kCheckpointVersion));
     a.get(key);
+    a.section("protocol state");  // the header's checksum first: a damaged key is damage
     if (key != ck_.scene_key)
       throw InputError(ck_.file.string() + ": written for another scene, or " +
                        scene_.file.string() + " changed since (start afresh without --resume)");
-    a.section("protocol state");
     std::int32_t threads = 0;
     a.get(threads);
     std::uint64_t thermo_bytes = 0, stage = 0;
@@ -463,6 +464,7 @@ class Run {
     rep_.stages.resize(a.count());
     for (StageReport& r : rep_.stages) stage_report_fields(r, [&](auto& v) { a.get(v); });
     s_.load_state(a);
+    a.finish();
     resuming_ = true;
     rep_.resumed_from = s_.steps;
     if (sinks_.resumed) sinks_.resumed({s_.steps, frame_index_, thermo_bytes, threads});

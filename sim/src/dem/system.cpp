@@ -415,8 +415,11 @@ void System<D>::pair_fields(P& p, Visit&& visit) {
 template <int D>
 void System<D>::save_state(ArchiveWriter& a) const {
   const auto put = [&](const auto& v) { a.put(v); };
+  a.section();  // "system"
   a.put(static_cast<std::int32_t>(D));
+  a.section();  // "particles, cell, material, contact sums, neighbour list"
   state_fields(*this, put);
+  a.section();  // "pairs"
   a.put(static_cast<std::uint64_t>(pairs_.size()));
   for (const Pair<D>& p : pairs_) pair_fields(p, put);
 }

@@ -1,6 +1,8 @@
 // A binary archive of a run's state: what a checkpoint holds. Values are written as their
-// bytes (doubles bit for bit, so a resumed run continues exactly), each group of them named so
-// that a damaged or foreign file is refused with what was being read and where.
+// bytes (doubles bit for bit, so a resumed run continues exactly), in named sections, each
+// closed by a 64-bit FNV-1a checksum of its bytes: any changed byte (a flipped bit) is found,
+// and a damaged or foreign file is refused with the section and byte where it stops making
+// sense. Writer and reader open the same sections in the same order.
 #pragma once
 
 #include <cstdint>
@@ -18,7 +20,11 @@ class ArchiveWriter {
  public:
   /// Creates (truncates) `path`. @throws FileIOError when it cannot.
   explicit ArchiveWriter(const std::filesystem::path& path);
-  /// Writes what is buffered and checks the stream. @throws FileIOError when it fails.
+  /// Closes the open section (the first is the header, open from the start) with its
+  /// checksum, and opens the next.
+  void section();
+  /// Closes the last section, writes what is buffered and checks the stream.
+  /// @throws FileIOError when it fails.
   void close();
 
   template <class T>
@@ -42,14 +48,18 @@ class ArchiveWriter {
   void bytes(const void* p, std::size_t n);
   std::filesystem::path path_;
   std::ofstream out_;
+  std::uint64_t hash_;
 };
 
 class ArchiveReader {
  public:
   /// @throws FileIOError when `path` cannot be opened.
   explicit ArchiveReader(const std::filesystem::path& path);
-  /// Names what the next values are, for messages.
-  void section(const std::string& what) { what_ = what; }
+  /// Checks the open section's checksum (a mismatch fails, naming it), then opens the next,
+  /// named `what` for messages.
+  void section(const std::string& what);
+  /// Checks the last section's checksum, and that nothing follows it.
+  void finish();
 
   template <class T>
   void get(T& v) {
@@ -77,6 +87,7 @@ class ArchiveReader {
   std::ifstream in_;
   std::uint64_t size_ = 0, at_ = 0;
   std::string what_ = "header";
+  std::uint64_t hash_, section_start_ = 0;
 };
 
 }  // namespace granpipe::sim::dem
