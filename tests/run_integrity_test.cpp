@@ -194,3 +194,40 @@ TEST(RunIntegrity, BadNumbersInH5mdAreRefusedWhereTheyEnter) {
         << r.out;
   }
 }
+
+// Outputs are checked against the frame and themselves before they are stored: a table or a
+// column a row short fails that frame of that node (exit 5, naming both); NaN is counted and
+// warned about once per column, and fails where the column is declared finite.
+TEST(RunIntegrity, BrokenOutputsOfAThirdPartyPluginAreCaught) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "outputs");
+  const fs::path traj = trajectory(d / "t.h5");
+  auto run = [&](const std::string& fault) {
+    const fs::path p = d / (fault + ".yaml");
+    std::ofstream(p) << "source: {format: h5md, path: " << traj.string() << "}\n"
+                     << "plugin_path: [" << TESTKIT_DIR << "]\n"
+                     << "nodes:\n  m: {plugin: misbehave, params: {fault: " << fault << "}}\n"
+                     << "output: {dir: " << (d / ("out_" + fault)).string() << ", want: [m]}\n";
+    return sh(kBin + " run -j 1 " + p.string());
+  };
+  auto r = run("none");
+  EXPECT_EQ(r.code, 0) << r.out;
+  r = run("short_table");
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.out.find("node 'm' (plugin 'misbehave') failed on frame 0"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("has 199 rows; the frame has 200 particle rows"), std::string::npos)
+      << r.out;
+  r = run("short_column");
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.out.find("column 'value' has 199 rows"), std::string::npos) << r.out;
+  r = run("nan");
+  EXPECT_EQ(r.code, 0) << r.out;
+  const std::string said = "1 of 200 values of particles.value are NaN or inf";
+  EXPECT_NE(r.out.find(said), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(said), r.out.rfind(said)) << "once per column: " << r.out;
+  r = run("nan_in_finite");
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.out.find("particles.strict are NaN or inf (the column is declared finite)"),
+            std::string::npos)
+      << r.out;
+}

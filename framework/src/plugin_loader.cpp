@@ -120,7 +120,7 @@ MeasureSpec spec_from_entry(const gp_measure_entry& e) {
         const gp_column_info& ci = p[k].columns[c];
         t.columns.push_back({str(ci.name), static_cast<DType>(ci.dtype),
                              static_cast<Shape>(ci.shape), str(ci.unit), str(ci.doc),
-                             ci.required != 0});
+                             (ci.flags & 1) != 0, (ci.flags & 2) != 0});
       }
       out.push_back(t);
     }

@@ -8,9 +8,11 @@
 #include <condition_variable>
 #include <ctime>
 #include <deque>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "granpipe/version.hpp"
@@ -71,8 +73,64 @@ std::string run_id(const PipelineSpec& spec, const io::SourceInfo& info,
   return sha256_hex(key);
 }
 
+/// Checks a node's output table against the frame and against itself: a per-particle or
+/// per-contact table has a row for each of the frame's, and every column as many rows as its
+/// table and the components its shape has in the frame's dimension. A plugin can break
+/// these (it owns the tables it makes); the host refuses them before they are stored.
+void check_shape(const DagNode& node, const TableSpec& decl, const Table& t, const Frame& frame) {
+  const std::string what = "plugin '" + node.measure->spec.id + "' output '" + decl.name + "'";
+  const std::size_t want = decl.row_kind == RowKind::kParticle ? frame.particles.rows()
+                           : decl.row_kind == RowKind::kContact && frame.contacts
+                               ? frame.contacts->rows()
+                               : t.rows();
+  if (t.rows() != want)
+    throw ComputeError(what + " has " + std::to_string(t.rows()) + " rows; the frame has " +
+                       std::to_string(want) + " " + std::string(row_kind_name(decl.row_kind)) +
+                       " rows");
+  for (const Column& c : t.columns()) {
+    if (c.rows() != t.rows() || c.size_bytes() != t.rows() *
+                                                      static_cast<std::size_t>(c.components()) *
+                                                      dtype_size(c.dtype()))
+      throw ComputeError(what + " column '" + c.name() + "' has " + std::to_string(c.rows()) +
+                         " rows (" + std::to_string(c.size_bytes()) + " bytes); its table has " +
+                         std::to_string(t.rows()));
+    if (c.shape() != Shape::kScalar &&
+        c.components() != shape_components(c.shape(), frame.info.dim))
+      throw ComputeError(what + " column '" + c.name() + "' has " + std::to_string(c.components()) +
+                         " components; a " + std::string(shape_name(c.shape())) + " in " +
+                         std::to_string(frame.info.dim) + "D has " +
+                         std::to_string(shape_components(c.shape(), frame.info.dim)));
+  }
+}
+
+/// Warns once per key (node and column) in a run: a statistic that is NaN by definition
+/// (beyond a graph's diameter, at isotropy) would otherwise warn on every frame.
+using WarnOnce = std::function<void(const std::string& key, const std::string& message)>;
+
+/// NaN and inf in a float column: an error where the column is declared `finite`, else a
+/// warning naming node, frame and column (the first frame it happens on).
+void check_finite(const DagNode& node, const TableSpec& decl, const Table& t, const Frame& frame,
+                  const WarnOnce& warn) {
+  for (const Column& c : t.columns()) {
+    if (c.dtype() != DType::kFloat64) continue;
+    std::size_t bad = 0;
+    for (const double v : c.values<double>()) bad += !std::isfinite(v);
+    if (!bad) continue;
+    bool finite = false;
+    for (const auto& cs : decl.columns) finite |= cs.name == c.name() && cs.finite;
+    const std::string msg = "node '" + node.name + "' (plugin '" + node.measure->spec.id +
+                            "'), frame " + std::to_string(frame.info.index) + ": " +
+                            std::to_string(bad) + " of " +
+                            std::to_string(c.values<double>().size()) + " values of " + decl.name +
+                            "." + c.name() + " are NaN or inf";
+    if (finite) throw ComputeError(msg + " (the column is declared finite)");
+    warn(node.name + "/" + decl.name + "." + c.name(), msg + " (said once per column)");
+  }
+}
+
 /// Checks that a node produced every declared output with its declared columns.
-void check_outputs(const DagNode& node, const OutputTables& out) {
+void check_outputs(const DagNode& node, const OutputTables& out, const Frame& frame,
+                   const WarnOnce& warn) {
   for (const auto& decl : node.measure->spec.outputs) {
     const Table* t = out.find(decl.name);
     if (!t)
@@ -98,6 +156,8 @@ void check_outputs(const DagNode& node, const OutputTables& out) {
                             c.name + "' is " + std::string(dtype_name(col->dtype())) +
                             ", declared " + std::string(dtype_name(c.dtype)));
     }
+    check_shape(node, decl, *t, frame);
+    check_finite(node, decl, *t, frame, warn);
   }
 }
 
@@ -182,6 +242,11 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   done = report.frames_resumed;
   progress.update(done);
 
+  std::set<std::string> warned;
+  const WarnOnce warn_once = [&](const std::string& key, const std::string& message) {
+    std::lock_guard<std::mutex> lk(mu);
+    if (warned.insert(key).second) spdlog::warn("{}", message);
+  };
   auto worker = [&]() {
     std::vector<std::unique_ptr<MeasureInstance>> inst;
     for (const auto& n : dag.nodes)
@@ -218,7 +283,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
             }
           }
           inst[k]->compute(task.frame.info, in, outs[k]);
-          check_outputs(node, outs[k]);
+          check_outputs(node, outs[k], task.frame, warn_once);
           if (has_reduction[k]) {
             reds[k] = inst[k]->make_reduction();
             reds[k]->accumulate(task.frame.info, outs[k]);

@@ -3,6 +3,7 @@
 #include <granpipe/plugin.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 namespace testkit {
@@ -121,4 +122,52 @@ class EdgeCount final : public Measure {
 };
 }  // namespace testkit
 
-GRANPIPE_PLUGIN("testkit", testkit::Probe, testkit::Echo, testkit::EdgeCount)
+namespace testkit {
+
+/// A per-particle output broken on purpose, as a third party's plugin might break it: a
+/// table a row short, a column a row short, NaN in a column, NaN in a column declared finite.
+class Misbehave final : public Measure {
+ public:
+  static MeasureSpec spec() {
+    MeasureSpec s;
+    s.id = "misbehave";
+    s.version = "0.1.0";
+    s.author = "granpipe tests";
+    s.summary = "Writes a per-particle table broken in the way `fault` says";
+    s.params = {{"fault",
+                 ParamType::kString,
+                 std::string("none"),
+                 "",
+                 {},
+                 {},
+                 {"none", "short_table", "short_column", "nan", "nan_in_finite"},
+                 "what to break"}};
+    s.inputs = {{"particles", RowKind::kParticle, {{"id", DType::kInt64, Shape::kScalar}}, ""}};
+    ColumnSpec strict{"strict", DType::kFloat64, Shape::kScalar, "1", "declared finite"};
+    strict.finite = true;
+    s.outputs = {{"particles",
+                  RowKind::kParticle,
+                  {{"value", DType::kFloat64, Shape::kScalar, "1", "may be NaN"}, strict},
+                  ""}};
+    return s;
+  }
+  explicit Misbehave(const ParamValues& p) : fault_(p.get_string("fault")) {}
+  void compute(const FrameInfo&, const InputTables& in, OutputTables& out) override {
+    const std::size_t n = in.get("particles").rows();
+    Table t(RowKind::kParticle, fault_ == "short_table" ? n - 1 : n);
+    auto v = t.add_values<double>("value");
+    auto st = t.add_values<double>("strict");
+    for (std::size_t k = 0; k < v.size(); ++k) v[k] = st[k] = static_cast<double>(k);
+    if (fault_ == "nan") v[0] = std::nan("");
+    if (fault_ == "nan_in_finite") st[0] = std::nan("");
+    if (fault_ == "short_column") t.column("value").resize(n - 1);
+    out.set("particles", std::move(t));
+  }
+
+ private:
+  std::string fault_;
+};
+
+}  // namespace testkit
+
+GRANPIPE_PLUGIN("testkit", testkit::Probe, testkit::Echo, testkit::EdgeCount, testkit::Misbehave)

@@ -142,7 +142,7 @@ struct SpecStorage {
       auto& cols = columns.emplace_back();
       for (const auto& c : t.columns)
         cols.push_back({keep(c.name), static_cast<int32_t>(c.dtype), static_cast<int32_t>(c.shape),
-                        c.required ? 1 : 0, keep(c.unit), keep(c.doc)});
+                        (c.required ? 1 : 0) | (c.finite ? 2 : 0), keep(c.unit), keep(c.doc)});
       out.push_back({keep(t.name), static_cast<int32_t>(t.row_kind),
                      static_cast<uint32_t>(cols.size()), cols.data(), keep(t.doc),
                      t.optional ? 1 : 0});

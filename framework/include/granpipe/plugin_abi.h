@@ -50,7 +50,7 @@ typedef struct gp_column_info {
   const char* name;
   int32_t dtype; /* granpipe::DType */
   int32_t shape; /* granpipe::Shape */
-  int32_t required;
+  int32_t flags; /* bit 0: required; bit 1: finite (outputs: NaN/inf fail the frame) */
   const char* unit;
   const char* doc;
 } gp_column_info;

@@ -55,6 +55,9 @@ struct ColumnSpec {
   std::string unit;  ///< free text ("length", "force/length", "1"); empty when dimensionless
   std::string doc;
   bool required = true;  ///< for inputs: the measure fails without it; outputs: always written
+  /// Outputs: NaN or inf in this column fails the node's frame (otherwise the host counts
+  /// them and warns, naming node, frame and column).
+  bool finite = false;
 };
 
 /// A named table a measure consumes (an input port) or produces (an output port).
