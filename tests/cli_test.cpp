@@ -17,7 +17,6 @@
 #include "granpipe_io/h5md_reader.hpp"
 #include "shell.hpp"
 
-extern char** environ;
 namespace fs = std::filesystem;
 using namespace granpipe;
 
@@ -26,15 +25,8 @@ namespace {
 const std::string kBin = std::string(GRANPIPE_BINARY_DIR) + "/granpipe";
 
 using test::sh;
+using test::spawn;
 
-/// Starts `args` (args[0] the program) in the background; its pid, or -1.
-pid_t spawn(std::vector<std::string> args) {
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  return posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) == 0 ? pid : -1;
-}
 fs::path workdir(const std::string& name) {
   return test::scratch("granpipe_cli", name);
 }

@@ -72,6 +72,33 @@ OutputTables run_measure(const std::string& id, const Frame& f, const ParamValue
   return m.compute(f.info, in);
 }
 
+/// Coordination (min_contacts 0) per particle row.
+std::vector<std::int32_t> contacts_of(const Frame& f) {
+  ParamValues p;
+  p.set("min_contacts", std::int64_t{0});
+  const OutputTables coord = run_measure("coordination", f, p);
+  const auto n = coord.find("particles")->column("n").values<std::int32_t>();
+  return {n.begin(), n.end()};
+}
+
+/// True for a particle row farther than 2 r_max + skin (in fractional terms of the cell) from
+/// the cell's edges and, with `middles`, from its middle lines, where 2 processes split it.
+/// LAMMPS's dump-time computes see periodic images, and with 2 processes the other process's
+/// atoms, where they were before the step's remap (ghosts are sent at the next step): only
+/// the rows away from those lines are compared exactly.
+bool away_from_edges(const Frame& f, std::size_t r, bool middles) {
+  const auto x = f.particles.column("position").values<double>();
+  const Eigen::Vector2d sf =
+      f.info.cell.h_inverse().topLeftCorner<2, 2>() *
+      (Eigen::Vector2d(x[2 * r], x[2 * r + 1]) - f.info.cell.origin().head<2>());
+  for (int a = 0; a < 2; ++a) {
+    const double margin = (2 * 0.85 + 0.3) / f.info.cell.h()(a, a);
+    for (const double edge : {0.0, 0.5, 1.0})
+      if ((middles || edge != 0.5) && std::abs(sf[a] - edge) < margin) return false;
+  }
+  return true;
+}
+
 bool ids_sorted_in_file(const std::string& dump) {
   std::ifstream in(kScenes + "/" + dump);
   std::int64_t last = -1;
@@ -116,27 +143,11 @@ TEST(OutsideReal, PaperSizeDeformingBoxMatchesLammpsFrameByFrame) {
       EXPECT_NEAR(L(0, 0), want, 1e-6 * std::abs(want)) << where;
       EXPECT_NEAR(L(1, 1), want, 1e-6 * std::abs(want)) << where;
       EXPECT_EQ(L(0, 1), 0.0) << where;
-      // Coordination from the contact dump is contact/atom's, atom by atom.
-      ParamValues p;
-      p.set("min_contacts", std::int64_t{0});
-      const OutputTables coord = run_measure("coordination", f, p);
-      const auto n = coord.find("particles")->column("n").values<std::int32_t>();
+      // Coordination from the contact dump is contact/atom's, atom by atom, away from the
+      // cell's edges and middle lines (away_from_edges).
+      const std::vector<std::int32_t> n = contacts_of(f);
       const auto cn = f.particles.column("c_cn").values<double>();
-      // LAMMPS's dump-time computes see periodic images, and with 2 processes the other
-      // process's atoms, where they were before the step's remap (ghosts are sent at the
-      // next step), up to the box's change in a step away: only atoms far from the cell's
-      // edges and its middle lines (where 2 processes split it) are compared exactly.
-      const auto x = f.particles.column("position").values<double>();
-      const Eigen::Matrix2d hinv = f.info.cell.h_inverse().topLeftCorner<2, 2>();
-      const Eigen::Vector2d o = f.info.cell.origin().head<2>();
-      const double margin = (2 * 0.85 + 0.3) / f.info.cell.h()(0, 0);  // 2 r_max + skin
-      auto interior = [&](std::size_t r) {
-        const Eigen::Vector2d sf = hinv * (Eigen::Vector2d(x[2 * r], x[2 * r + 1]) - o);
-        for (int a = 0; a < 2; ++a)
-          for (double edge : {0.0, 0.5, 1.0})
-            if (std::abs(sf[a] - edge) < margin) return false;
-        return true;
-      };
+      auto interior = [&](std::size_t r) { return away_from_edges(f, r, true); };
       std::int64_t contacts = 0, compared = 0, edge_differ = 0, edge_atoms = 0;
       for (std::size_t r = 0; r < n.size(); ++r) {
         contacts += n[r];
@@ -268,20 +279,10 @@ TEST(OutsideReal, TiltFlipKeepsTheShearRate) {
   std::int64_t compared = 0;
   for (std::int64_t k = 0; k < geo->info().frames; ++k) {
     const Frame f = geo->read(k, {});
-    ParamValues p;
-    p.set("min_contacts", std::int64_t{0});
-    const OutputTables coord = run_measure("coordination", f, p);
-    const auto n = coord.find("particles")->column("n").values<std::int32_t>();
+    const std::vector<std::int32_t> n = contacts_of(f);
     const auto cn = f.particles.column("c_cn").values<double>();
-    const auto x = f.particles.column("position").values<double>();
-    const Eigen::Matrix2d hinv = f.info.cell.h_inverse().topLeftCorner<2, 2>();
-    const double margin = (2 * 0.85 + 0.3) / f.info.cell.h()(1, 1);
     for (std::size_t r = 0; r < n.size(); ++r) {
-      const Eigen::Vector2d sf =
-          hinv * (Eigen::Vector2d(x[2 * r], x[2 * r + 1]) - f.info.cell.origin().head<2>());
-      if (std::abs(sf[0] - std::round(sf[0])) < margin ||
-          std::abs(sf[1] - std::round(sf[1])) < margin)
-        continue;
+      if (!away_from_edges(f, r, false)) continue;
       ASSERT_EQ(n[r], static_cast<int>(cn[r])) << "frame " << k << " row " << r;
       ++compared;
     }

@@ -13,21 +13,13 @@
 
 #include "shell.hpp"
 
-extern char** environ;
 namespace fs = std::filesystem;
 using granpipe::test::sh;
+using granpipe::test::spawn;
 
 namespace {
 
 const std::string kBin = std::string(GRANPIPE_BINARY_DIR) + "/granpipe";
-
-pid_t spawn(std::vector<std::string> args) {
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  return posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) == 0 ? pid : -1;
-}
 
 /// A 200-disk trajectory of 7 frames in `dir`, and a pipeline over it whose probe node sleeps
 /// `sleep_ms` a frame, writing into `out`.

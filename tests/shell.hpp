@@ -2,12 +2,16 @@
 // and a fresh scratch folder per test.
 #pragma once
 
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
+
+extern char** environ;
 
 namespace granpipe::test {
 
@@ -23,6 +27,15 @@ inline ShellResult sh(const std::string& cmd) {
   while (size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
   const int st = pclose(p);
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+/// Starts `args` (args[0] the program) in the background; its pid, or -1.
+inline pid_t spawn(std::vector<std::string> args) {
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  return posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) == 0 ? pid : -1;
 }
 
 /// An empty folder TMP/<suite>_<pid>/<name>.
