@@ -1,4 +1,4 @@
-# The paper's experiment at full size (../shared/MEASURES.md, "The reference experiment"):
+# The paper's experiment at full size (examples/paper/README.md has its numbers):
 # 10,816 polydisperse disks (diameters uniform in 0.56-1.7 x the mean) from a random sparse
 # start, frictionless isotropic compaction to a mean stress of 5e-4 kn, then biaxial
 # compression with friction 0.5 and kt = kn: eps_yy = -0.01 in 200,000 steps at constant

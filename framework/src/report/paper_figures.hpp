@@ -1,4 +1,5 @@
-// The paper's figures (Kuhn, ../shared/paper; MEASURES.md) drawn from a finished run's
+// The paper's figures (Kuhn, "Heterogeneity and patterning in the quasi-static behavior of
+// granular materials") drawn from a finished run's
 // results: one figure for each figure type of the paper, from whichever nodes of the
 // pipeline run the plugins a figure needs.
 #pragma once
