@@ -50,7 +50,8 @@ int wait_for(pid_t pid) {
 TEST(RunIntegrity, ASecondRunIntoTheSameDirectoryIsRefusedOrWaits) {
   const fs::path d = granpipe::test::scratch("run_integrity", "two_runs");
   const fs::path traj = trajectory(d / "t.h5");
-  const fs::path slow = pipeline(d, traj, d / "out", 300);  // 7 frames: about 2 s
+  // 7 frames of 1.5 s: the second run has 10 s to start, under a sanitizer too.
+  const fs::path slow = pipeline(d, traj, d / "out", 1500);
   const pid_t first = spawn({kBin, "run", "-q", "-j", "1", slow.string()});
   ASSERT_GT(first, 0);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
@@ -61,8 +62,11 @@ TEST(RunIntegrity, ASecondRunIntoTheSameDirectoryIsRefusedOrWaits) {
   EXPECT_NE(second.out.find("is in use by another granpipe (pid " + std::to_string(first)),
             std::string::npos)
       << second.out;
-  // With --wait the second starts when the first is done, and both end complete.
-  const auto waited = sh(kBin + " run -q --wait " + slow.string());
+  // With --wait another run into the same directory starts when the first is done, and both
+  // end complete (the later one's results are the ones left).
+  fs::create_directories(d / "fast");
+  const auto waited =
+      sh(kBin + " run -q --wait " + pipeline(d / "fast", traj, d / "out", 0).string());
   EXPECT_EQ(waited.code, 0) << waited.out;
   EXPECT_EQ(wait_for(first), 0);
   const auto check =
@@ -111,11 +115,12 @@ TEST(RunIntegrity, AnInputThatIsAnOutputIsRefusedBeforeTheFirstFrame) {
 TEST(RunIntegrity, AJobCountOutOfRangeIsRefused) {
   const fs::path d = granpipe::test::scratch("run_integrity", "jobs");
   const fs::path p = pipeline(d, trajectory(d / "t.h5"), d / "out", 0);
-  for (const char* j : {"100000", "-1"}) {
+  for (const char* j : {"100000", "1025", "-1"}) {
     const auto r = sh(kBin + " run -q -j " + std::string(j) + " " + p.string());
     EXPECT_EQ(r.code, 2) << j << ": " << r.out;
+    EXPECT_FALSE(fs::exists(d / "out")) << "nothing was run";
   }
-  EXPECT_EQ(sh(kBin + " run -q -j 1024 " + p.string()).code, 0);
+  EXPECT_EQ(sh(kBin + " run -q -j 2 " + p.string()).code, 0);
 }
 
 // --resume identifies a run by its inputs' content (a touch is no change) and by each node's
