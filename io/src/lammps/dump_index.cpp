@@ -10,8 +10,6 @@
 #include <filesystem>
 #include <fstream>
 
-#include <spdlog/spdlog.h>
-
 #include "dump_frame.hpp"
 #include "granpipe/error.hpp"
 #include "line_masks.hpp"
@@ -296,13 +294,8 @@ DumpIndex scan(const std::string& path) {
       // so those frames are kept (a check-sum failure is only found at the stream's end).
       if (!sc.index.damage)
         sc.index.damage = DumpDamage{
-            base, lineno, e.reason() + " (after " + std::to_string(base) + " uncompressed bytes)"};
-      if (e.reason().find("incorrect data check") != std::string::npos)
-        spdlog::warn(
-            "{}: the gzip stream's check value does not match: some byte of it is wrong, and "
-            "gzip cannot tell which; the {} frames that decompressed are read, and any of them "
-            "may hold a wrong value",
-            path, sc.index.frames.size());
+            base, lineno, e.reason() + " (after " + std::to_string(base) + " uncompressed bytes)",
+            e.reason().find("incorrect data check") != std::string::npos};
       return sc.index;
     }
     if (got == 0) break;
@@ -456,6 +449,9 @@ std::optional<DumpIndex> load(const std::string& path, const std::string& idx, S
     if (!in || len > (1u << 20)) return std::nullopt;
     dd.what.resize(len);
     in.read(dd.what.data(), static_cast<std::streamsize>(len));
+    std::uint8_t unlocated = 0;
+    get(in, unlocated);
+    dd.unlocated = unlocated != 0;
     d.damage = dd;
   }
   if (!in) return std::nullopt;
@@ -482,6 +478,7 @@ void save(const std::string& path, const std::string& idx, Stamp s, const DumpIn
       const std::uint64_t len = d.damage->what.size();
       put(out, d.damage->offset), put(out, d.damage->line), put(out, len);
       out.write(d.damage->what.data(), static_cast<std::streamsize>(len));
+      put(out, static_cast<std::uint8_t>(d.damage->unlocated ? 1 : 0));
     }
     if (!out) return;
   }

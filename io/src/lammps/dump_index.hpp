@@ -31,6 +31,9 @@ struct DumpDamage {
   std::uint64_t offset = 0;
   std::int64_t line = 0;
   std::string what;  ///< e.g. "frame 7 (step 700): 312 of 1000 atom lines, then end of file"
+  /// A .gz whose check value failed at the stream's end: some byte is wrong, and nothing
+  /// says which, so the frames before `offset` are not known to be exact either.
+  bool unlocated = false;
 };
 
 struct DumpIndex {

@@ -215,8 +215,14 @@ class LammpsSource final : public TrajectorySource {
     atoms_ = expand(o.atoms, o.base_dir, "atom dump");
     for (std::size_t f = 0; f < atoms_.size(); ++f) {
       for (std::size_t k = 0; k < atoms_[f].index.frames.size(); ++k) add_frame({f, k});
-      if (atoms_[f].index.damage) {
+      if (const auto& dmg = atoms_[f].index.damage) {
         damaged_ = f;
+        if (dmg->unlocated)
+          spdlog::warn(
+              "{}: the gzip stream's check value does not match: some byte of it is wrong, and "
+              "gzip cannot tell which; the {} frames that decompressed are read, and any of "
+              "them may hold a wrong value",
+              atoms_[f].path, atoms_[f].index.frames.size());
         break;  // frames after damage are not trusted
       }
     }
