@@ -278,7 +278,14 @@ TEST(CliTest, PluginsDescribeInspectAndVersion) {
   EXPECT_NE(r.out.find("graph (edge table)"), std::string::npos) << r.out;
   r = sh(kBin + " describe probe --plugin-path " + TESTKIT_DIR);
   EXPECT_NE(r.out.find("summary outputs"), std::string::npos) << r.out;
-  EXPECT_EQ(sh(kBin + " describe nosuch").code, 2);
+  EXPECT_EQ(sh(kBin + " describe nosuch").code, 4);  // README: a plugin not found is 4
+  // A library beside the plugins that is not one (not granpipe_*.so) is left alone.
+  const fs::path with_helper = workdir("helper");
+  fs::copy_file(fs::path(TESTKIT_DIR) / "granpipe_testkit.so", with_helper / "granpipe_testkit.so");
+  std::ofstream(with_helper / "libhelper.so") << "not a plugin";
+  r = sh(kBin + " describe probe --plugin-path " + with_helper.string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(sh(kBin + " plugins --plugin-path " + with_helper.string()).code, 0);
   r = sh(kBin + " inspect " + trajectory().string());
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("frames: 7"), std::string::npos) << r.out;

@@ -154,7 +154,7 @@ int cmd_describe(const std::string& id, const std::vector<std::string>& extra) {
     m = &registry.get(id);
   } catch (const PluginLoadError& e) {
     spdlog::error("{}", e.what());
-    return kExitUsage;
+    return kExitPluginLoad;  // README "Exit codes": a plugin not found at load time
   }
   const auto& s = m->spec;
   std::cout << s.id << " " << s.version << " by " << s.author << "\n"

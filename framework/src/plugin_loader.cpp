@@ -257,7 +257,11 @@ void PluginRegistry::load_directories(const std::vector<fs::path>& dirs) {
     }
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(dir, ec))
-      if (e.is_regular_file() && e.path().extension() == ".so") files.push_back(e.path());
+      // Plugins are named granpipe_NAME.so (granpipe_add_plugin): a helper library beside
+      // them is not one, and is left alone rather than refused.
+      if (e.is_regular_file() && e.path().extension() == ".so" &&
+          e.path().filename().string().rfind("granpipe_", 0) == 0)
+        files.push_back(e.path());
     std::sort(files.begin(), files.end());  // deterministic order => deterministic duplicate errors
     for (const auto& f : files) load_file(f);
   }
