@@ -4,6 +4,7 @@
 // and hand-edited files produce; and errors deep inside a frame, which must name the same
 // line, byte and value as the line-by-line path.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
@@ -647,7 +648,8 @@ std::string make_dump(int rows, std::vector<std::size_t>& frame_starts,
 }
 
 std::string write_file(const std::string& name, const std::string& text) {
-  const std::string p = ::testing::TempDir() + name;
+  // Per process: this test runs twice at once (with and without AVX-512) under ctest -j.
+  const std::string p = ::testing::TempDir() + std::to_string(::getpid()) + "_" + name;
   std::FILE* f = std::fopen(p.c_str(), "wb");
   std::fwrite(text.data(), 1, text.size(), f);
   std::fclose(f);
