@@ -15,7 +15,7 @@ cp "$here"/*.in .
 /usr/bin/python3 "$here/make_disks.py" 150 7 flip.data
 /usr/bin/python3 "$here/make_disks.py" 400 11 restart.data
 lmp -in deform2d.in -var out deform1 -var sort yes -log deform1.log -screen none
-mpi=(mpirun -np 2)
+mpi=(mpirun -np 2 --oversubscribe)  # 2 ranks even where OpenMPI counts fewer slots
 [ "$(id -u)" -ne 0 ] || mpi+=(--allow-run-as-root)
 "${mpi[@]}" lmp -in deform2d.in -var out deform2 -var sort no -log deform2.log -screen none
 lmp -in flip2d.in -log flip.log -screen none
