@@ -7,6 +7,12 @@ set(GRANPIPE_PLUGIN_OUTPUT_DIR ${TESTKIT_DIR})
 unset(GRANPIPE_INSTALL_PLUGIN_DIR)  # test plugins are never installed
 granpipe_add_plugin(testkit SOURCES testkit/testkit.cpp)
 set_target_properties(testkit PROPERTIES EXCLUDE_FROM_ALL OFF)
+# The same plugin rebuilt as probe 0.2.0 (another output), under the same file name.
+set(TESTKIT_V2_DIR ${CMAKE_BINARY_DIR}/tests/plugins/testkit_v2)
+granpipe_add_plugin(testkit_v2 SOURCES testkit/testkit.cpp)
+target_compile_definitions(testkit_v2 PRIVATE TESTKIT_V2)
+set_target_properties(testkit_v2 PROPERTIES OUTPUT_NAME granpipe_testkit
+  LIBRARY_OUTPUT_DIRECTORY ${TESTKIT_V2_DIR})
 
 # One deliberately broken plugin per fault, each in its own folder.
 set(FAULTS_DIR ${CMAKE_BINARY_DIR}/tests/faults)
@@ -37,6 +43,7 @@ set(TEST_DEFS
   GRANPIPE_BINARY_DIR="${CMAKE_BINARY_DIR}"
   GRANPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   TESTKIT_DIR="${TESTKIT_DIR}"
+  TESTKIT_V2_DIR="${TESTKIT_V2_DIR}"
   FAULTS_DIR="${FAULTS_DIR}"
   SYSTEM_PYTHON="/usr/bin/python3")
 
@@ -62,7 +69,7 @@ add_dependencies(cli_test granpipe testkit coordination fabric particle_stress r
   delaunay_cells mean_field discrete_metric cell_gradient ${ALL_FAULTS} granpipe-pack)
 
 granpipe_test(run_integrity_test SOURCES run_integrity_test.cpp)
-add_dependencies(run_integrity_test granpipe granpipe-pack testkit)
+add_dependencies(run_integrity_test granpipe granpipe-pack testkit testkit_v2 coordination)
 
 # Outside readers: h5py and MDAnalysis open a 3D file granpipe wrote.
 add_executable(write_h5md_sample tools/write_h5md_sample.cpp)

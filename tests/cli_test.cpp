@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -188,7 +189,7 @@ TEST(CliTest, ExitCodesScriptsCanRelyOn) {
   }
 }
 
-TEST(CliTest, ANodeFailingOnAFrameKeepsEveryFinishedFrame) {
+TEST(CliTest, ANodeFailingOnAFrameLosesOnlyThatResult) {
   const fs::path d = workdir("fail");
   const auto r =
       sh(kBin + " run -j 1 " +
@@ -198,19 +199,23 @@ TEST(CliTest, ANodeFailingOnAFrameKeepsEveryFinishedFrame) {
       << r.out;
   EXPECT_NE(r.out.find("failing on purpose at frame 4"), std::string::npos) << r.out;
   ASSERT_TRUE(fs::exists(d / "out/results.h5"));
-  const auto ds = datasets(d / "out/results.h5", {"/frames", "/failures"});
-  // Frames 0..3 are kept; frame 4 failed; frames already read when it failed (up to two
-  // with -j 1) are still computed and kept: nothing finished is lost.
-  const std::string& raw = ds.at("/frames/index");
-  std::vector<std::int64_t> kept(raw.size() / sizeof(std::int64_t));
-  std::memcpy(kept.data(), raw.data(), raw.size());
-  ASSERT_GE(kept.size(), 4u);
-  EXPECT_EQ(std::vector<std::int64_t>(kept.begin(), kept.begin() + 4),
-            (std::vector<std::int64_t>{0, 1, 2, 3}));
-  EXPECT_EQ(std::count(kept.begin(), kept.end(), 4), 0) << "the failed frame has no results";
-  EXPECT_LE(kept.size(), 6u);
-  EXPECT_TRUE(ds.count("/failures/0"));
-  // The failed frame is retried by --resume; with the fault gone the run completes.
+  const auto ds = datasets(d / "out/results.h5", {"/frames", "/failures", "/nodes"});
+  auto ints = [&](const std::string& path) {
+    const std::string& raw = ds.at(path);
+    std::vector<std::int64_t> v(raw.size() / sizeof(std::int64_t));
+    std::memcpy(v.data(), raw.data(), raw.size());
+    return v;
+  };
+  // Every frame is kept, the failed one too (its probe value is NaN), and /failures names it.
+  EXPECT_EQ(ints("/frames/index"), (std::vector<std::int64_t>{0, 1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(ints("/failures/index"), (std::vector<std::int64_t>{4}));
+  const std::string& raw = ds.at("/nodes/probe/scalars/frame");
+  std::vector<double> frame(raw.size() / sizeof(double));
+  std::memcpy(frame.data(), raw.data(), raw.size());
+  ASSERT_EQ(frame.size(), 7u);
+  EXPECT_TRUE(std::isnan(frame[4]));
+  EXPECT_EQ(frame[5], 5.0);
+  // --resume computes the failed result again; the fault is in the pipeline, so it fails again.
   const auto again =
       sh(kBin + " run -j 1 --resume " +
          write_pipeline(d, "  probe: {plugin: probe, params: {fail_at: 4}}\n", "probe").string());

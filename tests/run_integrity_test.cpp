@@ -156,11 +156,87 @@ TEST(RunIntegrity, ResumeSeesContentAndPluginBuildsNotMtimes) {
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("already finished"), std::string::npos) << "a touch is no change: " << r.out;
 
+  // Rebuilt as probe 0.2.0 with another output between the kill and the resume: the frames
+  // 0.1.0 finished are computed again, so the series is 0.2.0's throughout, as the provenance
+  // says.
   kill_midway();
-  { std::ofstream(d / "plugins/granpipe_testkit.so", std::ios::app) << "rebuilt"; }
-  r = sh(kBin + " run -q --resume " + p.string());
-  EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_NE(r.out.find("plugin build changed"), std::string::npos) << r.out;
+  fs::copy_file(fs::path(TESTKIT_V2_DIR) / "granpipe_testkit.so", d / "plugins/granpipe_testkit.so",
+                fs::copy_options::overwrite_existing);
+  r = sh(kBin + " run -v --resume " + p.string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("node 'probe' is computed again on"), std::string::npos) << r.out;
+  const auto py =
+      sh("/usr/bin/python3 -c \"import h5py; f = h5py.File('" + (d / "out/results.h5").string() +
+         "'); print(list(f['nodes/probe/scalars/frame'][:]), "
+         "f['provenance/nodes/probe'].attrs['version'].decode())\"");
+  EXPECT_EQ(py.out, "[1000.0, 1001.0, 1002.0, 1003.0, 1004.0, 1005.0, 1006.0] 0.2.0\n") << py.out;
+}
+
+// A node that fails on a frame loses its result there and those of the nodes it feeds, and
+// nothing else: every frame and every independent node is kept, /failures has a row per
+// (node, frame), the exit is 5, and --resume computes only what failed.
+TEST(RunIntegrity, AFailingNodeCostsOnlyItsOwnResults) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "node_failure");
+  const fs::path traj = trajectory(d / "t.h5");
+  const fs::path fault = d / "fault.present";
+  std::ofstream(fault) << "";
+  auto pipeline = [&](const fs::path& out, const std::string& fail_while) {
+    const fs::path p = d / (out.filename().string() + ".yaml");
+    std::ofstream(p) << "source: {format: h5md, path: " << traj.string() << "}\n"
+                     << "plugin_path: [" << TESTKIT_DIR << "]\n"
+                     << "nodes:\n"
+                     << "  coordination: {plugin: coordination}\n"
+                     << "  probe: {plugin: probe, params: {fail_at: 2, fail_while: '" << fail_while
+                     << "'}}\n"
+                     << "  echo: {plugin: echo, inputs: {in: probe.scalars}}\n"
+                     << "output: {dir: " << out.string()
+                     << ", want: [coordination, probe, echo]}\n";
+    return p;
+  };
+  const fs::path p = pipeline(d / "out", fault.string());
+  auto r = sh(kBin + " run -j 1 " + p.string());
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.out.find("node 'probe' (plugin 'probe') failed on frame 2"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("node 'echo' (plugin 'echo') failed on frame 2"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("comes from node 'probe', which failed on this frame"), std::string::npos)
+      << r.out;
+  auto show = [&](const fs::path& out) {
+    return sh("/usr/bin/python3 -c \"import h5py, numpy; f = h5py.File('" +
+              (out / "results.h5").string() +
+              "'); print(list(f['frames/index'][:]));"
+              "print(list(f['nodes/probe/scalars/frame'][:]), list(f['nodes/echo/out/value'][:]));"
+              "print(int(numpy.isnan(f['nodes/coordination/scalars/n_mean'][:]).sum()));"
+              "g = f.get('failures'); print([(int(i), n.decode()) for i, n in "
+              "zip(g['index'][:], g['node'][:])] if g else None)\"")
+        .out;
+  };
+  EXPECT_EQ(show(d / "out"),
+            "[0, 1, 2, 3, 4, 5, 6]\n"
+            "[0.0, 1.0, nan, 3.0, 4.0, 5.0, 6.0] [200.0, 200.0, nan, 200.0, 200.0, 200.0, 200.0]\n"
+            "0\n"
+            "[(2, 'probe'), (2, 'echo')]\n");
+
+  // The fault goes away: --resume computes probe and echo on frame 2 only.
+  fs::remove(fault);
+  r = sh(kBin + " run -v -j 1 --resume " + p.string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("6 of 7 frames already finished"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("node 'probe' is computed again on 1 finished frame(s)"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("node 'echo' is computed again on 1 finished frame(s)"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("node 'coordination' is computed again"), std::string::npos) << r.out;
+  const fs::path ref = d / "ref";
+  ASSERT_EQ(sh(kBin + " run -q -j 1 " + pipeline(ref, (d / "no.such.file").string()).string()).code,
+            0);
+  EXPECT_EQ(show(d / "out"), show(ref));
+  EXPECT_EQ(show(ref),
+            "[0, 1, 2, 3, 4, 5, 6]\n"
+            "[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0] "
+            "[200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0]\n"
+            "0\nNone\n");
 }
 
 // A NaN or negative radius, or a NaN contact force, in an H5MD input is refused where it

@@ -5,7 +5,9 @@
 namespace granpipe {
 
 namespace {
-constexpr char kMagic[8] = {'G', 'P', 'F', 'R', 'A', 'M', 'E', '1'};
+// Version 2 added each node's build and failure; a version-1 record (an older granpipe's) is
+// not a complete record for --resume, so that frame is computed again.
+constexpr char kMagic[8] = {'G', 'P', 'F', 'R', 'A', 'M', 'E', '2'};
 constexpr char kEnd[8] = {'G', 'P', 'F', 'R', 'E', 'N', 'D', '1'};
 
 std::uint64_t fnv1a(const char* p, std::size_t n) {
@@ -55,10 +57,14 @@ struct Reader {
 };
 }  // namespace
 
-std::string encode_frame_record(
-    std::int64_t position, const FrameInfo& info,
-    const std::vector<std::pair<std::string, const OutputTables*>>& nodes,
-    const std::vector<std::vector<std::string>>& ports) {
+const NodeRecord* FrameRecordData::find(const std::string& node) const {
+  for (const auto& n : nodes)
+    if (n.node == node) return &n;
+  return nullptr;
+}
+
+std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
+                                const std::vector<NodeRecordView>& nodes) {
   Writer w;
   w.s.append(kMagic, 8);
   w.put(position);
@@ -66,11 +72,14 @@ std::string encode_frame_record(
   w.put(info.step);
   w.put(info.time);
   w.put<std::uint32_t>(static_cast<std::uint32_t>(nodes.size()));
-  for (std::size_t n = 0; n < nodes.size(); ++n) {
-    w.str(nodes[n].first);
+  for (const NodeRecordView& n : nodes) {
+    w.str(n.node);
+    w.str(n.build);
+    w.str(n.failure);
     std::vector<std::pair<const std::string*, const Table*>> kept;
-    for (const auto& port : ports[n])
-      if (const Table* t = nodes[n].second->find(port)) kept.emplace_back(&port, t);
+    if (n.tables)
+      for (const auto& port : n.ports)
+        if (const Table* t = n.tables->find(port)) kept.emplace_back(&port, t);
     w.put<std::uint32_t>(static_cast<std::uint32_t>(kept.size()));
     for (const auto& [port, t] : kept) {
       w.str(*port);
@@ -110,8 +119,10 @@ FrameRecordData decode_frame_record(const std::string& bytes, const std::filesys
   d.info.time = r.get<double>();
   const auto nn = r.get<std::uint32_t>();
   for (std::uint32_t n = 0; n < nn; ++n) {
-    auto& [name, outs] = d.nodes.emplace_back();
-    name = r.str();
+    NodeRecord& nr = d.nodes.emplace_back();
+    nr.node = r.str();
+    nr.build = r.str();
+    nr.failure = r.str();
     const auto nt = r.get<std::uint32_t>();
     for (std::uint32_t t = 0; t < nt; ++t) {
       const std::string port = r.str();
@@ -135,7 +146,7 @@ FrameRecordData decode_frame_record(const std::string& bytes, const std::filesys
         std::memcpy(col.data(), bytes.data() + r.at, nbytes);
         r.at += nbytes;
       }
-      outs.set(port, std::move(table));
+      nr.tables.set(port, std::move(table));
     }
   }
   return d;

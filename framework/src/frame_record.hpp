@@ -1,7 +1,9 @@
-// The on-disk record of one finished frame in results/.partial/: its FrameInfo and the
-// stored output tables of each node, as raw column bytes. A private format (not HDF5) so
-// that workers write it without the process-wide HDF5 lock and without HDF5's per-file
-// set-up cost; a checksum trailer rejects a damaged record. results.h5 is built from these.
+// The on-disk record of one finished frame in results/.partial/: its FrameInfo and, per node,
+// which plugin build computed it, whether it failed (and why), and its stored output tables
+// as raw column bytes. A private format (not HDF5) so that workers write it without the
+// process-wide HDF5 lock and without HDF5's per-file set-up cost; a checksum trailer rejects a
+// damaged record. results.h5 is built from these, and --resume decides from them, node by
+// node, what to recompute.
 #pragma once
 
 #include <filesystem>
@@ -13,17 +15,31 @@
 
 namespace granpipe {
 
+/// One node's result on one frame, as stored.
+struct NodeRecord {
+  std::string node;
+  std::string build;    ///< plugin id, version and library SHA-256 that computed it
+  std::string failure;  ///< empty when computed; else why not (and no tables)
+  OutputTables tables;
+};
+
 struct FrameRecordData {
   std::int64_t position = 0;
   FrameInfo info;  ///< index, step, time (the cell is not stored)
-  std::vector<std::pair<std::string, OutputTables>> nodes;
+  std::vector<NodeRecord> nodes;
+  const NodeRecord* find(const std::string& node) const;
 };
 
-/// Serialises the record; `ports` picks, per node, which outputs to keep.
-std::string encode_frame_record(
-    std::int64_t position, const FrameInfo& info,
-    const std::vector<std::pair<std::string, const OutputTables*>>& nodes,
-    const std::vector<std::vector<std::string>>& ports);
+/// What to write of one node: a view on tables owned elsewhere (a fresh computation, or the
+/// record of an earlier run kept by --resume).
+struct NodeRecordView {
+  std::string node, build, failure;
+  const OutputTables* tables = nullptr;  ///< null when the node failed
+  std::vector<std::string> ports;        ///< which of `tables` to keep
+};
+
+std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
+                                const std::vector<NodeRecordView>& nodes);
 /// @throws FileIOError naming the file when the bytes are not a complete record.
 FrameRecordData decode_frame_record(const std::string& bytes, const std::filesystem::path& file);
 

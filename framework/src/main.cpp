@@ -93,11 +93,19 @@ int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume
     opt.command_line = cmdline;
     const RunReport r = run_pipeline(spec, dag, *source, opt);
     const fs::path dir = out.empty() ? spec.output.dir : out;
-    if (r.exit_code != kExitOk) {
+    if (r.exit_code == kExitInput) {
       spdlog::error("{}", r.error);
       spdlog::error("kept {} finished frame(s) of {} in {} (rerun with --resume to continue)",
                     r.frames_computed + r.frames_resumed, r.frames_total,
                     (dir / "results.h5").string());
+      return r.exit_code;
+    }
+    if (r.exit_code != kExitOk) {
+      spdlog::error(
+          "{} (node, frame) result(s) failed in a run of {} frame(s); everything else "
+          "is in {}, whose /failures lists what failed (rerun with --resume to compute "
+          "only that)",
+          r.node_failures, r.frames_total, (dir / "results.h5").string());
       return r.exit_code;
     }
     spdlog::info("{} frame(s) ({} computed, {} resumed); results in {}", r.frames_total,

@@ -72,8 +72,8 @@ ResultsStore::ResultsStore(fs::path dir, const std::string& run_id, bool resume)
     std::getline(in, old);
     if (old != run_id)
       throw InputError("resume: " + partial_.string() +
-                       " belongs to another run (the pipeline file, an input's content or a "
-                       "plugin build changed); rerun without --resume");
+                       " belongs to another run (the pipeline file or an input's content "
+                       "changed); rerun without --resume");
   } else {
     if (resume)
       spdlog::warn("resume: nothing to resume in {}; starting from the first frame", dir_.string());
@@ -105,16 +105,10 @@ std::set<std::int64_t> ResultsStore::finished() const {
 }
 
 void ResultsStore::write_frame(const FrameRecord& frame,
-                               const std::vector<NodeOutputs>& outputs) const {
-  std::vector<std::pair<std::string, const OutputTables*>> nodes;
-  std::vector<std::vector<std::string>> ports;
-  for (const auto& no : outputs) {
-    nodes.emplace_back(no.node, no.outputs);
-    ports.push_back(no.ports);
-  }
+                               const std::vector<NodeRecordView>& nodes) const {
   const fs::path final_path = frame_file(frame.position);
   const fs::path tmp = final_path.string() + ".tmp";
-  const std::string bytes = encode_frame_record(frame.position, frame.info, nodes, ports);
+  const std::string bytes = encode_frame_record(frame.position, frame.info, nodes);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -136,7 +130,7 @@ FrameRecordData ResultsStore::read_frame(std::int64_t position) const {
 }
 
 void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
-                            const std::vector<std::string>& failures, bool csv) const {
+                            const std::vector<Failure>& run_failures, bool csv) const {
   const auto done = finished();
   const std::vector<std::int64_t> positions(done.begin(), done.end());
   const std::size_t T = positions.size();
@@ -151,6 +145,12 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
   std::map<std::pair<std::string, std::string>, std::vector<std::pair<std::string, Series>>> series;
   std::vector<std::int64_t> index(T), step(T);
   std::vector<double> time(T);
+  std::vector<Failure> failures;
+  auto plugin_of = [&](const std::string& node) {
+    for (const auto& p : prov.plugins)
+      if (p.node == node) return p.id;
+    return std::string();
+  };
 
   auto lock = io::hdf5_lock();
   io::hdf5_quiet();
@@ -161,12 +161,15 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
       index[k] = rec.info.index;
       step[k] = rec.info.step;
       time[k] = rec.info.time;
+      for (const NodeRecord& nr : rec.nodes)
+        if (!nr.failure.empty())
+          failures.push_back({positions[k], rec.info.index, rec.info.step, nr.node,
+                              plugin_of(nr.node), nr.failure});
       for (const auto& nl : nodes) {
-        auto it = std::find_if(rec.nodes.begin(), rec.nodes.end(),
-                               [&](const auto& n) { return n.first == nl.node; });
-        if (it == rec.nodes.end()) continue;
+        const NodeRecord* nr = rec.find(nl.node);
+        if (!nr) continue;
         for (const auto& [port, kind] : nl.written) {
-          const Table* t = it->second.find(port);
+          const Table* t = nr->tables.find(port);
           if (!t) continue;
           const std::string dst = "nodes/" + nl.node + "/" + port;
           if (kind != RowKind::kFrame) {
@@ -275,10 +278,26 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
       H5Id pg = io::ensure_group(g, "params");
       for (const auto& [k, v] : pl.params) io::write_attr_string(pg, k, v);
     }
+    failures.insert(failures.end(), run_failures.begin(), run_failures.end());
     if (!failures.empty()) {
       H5Id g = io::ensure_group(out, "failures");
-      for (size_t k = 0; k < failures.size(); ++k)
-        io::write_string_dataset(g, std::to_string(k), failures[k]);
+      const hsize_t F = failures.size();
+      std::vector<std::int64_t> pos, idx, stp;
+      std::vector<std::string> node, plugin, message;
+      for (const Failure& f : failures) {
+        pos.push_back(f.position);
+        idx.push_back(f.index);
+        stp.push_back(f.step);
+        node.push_back(f.node);
+        plugin.push_back(f.plugin);
+        message.push_back(f.message);
+      }
+      io::write_dataset(g, "position", DType::kInt64, {F}, pos.data());
+      io::write_dataset(g, "index", DType::kInt64, {F}, idx.data());
+      io::write_dataset(g, "step", DType::kInt64, {F}, stp.data());
+      io::write_string_array(g, "node", node);
+      io::write_string_array(g, "plugin", plugin);
+      io::write_string_array(g, "message", message);
     }
     if (H5Fflush(out, H5F_SCOPE_GLOBAL) < 0)
       throw FileIOError(tmp.string(), "cannot flush: " + io::hdf5_error_text());

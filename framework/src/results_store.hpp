@@ -9,7 +9,9 @@
 //   /nodes/<node>/<output>/frame_<position>/...  other outputs: one table per frame
 //   /nodes/<node>/summary/<table>/...            cross-frame reductions
 //   /provenance/...                              versions, plugins, inputs, pipeline, times
-//   /failures                                    present when some frame/node failed
+//   /failures/{position,index,step,node,plugin,message}
+//                                                one row per (node, frame) that failed, and per
+//                                                failure of the run itself (position -1)
 #pragma once
 
 #include <filesystem>
@@ -28,10 +30,11 @@ struct FrameRecord {
   FrameInfo info;
 };
 
-struct NodeOutputs {
-  std::string node;
-  const OutputTables* outputs = nullptr;
-  std::vector<std::string> ports;  ///< which outputs to store
+/// A failure of the run: a node on a frame, or the run itself (a read error, a reduction), whose
+/// position, index and step are then -1.
+struct Failure {
+  std::int64_t position = -1, index = -1, step = -1;
+  std::string node, plugin, message;
 };
 
 struct Provenance {
@@ -62,13 +65,15 @@ class ResultsStore {
   ResultsStore(std::filesystem::path dir, const std::string& run_id, bool resume);
 
   std::set<std::int64_t> finished() const;
-  /// Writes one frame's outputs atomically. Thread-safe (distinct files, no shared state).
-  void write_frame(const FrameRecord& frame, const std::vector<NodeOutputs>& outputs) const;
-  /// Reads back a finished frame (for --resume reductions and for assembly).
+  /// Writes one frame's record atomically. Thread-safe (distinct files, no shared state).
+  void write_frame(const FrameRecord& frame, const std::vector<NodeRecordView>& nodes) const;
+  /// Reads back a finished frame (for --resume and for assembly).
+  /// @throws FileIOError when the record is damaged.
   FrameRecordData read_frame(std::int64_t position) const;
-  /// Builds results.h5 and series/<node>.csv from every finished frame.
+  /// Builds results.h5 and series/<node>.csv from every finished frame. /failures holds the
+  /// records' failed nodes and `run_failures`.
   void assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
-                const std::vector<std::string>& failures, bool csv) const;
+                const std::vector<Failure>& run_failures, bool csv) const;
   /// Removes .partial (after a complete, successful run).
   void discard_partial() const;
 

@@ -54,23 +54,60 @@ std::vector<std::string> input_hashes(const io::SourceInfo& info) {
   return h;
 }
 
-/// Identifies a run for --resume: the pipeline text, each input's path and content (a touch
-/// that changes only the mtime is the same run), and each node's plugin build (id, version and
-/// the library's SHA-256: results of two builds are never mixed).
+/// Identifies a run for --resume: the pipeline text and each input's path and content (a
+/// touch that changes only the mtime is the same run). Plugin builds are not in it: they are
+/// recorded per node and frame, and a resume recomputes what another build computed.
 std::string run_id(const PipelineSpec& spec, const io::SourceInfo& info,
-                   const std::vector<std::string>& hashes, const Dag& dag) {
+                   const std::vector<std::string>& hashes) {
   std::string key = spec.text;
   for (std::size_t k = 0; k < info.inputs.size(); ++k)
     key += "\n" + info.inputs[k] + "\n" + hashes[k];
-  for (const auto& n : dag.nodes) {
-    key += "\n" + n.name + " " + n.measure->spec.id + " " + n.measure->spec.version + " ";
-    try {
-      key += sha256_file(n.measure->library->path);
-    } catch (const std::exception&) {
-      key += "unreadable";
-    }
-  }
   return sha256_hex(key);
+}
+
+/// Each node's plugin build: id, version and the library's SHA-256. Stored with every node's
+/// result on every frame, so results of two builds are never mixed.
+std::vector<std::string> node_builds(const Dag& dag) {
+  std::map<std::string, std::string> library_hash;
+  std::vector<std::string> builds;
+  for (const auto& n : dag.nodes) {
+    const std::string lib = n.measure->library->path.string();
+    auto it = library_hash.find(lib);
+    if (it == library_hash.end()) {
+      std::string h;
+      try {
+        h = sha256_file(lib);
+      } catch (const std::exception&) {
+        h = "unreadable";
+      }
+      it = library_hash.emplace(lib, h).first;
+    }
+    builds.push_back(n.measure->spec.id + " " + n.measure->spec.version + " " + it->second);
+  }
+  return builds;
+}
+
+/// What --resume computes again on a finished frame: a node with no result there, a failed
+/// one, one another plugin build computed, and every node fed by one of those.
+std::vector<bool> nodes_to_redo(const Dag& dag, const std::vector<std::string>& builds,
+                                const FrameRecordData& rec) {
+  std::vector<bool> redo(dag.nodes.size());
+  for (std::size_t k = 0; k < dag.nodes.size(); ++k) {
+    const NodeRecord* nr = rec.find(dag.nodes[k].name);
+    redo[k] = !nr || !nr->failure.empty() || nr->build != builds[k];
+    for (const auto& ri : dag.nodes[k].inputs)
+      if (ri.producer >= 0 && redo[static_cast<std::size_t>(ri.producer)]) redo[k] = true;
+  }
+  return redo;
+}
+
+/// The nodes to run for `redo`: those, and every node they take an input from.
+std::vector<bool> nodes_to_run(const Dag& dag, std::vector<bool> redo) {
+  for (std::size_t k = dag.nodes.size(); k-- > 0;)
+    if (redo[k])
+      for (const auto& ri : dag.nodes[k].inputs)
+        if (ri.producer >= 0) redo[static_cast<std::size_t>(ri.producer)] = true;
+  return redo;
 }
 
 /// Checks a node's output table against the frame and against itself: a per-particle or
@@ -164,7 +201,57 @@ void check_outputs(const DagNode& node, const OutputTables& out, const Frame& fr
 struct Task {
   std::int64_t position;
   Frame frame;
+  std::vector<bool> redo;  ///< resume: the nodes to compute again (empty: all of them)
 };
+
+/// One frame through the DAG: runs the nodes `run` marks (all when empty), in order. A node
+/// that throws or whose outputs the host refuses fails alone, and so does every node fed by
+/// it; the rest go on. failure[k] says why node k has no result.
+struct FrameResult {
+  std::vector<OutputTables> outs;
+  std::vector<std::string> failure;
+};
+
+FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureInstance>>& inst,
+                          const Frame& frame, const std::vector<bool>& run,
+                          const std::string& source_path, const WarnOnce& warn) {
+  FrameResult r{std::vector<OutputTables>(dag.nodes.size()),
+                std::vector<std::string>(dag.nodes.size())};
+  for (std::size_t k = 0; k < dag.nodes.size(); ++k) {
+    if (!run.empty() && !run[k]) continue;
+    const DagNode& node = dag.nodes[k];
+    const std::string where = "node '" + node.name + "' (plugin '" + node.measure->spec.id +
+                              "') failed on frame " + std::to_string(frame.info.index) + " (step " +
+                              std::to_string(frame.info.step) + ") of " + source_path + ": ";
+    for (const auto& ri : node.inputs)
+      if (ri.producer >= 0 && !r.failure[static_cast<std::size_t>(ri.producer)].empty()) {
+        r.failure[k] = where + "its input '" + ri.port + "' comes from node '" +
+                       dag.nodes[static_cast<std::size_t>(ri.producer)].name +
+                       "', which failed on this frame";
+        break;
+      }
+    if (!r.failure[k].empty()) continue;
+    try {
+      InputTables in;
+      for (const auto& ri : node.inputs) {
+        if (ri.producer >= 0)
+          in.set(ri.port, r.outs[static_cast<std::size_t>(ri.producer)].find(ri.output));
+        else if (ri.output == "particles")
+          in.set(ri.port, &frame.particles);
+        else if (frame.contacts)
+          in.set(ri.port, &*frame.contacts);
+        else
+          throw ComputeError("the frame has no contact table");
+      }
+      inst[k]->compute(frame.info, in, r.outs[k]);
+      check_outputs(node, r.outs[k], frame, warn);
+    } catch (const std::exception& e) {
+      r.failure[k] = where + e.what();
+      r.outs[k] = OutputTables();
+    }
+  }
+  return r;
+}
 
 }  // namespace
 
@@ -173,6 +260,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   RunReport report;
   const std::string started = now_iso();
   const auto& info = source.info();
+  const std::size_t N = dag.nodes.size();
 
   // The frame selection.
   std::vector<std::int64_t> selection;
@@ -182,14 +270,14 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
 
   const fs::path out_dir = options.out_dir.empty() ? spec.output.dir : options.out_dir;
   const std::vector<std::string> hashes = input_hashes(info);
-  ResultsStore store(out_dir, run_id(spec, info, hashes, dag), options.resume);
-  const auto already = store.finished();
+  const std::vector<std::string> builds = node_builds(dag);
+  ResultsStore store(out_dir, run_id(spec, info, hashes), options.resume);
 
   // What each node stores per frame: its written outputs, plus all outputs when it has a
   // reduction (a resumed run re-accumulates finished frames from them).
-  std::vector<bool> has_reduction(dag.nodes.size(), false);
+  std::vector<bool> has_reduction(N, false);
   std::vector<std::unique_ptr<MeasureInstance>> main_instances;
-  for (size_t k = 0; k < dag.nodes.size(); ++k) {
+  for (size_t k = 0; k < N; ++k) {
     main_instances.push_back(
         std::make_unique<MeasureInstance>(*dag.nodes[k].measure, dag.nodes[k].params));
     has_reduction[k] = main_instances.back()->make_reduction() != nullptr;
@@ -201,36 +289,61 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
         if (std::find(ports.begin(), ports.end(), o.name) == ports.end()) ports.push_back(o.name);
     return ports;
   };
+  // A node's reduction of one frame's outputs (each thread asks its own instances).
+  auto reduce = [&](MeasureInstance& mi, std::size_t k, const FrameInfo& fi,
+                    const OutputTables& o) {
+    std::unique_ptr<ReductionHandle> red;
+    if (has_reduction[k]) {
+      red = mi.make_reduction();
+      red->accumulate(fi, o);
+    }
+    return red;
+  };
 
   // Per-frame reductions, merged in frame order at the end.
   std::mutex mu;
   std::map<std::int64_t, std::vector<std::unique_ptr<ReductionHandle>>> reductions;
-  std::vector<std::string> failures;
+  std::vector<Failure> run_failures;  // the run's own: a frame record not written, a reduction
+  std::map<std::string, std::int64_t> failed_frames;  // per node, on this run
   std::atomic<bool> stop_reading{false};
   std::atomic<std::int64_t> done{static_cast<std::int64_t>(0)};
 
-  for (auto pos : already) {
+  // Resume: a finished frame is kept node by node; what failed, what another plugin build
+  // computed and what those feed is computed again (redo_at), and a damaged record in full.
+  std::map<std::int64_t, std::vector<bool>> redo_at;
+  std::map<std::string, std::int64_t> redo_count;
+  for (auto pos : store.finished()) {
     if (pos >= report.frames_total) continue;
-    ++report.frames_resumed;
-    if (std::none_of(has_reduction.begin(), has_reduction.end(), [](bool b) { return b; }))
+    FrameRecordData rec;
+    try {
+      rec = store.read_frame(pos);
+    } catch (const std::exception& e) {
+      spdlog::warn("resume: {}; computing that frame again", e.what());
+      redo_at[pos] = std::vector<bool>(N, true);
       continue;
-    const FrameRecordData rec = store.read_frame(pos);
-    auto& rs = reductions[pos];
-    rs.resize(dag.nodes.size());
-    for (size_t k = 0; k < dag.nodes.size(); ++k) {
-      if (!has_reduction[k]) continue;
-      auto it = std::find_if(rec.nodes.begin(), rec.nodes.end(),
-                             [&](const auto& n) { return n.first == dag.nodes[k].name; });
-      if (it == rec.nodes.end())
-        throw InputError("resume: finished frame " + std::to_string(pos) + " lacks node '" +
-                         dag.nodes[k].name + "'");
-      rs[k] = main_instances[k]->make_reduction();
-      rs[k]->accumulate(rec.info, it->second);
     }
+    std::vector<bool> redo = nodes_to_redo(dag, builds, rec);
+    if (std::any_of(redo.begin(), redo.end(), [](bool b) { return b; })) {
+      for (std::size_t k = 0; k < N; ++k) redo_count[dag.nodes[k].name] += redo[k];
+      redo_at[pos] = std::move(redo);
+      continue;
+    }
+    ++report.frames_resumed;
+    auto& rs = reductions[pos];
+    rs.resize(N);
+    for (size_t k = 0; k < N; ++k)
+      rs[k] = reduce(*main_instances[k], k, rec.info, rec.find(dag.nodes[k].name)->tables);
   }
-  if (report.frames_resumed > 0)
+  if (options.resume && report.frames_resumed + static_cast<std::int64_t>(redo_at.size()) > 0) {
     spdlog::info("resume: {} of {} frames already finished", report.frames_resumed,
                  report.frames_total);
+    for (const auto& [node, n] : redo_count)
+      if (n > 0)
+        spdlog::info(
+            "resume: node '{}' is computed again on {} finished frame(s): it failed there, "
+            "its plugin build changed, or an input of it did",
+            node, n);
+  }
 
   const int jobs =
       options.jobs > 0 ? options.jobs : std::max(1u, std::thread::hardware_concurrency());
@@ -247,6 +360,48 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     std::lock_guard<std::mutex> lk(mu);
     if (warned.insert(key).second) spdlog::warn("{}", message);
   };
+  auto process = [&](std::vector<std::unique_ptr<MeasureInstance>>& inst, Task& task) {
+    std::optional<FrameRecordData> earlier;
+    if (!task.redo.empty()) earlier = store.read_frame(task.position);
+    const std::vector<bool> run = task.redo.empty() ? task.redo : nodes_to_run(dag, task.redo);
+    FrameResult r = compute_frame(dag, inst, task.frame, run, info.path, warn_once);
+    std::vector<NodeRecordView> views;
+    std::vector<std::unique_ptr<ReductionHandle>> reds(N);
+    for (std::size_t k = 0; k < N; ++k) {
+      const NodeRecord* kept =
+          earlier && !task.redo[k] ? earlier->find(dag.nodes[k].name) : nullptr;
+      if (kept) {
+        std::vector<std::string> ports;
+        for (const auto& [port, t] : kept->tables.all()) ports.push_back(port);
+        views.push_back({kept->node, kept->build, kept->failure, &kept->tables, ports});
+        reds[k] = reduce(*inst[k], k, task.frame.info, kept->tables);
+        continue;
+      }
+      if (r.failure[k].empty()) {
+        try {
+          reds[k] = reduce(*inst[k], k, task.frame.info, r.outs[k]);
+        } catch (const std::exception& e) {
+          r.failure[k] = "node '" + dag.nodes[k].name + "' failed in its reduction on frame " +
+                         std::to_string(task.frame.info.index) + ": " + e.what();
+        }
+      }
+      const bool ok = r.failure[k].empty();
+      views.push_back({dag.nodes[k].name, builds[k], r.failure[k], ok ? &r.outs[k] : nullptr,
+                       ok ? stored_ports(k) : std::vector<std::string>()});
+    }
+    store.write_frame({task.position, task.frame.info}, views);
+    std::lock_guard<std::mutex> lk(mu);
+    reductions[task.position] = std::move(reds);
+    ++report.frames_computed;
+    for (std::size_t k = 0; k < N; ++k) {
+      if (r.failure[k].empty()) continue;
+      if (report.error.empty()) report.error = r.failure[k];
+      if (failed_frames[dag.nodes[k].name]++ == 0)
+        spdlog::error("{}", r.failure[k]);
+      else
+        spdlog::debug("{}", r.failure[k]);
+    }
+  };
   auto worker = [&]() {
     std::vector<std::unique_ptr<MeasureInstance>> inst;
     for (const auto& n : dag.nodes)
@@ -261,52 +416,16 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
         queue.pop_front();
       }
       cv_space.notify_one();
-      // Frames already read are computed even after a failure: they are independent, and
-      // every finished frame is kept. The failure only stops the reading of new frames.
-      std::vector<OutputTables> outs(dag.nodes.size());
-      std::vector<std::unique_ptr<ReductionHandle>> reds(dag.nodes.size());
-      size_t k = 0;
       try {
-        for (; k < dag.nodes.size(); ++k) {
-          const DagNode& node = dag.nodes[k];
-          InputTables in;
-          for (const auto& ri : node.inputs) {
-            if (ri.producer < 0) {
-              if (ri.output == "particles")
-                in.set(ri.port, &task.frame.particles);
-              else if (task.frame.contacts)
-                in.set(ri.port, &*task.frame.contacts);
-              else
-                throw ComputeError("the frame has no contact table");
-            } else {
-              in.set(ri.port, outs[ri.producer].find(ri.output));
-            }
-          }
-          inst[k]->compute(task.frame.info, in, outs[k]);
-          check_outputs(node, outs[k], task.frame, warn_once);
-          if (has_reduction[k]) {
-            reds[k] = inst[k]->make_reduction();
-            reds[k]->accumulate(task.frame.info, outs[k]);
-          }
-        }
-        std::vector<NodeOutputs> to_store;
-        for (size_t n = 0; n < dag.nodes.size(); ++n)
-          to_store.push_back({dag.nodes[n].name, &outs[n], stored_ports(n)});
-        store.write_frame({task.position, task.frame.info}, to_store);
+        process(inst, task);
+      } catch (const std::exception& e) {  // the record could not be written (or re-read)
+        const std::string msg = "writing the results of frame " +
+                                std::to_string(task.frame.info.index) + " failed: " + e.what();
         std::lock_guard<std::mutex> lk(mu);
-        reductions[task.position] = std::move(reds);
-        ++report.frames_computed;
-      } catch (const std::exception& e) {
-        const std::string where = k < dag.nodes.size()
-                                      ? "node '" + dag.nodes[k].name + "' (plugin '" +
-                                            dag.nodes[k].measure->spec.id + "')"
-                                      : std::string("writing results");
-        const std::string msg =
-            where + " failed on frame " + std::to_string(task.frame.info.index) + " (step " +
-            std::to_string(task.frame.info.step) + ") of " + info.path + ": " + e.what();
-        std::lock_guard<std::mutex> lk(mu);
-        failures.push_back(msg);
-        stop_reading = true;
+        if (report.error.empty()) report.error = msg;
+        run_failures.push_back(
+            {task.position, task.frame.info.index, task.frame.info.step, "", "", msg});
+        spdlog::error("{}", msg);
       }
       ++done;
     }
@@ -315,9 +434,11 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   std::vector<std::thread> threads;
   for (int t = 0; t < jobs; ++t) threads.emplace_back(worker);
   std::optional<std::string> read_error;
+  const std::set<std::int64_t> finished = store.finished();
   for (std::int64_t pos = 0; pos < report.frames_total && !stop_reading; ++pos) {
-    if (already.count(pos)) continue;
-    Task task{pos, {}};
+    auto redo = redo_at.find(pos);
+    if (finished.count(pos) && redo == redo_at.end()) continue;
+    Task task{pos, {}, redo == redo_at.end() ? std::vector<bool>() : redo->second};
     try {
       task.frame = source.read(selection[pos], dag.columns);
     } catch (const std::exception& e) {
@@ -350,6 +471,13 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   for (auto& t : threads) t.join();
   progress.update(done);
   progress.finish();
+  for (const auto& [node, n] : failed_frames) {
+    spdlog::error(
+        "node '{}' failed on {} of {} frame(s); its other frames and every node that "
+        "does not depend on it are kept (/failures lists each)",
+        node, n, report.frames_computed);
+    report.node_failures += n;
+  }
 
   // Reductions, merged in frame order (same result for any -j).
   std::vector<NodeLayout> layout;
@@ -374,8 +502,11 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
         }
         if (total) nl.summary = total->finish();
       } catch (const std::exception& e) {
-        failures.push_back("node '" + nl.node + "' (plugin '" + dag.nodes[k].measure->spec.id +
-                           "') failed in its reduction: " + e.what());
+        const std::string msg = "node '" + nl.node + "' (plugin '" + dag.nodes[k].measure->spec.id +
+                                "') failed in its reduction: " + e.what();
+        spdlog::error("{}", msg);
+        if (report.error.empty()) report.error = msg;
+        run_failures.push_back({-1, -1, -1, nl.node, dag.nodes[k].measure->spec.id, msg});
       }
     }
     layout.push_back(std::move(nl));
@@ -407,15 +538,14 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     for (const auto& [k, v] : n.params.all()) p.params[k] = param_value_text(v);
     prov.plugins.push_back(p);
   }
-  if (read_error) failures.insert(failures.begin(), *read_error);
-  store.assemble(layout, prov, failures, spec.output.csv);
+  if (read_error) run_failures.insert(run_failures.begin(), {-1, -1, -1, "", "", *read_error});
+  store.assemble(layout, prov, run_failures, spec.output.csv);
 
   if (read_error) {
     report.exit_code = kExitInput;
     report.error = *read_error;
-  } else if (!failures.empty()) {
+  } else if (!run_failures.empty() || report.node_failures > 0) {
     report.exit_code = kExitNodeFailed;
-    report.error = failures.front();
   } else {
     store.discard_partial();
   }

@@ -221,4 +221,20 @@ void write_string_dataset(hid_t loc, const std::string& name, const std::string&
     throw Error("hdf5: cannot write dataset '" + name + "': " + hdf5_error_text());
 }
 
+void write_string_array(hid_t loc, const std::string& name,
+                        const std::vector<std::string>& values) {
+  H5Id type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  const hsize_t n = values.size();
+  H5Id space(H5Screate_simple(1, &n, nullptr));
+  H5Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  H5Pset_obj_track_times(dcpl, false);
+  std::vector<const char*> ptrs;
+  for (const auto& v : values) ptrs.push_back(v.c_str());
+  H5Id ds(H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT));
+  if (!ds.valid() || (n && H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0))
+    throw Error("hdf5: cannot write dataset '" + name + "': " + hdf5_error_text());
+}
+
 }  // namespace granpipe::io

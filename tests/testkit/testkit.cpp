@@ -4,10 +4,21 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <thread>
 
 namespace testkit {
 using namespace granpipe;
+
+// The same source builds a second testkit (TESTKIT_V2, in a folder of its own), whose probe is
+// version 0.2.0 and writes another `frame` column: a rebuilt plugin for --resume to notice.
+#ifdef TESTKIT_V2
+constexpr const char* kProbeVersion = "0.2.0";
+constexpr double kFrameOffset = 1000;
+#else
+constexpr const char* kProbeVersion = "0.1.0";
+constexpr double kFrameOffset = 0;
+#endif
 
 /// Per frame: the particle count and the frame index; sums particles across frames.
 class Probe final : public Measure {
@@ -15,7 +26,7 @@ class Probe final : public Measure {
   static MeasureSpec spec() {
     MeasureSpec s;
     s.id = "probe";
-    s.version = "0.1.0";
+    s.version = kProbeVersion;
     s.author = "granpipe tests";
     s.summary = "Counts particles; can fail or sleep on purpose";
     s.params = {
@@ -27,6 +38,14 @@ class Probe final : public Measure {
          {},
          {},
          "frame index to throw on (-1: never)"},
+        {"fail_while",
+         ParamType::kString,
+         std::string(""),
+         "",
+         {},
+         {},
+         {},
+         "a path: fail_at throws only while this file exists (a fault that goes away)"},
         {"sleep_ms", ParamType::kInt, std::int64_t{0}, "ms", 0.0, 60000.0, {}, "sleep per frame"},
         {"scale", ParamType::kFloat, 1.0, "", 0.0, 10.0, {}, "multiplies the count"},
         {"label", ParamType::kString, std::string("a"), "", {}, {}, {"a", "b"}, "a choice"}};
@@ -45,16 +64,17 @@ class Probe final : public Measure {
   }
   explicit Probe(const ParamValues& p)
       : fail_at_(p.get_int("fail_at")),
+        fail_while_(p.get_string("fail_while")),
         sleep_ms_(p.get_int("sleep_ms")),
         scale_(p.get_float("scale")) {}
   void compute(const FrameInfo& f, const InputTables& in, OutputTables& out) override {
     if (sleep_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms_));
-    if (f.index == fail_at_)
+    if (f.index == fail_at_ && (fail_while_.empty() || std::filesystem::exists(fail_while_)))
       throw ComputeError("probe: failing on purpose at frame " + std::to_string(f.index));
     log_debug("probe: frame " + std::to_string(f.index));
     out.set("scalars", make_frame_scalars(
                            {{"particles", scale_ * static_cast<double>(in.get("particles").rows())},
-                            {"frame", static_cast<double>(f.index)}}));
+                            {"frame", kFrameOffset + static_cast<double>(f.index)}}));
   }
   struct Sum final : Reduction {
     double particles = 0, frames = 0;
@@ -76,25 +96,31 @@ class Probe final : public Measure {
   std::unique_ptr<Reduction> make_reduction() const override { return std::make_unique<Sum>(); }
 
  private:
-  std::int64_t fail_at_, sleep_ms_;
+  std::int64_t fail_at_;
+  std::string fail_while_;
+  std::int64_t sleep_ms_;
   double scale_;
 };
 
-/// Copies a frame table: two of these can be wired into a cycle.
+/// Passes on the first column of its frame-table input as `value`: two of these can be wired
+/// into a cycle, and one downstream of probe depends on it.
 class Echo final : public Measure {
  public:
   static MeasureSpec spec() {
     MeasureSpec s;
     s.id = "echo";
     s.version = "0.1.0";
-    s.summary = "Copies its frame-table input";
+    s.summary = "Passes on the first column of its frame-table input";
     s.inputs = {{"in", RowKind::kFrame, {}, ""}};
     s.outputs = {{"out", RowKind::kFrame, {{"value", DType::kFloat64, Shape::kScalar}}, ""}};
     return s;
   }
   explicit Echo(const ParamValues&) {}
   void compute(const FrameInfo&, const InputTables& in, OutputTables& out) override {
-    out.set("out", in.get("in"));
+    const Table& t = in.get("in");
+    if (t.columns().empty() || t.columns().front().dtype() != DType::kFloat64)
+      throw ComputeError("echo: the input's first column is not float64");
+    out.set("out", make_frame_scalars({{"value", t.columns().front().values<double>()[0]}}));
   }
 };
 

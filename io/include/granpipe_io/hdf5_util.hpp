@@ -72,5 +72,7 @@ void write_dataset(hid_t loc, const std::string& name, DType t, const std::vecto
                    const void* data);
 /// Writes a string dataset (scalar, fixed-length).
 void write_string_dataset(hid_t loc, const std::string& name, const std::string& value);
+/// A 1-D dataset of variable-length UTF-8 strings (h5py reads it as an array of bytes).
+void write_string_array(hid_t loc, const std::string& name, const std::vector<std::string>& values);
 
 }  // namespace granpipe::io
