@@ -304,3 +304,26 @@ TEST(RunIntegrity, BrokenOutputsOfAThirdPartyPluginAreCaught) {
             std::string::npos)
       << r.out;
 }
+
+// A run killed after results.h5 was assembled but before its products (figures, report, VTU)
+// were made: --resume computes no frame, keeps results.h5 as it is, and makes the products.
+TEST(RunIntegrity, ResumeAfterTheResultsRedoesOnlyTheProducts) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "products");
+  const fs::path traj = trajectory(d / "t.h5");
+  const fs::path p = d / "pipeline.yaml";
+  std::ofstream(p) << "source: {format: h5md, path: " << traj.string() << "}\n"
+                   << "nodes:\n  coordination: {plugin: coordination}\n"
+                   << "output: {dir: " << (d / "out").string()
+                   << ", want: [coordination], vtu: true}\n";
+  ASSERT_EQ(sh(kBin + " run -q " + p.string()).code, 0);
+  ASSERT_TRUE(fs::exists(d / "out/vtu"));
+  const auto before = fs::last_write_time(d / "out/results.h5");
+  fs::remove_all(d / "out/vtu");  // where the kill left it
+  const auto r = sh(kBin + " run -v --resume " + p.string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("is complete; only its products are made again"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("frames: 1/"), std::string::npos) << "no frame is computed: " << r.out;
+  EXPECT_TRUE(fs::exists(d / "out/vtu"));
+  EXPECT_EQ(fs::last_write_time(d / "out/results.h5"), before);
+}

@@ -60,12 +60,31 @@ std::string csv_number(double v) {
 }
 }  // namespace
 
+namespace {
+/// The run id results.h5 was assembled for ("" when there is no readable results.h5). Only
+/// a successful run's results.h5 stands without a .partial beside it.
+std::string assembled_run_id(const fs::path& results) {
+  std::error_code ec;
+  if (!fs::exists(results, ec)) return "";
+  auto lock = io::hdf5_lock();
+  io::hdf5_quiet();
+  H5Id f(H5Fopen(results.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!f.valid() || !io::h5_exists(f, "provenance")) return "";
+  H5Id p(H5Gopen2(f, "provenance", H5P_DEFAULT));
+  return p.valid() ? io::read_attr_string(p, "run_id") : "";
+}
+}  // namespace
+
 ResultsStore::ResultsStore(fs::path dir, const std::string& run_id, bool resume)
-    : dir_(std::move(dir)), partial_(dir_ / ".partial") {
+    : dir_(std::move(dir)), partial_(dir_ / ".partial"), run_id_(run_id) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) throw FileIOError(dir_.string(), "cannot create results directory: " + ec.message());
   const fs::path idfile = partial_ / kRunId;
+  if (resume && !fs::exists(idfile) && assembled_run_id(dir_ / "results.h5") == run_id) {
+    complete_ = true;
+    return;
+  }
   if (resume && fs::exists(idfile)) {
     std::ifstream in(idfile);
     std::string old;
@@ -263,6 +282,7 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
     // Provenance.
     H5Id p = io::ensure_group(out, "provenance");
     for (const auto& [k, v] : prov.attrs) io::write_attr_string(p, k, v);
+    io::write_attr_string(p, "run_id", run_id_);
     io::write_string_dataset(p, "pipeline", prov.pipeline_text);
     for (size_t k = 0; k < prov.inputs.size(); ++k) {
       H5Id g = io::ensure_group(p, "inputs/" + std::to_string(k));

@@ -64,6 +64,9 @@ class ResultsStore {
   /// throws InputError: the pipeline or input changed); without, clears it.
   ResultsStore(std::filesystem::path dir, const std::string& run_id, bool resume);
 
+  /// With resume: results.h5 is there, complete and of this run (the run was killed while its
+  /// products, figures, report and VTU, were made); only those are left to do.
+  bool complete() const { return complete_; }
   std::set<std::int64_t> finished() const;
   /// Writes one frame's record atomically. Thread-safe (distinct files, no shared state).
   void write_frame(const FrameRecord& frame, const std::vector<NodeRecordView>& nodes) const;
@@ -80,6 +83,8 @@ class ResultsStore {
  private:
   std::filesystem::path frame_file(std::int64_t position) const;
   std::filesystem::path dir_, partial_;
+  std::string run_id_;
+  bool complete_ = false;
 };
 
 }  // namespace granpipe

@@ -272,6 +272,12 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   const std::vector<std::string> hashes = input_hashes(info);
   const std::vector<std::string> builds = node_builds(dag);
   ResultsStore store(out_dir, run_id(spec, info, hashes), options.resume);
+  if (store.complete()) {
+    spdlog::info("resume: {} is complete; only its products are made again",
+                 (out_dir / "results.h5").string());
+    report.frames_resumed = report.frames_total;
+    return report;
+  }
 
   // What each node stores per frame: its written outputs, plus all outputs when it has a
   // reduction (a resumed run re-accumulates finished frames from them).
