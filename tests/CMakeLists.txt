@@ -65,7 +65,7 @@ add_dependencies(pipeline_test testkit coordination)
 granpipe_test(loader_test SOURCES loader_test.cpp LIBS granpipe_core)
 add_dependencies(loader_test ${ALL_FAULTS} testkit coordination)
 granpipe_test(cli_test SOURCES cli_test.cpp LIBS granpipe_io granpipe_sim)
-add_dependencies(cli_test granpipe testkit coordination fabric particle_stress rotation void_cells
+add_dependencies(cli_test granpipe testkit testkit_v2 coordination fabric particle_stress rotation void_cells
   delaunay_cells mean_field discrete_metric cell_gradient ${ALL_FAULTS} granpipe-pack)
 
 granpipe_test(run_integrity_test SOURCES run_integrity_test.cpp)

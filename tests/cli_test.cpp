@@ -176,17 +176,61 @@ TEST(CliTest, ExitCodesScriptsCanRelyOn) {
     EXPECT_EQ(r.code, 3) << r.out;
     EXPECT_NE(r.out.find("no_such_file.h5"), std::string::npos) << r.out;
   }
-  // 4: a refused plugin on the path.
-  {
-    const fs::path p = d / "badplugin.yaml";
+  // 4: the pipeline needs an id no loaded library has, and a library on the path was refused.
+  // The same refused library costs a pipeline that does not need it only a warning.
+  for (const std::string plugin : {"fault_dummy", "coordination"}) {
+    const fs::path p = d / ("badplugin_" + plugin + ".yaml");
     std::ofstream(p) << "source: {format: h5md, path: " << trajectory().string()
                      << "}\nplugin_path: [" << FAULTS_DIR
-                     << "/abi_major]\nnodes: {c: {plugin: coordination}}\noutput: {dir: "
-                     << (d / "o4").string() << ", want: c}\n";
+                     << "/abi_major]\nnodes: {c: {plugin: " << plugin
+                     << "}}\noutput: {dir: " << (d / ("o4" + plugin)).string() << ", want: c}\n";
     r = sh(kBin + " run " + p.string());
-    EXPECT_EQ(r.code, 4) << r.out;
+    EXPECT_EQ(r.code, plugin == "coordination" ? 0 : 4) << r.out;
     EXPECT_NE(r.out.find("abi-major-mismatch"), std::string::npos) << r.out;
+    if (plugin != "coordination")
+      EXPECT_NE(r.out.find(p.string() + ":3:21: node 'c': plugin loader: no loaded library "
+                                        "provides 'fault_dummy'"),
+                std::string::npos)
+          << r.out;
   }
+}
+
+// Discovery is not all-or-nothing: `plugins` lists what it refused with the code; a plugin both
+// in two folders resolves by path order with a warning; `run --plugin-path` searches a folder
+// before the pipeline's plugin_path.
+TEST(CliTest, PluginDiscoveryListsRefusalsAndResolvesDuplicatesByPathOrder) {
+  auto r = sh(kBin + " plugins --plugin-path " + FAULTS_DIR + "/abi_major --plugin-path " +
+              FAULTS_DIR + "/init_fails");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("coordination\t1.0.0\t"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("refused\tabi-major-mismatch\t" + std::string(FAULTS_DIR) +
+                       "/abi_major/granpipe_fault_abi_major.so\t"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("refused\tinit-failed\t"), std::string::npos) << r.out;
+
+  const fs::path d = workdir("duplicates");
+  fs::create_directories(d / "first");
+  fs::create_directories(d / "second");
+  fs::copy_file(fs::path(TESTKIT_DIR) / "granpipe_testkit.so", d / "first/granpipe_testkit.so");
+  fs::copy_file(fs::path(TESTKIT_V2_DIR) / "granpipe_testkit.so", d / "second/granpipe_testkit.so");
+  r = sh(kBin + " describe probe --plugin-path " + (d / "second").string() + " --plugin-path " +
+         (d / "first").string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("probe 0.2.0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("measure 'probe' 0.1.0 of " + (d / "first/granpipe_testkit.so").string() +
+                       " is shadowed by 0.2.0"),
+            std::string::npos)
+      << r.out;
+
+  // run --plugin-path: the pipeline names no plugin_path; the folder comes from the flag.
+  const fs::path p = d / "pipeline.yaml";
+  std::ofstream(p) << "source: {format: h5md, path: " << trajectory().string()
+                   << "}\nnodes: {probe: {plugin: probe}}\noutput: {dir: " << (d / "out").string()
+                   << ", want: probe}\n";
+  EXPECT_EQ(sh(kBin + " run -q " + p.string()).code, 2);
+  r = sh(kBin + " run -q --plugin-path " + (d / "second").string() + " " + p.string());
+  EXPECT_EQ(r.code, 0) << r.out;
 }
 
 TEST(CliTest, ANodeFailingOnAFrameLosesOnlyThatResult) {

@@ -12,15 +12,21 @@ std::string faults(const std::string& dir) {
   return std::string(FAULTS_DIR) + "/" + dir;
 }
 
+/// The one refusal of loading `dirs`; asking for the fixture's id then throws it, with its code.
 PluginLoadError refusal(const std::vector<std::filesystem::path>& dirs) {
   PluginRegistry r;
-  try {
-    r.load_directories(dirs);
-  } catch (const PluginLoadError& e) {
-    return e;
+  r.load_directories(dirs);
+  if (r.refused().size() != 1) {
+    ADD_FAILURE() << "the loader accepted what it should refuse";
+    return PluginLoadError(Code::kNotFound, "");
   }
-  ADD_FAILURE() << "the loader accepted what it should refuse";
-  return PluginLoadError(Code::kNotFound, "");
+  try {
+    r.get("fault_dummy");
+  } catch (const PluginLoadError& e) {
+    EXPECT_EQ(e.code(), r.refused().front().code);
+    EXPECT_NE(std::string(e.what()).find(r.refused().front().message), std::string::npos);
+  }
+  return PluginLoadError(r.refused().front().code, r.refused().front().message);
 }
 }  // namespace
 
@@ -80,13 +86,36 @@ TEST(LoaderTest, RefusesAFailingInitWithItsMessage) {
   EXPECT_NE(std::string(e.what()).find("missing licence file"), std::string::npos) << e.what();
 }
 
-TEST(LoaderTest, RefusesDuplicateIdsNamingBothFiles) {
-  auto e = refusal({faults("duplicate")});
-  EXPECT_EQ(e.code(), Code::kDuplicateId);
-  EXPECT_NE(std::string(e.what()).find("granpipe_fault_duplicate_a.so"), std::string::npos)
-      << e.what();
-  EXPECT_NE(std::string(e.what()).find("granpipe_fault_duplicate_b.so"), std::string::npos)
-      << e.what();
+// One id in two libraries (a plugin in its build tree and installed): the first on the path
+// wins, the other is shadowed (a warning), and nothing is refused.
+TEST(LoaderTest, ADuplicateIdResolvesByPathOrder) {
+  PluginRegistry r;
+  r.load_directories({faults("duplicate")});
+  EXPECT_TRUE(r.refused().empty());
+  ASSERT_NE(r.find("dup_measure"), nullptr);
+  EXPECT_EQ(r.find("dup_measure")->library->path.filename(), "granpipe_fault_duplicate_a.so");
+  PluginRegistry later_first;
+  later_first.load_directories({faults("good"), faults("duplicate")});
+  EXPECT_EQ(later_first.find("dup_measure")->library->path.filename(),
+            "granpipe_fault_duplicate_a.so");
+}
+
+// A refused library beside good ones costs nothing until an id no loaded library has is
+// asked for: then the refusal is the error, with its code.
+TEST(LoaderTest, ARefusalIsFatalOnlyToWhatNeedsIt) {
+  PluginRegistry r;
+  r.load_directories({faults("good"), faults("abi_major")});
+  ASSERT_NE(r.find("fault_good"), nullptr);
+  ASSERT_EQ(r.refused().size(), 1u);
+  EXPECT_EQ(r.refused().front().code, Code::kAbiMajorMismatch);
+  try {
+    r.get("fault_dummy");
+    FAIL();
+  } catch (const PluginLoadError& e) {
+    EXPECT_EQ(e.code(), Code::kAbiMajorMismatch);
+    EXPECT_NE(std::string(e.what()).find("granpipe_fault_abi_major.so"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(LoaderTest, MissingPluginNamesTheSearchPathAndTheNearestId) {

@@ -71,12 +71,25 @@ void write_products(const PipelineSpec& spec, const fs::path& dir, io::Trajector
   }
 }
 
-int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume, bool quiet,
-            bool wait, const std::string& cmdline) {
+struct RunCommand {
+  fs::path pipeline, out;
+  int jobs = 0;
+  bool resume = false, quiet = false, wait = false;
+  std::vector<std::string> plugin_paths;  ///< --plugin-path, searched before plugin_path:
+  std::string cmdline;
+};
+
+int cmd_run(const RunCommand& c) {
+  const fs::path& out = c.out;
+  const int jobs = c.jobs;
+  const bool resume = c.resume, quiet = c.quiet, wait = c.wait;
+  const std::string& cmdline = c.cmdline;
   try {
-    const PipelineSpec spec = parse_pipeline_file(pipeline);
+    const PipelineSpec spec = parse_pipeline_file(c.pipeline);
     PluginRegistry registry;
-    registry.load_directories(plugin_search_path(spec.plugin_path));
+    std::vector<fs::path> dirs(c.plugin_paths.begin(), c.plugin_paths.end());
+    dirs.insert(dirs.end(), spec.plugin_path.begin(), spec.plugin_path.end());
+    registry.load_directories(plugin_search_path(dirs));
     build_dag(spec, registry, nullptr);  // structural errors first: nothing is opened yet
     auto source = open_pipeline_source(spec);
     const Dag dag = build_dag(spec, registry, &source->info());
@@ -119,23 +132,22 @@ int cmd_run(const fs::path& pipeline, const fs::path& out, int jobs, bool resume
   }
 }
 
-int load_registry(PluginRegistry& registry, const std::vector<std::string>& extra) {
+void load_registry(PluginRegistry& registry, const std::vector<std::string>& extra) {
   std::vector<fs::path> dirs(extra.begin(), extra.end());
-  try {
-    registry.load_directories(plugin_search_path(dirs));
-  } catch (const PluginLoadError& e) {
-    spdlog::error("{}", e.what());
-    return kExitPluginLoad;
-  }
-  return kExitOk;
+  registry.load_directories(plugin_search_path(dirs));
 }
 
+/// One line per measure (id, version, summary, library), then one per refused library
+/// ("refused", its code, the file, why): a listing, so exit 0 either way.
 int cmd_plugins(const std::vector<std::string>& extra) {
   PluginRegistry registry;
-  if (int rc = load_registry(registry, extra)) return rc;
+  load_registry(registry, extra);
   for (const auto* m : registry.all())
     std::cout << m->spec.id << "\t" << m->spec.version << "\t" << m->spec.summary << "\t"
               << m->library->path.string() << "\n";
+  for (const auto& r : registry.refused())
+    std::cout << "refused\t" << plugin_error_code_name(r.code) << "\t" << r.file.string() << "\t"
+              << r.message << "\n";
   if (registry.all().empty()) {
     std::string where;
     for (const auto& d : registry.searched()) where += " " + d.string();
@@ -156,7 +168,7 @@ void print_table_spec(const TableSpec& t) {
 
 int cmd_describe(const std::string& id, const std::vector<std::string>& extra) {
   PluginRegistry registry;
-  if (int rc = load_registry(registry, extra)) return rc;
+  load_registry(registry, extra);
   const PluginMeasure* m = nullptr;
   try {
     m = &registry.get(id);
@@ -259,16 +271,16 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors; no progress");
 
   auto* run = app.add_subcommand("run", "Run a pipeline file");
+  RunCommand rc;
   std::string pipeline, out;
-  int jobs = 0;
-  bool resume = false;
   run->add_option("pipeline", pipeline, "The pipeline YAML file")->required();
   run->add_option("--out", out, "Results directory (overrides output.dir)");
-  run->add_option("-j,--jobs", jobs, "Frames in parallel (default: all cores; at most 1024)")
+  run->add_option("-j,--jobs", rc.jobs, "Frames in parallel (default: all cores; at most 1024)")
       ->check(CLI::Range(0, 1024));
-  run->add_flag("--resume", resume, "Continue an interrupted run, skipping finished frames");
-  bool wait = false;
-  run->add_flag("--wait", wait,
+  run->add_flag("--resume", rc.resume, "Continue an interrupted run, skipping finished frames");
+  run->add_option("--plugin-path", rc.plugin_paths,
+                  "Plugin directories searched before the pipeline's plugin_path (repeatable)");
+  run->add_flag("--wait", rc.wait,
                 "Wait for another granpipe writing into the same output directory, instead of "
                 "refusing (exit 2)");
 
@@ -330,7 +342,13 @@ int main(int argc, char** argv) {
   setup_logging(verbose, quiet);
   std::string cmdline;
   for (int k = 0; k < argc; ++k) cmdline += (k ? " " : "") + std::string(argv[k]);
-  if (*run) return cmd_run(pipeline, out, jobs, resume, quiet, wait, cmdline);
+  if (*run) {
+    rc.pipeline = pipeline;
+    rc.out = out;
+    rc.quiet = quiet;
+    rc.cmdline = cmdline;
+    return cmd_run(rc);
+  }
   if (*plugins) return cmd_plugins(extra_paths);
   if (*describe) return cmd_describe(plugin_id, extra_paths);
   if (*inspect) return cmd_inspect(file, format);

@@ -105,6 +105,10 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
     DagNode& dn = all[k];
     dn.name = ns.name;
     dn.measure = registry.find(ns.plugin);
+    if (!dn.measure && !registry.refused().empty())
+      registry.not_found(ns.plugin, file.string() + ":" + std::to_string(ns.plugin_mark.line) +
+                                        ":" + std::to_string(ns.plugin_mark.column) + ": node '" +
+                                        ns.name + "': ");
     if (!dn.measure) {
       const std::string near = nearest_name(ns.plugin, plugin_ids);
       std::string where;

@@ -219,17 +219,25 @@ void PluginRegistry::load_file(const fs::path& file) {
                  "measure '" + pm.spec.id + "' port '" + t.name + "' declares row kind " +
                      std::to_string(static_cast<int>(t.row_kind)) + "; this host knows 0-" +
                      std::to_string(kLastRowKind));
-    if (auto it = measures_.find(pm.spec.id); it != measures_.end())
-      refuse(PluginLoadError::Code::kDuplicateId, file,
-             "measure id '" + pm.spec.id + "' (version " + pm.spec.version +
-                 ") is already provided by " + it->second.library->path.string() + " (version " +
-                 it->second.spec.version + ")",
-             false);
+    if (auto it = measures_.find(pm.spec.id); it != measures_.end()) {
+      // One plugin both in a build tree and installed: the search path's order decides.
+      spdlog::warn(
+          "plugin loader: measure '{}' {} of {} is shadowed by {} of {}, earlier on "
+          "the plugin path [{}]",
+          pm.spec.id, pm.spec.version, file.string(), it->second.spec.version,
+          it->second.library->path.string(),
+          plugin_error_code_name(PluginLoadError::Code::kDuplicateId));
+      continue;
+    }
     for (const auto& other : found)
       if (other.spec.id == pm.spec.id)
         refuse(PluginLoadError::Code::kDuplicateId, file,
                "measure id '" + pm.spec.id + "' appears twice in this library", false);
     found.push_back(std::move(pm));
+  }
+  if (found.empty() && d->measure_count > 0) {  // everything in it is shadowed
+    loaded_files_.push_back(canon);
+    return;
   }
   gp_host_api host{sizeof(gp_host_api), &lib->log_prefix, &host_log};
   gp_status st{};
@@ -262,8 +270,15 @@ void PluginRegistry::load_directories(const std::vector<fs::path>& dirs) {
       if (e.is_regular_file() && e.path().extension() == ".so" &&
           e.path().filename().string().rfind("granpipe_", 0) == 0)
         files.push_back(e.path());
-    std::sort(files.begin(), files.end());  // deterministic order => deterministic duplicate errors
-    for (const auto& f : files) load_file(f);
+    std::sort(files.begin(), files.end());  // deterministic order => deterministic shadowing
+    for (const auto& f : files) {
+      try {
+        load_file(f);
+      } catch (const PluginLoadError& e) {
+        spdlog::warn("{}", e.what());
+        refused_.push_back({f, e.code(), e.what()});
+      }
+    }
   }
 }
 
@@ -274,13 +289,27 @@ const PluginMeasure* PluginRegistry::find(const std::string& id) const {
 
 const PluginMeasure& PluginRegistry::get(const std::string& id) const {
   if (auto* m = find(id)) return *m;
+  not_found(id);
+}
+
+void PluginRegistry::not_found(const std::string& id, const std::string& context) const {
+  if (!refused_.empty()) {
+    std::string list;
+    for (const auto& r : refused_) list += "\n  " + r.message;
+    throw PluginLoadError(refused_.front().code,
+                          context + "plugin loader: no loaded library provides '" + id + "', and " +
+                              std::to_string(refused_.size()) +
+                              (refused_.size() == 1 ? " library on the plugin path was"
+                                                    : " libraries on the plugin path were") +
+                              " refused (it may be in one):" + list);
+  }
   std::vector<std::string> ids;
   for (const auto& [k, v] : measures_) ids.push_back(k);
   std::string where;
   for (const auto& d : searched_) where += (where.empty() ? "" : ", ") + d.string();
   const std::string near = nearest_name(id, ids);
   throw PluginLoadError(PluginLoadError::Code::kNotFound,
-                        "plugin loader: no plugin '" + id + "'" +
+                        context + "plugin loader: no plugin '" + id + "'" +
                             (near.empty() ? "" : " (did you mean '" + near + "'?)") +
                             "; searched: " + (where.empty() ? "nothing" : where));
 }

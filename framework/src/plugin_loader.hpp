@@ -53,23 +53,39 @@ struct PluginMeasure {
   std::shared_ptr<PluginLibrary> library;
 };
 
+/// A library on the search path that was not loaded, and why.
+struct PluginRefusal {
+  std::filesystem::path file;
+  PluginLoadError::Code code;
+  std::string message;
+};
+
 /// The set of measures found on a search path.
 class PluginRegistry {
  public:
-  /// Loads every `*.so` in each directory (non-recursive), in order. Missing directories are
-  /// skipped; a refused library throws PluginLoadError (refusal is never just a warning).
+  /// Loads every `granpipe_*.so` in each directory (non-recursive), in order. Missing
+  /// directories are skipped. A refused library is recorded (refused()) and warned about, not
+  /// thrown: it is fatal only to whoever needs an id no loaded library provides (get(),
+  /// build_dag). A measure id a library earlier on the path provides already is shadowed
+  /// (the earlier one is used), with a warning; a library left with nothing new is not loaded.
   void load_directories(const std::vector<std::filesystem::path>& dirs);
   /// Loads one library file. @throws PluginLoadError.
   void load_file(const std::filesystem::path& file);
 
   const PluginMeasure* find(const std::string& id) const;
-  /// @throws PluginLoadError(kNotFound) with the nearest id as a hint.
+  /// @throws what not_found() throws.
   const PluginMeasure& get(const std::string& id) const;
+  /// Why `id` is in no loaded library: a PluginLoadError with the code of the first refused
+  /// library (it may have held the id) naming every refusal, or kNotFound with the nearest
+  /// id and the search path. `context` (a file:line:col, a node) starts the message.
+  [[noreturn]] void not_found(const std::string& id, const std::string& context = "") const;
   std::vector<const PluginMeasure*> all() const;
   std::vector<std::filesystem::path> searched() const { return searched_; }
+  const std::vector<PluginRefusal>& refused() const { return refused_; }
 
  private:
   std::map<std::string, PluginMeasure> measures_;
+  std::vector<PluginRefusal> refused_;
   std::vector<std::filesystem::path> searched_;
   std::vector<std::filesystem::path> loaded_files_;
 };
