@@ -17,13 +17,16 @@ set_target_properties(testkit_v2 PROPERTIES OUTPUT_NAME granpipe_testkit
 # One deliberately broken plugin per fault, each in its own folder.
 set(FAULTS_DIR ${CMAKE_BINARY_DIR}/tests/faults)
 function(fault_fixture name)
-  cmake_parse_arguments(ARG "" "DIR" "DEFS" ${ARGN})
+  cmake_parse_arguments(ARG "" "DIR;INCLUDE" "DEFS" ${ARGN})
   if(NOT ARG_DIR)
     set(ARG_DIR ${name})
   endif()
   add_library(fault_${name} MODULE fixtures/fault_plugin.cpp)
   target_link_libraries(fault_${name} PRIVATE granpipe_sdk)
   target_compile_definitions(fault_${name} PRIVATE ${ARG_DEFS})
+  if(ARG_INCLUDE)
+    target_include_directories(fault_${name} BEFORE PRIVATE ${ARG_INCLUDE})
+  endif()
   set_target_properties(fault_${name} PROPERTIES PREFIX "" OUTPUT_NAME "granpipe_fault_${name}"
     LIBRARY_OUTPUT_DIRECTORY ${FAULTS_DIR}/${ARG_DIR})
   set(ALL_FAULTS ${ALL_FAULTS} fault_${name} PARENT_SCOPE)
@@ -38,6 +41,20 @@ fault_fixture(init_fails DEFS FAULT_INIT)
 fault_fixture(duplicate_a DIR duplicate DEFS FAULT_ID="dup_measure")
 fault_fixture(duplicate_b DIR duplicate DEFS FAULT_ID="dup_measure")
 fault_fixture(good DEFS FAULT_ID="fault_good")
+fault_fixture(granpipe_minor DEFS FAULT_GRANPIPE_MINOR)
+# The SDK headers as a third party might have them: Table with one member more.
+set(EXTRA_MEMBER_SDK ${CMAKE_BINARY_DIR}/tests/extra_member_sdk)
+file(COPY ${CMAKE_SOURCE_DIR}/framework/include/granpipe DESTINATION ${EXTRA_MEMBER_SDK})
+file(READ ${CMAKE_SOURCE_DIR}/framework/include/granpipe/table.hpp TABLE_HPP)
+string(REPLACE "  std::vector<Column> columns_;" "  std::vector<Column> columns_;\n  int extra_member_ = 0;"
+  TABLE_HPP_PATCHED "${TABLE_HPP}")
+if(TABLE_HPP_PATCHED STREQUAL TABLE_HPP)
+  message(FATAL_ERROR "tests: Table's last member moved; update the table_member fixture")
+endif()
+file(WRITE ${EXTRA_MEMBER_SDK}/granpipe/table.hpp "${TABLE_HPP_PATCHED}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/framework/include/granpipe/table.hpp)
+fault_fixture(table_member INCLUDE ${EXTRA_MEMBER_SDK})
 
 set(TEST_DEFS
   GRANPIPE_BINARY_DIR="${CMAKE_BINARY_DIR}"

@@ -187,11 +187,12 @@ TEST(CliTest, ExitCodesScriptsCanRelyOn) {
     r = sh(kBin + " run " + p.string());
     EXPECT_EQ(r.code, plugin == "coordination" ? 0 : 4) << r.out;
     EXPECT_NE(r.out.find("abi-major-mismatch"), std::string::npos) << r.out;
-    if (plugin != "coordination")
+    if (plugin != "coordination") {
       EXPECT_NE(r.out.find(p.string() + ":3:21: node 'c': plugin loader: no loaded library "
                                         "provides 'fault_dummy'"),
                 std::string::npos)
           << r.out;
+    }
   }
 }
 

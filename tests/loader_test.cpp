@@ -1,6 +1,8 @@
 // The plugin loader refuses each broken fixture with its own code, naming file and fix.
 #include <gtest/gtest.h>
 
+#include "granpipe/abi_layout.hpp"
+#include "granpipe/version.hpp"
 #include "measure_instance.hpp"
 #include "plugin_loader.hpp"
 
@@ -78,6 +80,26 @@ TEST(LoaderTest, RefusesABuildTagMismatchShowingBothTags) {
       << e.what();
   EXPECT_NE(std::string(e.what()).find("host build tag 'itanium/libstdc++"), std::string::npos)
       << e.what();
+}
+
+// Built against SDK headers whose Table has one member more: it would load and crash the run.
+TEST(LoaderTest, RefusesALayoutOfTheSdkTypesOtherThanTheHosts) {
+  const auto e = refusal({faults("table_member")});
+  EXPECT_EQ(e.code(), Code::kLayoutMismatch);
+  const std::string what = e.what();
+  EXPECT_NE(what.find("plugin Table " + std::to_string(sizeof(Table) + 8)), std::string::npos)
+      << what;
+  EXPECT_NE(what.find("; host Table " + std::to_string(sizeof(Table)) + "/"), std::string::npos)
+      << what;
+}
+
+// Below 1.0 every minor release may change the SDK: a plugin tagged 0.9 is refused by 0.1.
+TEST(LoaderTest, RefusesAnotherGranpipeMinorBelowOne) {
+  const auto e = refusal({faults("granpipe_minor")});
+  EXPECT_EQ(e.code(), Code::kBuildTagMismatch);
+  const std::string want = "granpipe=" + std::to_string(GRANPIPE_VERSION_MAJOR) + "." +
+                           std::to_string(GRANPIPE_VERSION_MINOR + 8) + "'";
+  EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
 }
 
 TEST(LoaderTest, RefusesAFailingInitWithItsMessage) {

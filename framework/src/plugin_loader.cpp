@@ -41,6 +41,8 @@ const char* plugin_error_code_name(PluginLoadError::Code c) {
       return "init-failed";
     case PluginLoadError::Code::kBadDescriptor:
       return "bad-descriptor";
+    case PluginLoadError::Code::kLayoutMismatch:
+      return "layout-mismatch";
   }
   return "?";
 }
@@ -137,7 +139,9 @@ bool same_tag(const gp_build_tag& a, const gp_build_tag& b) {
          std::strncmp(a.cxx_abi, b.cxx_abi, sizeof a.cxx_abi) == 0 &&
          std::strncmp(a.stdlib, b.stdlib, sizeof a.stdlib) == 0 && a.cxx11_abi == b.cxx11_abi &&
          a.index_bits == b.index_bits && a.real_bits == b.real_bits &&
-         a.granpipe_major == b.granpipe_major;
+         a.granpipe_major == b.granpipe_major &&
+         // Below 1.0 a minor release may change anything (semantic versioning's 0.y).
+         (a.granpipe_major > 0 || a.granpipe_minor == b.granpipe_minor);
 }
 
 }  // namespace
@@ -191,6 +195,14 @@ void PluginRegistry::load_file(const fs::path& file) {
     refuse(PluginLoadError::Code::kBuildTagMismatch, file,
            "plugin build tag '" + build_tag_text(d->build_tag) + "', host build tag '" +
                build_tag_text(host_tag) + "'");
+  static const std::string host_layout = abi_layout_text();
+  if (!d->layout)
+    refuse(PluginLoadError::Code::kBadDescriptor, file, "descriptor has no layout text");
+  if (const std::string diff = abi_layout_difference(d->layout, host_layout); !diff.empty())
+    refuse(PluginLoadError::Code::kLayoutMismatch, file,
+           "the SDK types it was compiled with differ from the host's (size/alignment @member "
+           "offsets): " +
+               diff + " (other SDK headers, or flags that change Eigen's alignment)");
   if (d->measure_count > 0 && !d->measures)
     refuse(PluginLoadError::Code::kBadDescriptor, file, "measure table is null");
 

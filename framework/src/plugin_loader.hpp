@@ -23,10 +23,11 @@ class PluginLoadError : public Error {
     kAbiMajorMismatch,  ///< built for another ABI major
     kAbiMinorNewer,     ///< built for a newer ABI minor than this host knows
     kStructTooLarge,    ///< a descriptor struct larger than this host knows
-    kBuildTagMismatch,  ///< compiler ABI / standard library / widths / granpipe major differ
+    kBuildTagMismatch,  ///< compiler ABI / standard library / widths / granpipe version differ
     kDuplicateId,       ///< two libraries provide the same measure id
     kInitFailed,        ///< the library's init refused
     kBadDescriptor,     ///< null or malformed descriptor
+    kLayoutMismatch,    ///< SDK types of another size, alignment or member offsets
   };
   PluginLoadError(Code code, const std::string& message) : Error(message), code_(code) {}
   Code code() const { return code_; }

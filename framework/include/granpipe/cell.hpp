@@ -19,6 +19,8 @@ namespace granpipe {
 /// Thread-safe for concurrent const use.
 class Cell {
  public:
+  template <class>
+  friend struct AbiLayout;  // abi_layout.hpp reads the member offsets
   using Mat = Eigen::Matrix3d;
   using Vec = Eigen::Vector3d;
 

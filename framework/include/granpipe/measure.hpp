@@ -35,6 +35,8 @@ struct MeasureSpec {
 /// The input tables of one compute call, by port name. Optional inputs may be absent.
 class InputTables {
  public:
+  template <class>
+  friend struct AbiLayout;  // abi_layout.hpp reads the member offsets
   void set(std::string port, const Table* t) { tables_.emplace_back(std::move(port), t); }
   const Table* find(std::string_view port) const {
     for (const auto& [n, t] : tables_)
@@ -54,6 +56,8 @@ class InputTables {
 /// The output tables a compute call produces, by port name, in declaration order.
 class OutputTables {
  public:
+  template <class>
+  friend struct AbiLayout;  // abi_layout.hpp reads the member offsets
   /// Stores t under port (replacing any earlier table of that name) and returns it.
   Table& set(std::string port, Table t) {
     for (auto& [n, old] : tables_)

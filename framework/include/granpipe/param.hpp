@@ -64,6 +64,8 @@ inline std::string param_value_text(const ParamValue& v) {
 /// filled in), and each has its declared type.
 class ParamValues {
  public:
+  template <class>
+  friend struct AbiLayout;  // abi_layout.hpp reads the member offsets
   void set(const std::string& name, ParamValue v) { values_[name] = std::move(v); }
   bool has(const std::string& name) const { return values_.count(name) != 0; }
   const std::map<std::string, ParamValue>& all() const { return values_; }

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "granpipe/abi_layout.hpp"
 #include "granpipe/log.hpp"
 #include "granpipe/measure.hpp"
 #include "granpipe/plugin_abi.h"
@@ -207,6 +208,7 @@ struct DescriptorHolder {
   std::deque<SpecStorage> specs;
   std::vector<gp_measure_entry> entries;
   std::string name;
+  std::string layout = abi_layout_text();
   gp_plugin_descriptor descriptor{};
 };
 
@@ -224,6 +226,7 @@ DescriptorHolder* make_descriptor(const char* library_name) {
   d.measure_count = static_cast<uint32_t>(h->entries.size());
   d.measures = h->entries.data();
   d.init = &default_init;
+  d.layout = h->layout.c_str();
   return h;
 }
 

@@ -4,9 +4,11 @@
  * its name), returning a descriptor. The descriptor and everything it points to is static:
  * listing and validating need no instance. Instance calls go through C function pointers
  * and never let an exception out; their payloads (FrameInfo, InputTables, OutputTables,
- * ParamValues) are the SDK's header-only C++ types, whose layout the build tag pins: the host
- * refuses a plugin whose compiler ABI, standard library, index/real widths or granpipe major
- * differ from its own.
+ * ParamValues) are the SDK's header-only C++ types. Two things pin their layout: the build
+ * tag (the host refuses a plugin whose compiler ABI, standard library, index/real widths or
+ * granpipe major differ from its own, and below granpipe 1.0 its minor too), and the layout
+ * text (granpipe/abi_layout.hpp: size, alignment and member offsets of each of those types,
+ * which must equal the host's).
  *
  * Compatibility rules: structs start with struct_size and only grow at the end; a minor
  * version bump only appends; the host refuses a newer minor and any struct larger than the
@@ -18,8 +20,8 @@
 #include <stdint.h>
 
 #define GP_ABI_MAJOR 1
-/* Minor 1: RowKind::kVertex (7). */
-#define GP_ABI_MINOR 1
+/* Minor 1: RowKind::kVertex (7). Minor 2: gp_plugin_descriptor.layout. */
+#define GP_ABI_MINOR 2
 #define GP_ENTRY_SYMBOL "granpipe_plugin_entry_v1"
 
 #ifdef __cplusplus
@@ -124,6 +126,8 @@ typedef struct gp_plugin_descriptor {
   const gp_measure_entry* measures;
   /* Called once after the checks pass; non-zero refuses the load with st->message. */
   int32_t (*init)(const gp_host_api* host, gp_status* st);
+  /* Minor 2: granpipe::abi_layout_text() as the plugin was compiled; must equal the host's. */
+  const char* layout;
 } gp_plugin_descriptor;
 
 typedef const gp_plugin_descriptor* (*gp_entry_fn)(void);

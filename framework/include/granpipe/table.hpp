@@ -26,6 +26,8 @@ namespace granpipe {
 /// components, dtype) with no conversion.
 class Column {
  public:
+  template <class>
+  friend struct AbiLayout;  // abi_layout.hpp reads the member offsets
   /// Storage whose elements are left uninitialised unless a value is given: a reader that
   /// writes every element should not pay for zeroing (and touching) a large buffer first.
   /// Large buffers come from large_buffer.hpp (huge pages, recycled between frames).
@@ -132,6 +134,8 @@ class Column {
 /// insertion order (sinks write them in that order, so outputs are reproducible).
 class Table {
  public:
+  template <class>
+  friend struct AbiLayout;  // abi_layout.hpp reads the member offsets
   Table() = default;
   Table(RowKind kind, std::size_t rows, int dim = 3) : kind_(kind), rows_(rows), dim_(dim) {}
 
