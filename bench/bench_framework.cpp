@@ -1,7 +1,9 @@
 // Benchmarks of the framework (issue "Framework foundation"): figures, not pass/fail.
 //  1. runner overhead per frame: a trivial measure over many small frames, -j 1 and -j 2;
 //  2. coordination throughput (particles/s) and peak memory at 10^4 and 10^6 particles;
-//  3. contact detection from geometry (io/) at 10^4 and 10^6 disks and 10^5 spheres.
+//  3. contact detection from geometry (io/) at 10^4 and 10^6 disks and 10^5 spheres;
+//  4. pipeline-file validation (parse + build_dag) at 10^3..1.75*10^5 nodes: it must scale
+//     linearly (a sort inside Kahn's loop once made it quadratic).
 // Usage: bench_framework [--quick]
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
@@ -12,13 +14,16 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <random>
 
 #include "../plugins/coordination/coordination.hpp"
 #include "granpipe_io/contact_detection.hpp"
 #include "granpipe_io/h5md_reader.hpp"
 #include "granpipe_io/h5md_writer.hpp"
+#include "pipeline_file.hpp"
 #include "pipeline_graph.hpp"
+#include "plugin_loader.hpp"
 #include "runner.hpp"
 
 namespace fs = std::filesystem;
@@ -189,6 +194,33 @@ void detection_throughput(int side, int dim) {
 
 }  // namespace
 
+/// Parses and validates a pipeline of `nodes` bench_trivial nodes, every one wanted.
+void pipeline_validation(int nodes, const fs::path& work) {
+  const fs::path p = work / ("pipeline_" + std::to_string(nodes) + ".yaml");
+  {
+    std::ofstream out(p);
+    out << "source: {format: h5md, path: none.h5}\nnodes:\n";
+    for (int k = 0; k < nodes; ++k) out << "  n" << k << ": {plugin: bench_trivial}\n";
+    out << "output: {dir: out, want: [";
+    for (int k = 0; k < nodes; ++k) out << (k ? ", n" : "n") << k;
+    out << "]}\n";
+  }
+  PluginRegistry registry;
+  registry.load_directories({BENCH_PLUGIN_DIR});
+  const auto t0 = Clock::now();
+  const PipelineSpec spec = parse_pipeline_file(p);
+  const double parse = seconds_since(t0);
+  const auto t1 = Clock::now();
+  const Dag dag = build_dag(spec, registry, nullptr);
+  const double validate = seconds_since(t1);
+  std::printf(
+      "pipeline validation: %7d nodes (%5.1f MB): parse %6.3f s, build_dag %6.3f s, "
+      "%5.2f us/node, peak RSS %ld MiB\n",
+      nodes, static_cast<double>(fs::file_size(p)) / 1e6, parse, validate,
+      1e6 * (parse + validate) / nodes, peak_rss_kib() / 1024);
+  if (dag.nodes.size() != static_cast<std::size_t>(nodes)) std::printf("  (wrong node count)\n");
+}
+
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
   spdlog::set_level(spdlog::level::warn);
@@ -213,6 +245,17 @@ int main(int argc, char** argv) {
     const pid_t pid = fork();
     if (pid == 0) {
       detection_throughput(side, dim);
+      std::fflush(stdout);
+      _exit(0);
+    }
+    int st = 0;
+    waitpid(pid, &st, 0);
+  }
+  for (int nodes : {1000, 10000, quick ? 20000 : 175000}) {
+    std::fflush(stdout);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      pipeline_validation(nodes, work);
       std::fflush(stdout);
       _exit(0);
     }

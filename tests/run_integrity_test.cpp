@@ -327,3 +327,24 @@ TEST(RunIntegrity, ResumeAfterTheResultsRedoesOnlyTheProducts) {
   EXPECT_TRUE(fs::exists(d / "out/vtu"));
   EXPECT_EQ(fs::last_write_time(d / "out/results.h5"), before);
 }
+
+// A pipeline file of 200,000 nodes in one chain (9 MB) is validated: the pruning walk once
+// recursed per node and overflowed the stack (SIGSEGV), and Kahn's loop sorted per node.
+// Validation reaches the source (exit 3: its input does not exist).
+TEST(RunIntegrity, AHugePipelineFileIsValidatedWithoutOverflowingTheStack) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "huge_pipeline");
+  const fs::path p = d / "chain.yaml";
+  const int n = 200000;
+  {
+    std::ofstream out(p);
+    out << "source: {format: h5md, path: " << (d / "none.h5").string() << "}\n"
+        << "plugin_path: [" << TESTKIT_DIR << "]\nnodes:\n  p: {plugin: probe}\n"
+        << "  e0: {plugin: echo, inputs: {in: p.scalars}}\n";
+    for (int k = 1; k < n; ++k)
+      out << "  e" << k << ": {plugin: echo, inputs: {in: e" << k - 1 << ".out}}\n";
+    out << "output: {dir: " << (d / "out").string() << ", want: [e" << n - 1 << "]}\n";
+  }
+  const auto r = sh(kBin + " run -q " + p.string());
+  EXPECT_EQ(r.code, 3) << r.out.substr(0, 2000);
+  EXPECT_NE(r.out.find("none.h5"), std::string::npos) << r.out.substr(0, 2000);
+}

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <functional>
 #include <map>
+#include <queue>
 #include <set>
 
 namespace granpipe {
@@ -240,16 +241,16 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
       ++indeg[k];
       users[d].push_back(static_cast<int>(k));
     }
-  std::vector<int> ready;
+  // File order among the ready nodes: a min-heap keeps this O(n log n) for a file of 10^5 nodes.
+  std::priority_queue<int, std::vector<int>, std::greater<>> ready;
   for (size_t k = 0; k < n; ++k)
-    if (indeg[k] == 0) ready.push_back(static_cast<int>(k));
+    if (indeg[k] == 0) ready.push(static_cast<int>(k));
   while (!ready.empty()) {
-    std::sort(ready.begin(), ready.end(), std::greater<>());  // file order among the ready
-    const int v = ready.back();
-    ready.pop_back();
+    const int v = ready.top();
+    ready.pop();
     order.push_back(v);
     for (int u : users[v])
-      if (--indeg[u] == 0) ready.push_back(u);
+      if (--indeg[u] == 0) ready.push(u);
   }
   if (order.size() != n) {
     int start = 0;
@@ -304,12 +305,15 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
           dn.written_outputs.end())
         dn.written_outputs.push_back(out);
     }
-    std::function<void(int)> mark = [&](int v) {
-      if (needed[v]) return;
+    // An explicit stack: a chain of 10^5 nodes would overflow the call stack by recursion.
+    std::vector<int> todo{it->second};
+    while (!todo.empty()) {
+      const int v = todo.back();
+      todo.pop_back();
+      if (needed[v]) continue;
       needed[v] = true;
-      for (int d : deps[v]) mark(d);
-    };
-    mark(it->second);
+      todo.insert(todo.end(), deps[v].begin(), deps[v].end());
+    }
   }
 
   Dag dag;
