@@ -1,6 +1,6 @@
 # sim/: producers of trajectories: the quasi-static packer and the DEM core (sim/src/dem).
 add_library(granpipe_sim STATIC src/quasistatic_packer.cpp src/dem/system.cpp src/dem/scene_file.cpp
-            src/dem/simulation.cpp src/dem/state_archive.cpp)
+            src/dem/simulation.cpp src/dem/state_archive.cpp src/dem/scene_memory.cpp)
 target_include_directories(granpipe_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(granpipe_sim PUBLIC granpipe_sdk PRIVATE yaml-cpp)
 granpipe_warnings(granpipe_sim)

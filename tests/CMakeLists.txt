@@ -86,7 +86,7 @@ add_dependencies(cli_test granpipe testkit testkit_v2 coordination fabric partic
   delaunay_cells mean_field discrete_metric cell_gradient ${ALL_FAULTS} granpipe-pack)
 
 granpipe_test(run_integrity_test SOURCES run_integrity_test.cpp)
-add_dependencies(run_integrity_test granpipe granpipe-pack testkit testkit_v2 coordination)
+add_dependencies(run_integrity_test granpipe granpipe-pack testkit testkit_v2 coordination particle_stress)
 
 # Outside readers: h5py and MDAnalysis open a 3D file granpipe wrote.
 add_executable(write_h5md_sample tools/write_h5md_sample.cpp)

@@ -566,7 +566,8 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
       << "particles: {count: 10}\ntime_step: 2\nstages: [{type: compaction}]\n";
   r = sh(kBin + " simulate " + (d / "bad.yaml").string() + " --out " + (d / "o2").string());
   EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_NE(r.out.find("bad.yaml:2:12: time_step is a fraction of the critical step"),
+  EXPECT_NE(r.out.find("bad.yaml:2:12: time_step (a fraction of the critical step) must be a "
+                       "finite number in (0, 1]"),
             std::string::npos)
       << r.out;
 }

@@ -348,3 +348,46 @@ TEST(RunIntegrity, AHugePipelineFileIsValidatedWithoutOverflowingTheStack) {
   EXPECT_EQ(r.code, 3) << r.out.substr(0, 2000);
   EXPECT_NE(r.out.find("none.h5"), std::string::npos) << r.out.substr(0, 2000);
 }
+
+// A scene's numbers are checked before the run, and the run watches itself: a count whose run
+// cannot fit is refused before anything is allocated (exit 2); an unstable time step without
+// damping, which once ended with exit 0 and the kinetic energy grown 4e4-fold, stops with exit
+// 5 naming the stage and step; a compaction that misses its targets is a warning.
+TEST(RunIntegrity, ASceneIsValidatedAndARunThatBlowsUpStops) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "scene_checks");
+  auto simulate = [&](const std::string& name, const std::string& text) {
+    const fs::path scene = d / (name + ".yaml");
+    std::ofstream(scene) << text;
+    return sh(kBin + " simulate " + scene.string() + " --out " + (d / name).string());
+  };
+  auto r = simulate("huge", "particles: {count: 2000000000}\nstages: [{type: compaction}]\n");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("huge.yaml: the run needs about"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("MiB are available: use fewer particles or a smaller skin"),
+            std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(d / "huge/trajectory.h5.partial")) << "refused before the first byte";
+
+  r = simulate("nan", "material: {friction: .nan}\nstages: [{type: compaction}]\n");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("nan.yaml:1:22: material.friction must be a finite number"),
+            std::string::npos)
+      << r.out;
+
+  r = simulate("blowup",
+               "particles: {count: 400, dimension: 2, seed: 3}\n"
+               "material: {kn: 1.0e4, friction: 0.5}\ntime_step: 1.0\nstages:\n"
+               "  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4,"
+               " tolerance: 0.05, unbalanced: 2.0e-2, steps: 100000}\n");
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.out.find("blowup.yaml: stage 'compaction', step "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the integration blew up: a particle moved"), std::string::npos) << r.out;
+
+  r = simulate("short",
+               "particles: {count: 200, dimension: 2}\nmaterial: {kn: 1.0e4, local_damping: 0.7}\n"
+               "stages:\n  - {name: compaction, type: compaction, steps: 10}\n");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("[warning] stage compaction did not reach its targets in 10 steps"),
+            std::string::npos)
+      << r.out;
+}

@@ -11,6 +11,7 @@ namespace granpipe {
 inline int exit_code_of(const std::exception& e) {
   if (dynamic_cast<const PluginLoadError*>(&e)) return kExitPluginLoad;
   if (dynamic_cast<const InputError*>(&e)) return kExitUsage;  // PipelineError is one too
+  if (dynamic_cast<const ComputeError*>(&e)) return kExitNodeFailed;  // e.g. a DEM blow-up
   return kExitInput;                                           // FileIOError, HDF5, ...
 }
 

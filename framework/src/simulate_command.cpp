@@ -64,6 +64,35 @@ class ThermoFile {
   std::uint64_t bytes_ = 0;
 };
 
+/// What the kernel says can be allocated without swapping (MemAvailable); 0 when unknown.
+double available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kib = 0;
+  std::string unit;
+  while (in >> key >> kib >> unit)
+    if (key == "MemAvailable:") return kib * 1024;
+  return 0;
+}
+
+/// Refuses, before anything is allocated, a scene whose run cannot fit in memory.
+void check_memory(const sim::dem::Scene& scene) {
+  const auto e = sim::dem::estimate_memory(scene);
+  const double avail = available_memory_bytes();
+  spdlog::debug(
+      "memory: the run needs about {:.3g} MiB ({:.1f} neighbour pairs a particle); "
+      "{:.3g} MiB available",
+      e.bytes / 1048576, e.pairs_per_particle, avail / 1048576);
+  if (avail > 0 && e.bytes > avail)
+    throw InputError(
+        scene.file.string() + ": the run needs about " +
+        std::to_string(static_cast<long long>(e.bytes / 1048576)) + " MiB (" +
+        std::to_string(scene.particles) + " particles, skin " + std::to_string(scene.skin) +
+        ": about " + std::to_string(static_cast<long long>(e.pairs_per_particle)) +
+        " neighbour pairs each), and " + std::to_string(static_cast<long long>(avail / 1048576)) +
+        " MiB are available: use fewer particles or a smaller skin");
+}
+
 std::string read_text(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw FileIOError(file.string(), "cannot read the scene file");
@@ -76,6 +105,7 @@ int cmd_simulate(const SimulateOptions& o) {
   try {
     sim::dem::Scene scene = sim::dem::parse_scene_file(o.scene);
     if (o.threads > 0) scene.threads = o.threads;
+    check_memory(scene);
     const fs::path dir = o.out.empty() ? fs::current_path() : o.out;
     const DirectoryLock lock(dir, o.wait, o.command_line);  // one writer per folder
     const fs::path traj = dir / scene.trajectory, thermo_path = dir / scene.thermo;
@@ -139,7 +169,12 @@ int cmd_simulate(const SimulateOptions& o) {
     fs::remove(ck.file);  // the run is complete: nothing to resume
     spdlog::info("{} steps, {} frames; {} neighbour builds, {} dangerous; {} checkpoint(s)",
                  r.steps, frames, r.neighbour_builds, r.dangerous_builds, r.checkpoints);
-    for (const auto& st : r.stages)
+    for (const auto& st : r.stages) {
+      if (!st.converged)
+        spdlog::warn(
+            "stage {} did not reach its targets in {} steps (mean stress {:.4g}, "
+            "unbalanced force ratio {:.3g}): give it more steps or looser targets",
+            st.name, st.steps, st.mean_stress, st.unbalanced);
       spdlog::info(
           "stage {}: {} steps{} in {:.1f} s (time step {:.4g}, {} of the critical {:.4g}), mean "
           "stress {:.4g}, unbalanced force ratio {:.3g}, coordination {:.3f}, solid fraction "
@@ -147,6 +182,7 @@ int cmd_simulate(const SimulateOptions& o) {
           st.name, st.steps, st.converged ? "" : " (did not converge)", st.seconds, st.dt,
           scene.time_step, st.critical_dt, st.mean_stress, st.unbalanced, st.coordination,
           st.solid_fraction);
+    }
     std::cout << traj.string() << "\n" << thermo_path.string() << "\n";
     return kExitOk;
   } catch (const std::exception& e) {

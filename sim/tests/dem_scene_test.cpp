@@ -73,7 +73,8 @@ TEST(Scene, ErrorsNameTheLineColumnAndWhatWasExpected) {
                 .find("scene.yaml:2:1: the scene: unknown key 'stagez'"),
             std::string::npos);
   EXPECT_NE(error_of("time_step: 1.5\nstages: [{type: compaction}]\n")
-                .find("scene.yaml:1:12: time_step is a fraction of the critical step"),
+                .find("scene.yaml:1:12: time_step (a fraction of the critical step) must be a "
+                      "finite number in (0, 1] (got 1.5)"),
             std::string::npos)
       << error_of("time_step: 1.5\nstages: [{type: compaction}]\n");
   EXPECT_NE(
@@ -81,20 +82,50 @@ TEST(Scene, ErrorsNameTheLineColumnAndWhatWasExpected) {
       std::string::npos);
   EXPECT_NE(error_of("stages: [{strain: {yy: -0.01}}]\n").find("a loading stage needs steps"),
             std::string::npos);
-  EXPECT_NE(error_of("stages: [{steps: 5, strain: {yy: -0.1}, stress: {yy: 1}}]\n")
+  EXPECT_NE(error_of("stages: [{steps: 50, strain: {yy: -0.1}, stress: {yy: 0.01}}]\n")
                 .find("both strain- and stress-controlled"),
             std::string::npos);
   EXPECT_NE(error_of("stages: []\n").find("at least one stage"), std::string::npos);
   EXPECT_NE(error_of("stages: [{type: compaction, local_damping: 1.5}]\n")
-                .find("scene.yaml:1:44: stage.local_damping must be in [0, 1)"),
+                .find("scene.yaml:1:44: stage.local_damping must be a finite number in [0, 1)"),
             std::string::npos)
       << error_of("stages: [{type: compaction, local_damping: 1.5}]\n");
   EXPECT_NE(error_of("stages: [{type: compaction}]\noutput: {checkpoint_every: -5}\n")
-                .find("output.checkpoint_every must be >= 0"),
+                .find("output.checkpoint_every (0: none) must be an integer in [0, "),
             std::string::npos);
   EXPECT_NE(error_of("particles: {count: 0}\nstages: [{type: compaction}]\n")
-                .find("particles.count must be >= 1"),
+                .find("particles.count must be an integer in [1, "),
             std::string::npos);
+}
+
+// Every number is checked where it enters, as finite and in range, naming line and column:
+// NaN slipped through every `v < 0` test before (friction .nan ran as kt = 0), inf through
+// `v > 0`, and a strain too fast for the neighbour list hung it.
+TEST(Scene, EveryNumberIsFiniteAndInRangeAtLoadTime) {
+  const std::string stage = "stages: [{type: compaction}]\n";
+  for (const auto& [text, said] : std::vector<std::pair<std::string, std::string>>{
+           {"material: {friction: .nan}\n" + stage,
+            "scene.yaml:1:22: material.friction must be a finite number in [0, 100] (got nan)"},
+           {"material: {local_damping: .nan}\n" + stage,
+            "scene.yaml:1:27: material.local_damping must be a finite number in [0, 1) (got nan)"},
+           {"material: {kn: .inf}\n" + stage,
+            "scene.yaml:1:16: material.kn must be a finite number in (0, 1e+30] (got inf)"},
+           {"stages: [{steps: 100, strain: {yy: .nan}}]\n",
+            "scene.yaml:1:36: stage.strain must be a finite number in (-1, 100] (got nan)"},
+           {"skin: 1e6\n" + stage,
+            "scene.yaml:1:7: skin (x mean diameter) must be a finite number "
+            "in (0, 10] (got 1e+06)"},
+           {"stages: [{steps: 20, strain: {yy: -0.9}}]\n",
+            "scene.yaml:1:35: stage.strain -0.9 in 20 steps is 0.115129 of (log) strain a step; "
+            "at most 0.01: give the stage more steps"},
+           {"output: {thermo_every: 1e300}\n" + stage,
+            "scene.yaml:1:24: output.thermo_every must be an integer"},
+           {"stages: [{type: compaction, mean_stress: -.inf}]\n",
+            "stage.mean_stress must be a finite number in (0, 0.1] (got -inf)"},
+       }) {
+    const std::string e = error_of(text);
+    EXPECT_NE(e.find(said), std::string::npos) << text << "\n-> " << e;
+  }
 }
 
 // The paper's protocol in small: frictionless compaction to 5e-4 kn, then eps_yy = -0.01 at

@@ -1,5 +1,6 @@
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -38,10 +39,32 @@ struct Ctx {
     }
     fail(n, what + " must be " + expected);
   }
-  double positive(const YAML::Node& n, const std::string& what) const {
+  /// A finite number in [lo, hi] ("(" / ")" with open_lo / open_hi): NaN and inf never pass,
+  /// so no comparison downstream can be fooled by them.
+  double number(const YAML::Node& n, const std::string& what, double lo, double hi,
+                bool open_lo = false, bool open_hi = false) const {
     const double v = get<double>(n, what, "a number");
-    if (!(v > 0)) fail(n, what + " must be > 0 (got " + std::to_string(v) + ")");
+    const std::string range =
+        std::string(open_lo ? "(" : "[") + text(lo) + ", " + text(hi) + (open_hi ? ")" : "]");
+    if (!std::isfinite(v) || v < lo || v > hi || (open_lo && v == lo) || (open_hi && v == hi))
+      fail(n, what + " must be a finite number in " + range + " (got " + text(v) + ")");
     return v;
+  }
+  double positive(const YAML::Node& n, const std::string& what, double hi = 1e300) const {
+    return number(n, what, 0, hi, true);
+  }
+  std::int64_t integer(const YAML::Node& n, const std::string& what, std::int64_t lo,
+                       std::int64_t hi) const {
+    const auto v = get<std::int64_t>(n, what, "an integer");
+    if (v < lo || v > hi)
+      fail(n, what + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                  "] (got " + std::to_string(v) + ")");
+    return v;
+  }
+  static std::string text(double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
   }
   int axis(const YAML::Node& n, int dim) const {
     const std::string a = n.as<std::string>();
@@ -52,6 +75,21 @@ struct Ctx {
     return it->second;
   }
 };
+
+// Bounds that keep every number physical and the arithmetic finite; each is far beyond what a
+// DEM scene uses, so a value outside is a typo or a unit slip.
+constexpr std::int64_t kMaxParticles = 2147483647;  // pairs hold particle indices as int32
+constexpr std::int64_t kMaxSteps = 1'000'000'000'000;
+constexpr double kMaxStiffness = 1e30;
+constexpr double kMaxFriction = 100;
+constexpr double kMaxDampingRatio = 100;
+constexpr double kMaxSkin = 10;  // x mean diameter; the list's cost grows as (1 + skin)^D
+constexpr double kMaxStrain = 100;
+constexpr double kMaxStrainPerStep = 1e-2;
+
+double local_damping(const Ctx& c, const YAML::Node& n, const std::string& where) {
+  return c.number(n, where + ".local_damping", 0, 1, false, true);  // 1 stops every particle
+}
 
 }  // namespace
 
@@ -72,8 +110,9 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
   if (const auto p = root["particles"]) {
     c.keys(p, "particles", {"count", "dimension", "diameter", "seed", "solid_fraction"});
     if (p["count"]) {
-      s.particles = c.get<std::int64_t>(p["count"], "particles.count", "an integer");
-      if (s.particles < 1) c.fail(p["count"], "particles.count must be >= 1");
+      // The memory a count needs is checked against the machine before the run
+      // (scene_memory.hpp); this bound only keeps the arithmetic far from overflow.
+      s.particles = c.integer(p["count"], "particles.count", 1, kMaxParticles);
     }
     if (p["dimension"]) {
       s.dimension = c.get<int>(p["dimension"], "particles.dimension", "2 or 3");
@@ -82,17 +121,19 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     }
     if (const auto d = p["diameter"]) {
       c.keys(d, "particles.diameter", {"min", "max"});
-      if (d["min"]) s.d_min = c.positive(d["min"], "particles.diameter.min");
-      if (d["max"]) s.d_max = c.positive(d["max"], "particles.diameter.max");
+      if (d["min"]) s.d_min = c.positive(d["min"], "particles.diameter.min", 1e6);
+      if (d["max"]) s.d_max = c.positive(d["max"], "particles.diameter.max", 1e6);
       if (s.d_max < s.d_min) c.fail(d, "particles.diameter: max is below min");
+      if (s.d_max > 100 * s.d_min)
+        c.fail(d,
+               "particles.diameter: max is over 100 times min (the neighbour grid of the "
+               "largest would hold thousands of the smallest)");
     }
     if (p["seed"])
       s.seed = c.get<std::uint64_t>(p["seed"], "particles.seed", "a non-negative integer");
     if (p["solid_fraction"]) {
-      s.solid_fraction = c.positive(p["solid_fraction"], "particles.solid_fraction");
-      if (s.solid_fraction > 0.5)
-        c.fail(p["solid_fraction"],
-               "particles.solid_fraction is of the random sparse start: at most 0.5");
+      // Of the random sparse start: random sequential placement jams well below 0.5.
+      s.solid_fraction = c.positive(p["solid_fraction"], "particles.solid_fraction", 0.5);
     }
   }
   if (const auto m = root["material"]) {
@@ -102,37 +143,26 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     auto& mat = s.material;
     mat.kn = 1e4;
     mat.kt = 1e4;
-    if (m["kn"]) mat.kn = mat.kt = c.positive(m["kn"], "material.kn");
-    if (m["kt"]) mat.kt = c.get<double>(m["kt"], "material.kt", "a number >= 0");
-    if (m["friction"]) mat.mu = c.get<double>(m["friction"], "material.friction", "a number >= 0");
+    if (m["kn"]) mat.kn = mat.kt = c.positive(m["kn"], "material.kn", kMaxStiffness);
+    if (m["kt"]) mat.kt = c.number(m["kt"], "material.kt", 0, kMaxStiffness);
+    if (m["friction"]) mat.mu = c.number(m["friction"], "material.friction", 0, kMaxFriction);
     if (m["normal_damping"])
-      mat.gn = c.get<double>(m["normal_damping"], "material.normal_damping", "a damping ratio");
+      mat.gn = c.number(m["normal_damping"], "material.normal_damping", 0, kMaxDampingRatio);
     if (m["tangential_damping"])
       mat.gt =
-          c.get<double>(m["tangential_damping"], "material.tangential_damping", "a damping ratio");
-    if (m["local_damping"]) {
-      mat.local_damping =
-          c.get<double>(m["local_damping"], "material.local_damping", "a number in [0, 1)");
-      if (mat.local_damping < 0 || mat.local_damping >= 1)
-        c.fail(m["local_damping"], "material.local_damping must be in [0, 1)");
-    }
-    if (m["density"]) mat.density = c.positive(m["density"], "material.density");
-    if (mat.kt < 0 || mat.mu < 0 || mat.gn < 0 || mat.gt < 0)
-      c.fail(m, "material: kt, friction and dampings must be >= 0");
+          c.number(m["tangential_damping"], "material.tangential_damping", 0, kMaxDampingRatio);
+    if (m["local_damping"]) mat.local_damping = local_damping(c, m["local_damping"], "material");
+    if (m["density"]) mat.density = c.positive(m["density"], "material.density", 1e30);
   } else {
     s.material.kn = s.material.kt = 1e4;
   }
   if (root["time_step"]) {
-    s.time_step = c.positive(root["time_step"], "time_step");
-    if (s.time_step > 1)
-      c.fail(root["time_step"], "time_step is a fraction of the critical step; " +
-                                    std::to_string(s.time_step) +
-                                    " is above it, and the integration would blow up");
+    // A fraction of the critical step: above it the integration blows up.
+    s.time_step = c.positive(root["time_step"], "time_step (a fraction of the critical step)", 1);
   }
-  if (root["skin"]) s.skin = c.positive(root["skin"], "skin");
+  if (root["skin"]) s.skin = c.positive(root["skin"], "skin (x mean diameter)", kMaxSkin);
   if (root["threads"]) {
-    s.threads = static_cast<int>(c.get<std::int64_t>(root["threads"], "threads", "an integer"));
-    if (s.threads < 1 || s.threads > 256) c.fail(root["threads"], "threads must be 1-256");
+    s.threads = static_cast<int>(c.integer(root["threads"], "threads", 1, 256));
   }
   const auto st = root["stages"];
   if (!st || !st.IsSequence() || st.size() == 0)
@@ -151,28 +181,29 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
       g.kind = Stage::Kind::kCompaction;
     else if (type != "loading")
       c.fail(n["type"], "stage.type must be compaction or loading (got '" + type + "')");
-    if (n["friction"]) g.friction = c.get<double>(n["friction"], "stage.friction", "a number >= 0");
-    if (n["local_damping"]) {
-      g.local_damping =
-          c.get<double>(n["local_damping"], "stage.local_damping", "a number in [0, 1)");
-      if (!(*g.local_damping >= 0 && *g.local_damping < 1))
-        c.fail(n["local_damping"], "stage.local_damping must be in [0, 1)");
-    }
-    if (n["mean_stress"]) g.mean_stress = c.positive(n["mean_stress"], "stage.mean_stress");
-    if (n["tolerance"]) g.tolerance = c.positive(n["tolerance"], "stage.tolerance");
-    if (n["unbalanced"]) g.unbalanced = c.positive(n["unbalanced"], "stage.unbalanced");
+    if (n["friction"]) g.friction = c.number(n["friction"], "stage.friction", 0, kMaxFriction);
+    if (n["local_damping"]) g.local_damping = local_damping(c, n["local_damping"], "stage");
+    // Stresses are x kn: 0.1 kn already means overlaps of a tenth of a diameter.
+    if (n["mean_stress"]) g.mean_stress = c.positive(n["mean_stress"], "stage.mean_stress", 0.1);
+    if (n["tolerance"]) g.tolerance = c.positive(n["tolerance"], "stage.tolerance", 1);
+    if (n["unbalanced"]) g.unbalanced = c.positive(n["unbalanced"], "stage.unbalanced", 1);
     if (n["max_rate"]) g.max_rate = c.positive(n["max_rate"], "stage.max_rate");
-    if (n["steps"]) {
-      g.steps = c.get<std::int64_t>(n["steps"], "stage.steps", "an integer");
-      if (g.steps < 1) c.fail(n["steps"], "stage.steps must be >= 1");
-    }
+    if (n["steps"]) g.steps = c.integer(n["steps"], "stage.steps", 1, kMaxSteps);
     if (g.kind == Stage::Kind::kLoading) {
       if (!n["steps"]) c.fail(n, "stage '" + g.name + "': a loading stage needs steps");
       if (const auto e = n["strain"]) {
         if (!e.IsMap()) c.fail(e, "stage.strain maps axes (xx, yy, zz) to strains");
         for (const auto& kv : e) {
-          const double v = c.get<double>(kv.second, "stage.strain", "a number");
-          if (v <= -1) c.fail(kv.second, "stage.strain must be > -1");
+          const double v = c.number(kv.second, "stage.strain", -1, kMaxStrain, true);
+          // The cell moves by the strain per step times its size, which the neighbour list's
+          // skin must absorb; beyond ~1e-2 a step the list is rebuilt each step and still
+          // misses contacts (-0.9 in 20 steps hung in the neighbour build).
+          const double per_step = std::abs(std::log1p(v)) / static_cast<double>(g.steps);
+          if (per_step > kMaxStrainPerStep)
+            c.fail(kv.second, "stage.strain " + Ctx::text(v) + " in " + std::to_string(g.steps) +
+                                  " steps is " + Ctx::text(per_step) +
+                                  " of (log) strain a step; at most " +
+                                  Ctx::text(kMaxStrainPerStep) + ": give the stage more steps");
           g.strain[c.axis(kv.first, s.dimension)] = v;
         }
       }
@@ -185,7 +216,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
           if (kv.second.IsScalar() && kv.second.as<std::string>() == "initial")
             g.stress[a] = std::nullopt;
           else
-            g.stress[a] = c.positive(kv.second, "stage.stress");
+            g.stress[a] = c.positive(kv.second, "stage.stress", 0.1);
         }
       }
     }
@@ -199,23 +230,18 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
       s.trajectory = c.get<std::string>(o["trajectory"], "output.trajectory", "a path");
     if (o["thermo"]) s.thermo = c.get<std::string>(o["thermo"], "output.thermo", "a path");
     if (o["thermo_every"])
-      s.thermo_every =
-          static_cast<std::int64_t>(c.positive(o["thermo_every"], "output.thermo_every"));
+      s.thermo_every = c.integer(o["thermo_every"], "output.thermo_every", 1, kMaxSteps);
     if (o["frames_every"])
-      s.frames_every =
-          static_cast<std::int64_t>(c.positive(o["frames_every"], "output.frames_every"));
+      s.frames_every = c.integer(o["frames_every"], "output.frames_every", 1, kMaxSteps);
     if (o["rate_interval"]) {
       s.rate_interval =
           c.get<std::int64_t>(o["rate_interval"], "output.rate_interval", "an integer >= 0");
       if (s.rate_interval < 0 || s.rate_interval >= s.frames_every)
         c.fail(o["rate_interval"], "output.rate_interval must be in [0, frames_every)");
     }
-    if (o["checkpoint_every"]) {
+    if (o["checkpoint_every"])
       s.checkpoint_every =
-          c.get<std::int64_t>(o["checkpoint_every"], "output.checkpoint_every", "an integer >= 0");
-      if (s.checkpoint_every < 0)
-        c.fail(o["checkpoint_every"], "output.checkpoint_every must be >= 0 (0: none)");
-    }
+          c.integer(o["checkpoint_every"], "output.checkpoint_every (0: none)", 0, kMaxSteps);
   }
   return s;
 }

@@ -244,10 +244,26 @@ class Run {
   }
   void advance() {
     s_.step(dt_);
+    check_motion();
     if (s_.steps == pair_due_) {
       emit();
       pair_due_ = -1;
     }
+  }
+
+  /// A blow-up (an unstable time step, a strain too fast for the packing) stops the run at
+  /// the step it shows in: a particle that moves more than the skin in one step leaves
+  /// contacts unseen, and every number after it is wrong.
+  void check_motion() const {
+    const double move = s_.last_step_largest_move();
+    if (move <= s_.skin) return;
+    std::ostringstream o;
+    o << scene_.file.string() << ": stage '" << scene_.stages[stage_].name << "', step " << s_.steps
+      << ": the integration blew up: a particle moved " << move
+      << " (x mean diameter) in one step, more than the Verlet skin " << s_.skin
+      << " (kinetic energy " << s_.kinetic_energy()
+      << "); use a smaller time_step, more local_damping or a slower strain";
+    throw ComputeError(o.str());
   }
 
   void run_stage(const Stage& g) {

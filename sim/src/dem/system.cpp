@@ -312,19 +312,28 @@ void System<D>::step(double dt) {
   const Mat<D> M = Mat<D>::Identity() + L * dt;
   const std::size_t n = x.size();
   const int T = threads();
+  move_part_.assign(static_cast<std::size_t>(T), 0.0);
   auto integrate = [&](int t) {
     const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
+    double largest = 0;  // NaN-sticky: a non-finite speed must not compare away
     for (std::size_t p = lo; p < hi; ++p) {
       for (int a = 0; a < D; ++a) u[p][a] += damped(f[p][a], u[p][a]) / m[p] * dt;
       for (int a = 0; a < w[p].size(); ++a)
         w[p][a] += damped(torque[p][a], w[p][a]) / inertia[p] * dt;
       x[p] = origin + M * (x[p] - origin) + u[p] * dt;
+      const double m2 = u[p].squaredNorm();
+      if (!(m2 <= largest)) largest = std::isnan(largest) ? largest : m2;
     }
+    move_part_[static_cast<std::size_t>(t)] = largest;
   };
   if (pool_)
     pool_->run(integrate);
   else
     integrate(0);
+  double largest = 0;
+  for (const double v : move_part_)
+    if (!(v <= largest)) largest = std::isnan(largest) ? largest : v;
+  largest_move_ = std::sqrt(largest) * dt;
   h = M * h;
   time += dt;
   ++steps;

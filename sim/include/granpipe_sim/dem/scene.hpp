@@ -52,7 +52,16 @@ struct Scene {
   std::int64_t checkpoint_every = 0;
 };
 
-/// @throws InputError "FILE:LINE:COL: message" for every structural or value error.
+/// What a run of the scene holds in memory at its largest, estimated from the scene alone
+/// (scene_memory.cpp): the particles' state, the neighbour pairs, a frame's tables.
+struct MemoryEstimate {
+  double bytes = 0;
+  double pairs_per_particle = 0;
+};
+MemoryEstimate estimate_memory(const Scene& scene);
+
+/// @throws InputError "FILE:LINE:COL: message" for every structural or value error: each
+/// number finite and in range, each loading strain at most 1e-2 a step.
 Scene parse_scene_file(const std::filesystem::path& file);
 Scene parse_scene_text(const std::string& text, const std::filesystem::path& file);
 

@@ -89,6 +89,9 @@ class System {
   std::size_t contacts() const;
   const std::vector<Pair<D>>& pairs() const { return pairs_; }
   const StepCounters& counters() const { return counters_; }
+  /// The largest displacement of a particle relative to the cell's field in the last step
+  /// (|u| dt; NaN when a velocity is not finite). Beyond the skin, contacts go unseen.
+  double last_step_largest_move() const { return largest_move_; }
   /// The smallest critical time step of the current particles and material (without
   /// friction the tangential spring carries no force, and only kn counts).
   double critical_time_step() const;
@@ -125,6 +128,8 @@ class System {
   std::vector<std::vector<Vec<D>>> f_part_;
   std::vector<std::vector<Spin<D>>> t_part_;
   std::vector<ContactSums> sums_part_;
+  std::vector<double> move_part_;  // each thread's largest squared move of the last step
+  double largest_move_ = 0.0;
   bool forces_valid_ = false;
   double last_dt_ = 0.0;  // the step the tangential history integrates over
   std::vector<Vec<D>> x_at_build_;
