@@ -65,8 +65,11 @@ void scene(Bench& b, int side, int reps, bool trade) {
     all.set("sample_sources", frac);
     MeasureInstance inst(m, all);
     OutputTables out;
+    InputTables with = in;  // as the host wires it: the frame's mean field
+    const Table mean_field = mean_field_table(f.info);
+    with.set(kMeanFieldTable, &mean_field);
     const auto t0 = Clock::now();
-    inst.compute(f.info, in, out);
+    inst.compute(f.info, with, out);
     const double ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
     auto rel = [&](const char* c, int r) {
       return std::abs(at(out, c, r) - at(exact, c, r)) / std::abs(at(exact, c, r));

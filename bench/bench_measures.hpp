@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "granpipe/mean_field.hpp"
 #include "granpipe_io/contact_detection.hpp"
 #include "measure_instance.hpp"
 #include "plugin_loader.hpp"
@@ -109,6 +110,9 @@ struct Bench {
     for (const auto& s : m.spec.params) p.set(s.name, s.default_value);
     for (const auto& [k, v] : over.all()) p.set(k, v);
     MeasureInstance inst(m, p);
+    InputTables with = in;  // as the host wires it: the frame's mean field by default
+    const Table mean_field = mean_field_table(f.info);
+    if (!in.find(kMeanFieldTable)) with.set(kMeanFieldTable, &mean_field);
     std::vector<double> t;
     OutputTables out;
     reset_peak();
@@ -116,7 +120,7 @@ struct Bench {
     for (int k = 0; k < reps; ++k) {
       out = OutputTables{};
       const auto t0 = Clock::now();
-      inst.compute(f.info, in, out);
+      inst.compute(f.info, with, out);
       t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
     }
     const double peak = vm_kib("VmHWM:") - base;

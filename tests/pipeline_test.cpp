@@ -131,6 +131,23 @@ TEST(PipelineTest, ParametersAreCheckedByNameTypeAndRange) {
   e = error_of(std::string(kHeader) +
                "nodes: {p: {plugin: probe, params: {label: c}}}\noutput: {dir: o, want: p}\n");
   EXPECT_NE(e.find("must be one of a, b (got c)"), std::string::npos) << e;
+  // Found by fuzz_pipeline_file: an integer beyond 64 bits escaped as std::out_of_range.
+  e = with("min_contacts: 99999999999999999999");
+  EXPECT_NE(e.find("must be an integer within 64 bits (got '99999999999999999999')"),
+            std::string::npos)
+      << e;
+}
+
+// Found by fuzz_pipeline_file: a mapping where a key belongs escaped as yaml-cpp's
+// BadConversion (std::terminate in the fuzzer; exit 3 without a place in granpipe run).
+TEST(PipelineTest, AMappingWhereAKeyBelongsIsAPipelineError) {
+  std::string e =
+      error_of(std::string(kHeader) + "nodes: {{a: b}: c}\noutput: {dir: o, want: c}\n");
+  EXPECT_NE(e.find("p.yaml:2:9: a key in nodes must be a scalar"), std::string::npos) << e;
+  e = error_of(
+      std::string(kHeader) +
+      "nodes:\n  c: {plugin: coordination, params: {{x: 1}: 2}}\noutput: {dir: o, want: c}\n");
+  EXPECT_NE(e.find("p.yaml:3:"), std::string::npos) << e;
 }
 
 TEST(PipelineTest, InputsMustNameExistingNodesAndFittingOutputs) {

@@ -391,3 +391,33 @@ TEST(RunIntegrity, ASceneIsValidatedAndARunThatBlowsUpStops) {
             std::string::npos)
       << r.out;
 }
+
+// The mean field is an input port like any other: by default the source's estimate (the
+// deforming cell's L here), and a pipeline can wire another estimate in, which the DAG then
+// runs first (it was read from FrameInfo, so the mean_field node fed nothing).
+TEST(RunIntegrity, TheMeanFieldIsAnInputAPipelineCanReplace) {
+  const fs::path d = granpipe::test::scratch("run_integrity", "mean_field_port");
+  const fs::path traj = trajectory(d / "t.h5");
+  auto run = [&](const std::string& name, const std::string& wiring) {
+    const fs::path p = d / (name + ".yaml");
+    std::ofstream(p) << "source: {format: h5md, path: " << traj.string() << "}\n"
+                     << "plugin_path: [" << TESTKIT_DIR << "]\nnodes:\n"
+                     << "  spin: {plugin: constant_field, params: {w: 0.125}}\n"
+                     << "  mf: {plugin: mean_field" << wiring << "}\n"
+                     << "output: {dir: " << (d / name).string() << ", want: [mf]}\n";
+    const auto r = sh(kBin + " run -v -j 1 " + p.string());
+    EXPECT_EQ(r.code, 0) << r.out;
+    return sh("/usr/bin/python3 -c \"import h5py; f = h5py.File('" +
+              (d / name / "results.h5").string() +
+              "'); L = f['nodes/mf/scalars/L'][:]; print(L.shape[0], L[1].tolist())\"")
+               .out +
+           (r.out.find("node 'spin' is not needed") != std::string::npos ? "spin pruned" : "");
+  };
+  // Default: the cell's L of the 200-disk pack's second frame (a biaxial rate, no spin).
+  const std::string by_default = run("default", "");
+  EXPECT_NE(by_default.find("7 [0.00166"), std::string::npos) << by_default;  // L_xx = -L_yy
+  EXPECT_EQ(by_default.find("0.125"), std::string::npos) << by_default;
+  EXPECT_NE(by_default.find("spin pruned"), std::string::npos) << by_default;
+  const std::string wired = run("wired", ", inputs: {mean_field: spin.field}");
+  EXPECT_EQ(wired, "7 [0.0, -0.125, 0.125, 0.0]\n") << wired;  // row-major, not pruned
+}

@@ -32,6 +32,7 @@ struct Ctx {
                   const std::vector<std::string>& allowed) const {
     if (!map.IsMap()) fail(map, where + " must be a mapping");
     for (const auto& kv : map) {
+      if (!kv.first.IsScalar()) fail(kv.first, "a key in " + where + " must be a scalar");
       const std::string key = kv.first.as<std::string>();
       if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
         const std::string near = nearest_name(key, allowed);
@@ -59,7 +60,8 @@ struct Ctx {
 
 }  // namespace
 
-PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, bool source_only) {
+namespace {
+PipelineSpec parse_pipeline_yaml(const std::string& text, const fs::path& file, bool source_only) {
   Ctx c{file};
   PipelineSpec spec;
   spec.file = file;
@@ -133,6 +135,7 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
   if (!nodes.IsMap()) c.fail(nodes, "'nodes' must be a mapping of node name to node");
   std::set<std::string> names;
   for (const auto& kv : nodes) {
+    if (!kv.first.IsScalar()) c.fail(kv.first, "a key in nodes must be a scalar (a node name)");
     NodeSpec n;
     n.name = kv.first.as<std::string>();
     n.mark = mark_of(kv.first);
@@ -226,6 +229,17 @@ PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, 
     c.fail(want, "output.want must be a node name or a list of them");
   if (spec.output.want.empty()) c.fail(want, "output.want is empty: nothing would be computed");
   return spec;
+}
+}  // namespace
+
+PipelineSpec parse_pipeline_text(const std::string& text, const fs::path& file, bool source_only) {
+  // A YAML shape the checks below did not foresee (a mapping where a key should be, ...)
+  // surfaces as yaml-cpp's exception: it becomes the pipeline error it is, with its place.
+  try {
+    return parse_pipeline_yaml(text, file, source_only);
+  } catch (const YAML::Exception& e) {
+    pipeline_error(file, {e.mark.line + 1, e.mark.column + 1}, "unexpected YAML: " + e.msg);
+  }
 }
 
 PipelineSpec parse_pipeline_file(const fs::path& file, bool source_only) {

@@ -1,10 +1,13 @@
 #include "pipeline_graph.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <functional>
 #include <map>
 #include <queue>
 #include <set>
+
+#include "granpipe/mean_field.hpp"
 
 namespace granpipe {
 
@@ -66,10 +69,16 @@ ParamValue param_from_yaml(const YAML::Node& v, const ParamSpec& spec,
       else
         return bad("must be true or false (got '" + s + "')");
       break;
-    case ParamType::kInt:
+    case ParamType::kInt: {
       if (!is_integer_text(s)) return bad("must be an integer (got '" + s + "')");
-      out = static_cast<std::int64_t>(std::stoll(s));
+      std::int64_t i = 0;
+      const char* first = s.data() + (s[0] == '+');  // from_chars takes no '+'
+      const auto [end, ec] = std::from_chars(first, s.data() + s.size(), i);
+      if (ec != std::errc() || end != s.data() + s.size())
+        return bad("must be an integer within 64 bits (got '" + s + "')");
+      out = i;
       break;
+    }
     case ParamType::kFloat:
       try {
         size_t used = 0;
@@ -122,9 +131,10 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
     const MeasureSpec& ms = dn.measure->spec;
     std::vector<std::string> pnames;
     for (const auto& p : ms.params) pnames.push_back(p.name);
-    for (const auto& [key, value] : ns.params) {
+    for (const auto& kv : ns.params) {
+      const auto& [key, value] = kv;  // (clang 14 cannot capture a structured binding)
       auto it = std::find_if(ms.params.begin(), ms.params.end(),
-                             [&](const ParamSpec& p) { return p.name == key; });
+                             [&](const ParamSpec& p) { return p.name == kv.first; });
       if (it == ms.params.end()) {
         const std::string near = nearest_name(key, pnames);
         std::string list;
@@ -162,7 +172,8 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
       InputRef ref;
       if (it != ns.inputs.end())
         ref = *it;
-      else if (port.name == "particles" || port.name == "contacts")
+      else if (port.name == "particles" || port.name == "contacts" ||
+               port.name == kMeanFieldTable)  // the frame's tables, by their port's name
         ref = {port.name, kFrame, port.name, ns.mark};
       else if (port.optional)
         continue;
@@ -172,12 +183,15 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
                            "' is not connected (add inputs: {" + port.name + ": NODE.OUTPUT})");
       ResolvedInput ri{port.name, -1, ref.output};
       if (ref.node == kFrame) {
-        if (ref.output != "particles" && ref.output != "contacts")
+        if (ref.output != "particles" && ref.output != "contacts" && ref.output != kMeanFieldTable)
           pipeline_error(file, ref.mark,
                          "node '" + ns.name +
-                             "': the frame has tables 'particles' and 'contacts', not '" +
+                             "': the frame has tables 'particles', 'contacts' and 'mean_field', "
+                             "not '" +
                              ref.output + "'");
-        const RowKind want = ref.output == "particles" ? RowKind::kParticle : RowKind::kContact;
+        const RowKind want = ref.output == "particles"  ? RowKind::kParticle
+                             : ref.output == "contacts" ? RowKind::kContact
+                                                        : RowKind::kFrame;
         if (port.row_kind != want)
           pipeline_error(file, ref.mark,
                          "node '" + ns.name + "': input '" + port.name + "' expects a " +
@@ -336,6 +350,7 @@ Dag build_dag(const PipelineSpec& spec, const PluginRegistry& registry,
       const TableSpec& port =
           *std::find_if(dn.measure->spec.inputs.begin(), dn.measure->spec.inputs.end(),
                         [&](const TableSpec& t) { return t.name == in.port; });
+      if (in.output == kMeanFieldTable) continue;  // made by the host from FrameInfo
       const bool contacts = in.output == "contacts";
       if (contacts) dag.columns.contacts = true;
       for (const auto& c : port.columns) {

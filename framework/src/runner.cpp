@@ -15,6 +15,7 @@
 #include <set>
 #include <thread>
 
+#include "granpipe/mean_field.hpp"
 #include "granpipe/version.hpp"
 #include "measure_instance.hpp"
 #include "progress.hpp"
@@ -217,6 +218,7 @@ FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureIns
                           const std::string& source_path, const WarnOnce& warn) {
   FrameResult r{std::vector<OutputTables>(dag.nodes.size()),
                 std::vector<std::string>(dag.nodes.size())};
+  std::optional<Table> mean_field;  // the frame's `mean_field` table, made when asked for
   for (std::size_t k = 0; k < dag.nodes.size(); ++k) {
     if (!run.empty() && !run[k]) continue;
     const DagNode& node = dag.nodes[k];
@@ -238,6 +240,9 @@ FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureIns
           in.set(ri.port, r.outs[static_cast<std::size_t>(ri.producer)].find(ri.output));
         else if (ri.output == "particles")
           in.set(ri.port, &frame.particles);
+        else if (ri.output == kMeanFieldTable)
+          in.set(ri.port,
+                 &(mean_field ? *mean_field : mean_field.emplace(mean_field_table(frame.info))));
         else if (frame.contacts)
           in.set(ri.port, &*frame.contacts);
         else

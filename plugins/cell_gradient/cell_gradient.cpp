@@ -1,5 +1,6 @@
 #include "cell_gradient.hpp"
 
+#include <granpipe/mean_field.hpp>
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
@@ -63,6 +64,7 @@ MeasureSpec CellGradient::spec() {
        {{"particle", DType::kInt64, Shape::kScalar, "", "particle row"},
         {"image", DType::kInt32, Shape::kVector, "", "periodic image of the corner"}},
        "void_cells.vertices or delaunay_cells.vertices"},
+      mean_field_port(),
   };
   s.outputs = {
       {"cells",
@@ -153,8 +155,8 @@ void CellGradient::compute_d(const FrameInfo& frame, const InputTables& inputs,
   const auto vimg = img_col.values<std::int32_t>();
   const int ic = img_col.components();
   const M h = frame.cell.h().topLeftCorner<D, D>();
-  const M L = frame.mean_velocity_gradient ? M(frame.mean_velocity_gradient->topLeftCorner<D, D>())
-                                           : M(M::Constant(nan));
+  const auto Lbar = mean_field_from(inputs.get(kMeanFieldTable), D);
+  const M L = Lbar ? M(Lbar->topLeftCorner<D, D>()) : M(M::Constant(nan));
   const M hL = L * h;
   const double lnorm = L.norm();
 

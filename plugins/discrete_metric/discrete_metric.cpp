@@ -1,6 +1,7 @@
 #include "discrete_metric.hpp"
 
 #include <granpipe/graph.hpp>
+#include <granpipe/mean_field.hpp>
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
@@ -200,6 +201,7 @@ MeasureSpec DiscreteMetric::spec() {
        {ports::position(), ports::velocity()},
        "the frame's particles"},
       ports::graph(),
+      mean_field_port(),
   };
   const char* per_rho[] = {"pairs",       "par_mean",     "par_std",   "perp_mean",
                            "perp_std",    "align_mean",   "align_std", "neg_frac",
@@ -265,9 +267,9 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   const GraphView g(inputs.get("graph"), n);
   const auto x = particles.column("position").values<double>();
   const auto vel = particles.column("velocity").values<double>();
-  const M L = frame.mean_velocity_gradient
-                  ? M(frame.mean_velocity_gradient->topLeftCorner<D, D>())
-                  : M(M::Constant(nan));                  // unknown: every comparison is NaN
+  const auto Lbar = mean_field_from(inputs.get(kMeanFieldTable), D);
+  const M L = Lbar ? M(Lbar->topLeftCorner<D, D>())
+                   : M(M::Constant(nan));                 // unknown: every comparison is NaN
   const M hL = L * frame.cell.h().topLeftCorner<D, D>();  // velocity of one image step
   const int bins = D == 2 ? theta_bins_ : 1;
 

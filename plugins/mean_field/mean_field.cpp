@@ -1,5 +1,6 @@
 #include "mean_field.hpp"
 
+#include <granpipe/mean_field.hpp>
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 #include <granpipe/velocity_fit.hpp>
@@ -25,6 +26,7 @@ MeasureSpec MeanField::spec() {
        RowKind::kParticle,
        {ports::position(false), ports::velocity(false)},
        "the frame's particles (velocities only for the fit diagnostics)"},
+      mean_field_port(),
   };
   s.outputs = {
       {"scalars",
@@ -61,7 +63,8 @@ void MeanField::compute_d(const FrameInfo& frame, const InputTables& inputs,
   using M = Eigen::Matrix<double, D, D>;
   const double nan = stats::kNaN;
   M L = M::Constant(nan);
-  if (frame.mean_velocity_gradient) L = frame.mean_velocity_gradient->topLeftCorner<D, D>();
+  if (const auto Lbar = mean_field_from(inputs.get(kMeanFieldTable), D))
+    L = Lbar->topLeftCorner<D, D>();
   const M Dm = 0.5 * (L + L.transpose()), W = 0.5 * (L - L.transpose());
   double residual = nan, versus = nan;
   if (auto fit = fit_velocity_gradient(inputs.get("particles"), D)) {

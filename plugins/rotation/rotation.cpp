@@ -1,5 +1,6 @@
 #include "rotation.hpp"
 
+#include <granpipe/mean_field.hpp>
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
@@ -18,7 +19,8 @@ MeasureSpec Rotation::spec() {
   s.summary = "Particle rotation rates omega^k / |L-bar|, a sign filter for maps, statistics";
   s.doc =
       "omega^k / |L-bar| with |L-bar| the norm of the frame's mean velocity gradient "
-      "(FrameInfo::mean_velocity_gradient: the cell's, or the fit to the velocities). 2D: "
+      "(the mean_field input: by default the source's, the cell's or the fit to the "
+      "velocities). 2D: "
       "omega counter-clockwise positive. 3D: the axial vector, with the sign filter and the "
       "signed statistics on one component (axis). |L-bar| = 0 or unknown: the normalised "
       "values are NaN and the raw statistics are still reported.";
@@ -49,6 +51,7 @@ MeasureSpec Rotation::spec() {
        "the frame's particles"},
       ports::attached("statistics and map over the attached particles (without it, "
                       "all particles)"),
+      mean_field_port(),
   };
   s.outputs = {
       {"particles",
@@ -95,8 +98,8 @@ void Rotation::compute(const FrameInfo& frame, const InputTables& inputs, Output
   const int comp = wc == 1 ? 0 : axis_;  // the signed component
 
   double lnorm = stats::kNaN, spin = stats::kNaN;
-  if (frame.mean_velocity_gradient) {
-    const Eigen::MatrixXd L = frame.mean_velocity_gradient->topLeftCorner(d, d);
+  if (const auto Lbar = mean_field_from(inputs.get(kMeanFieldTable), d)) {
+    const Eigen::MatrixXd L = Lbar->topLeftCorner(d, d);
     lnorm = L.norm();
     // The spin about axis a: W_qp of the pair (p, q) following a cyclically.
     const int p = d == 2 ? 0 : (axis_ + 1) % 3, q = d == 2 ? 1 : (axis_ + 2) % 3;

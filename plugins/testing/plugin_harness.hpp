@@ -3,6 +3,7 @@
 // loader on them, exactly as `granpipe run` would.
 #pragma once
 
+#include <granpipe/mean_field.hpp>
 #include <granpipe/measure.hpp>
 
 #include <Eigen/Core>
@@ -125,16 +126,26 @@ class LoadedMeasure {
     for (const auto& s : m.spec.params) p.set(s.name, s.default_value);
     for (const auto& [k, v] : overrides.all()) p.set(k, v);
     instance_ = std::make_unique<MeasureInstance>(m, p);
+    for (const auto& port : m.spec.inputs) wants_mean_field_ |= port.name == kMeanFieldTable;
   }
+  /// As `granpipe run` wires it: a `mean_field` port the test leaves unset gets the frame's
+  /// own estimate (FrameInfo::mean_velocity_gradient).
   OutputTables compute(const FrameInfo& f, const InputTables& in) {
+    InputTables with = in;
+    Table mean_field;
+    if (wants_mean_field_ && !in.find(kMeanFieldTable)) {
+      mean_field = mean_field_table(f);
+      with.set(kMeanFieldTable, &mean_field);
+    }
     OutputTables out;
-    instance_->compute(f, in, out);
+    instance_->compute(f, with, out);
     return out;
   }
 
  private:
   PluginRegistry registry_;
   std::unique_ptr<MeasureInstance> instance_;
+  bool wants_mean_field_ = false;
 };
 
 /// Runs the coordination plugin (through the loader) on a frame: its outputs feed most measures.

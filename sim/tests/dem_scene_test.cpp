@@ -98,6 +98,14 @@ TEST(Scene, ErrorsNameTheLineColumnAndWhatWasExpected) {
             std::string::npos);
 }
 
+// Found by fuzz_scene_file: a mapping where a key belongs escaped as yaml-cpp's BadConversion.
+TEST(Scene, AMappingWhereAKeyBelongsIsASceneError) {
+  const std::string e = error_of("particles: {{count: 1}: 2}\nstages: [{type: compaction}]\n");
+  EXPECT_NE(e.find("scene.yaml:1:13: a key in particles must be a scalar"), std::string::npos) << e;
+  EXPECT_NE(error_of("stages:\n  - {name: b,  {xx: initial}, steps: 20}\n").find("scene.yaml:2:"),
+            std::string::npos);
+}
+
 // Every number is checked where it enters, as finite and in range, naming line and column:
 // NaN slipped through every `v < 0` test before (friction .nan ran as kt = 0), inf through
 // `v > 0`, and a strain too fast for the neighbour list hung it.

@@ -196,4 +196,37 @@ class Misbehave final : public Measure {
 
 }  // namespace testkit
 
-GRANPIPE_PLUGIN("testkit", testkit::Probe, testkit::Echo, testkit::EdgeCount, testkit::Misbehave)
+namespace testkit {
+
+/// Another estimate of the mean field: a rigid spin at rate w, L = [[0, -w], [w, 0]] in the xy
+/// plane, for a pipeline to wire into a measure's `mean_field` input instead of the source's.
+class ConstantField final : public Measure {
+ public:
+  static MeasureSpec spec() {
+    MeasureSpec s;
+    s.id = "constant_field";
+    s.version = "0.1.0";
+    s.summary = "A mean field of our own: a rigid spin at rate w";
+    s.params = {{"w", ParamType::kFloat, 0.25, "1/time", -1e6, 1e6, {}, "spin rate"}};
+    s.outputs = {{"field",
+                  RowKind::kFrame,
+                  {{"L", DType::kFloat64, Shape::kTensor, "1/time", "the spin's gradient"}},
+                  ""}};
+    return s;
+  }
+  explicit ConstantField(const ParamValues& p) : w_(p.get_float("w")) {}
+  void compute(const FrameInfo& f, const InputTables&, OutputTables& out) override {
+    Eigen::MatrixXd L = Eigen::MatrixXd::Zero(f.dim, f.dim);
+    L(0, 1) = -w_;
+    L(1, 0) = w_;
+    out.set("field", FrameRow(f.dim).add("L", L).take());
+  }
+
+ private:
+  double w_;
+};
+
+}  // namespace testkit
+
+GRANPIPE_PLUGIN("testkit", testkit::Probe, testkit::Echo, testkit::EdgeCount, testkit::Misbehave,
+                testkit::ConstantField)

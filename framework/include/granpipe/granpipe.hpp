@@ -6,6 +6,7 @@
 #include "granpipe/error.hpp"
 #include "granpipe/frame.hpp"
 #include "granpipe/log.hpp"
+#include "granpipe/mean_field.hpp"
 #include "granpipe/measure.hpp"
 #include "granpipe/param.hpp"
 #include "granpipe/ports.hpp"

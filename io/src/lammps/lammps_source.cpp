@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -634,7 +635,9 @@ class LammpsSource final : public TrajectorySource {
     if (r >= n) return;
     if (ids[r - 1] == ids[r]) throw duplicate(ids[r]);
     order_.resize(n);
-    const auto [lo, hi] = std::minmax_element(ids.begin(), ids.end());
+    // Not a structured binding: clang 14 (the fuzz build) cannot capture one in a lambda.
+    const auto minmax = std::minmax_element(ids.begin(), ids.end());
+    const auto lo = minmax.first, hi = minmax.second;
     // Ids as dense as the rows (LAMMPS's 1..N): each row's place is its id, no sort, and
     // the rows are scattered there (reading in file order: the random accesses are then
     // writes, which do not stall the loop as random reads do).
@@ -1169,7 +1172,13 @@ ContactColumns liggghts_contact_columns(const std::vector<std::string>& keywords
       throw InputError("source.contact_keywords: unknown pair/gran/local keyword '" + k +
                        "' (granpipe knows: " + known + ")");
     }
-    if (k.find(':') != std::string::npos) size = std::stoi(k.substr(k.find(':') + 1));
+    if (k.find(':') != std::string::npos) {
+      const std::string count = k.substr(k.find(':') + 1);
+      const auto [end, ec] = std::from_chars(count.data(), count.data() + count.size(), size);
+      if (ec != std::errc() || end != count.data() + count.size() || size < 1 || size > 1000)
+        throw InputError("source.contact_keywords: '" + k +
+                         "': the count after ':' must be an integer in [1, 1000]");
+    }
     given[name] = size;
   }
   if (!given.count("id"))

@@ -23,6 +23,7 @@ struct Ctx {
             const std::set<std::string>& known) const {
     if (!n.IsMap()) fail(n, what + " must be a mapping");
     for (const auto& kv : n) {
+      if (!kv.first.IsScalar()) fail(kv.first, "a key in " + what + " must be a scalar");
       const std::string k = kv.first.as<std::string>();
       if (!known.count(k)) {
         std::string list;
@@ -93,7 +94,8 @@ double local_damping(const Ctx& c, const YAML::Node& n, const std::string& where
 
 }  // namespace
 
-Scene parse_scene_text(const std::string& text, const std::filesystem::path& file) {
+namespace {
+Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& file) {
   Ctx c{file};
   Scene s;
   s.file = file;
@@ -244,6 +246,18 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
           c.integer(o["checkpoint_every"], "output.checkpoint_every (0: none)", 0, kMaxSteps);
   }
   return s;
+}
+}  // namespace
+
+Scene parse_scene_text(const std::string& text, const std::filesystem::path& file) {
+  // A YAML shape the checks did not foresee surfaces as yaml-cpp's exception: it becomes the
+  // scene error it is, with its place.
+  try {
+    return parse_scene_yaml(text, file);
+  } catch (const YAML::Exception& e) {
+    throw InputError(file.string() + ":" + std::to_string(e.mark.line + 1) + ":" +
+                     std::to_string(e.mark.column + 1) + ": unexpected YAML: " + e.msg);
+  }
 }
 
 Scene parse_scene_file(const std::filesystem::path& file) {
