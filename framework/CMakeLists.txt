@@ -35,6 +35,18 @@ target_link_libraries(granpipe_core PUBLIC granpipe_sdk granpipe_io yaml-cpp spd
 target_compile_definitions(granpipe_core PRIVATE GRANPIPE_INSTALL_PLUGIN_DIR="${GRANPIPE_INSTALL_PLUGIN_DIR}")
 granpipe_warnings(granpipe_core)
 
+# granpipe::testing: LoadedMeasure and synthetic frames (granpipe/testing.hpp) for plugin tests,
+# in tree and out of tree. Shared, so that a consumer links none of its dependencies (spdlog).
+add_library(granpipe_testing SHARED src/testing.cpp src/plugin_loader.cpp src/measure_instance.cpp)
+add_library(granpipe::testing ALIAS granpipe_testing)
+set_target_properties(granpipe_testing PROPERTIES EXPORT_NAME testing)
+target_link_libraries(granpipe_testing PUBLIC granpipe_sdk PRIVATE spdlog::spdlog ${CMAKE_DL_LIBS})
+target_compile_definitions(granpipe_testing PRIVATE
+  GRANPIPE_INSTALL_PLUGIN_DIR="${GRANPIPE_INSTALL_PLUGIN_DIR}"
+  GRANPIPE_TESTING_PLUGIN_DIRS="${CMAKE_BINARY_DIR}/plugins")
+granpipe_warnings(granpipe_testing)
+install(TARGETS granpipe_testing EXPORT granpipeTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
 add_executable(granpipe src/main.cpp src/simulate_command.cpp)
 target_link_libraries(granpipe PRIVATE granpipe_core granpipe_sim CLI11::CLI11)
 set_target_properties(granpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

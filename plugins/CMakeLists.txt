@@ -1,19 +1,15 @@
 # Every subfolder with a CMakeLists.txt is a plugin: adding one edits no central list.
-# testing/ (no CMakeLists.txt) holds the harness the plugins' tests share.
 
 if(GRANPIPE_BUILD_TESTS)
-  # The harness runs measures through the real loader, so the tests link the host library.
-  add_library(granpipe_plugin_testing INTERFACE)
-  target_include_directories(granpipe_plugin_testing INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/testing)
-  target_link_libraries(granpipe_plugin_testing INTERFACE granpipe_core GTest::gtest_main)
-  target_compile_definitions(granpipe_plugin_testing INTERFACE GRANPIPE_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  # The plugins test themselves as a third party's plugin would: granpipe::testing
+  # (granpipe/testing.hpp) runs a measure through the real loader.
 
   # granpipe_plugin_test(NAME SOURCES a.cpp ... PLUGINS coordination ...): a test executable
   # for one plugin; PLUGINS are built first because the tests load them.
   function(granpipe_plugin_test name)
     cmake_parse_arguments(ARG "" "" "SOURCES;PLUGINS" ${ARGN})
     add_executable(${name} ${ARG_SOURCES})
-    target_link_libraries(${name} PRIVATE granpipe_plugin_testing)
+    target_link_libraries(${name} PRIVATE granpipe::testing GTest::gtest_main)
     granpipe_warnings(${name})
     if(ARG_PLUGINS)
       add_dependencies(${name} ${ARG_PLUGINS})

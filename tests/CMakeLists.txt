@@ -154,7 +154,7 @@ gtest_discover_tests(liggghts_real_test PROPERTIES FIXTURES_REQUIRED liggghts_sc
 
 # The static measures on real LAMMPS and LIGGGHTS output, through the loader.
 add_executable(statics_real_test statics_real_test.cpp)
-target_link_libraries(statics_real_test PRIVATE granpipe_plugin_testing granpipe_io)
+target_link_libraries(statics_real_test PRIVATE granpipe::testing granpipe_core GTest::gtest_main)
 target_compile_definitions(statics_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}"
   LIGGGHTS_SCENES_DIR="${LIGGGHTS_SCENES_DIR}")
 granpipe_warnings(statics_real_test)
@@ -168,7 +168,7 @@ add_test(NAME lammps_make_outside_scenes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lammps/make_outside_scenes.sh ${OUTSIDE_SCENES_DIR})
 set_tests_properties(lammps_make_outside_scenes PROPERTIES FIXTURES_SETUP outside_scenes TIMEOUT 600)
 add_executable(outside_real_test outside_real_test.cpp)
-target_link_libraries(outside_real_test PRIVATE granpipe_plugin_testing granpipe_io)
+target_link_libraries(outside_real_test PRIVATE granpipe::testing granpipe_core GTest::gtest_main)
 target_compile_definitions(outside_real_test PRIVATE ${TEST_DEFS}
   OUTSIDE_SCENES_DIR="${OUTSIDE_SCENES_DIR}")
 target_include_directories(outside_real_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -178,7 +178,7 @@ gtest_discover_tests(outside_real_test PROPERTIES FIXTURES_REQUIRED outside_scen
 
 # The kinematic measures on real LAMMPS output, through the loader.
 add_executable(kinematics_real_test kinematics_real_test.cpp)
-target_link_libraries(kinematics_real_test PRIVATE granpipe_plugin_testing granpipe_io)
+target_link_libraries(kinematics_real_test PRIVATE granpipe::testing granpipe_core GTest::gtest_main)
 target_compile_definitions(kinematics_real_test PRIVATE LAMMPS_SCENES_DIR="${LAMMPS_SCENES_DIR}")
 granpipe_warnings(kinematics_real_test)
 add_dependencies(kinematics_real_test coordination mean_field void_cells cell_gradient discrete_metric)

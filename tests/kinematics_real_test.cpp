@@ -2,7 +2,7 @@
 // 2D box dumped every step, rates by finite differences of consecutive states, contacts
 // from geometry. Identities that must hold on any such frame.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 

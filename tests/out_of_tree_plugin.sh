@@ -12,6 +12,12 @@ test -f "$work/prefix/include/granpipe/plugin.hpp"
 cmake -S "$src/examples/plugin_template" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
 cmake --build "$work/build" > "$work/build.log"
 test -f "$work/build/granpipe_contact_forces.so"
+test -f "$work/prefix/include/granpipe/testing.hpp"
+# The template's own tests, through the installed granpipe::testing (its loader, the
+# installed plugin folder found beside libgranpipe_testing.so).
+env -u GRANPIPE_PLUGIN_PATH ctest --test-dir "$work/build" --output-on-failure > "$work/ctest.log" 2>&1 ||
+  { cat "$work/ctest.log"; exit 1; }
+grep -q "100% tests passed, 0 tests failed out of 4" "$work/ctest.log" || { cat "$work/ctest.log"; exit 1; }
 
 "$build/granpipe-pack" -o "$work/t.h5" -n 200 --frames 3 --seed 2 > /dev/null 2>&1
 cat > "$work/pipeline.yaml" <<YAML

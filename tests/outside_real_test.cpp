@@ -4,7 +4,7 @@
 // checked against LAMMPS's own numbers: contact/atom, the per-atom forces, stress/atom, and
 // the fix deform rate.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 #include <filesystem>

@@ -2,7 +2,7 @@
 // the real plugin loader: LAMMPS's own per-atom virial (compute stress/atom ... pair) against
 // particle_stress, and the identities every frame must satisfy.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 

@@ -18,18 +18,18 @@ MeasureSpec ContactForces::spec() {
       "|f| per contact; per frame Mean, Cov, max/mean of |f| and the fraction of contacts carrying "
       "more than strong x Mean|f| (Radjai et al.'s strong network, strong = 1). Across frames: the "
       "mean of the per-frame Mean|f|. An empty contact table gives NaN statistics.";
-  s.params = {{"strong",
-               ParamType::kFloat,
-               1.0,
-               "x mean |f|",
-               0.0,
-               {},
-               {},
-               "threshold of the strong network"}};
-  s.inputs = {{"contacts",
-               RowKind::kContact,
-               {{"force", DType::kFloat64, Shape::kVector, "force"}},
-               "the frame's contacts"}};
+  // Designated initialisers: name the fields you set, leave the rest at their defaults
+  // (they must come in the order the struct declares them: SDK.md lists it).
+  s.params = {{.name = "strong",
+               .type = ParamType::kFloat,
+               .default_value = 1.0,
+               .unit = "x mean |f|",
+               .min = 0.0,
+               .doc = "threshold of the strong network"}};
+  s.inputs = {{.name = "contacts",
+               .row_kind = RowKind::kContact,
+               .columns = {{.name = "force", .shape = Shape::kVector, .unit = "force"}},
+               .doc = "the frame's contacts"}};
   s.outputs = {
       {"magnitude",
        RowKind::kContact,

@@ -2,7 +2,7 @@
 // 3D and sheared cells; the area-weighted mean under non-affine motion; degenerate cells;
 // the ranked shares and the microband filter. Each case runs through the real loader.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 #include <random>

@@ -2,7 +2,7 @@
 // cells, hidden particles, tiny periodic cells, offsets, triclinic cells, and agreement with
 // void_cells where both are triangles. Each case runs through the real loader.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 #include <random>

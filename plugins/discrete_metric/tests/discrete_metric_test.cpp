@@ -2,7 +2,7 @@
 // cells, beyond half the cell), BFS distances against all-pairs shortest paths, theta bins,
 // sampling, threads and the extremes. Each case runs through the real loader.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 #include <random>

@@ -2,7 +2,7 @@
 // statistics, and the extremes. Each case runs through the real plugin loader.
 #include <gtest/gtest.h>
 #include <granpipe/stats.hpp>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 #include <numbers>

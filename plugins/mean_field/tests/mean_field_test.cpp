@@ -1,6 +1,6 @@
 // mean_field: the cell's gradient and the fit, affine and noisy fields, and unknown L-bar.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 #include <random>

@@ -1,7 +1,7 @@
 // Particle stress: hand-computed cells, lattices with exact stresses, the overlap check,
 // identities of random sets, and the extremes. Each case runs through the real loader.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 #include <numbers>

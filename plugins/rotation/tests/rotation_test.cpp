@@ -1,7 +1,7 @@
 // Rotation: rigid spin against the mean field's own spin, derived statistics of random
 // spins, the sign filter, and |L-bar| = 0. Each case runs through the real loader.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 #include <numbers>

@@ -1,7 +1,7 @@
 // Void cells: lattices, hand-made cells, dangling edges, bridges, clusters, rattlers and
 // open axes. Each case runs through the real loader, with the graph from coordination.
 #include <gtest/gtest.h>
-#include <plugin_harness.hpp>
+#include <granpipe/testing.hpp>
 
 #include <cmath>
 

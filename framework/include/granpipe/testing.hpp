@@ -1,19 +1,25 @@
-// Test support shared by the plugins' own tests (not part of the SDK, never installed):
-// synthetic frames with known geometry, and running a measure through the real plugin
-// loader on them, exactly as `granpipe run` would.
+// Testing a measure plugin as `granpipe run` runs it: synthetic frames with known geometry
+// (a hand-made cell, a hexagonal lattice, contacts by brute force), and LoadedMeasure, which
+// loads a plugin through granpipe's own loader (the same checks: ABI, build tag, layout)
+// and calls it through the C boundary, wiring the host's default inputs as a pipeline would.
+// The shipped plugins' tests use it; so can yours, out of tree:
+//   find_package(granpipe) ... target_link_libraries(my_test PRIVATE granpipe::testing)
+// (examples/plugin_template has a test that does). Only SDK headers are included here.
 #pragma once
 
 #include <granpipe/mean_field.hpp>
 #include <granpipe/measure.hpp>
+#include <granpipe/param.hpp>
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "measure_instance.hpp"
-#include "plugin_loader.hpp"
+// LoadedMeasure is the library's one exported class (libgranpipe_testing.so hides the rest).
+#define GRANPIPE_TESTING_API __attribute__((visibility("default")))
 
 namespace granpipe::testing {
 
@@ -111,41 +117,30 @@ inline SyntheticFrame three_disk_cell(const Cell& box) {
   return f;
 }
 
-/// The directory the build puts the built-in plugins in.
-inline std::string plugin_dir() {
-  return std::string(GRANPIPE_BINARY_DIR) + "/plugins";
-}
-
-/// One plugin loaded by the real loader, its parameters the declared defaults plus overrides.
-class LoadedMeasure {
+/// One plugin loaded by granpipe's loader, its parameters the declared defaults plus
+/// `overrides`. The plugin is looked for in `plugin_dirs`, then $GRANPIPE_PLUGIN_PATH, then
+/// granpipe's own plugin folder (its build tree's, or the installed one), so that a
+/// third-party test finds both its plugin and the shipped ones its inputs come from.
+/// @throws granpipe::Error when the plugin is refused or absent, or a parameter is unknown,
+/// mistyped or out of range (checked as a pipeline file's are).
+class GRANPIPE_TESTING_API LoadedMeasure {
  public:
-  explicit LoadedMeasure(const std::string& id, const ParamValues& overrides = {}) {
-    registry_.load_directories({plugin_dir()});
-    const PluginMeasure& m = registry_.get(id);
-    ParamValues p;
-    for (const auto& s : m.spec.params) p.set(s.name, s.default_value);
-    for (const auto& [k, v] : overrides.all()) p.set(k, v);
-    instance_ = std::make_unique<MeasureInstance>(m, p);
-    for (const auto& port : m.spec.inputs) wants_mean_field_ |= port.name == kMeanFieldTable;
-  }
-  /// As `granpipe run` wires it: a `mean_field` port the test leaves unset gets the frame's
-  /// own estimate (FrameInfo::mean_velocity_gradient).
-  OutputTables compute(const FrameInfo& f, const InputTables& in) {
-    InputTables with = in;
-    Table mean_field;
-    if (wants_mean_field_ && !in.find(kMeanFieldTable)) {
-      mean_field = mean_field_table(f);
-      with.set(kMeanFieldTable, &mean_field);
-    }
-    OutputTables out;
-    instance_->compute(f, with, out);
-    return out;
-  }
+  explicit LoadedMeasure(const std::string& id, const ParamValues& overrides = {},
+                         const std::vector<std::string>& plugin_dirs = {});
+  ~LoadedMeasure();
+  LoadedMeasure(LoadedMeasure&&) noexcept;
+  LoadedMeasure& operator=(LoadedMeasure&&) noexcept;
+
+  const MeasureSpec& spec() const;
+  /// compute() through the C boundary. As `granpipe run` wires it, a `mean_field` port the
+  /// test leaves unset gets the frame's own estimate (FrameInfo::mean_velocity_gradient).
+  OutputTables compute(const FrameInfo& f, const InputTables& in);
+  /// The measure's cross-frame reduction over these frames' outputs (empty when it has none).
+  OutputTables reduce(const std::vector<std::pair<FrameInfo, OutputTables>>& frames);
 
  private:
-  PluginRegistry registry_;
-  std::unique_ptr<MeasureInstance> instance_;
-  bool wants_mean_field_ = false;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Runs the coordination plugin (through the loader) on a frame: its outputs feed most measures.
