@@ -36,3 +36,21 @@ TEST(ParamTest, ChecksTypesRangesAndChoices) {
   EXPECT_EQ(check_param(f, std::int64_t{1}), "");  // an integer literal is a fine float
   EXPECT_NE(check_param(f, std::numeric_limits<double>::infinity()), "");
 }
+
+// A table's columns stay as long as the table: Column::resize is the table's alone (a
+// compile error for a plugin), the mutable view of the columns is a span (nothing added or
+// removed past add()), and a copied column of another length is refused.
+TEST(SdkTable, ColumnsCannotBeResizedApartFromTheirTable) {
+  static_assert(!std::is_same_v<decltype(std::declval<Table&>().columns()), std::vector<Column>&>);
+  Table t(RowKind::kParticle, 4, 2);
+  t.add_values<double>("a");
+  t.add_values<double>("b", Shape::kVector);
+  t.resize(6);
+  for (const Column& c : t.columns()) EXPECT_EQ(c.rows(), 6u) << c.name();
+  Table other(RowKind::kParticle, 5, 2);
+  other.add_values<double>("c");
+  EXPECT_THROW(t.add_copy(other.column("c")), InternalError);
+  Table same(RowKind::kParticle, 6, 2);
+  same.add_values<double>("c")[5] = 7;
+  EXPECT_EQ(t.add_copy(same.column("c")).values<double>()[5], 7.0);
+}

@@ -179,7 +179,10 @@ class Misbehave final : public Measure {
     for (std::size_t k = 0; k < v.size(); ++k) v[k] = st[k] = static_cast<double>(k);
     if (fault_ == "nan") v[0] = std::nan("");
     if (fault_ == "nan_in_finite") st[0] = std::nan("");
-    if (fault_ == "short_column") t.column("value").resize(n - 1);
+    // Column::resize is the table's alone; assigning a column of another length is what is
+    // left to a plugin, and the host refuses it.
+    if (fault_ == "short_column")
+      t.column("value") = Column("value", DType::kFloat64, Shape::kScalar, 1, n - 1);
     out.set("particles", std::move(t));
   }
 

@@ -109,13 +109,16 @@ class Column {
     return Eigen::Map<Eigen::Matrix<T, C, 1>>(values<T>().data() + r * components_, components_);
   }
 
+ private:
+  // Only through Table::resize, which keeps every column as long as its table: a column of
+  // its own length is not something a plugin can make by resizing.
+  friend class Table;
   /// Resizes to `rows` rows, keeping the leading rows.
   void resize(std::size_t rows) {
     rows_ = rows;
     data_.resize(rows * components_ * dtype_size(dtype_), std::byte{0});
   }
 
- private:
   template <class T>
   void check() const {
     if (dtype_of<T>() != dtype_)
@@ -144,7 +147,9 @@ class Table {
   /// The dimension that Vector/Tensor columns resolve against.
   int dim() const { return dim_; }
   const std::vector<Column>& columns() const { return columns_; }
-  std::vector<Column>& columns() { return columns_; }
+  /// The columns, to write their values: a span, so that none is added or removed but by
+  /// add()/add_raw(), which size it to the table.
+  std::span<Column> columns() { return columns_; }
 
   bool has(std::string_view name) const { return find(name) != nullptr; }
 
@@ -179,6 +184,16 @@ class Table {
       return *c;
     }
     columns_.emplace_back(std::move(name), dtype, shape, components, rows_);
+    return columns_.back();
+  }
+  /// Adds (or replaces) a copy of a column of another table with as many rows.
+  /// @throws InternalError when its row count is not the table's.
+  Column& add_copy(const Column& c) {
+    if (c.rows() != rows_)
+      throw InternalError("table: column '" + c.name() + "' has " + std::to_string(c.rows()) +
+                          " rows, the table " + std::to_string(rows_));
+    if (auto* old = find(c.name())) return *old = c;
+    columns_.push_back(c);
     return columns_.back();
   }
   /// Adds (or replaces) a column whose values the caller must write, every one of them.

@@ -764,7 +764,7 @@ class LammpsSource final : public TrajectorySource {
     const int d = info_.dim;
     Table now(RowKind::kParticle, f.particles.rows(), d);
     for (const char* c : {particle_col::kId, particle_col::kPosition, "image"})
-      if (const Column* col = f.particles.find(c)) now.columns().push_back(*col);
+      if (const Column* col = f.particles.find(c)) now.add_copy(*col);
     FrameInfo later_info;
     const Table later = particles_of(1, -1, later_info, [](const std::string& n) {
       return n == particle_col::kPosition || n == "image";
