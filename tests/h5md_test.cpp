@@ -190,6 +190,27 @@ TEST(H5mdTest, BadInputNamesFileElementAndFrame) {
     EXPECT_NE(error_of(p).find("missing required element 'particles/all/position'"),
               std::string::npos);
   }
+  // A 2-D step list (found by fuzz_h5md: H5Dread filled a buffer sized by its first extent,
+  // a heap overflow under ASan).
+  {
+    const fs::path p = fresh("step2d.h5");
+    edit(p, [](hid_t f) {
+      H5Ldelete(f, "particles/all/position/step", H5P_DEFAULT);
+      const hsize_t dims[2] = {2, 3};
+      hid_t space = H5Screate_simple(2, dims, nullptr);
+      hid_t ds = H5Dcreate2(f, "particles/all/position/step", H5T_NATIVE_INT64, space,
+                            H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      const std::int64_t steps[6] = {0, 1, 2, 10, 11, 12};
+      H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, steps);
+      H5Dclose(ds);
+      H5Sclose(space);
+    });
+    const std::string e = error_of(p);
+    EXPECT_NE(e.find("element 'particles/all/position': 'step' must be a scalar or 1-D (it has "
+                     "rank 2)"),
+              std::string::npos)
+        << e;
+  }
   // NaN coordinate in frame 1.
   {
     const fs::path p = fresh("nan.h5");

@@ -98,6 +98,11 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
         e->steps.push_back(off.empty() ? 0 : off[0]);
         e->steps.push_back(-inc);  // marker: expanded below once the value length is known
       } else {
+        // One dimension only: its extent sizes the buffer H5Dread fills with every value
+        // (found by fuzz_h5md: a 2-D step overflowed it).
+        if (rank != 1)
+          fail("element '" + epath + "': 'step' must be a scalar or 1-D (it has rank " +
+               std::to_string(rank) + ")");
         hsize_t n = 0;
         H5Sget_simple_extent_dims(sspace, &n, nullptr);
         e->steps.resize(n);

@@ -223,7 +223,10 @@ struct Generator {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const std::string path = "/tmp/fuzz_h5md_" + std::to_string(getpid()) + ".h5";
+  // In memory-backed /dev/shm where there is one: a file per input is the cost of the target.
+  static const std::string path =
+      std::string(access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp") + "/fuzz_h5md_" +
+      std::to_string(getpid()) + ".h5";
   static const bool quiet = [] {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     return true;
