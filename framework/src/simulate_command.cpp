@@ -169,6 +169,11 @@ int cmd_simulate(const SimulateOptions& o) {
     fs::remove(ck.file);  // the run is complete: nothing to resume
     spdlog::info("{} steps, {} frames; {} neighbour builds, {} dangerous; {} checkpoint(s)",
                  r.steps, frames, r.neighbour_builds, r.dangerous_builds, r.checkpoints);
+    if (r.dangerous_builds > 0)
+      spdlog::warn("{} neighbour build(s) found a touching pair the previous list lacked: a "
+                   "particle crossed the skin between builds and contacts may have been missed "
+                   "for a step; use a larger skin or a smaller time_step",
+                   r.dangerous_builds);
     for (const auto& st : r.stages) {
       if (!st.converged)
         spdlog::warn(
