@@ -386,6 +386,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
         for (const auto& [port, t] : kept->tables.all()) ports.push_back(port);
         views.push_back({kept->node, kept->build, kept->failure, &kept->tables, ports});
         reds[k] = reduce(*inst[k], k, task.frame.info, kept->tables);
+        r.failure[k].clear();  // run again only to feed a node redone: its record stands
         continue;
       }
       if (r.failure[k].empty()) {
