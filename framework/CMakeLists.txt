@@ -45,6 +45,11 @@ target_compile_definitions(granpipe_testing PRIVATE
   GRANPIPE_INSTALL_PLUGIN_DIR="${GRANPIPE_INSTALL_PLUGIN_DIR}"
   GRANPIPE_TESTING_PLUGIN_DIRS="${CMAKE_BINARY_DIR}/plugins")
 granpipe_warnings(granpipe_testing)
+if(GRANPIPE_SANITIZE)
+  # A sanitized library needs its runtime first in whatever executable loads it: a consumer's
+  # test (the template's, out of tree) links it through this target.
+  target_link_options(granpipe_testing INTERFACE -fsanitize=address,undefined)
+endif()
 install(TARGETS granpipe_testing EXPORT granpipeTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 add_executable(granpipe src/main.cpp src/simulate_command.cpp)
