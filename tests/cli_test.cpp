@@ -87,7 +87,10 @@ std::map<std::string, std::string> datasets(const fs::path& file,
           std::string buf(static_cast<size_t>(H5Sget_simple_extent_npoints(H5Dget_space(ds))) *
                               H5Tget_size(type),
                           '\0');
-          if (!buf.empty()) H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data());
+          // Variable-length strings (/failures' names) are read as pointers HDF5 allocates:
+          // their text is not compared here, so they are not read (nothing to reclaim).
+          if (!buf.empty() && H5Tis_variable_str(type) <= 0)
+            H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data());
           (*c->out)[path] = buf;
           (void)bytes;
           H5Tclose(type);
