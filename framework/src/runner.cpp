@@ -323,7 +323,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   // computed and what those feed is computed again (redo_at), and a damaged record in full.
   std::map<std::int64_t, std::vector<bool>> redo_at;
   std::map<std::string, std::int64_t> redo_count;
-  for (auto pos : store.finished()) {
+  const std::set<std::int64_t> finished = store.finished();
+  for (auto pos : finished) {
     if (pos >= report.frames_total) continue;
     FrameRecordData rec;
     try {
@@ -446,7 +447,6 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   std::vector<std::thread> threads;
   for (int t = 0; t < jobs; ++t) threads.emplace_back(worker);
   std::optional<std::string> read_error;
-  const std::set<std::int64_t> finished = store.finished();
   for (std::int64_t pos = 0; pos < report.frames_total && !stop_reading; ++pos) {
     auto redo = redo_at.find(pos);
     if (finished.count(pos) && redo == redo_at.end()) continue;
