@@ -211,6 +211,27 @@ TEST(H5mdTest, BadInputNamesFileElementAndFrame) {
               std::string::npos)
         << e;
   }
+  // Box edges of 3 x 3 in a 2D file (found by fuzz_h5md: read into a buffer of 2 x 2, a
+  // heap overflow under ASan).
+  {
+    const fs::path p = fresh("edges3x3.h5");
+    edit(p, [](hid_t f) {
+      H5Ldelete(f, "particles/all/box/edges/value", H5P_DEFAULT);
+      const hsize_t dims[3] = {2, 3, 3};
+      hid_t space = H5Screate_simple(3, dims, nullptr);
+      hid_t ds = H5Dcreate2(f, "particles/all/box/edges/value", H5T_NATIVE_DOUBLE, space,
+                            H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      const double h[18] = {10, 0, 0, 0, 10, 0, 0, 0, 1, 10, 0, 0, 0, 10, 0, 0, 0, 1};
+      H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, h);
+      H5Dclose(ds);
+      H5Sclose(space);
+    });
+    const std::string e = error_of(p);
+    EXPECT_NE(e.find("element 'particles/all/box/edges': a sample holds 9 values where 4 are "
+                     "expected"),
+              std::string::npos)
+        << e;
+  }
   // NaN coordinate in frame 1.
   {
     const fs::path p = fresh("nan.h5");

@@ -244,7 +244,7 @@ std::int64_t H5mdReader::sample_of(const Element& e, std::int64_t frame) const {
 }
 
 void H5mdReader::read_row(const Element& e, std::int64_t sample, std::int64_t frame, void* out,
-                          std::size_t rows_wanted) const {
+                          std::size_t rows_wanted, std::size_t values) const {
   const size_t rank = e.dims.size();
   std::vector<hsize_t> start(rank, 0), count(e.dims);
   size_t first = 0;
@@ -255,8 +255,17 @@ void H5mdReader::read_row(const Element& e, std::int64_t sample, std::int64_t fr
   }
   if (rank > first && rows_wanted != static_cast<size_t>(-1))
     count[first] = std::min<hsize_t>(count[first], rows_wanted);
-  for (auto c : count)
-    if (c == 0) return;
+  // The selection must fill the caller's buffer exactly: a sample of another shape (box edges
+  // of 5 x 5 in 2D, an id table with a third axis) would otherwise be written past its end
+  // (found by fuzz_h5md).
+  std::size_t selected = 1;
+  for (auto c : count) selected *= static_cast<std::size_t>(c);
+  if (selected != values)
+    fail("element '" + e.path + "': a sample holds " + std::to_string(selected) + " values where " +
+             std::to_string(values) +
+             " are expected (its shape does not fit the box dimension or the particle count)",
+         frame);
+  if (selected == 0) return;
   H5Id fspace(H5Dget_space(e.value));
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   H5Id mspace(H5Screate_simple(static_cast<int>(rank), count.data(), nullptr));
@@ -268,10 +277,11 @@ void H5mdReader::read_slots(const Element& e, std::int64_t sample, std::int64_t 
                             const std::vector<std::size_t>& slots, std::size_t span,
                             Column& col) const {
   // Slots 0..n-1 without gaps (the usual case): read straight into the column.
-  if (slots.size() == span) return read_row(e, sample, frame, col.data(), span);
+  const std::size_t values = span * static_cast<std::size_t>(col.components());
+  if (slots.size() == span) return read_row(e, sample, frame, col.data(), span, values);
   const std::size_t esize = dtype_size(col.dtype()) * static_cast<std::size_t>(col.components());
   std::vector<std::byte> raw(span * esize);
-  read_row(e, sample, frame, raw.data(), span);
+  read_row(e, sample, frame, raw.data(), span, values);
   auto* dst = static_cast<std::byte*>(col.data());
   for (std::size_t r = 0; r < slots.size(); ++r)
     std::memcpy(dst + r * esize, raw.data() + slots[r] * esize, esize);
@@ -297,12 +307,12 @@ FrameInfo H5mdReader::read_info(std::int64_t index) {
   const size_t erank = edges->dims.size() - (edges->time_dependent ? 1 : 0);
   if (erank == 2) {
     std::vector<double> m(d * d);
-    read_row(*edges, s, index, m.data(), -1);
+    read_row(*edges, s, index, m.data(), -1, m.size());
     for (int p = 0; p < d; ++p)
       for (int q = 0; q < d; ++q) h(q, p) = m[p * d + q];  // rows of edges are cell vectors
   } else {
     std::vector<double> v(d);
-    read_row(*edges, s, index, v.data(), -1);
+    read_row(*edges, s, index, v.data(), -1, v.size());
     for (int p = 0; p < d; ++p) h(p, p) = v[p];
   }
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
@@ -310,7 +320,7 @@ FrameInfo H5mdReader::read_info(std::int64_t index) {
     const std::int64_t so = sample_of(*off, index);
     if (so >= 0) {
       std::vector<double> v(d);
-      read_row(*off, so, index, v.data(), -1);
+      read_row(*off, so, index, v.data(), -1, v.size());
       for (int p = 0; p < d; ++p) origin[p] = v[p];
     }
   }
@@ -327,7 +337,7 @@ FrameInfo H5mdReader::read_info(std::int64_t index) {
     const std::int64_t sl = sample_of(*l, index);
     if (sl >= 0) {
       std::vector<double> m(d * d);
-      read_row(*l, sl, index, m.data(), -1);
+      read_row(*l, sl, index, m.data(), -1, m.size());
       Eigen::Matrix3d L = Eigen::Matrix3d::Zero();
       for (int p = 0; p < d; ++p)
         for (int q = 0; q < d; ++q) L(p, q) = m[p * d + q];
@@ -360,7 +370,7 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
                std::to_string(nmax),
            index);
     std::vector<std::int64_t> raw(nmax);
-    read_row(*ide, s, index, raw.data(), -1);
+    read_row(*ide, s, index, raw.data(), -1, raw.size());
     ids = raw;
   } else {
     for (size_t k = 0; k < nmax; ++k) ids[k] = static_cast<std::int64_t>(k);
@@ -437,9 +447,11 @@ Frame H5mdReader::read(std::int64_t index, const ColumnRequest& request) {
     Element* ce = find(C);
     const std::int64_t s = sample_of(*ce, index);
     if (s >= 0) {
+      if (ce->dims.size() != 3 || ce->dims[2] != 2)
+        fail("element '" + ce->path + "': value must have shape (frames, contacts, 2)", index);
       const std::size_t mmax = ce->dims[1];
       std::vector<std::int64_t> pairs(2 * mmax);
-      read_row(*ce, s, index, pairs.data(), -1);
+      read_row(*ce, s, index, pairs.data(), -1, pairs.size());
       std::unordered_map<std::int64_t, std::int64_t> row_of;
       row_of.reserve(n);
       const auto idv = f.particles.column(particle_col::kId).values<std::int64_t>();

@@ -28,8 +28,10 @@ class H5mdReader final : public TrajectorySource {
   Element* find(const std::string& path);
   /// Index of `step` in the element's samples, or -1 when the element has no sample there.
   std::int64_t sample_of(const Element& e, std::int64_t frame) const;
+  /// Reads one sample (its first `rows_wanted` rows) into `out`, which holds `values`
+  /// elements. @throws FileIOError when the sample holds another number of values.
   void read_row(const Element& e, std::int64_t sample, std::int64_t frame, void* out,
-                std::size_t rows_wanted) const;
+                std::size_t rows_wanted, std::size_t values) const;
   /// Reads rows [0, span) of a sample and keeps those at `slots` (present particles), in order.
   void read_slots(const Element& e, std::int64_t sample, std::int64_t frame,
                   const std::vector<std::size_t>& slots, std::size_t span, Column& col) const;
