@@ -154,6 +154,17 @@ std::string error_of(const fs::path& p) {
   return "";
 }
 
+/// Replaces the dataset at `path` by one of another shape holding `data`.
+void replace_dataset(hid_t f, const char* path, hid_t type, const std::vector<hsize_t>& dims,
+                     const void* data) {
+  H5Ldelete(f, path, H5P_DEFAULT);
+  hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+  hid_t ds = H5Dcreate2(f, path, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+  H5Dclose(ds);
+  H5Sclose(space);
+}
+
 void edit(const fs::path& p, const std::function<void(hid_t)>& f) {
   hid_t file = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(file, 0);
@@ -194,16 +205,9 @@ TEST(H5mdTest, BadInputNamesFileElementAndFrame) {
   // a heap overflow under ASan).
   {
     const fs::path p = fresh("step2d.h5");
-    edit(p, [](hid_t f) {
-      H5Ldelete(f, "particles/all/position/step", H5P_DEFAULT);
-      const hsize_t dims[2] = {2, 3};
-      hid_t space = H5Screate_simple(2, dims, nullptr);
-      hid_t ds = H5Dcreate2(f, "particles/all/position/step", H5T_NATIVE_INT64, space,
-                            H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-      const std::int64_t steps[6] = {0, 1, 2, 10, 11, 12};
-      H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, steps);
-      H5Dclose(ds);
-      H5Sclose(space);
+    const std::int64_t steps[6] = {0, 1, 2, 10, 11, 12};
+    edit(p, [&](hid_t f) {
+      replace_dataset(f, "particles/all/position/step", H5T_NATIVE_INT64, {2, 3}, steps);
     });
     const std::string e = error_of(p);
     EXPECT_NE(e.find("element 'particles/all/position': 'step' must be a scalar or 1-D (it has "
@@ -215,16 +219,9 @@ TEST(H5mdTest, BadInputNamesFileElementAndFrame) {
   // heap overflow under ASan).
   {
     const fs::path p = fresh("edges3x3.h5");
-    edit(p, [](hid_t f) {
-      H5Ldelete(f, "particles/all/box/edges/value", H5P_DEFAULT);
-      const hsize_t dims[3] = {2, 3, 3};
-      hid_t space = H5Screate_simple(3, dims, nullptr);
-      hid_t ds = H5Dcreate2(f, "particles/all/box/edges/value", H5T_NATIVE_DOUBLE, space,
-                            H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-      const double h[18] = {10, 0, 0, 0, 10, 0, 0, 0, 1, 10, 0, 0, 0, 10, 0, 0, 0, 1};
-      H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, h);
-      H5Dclose(ds);
-      H5Sclose(space);
+    const double h[18] = {10, 0, 0, 0, 10, 0, 0, 0, 1, 10, 0, 0, 0, 10, 0, 0, 0, 1};
+    edit(p, [&](hid_t f) {
+      replace_dataset(f, "particles/all/box/edges/value", H5T_NATIVE_DOUBLE, {2, 3, 3}, h);
     });
     const std::string e = error_of(p);
     EXPECT_NE(e.find("element 'particles/all/box/edges': a sample holds 9 values where 4 are "
