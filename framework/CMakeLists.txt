@@ -14,6 +14,7 @@ add_library(granpipe_core STATIC
   src/pipeline_graph.cpp
   src/output_checks.cpp
   src/pad_to_3d.cpp
+  src/rescale_units.cpp
   src/plugin_loader.cpp
   src/measure_instance.cpp
   src/results_store.cpp

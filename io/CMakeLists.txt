@@ -16,6 +16,7 @@ granpipe_warnings(granpipe_dump_parser)
 add_library(granpipe_io STATIC
   src/hdf5_util.cpp
   src/h5md_writer.cpp
+  src/unit_styles.cpp
   src/h5md_reader.cpp
   src/open_source.cpp
   src/finite_difference_source.cpp

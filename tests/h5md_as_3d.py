@@ -1,6 +1,8 @@
 """A 2D trajectory converted with `granpipe convert --as-3d T` reads in MDAnalysis's H5MD
 reader, which refuses 2D boxes: the same particles at z = 0 in a box T thick, and granpipe's
-own measures give the same numbers on it as on the 2D original.
+own measures give the same numbers on it as on the 2D original. With `--units si --to-units
+real` it reads with MDAnalysis's defaults (convert_units=True), and MDAnalysis's own unit
+conversion gives back the SI numbers.
 
 Usage: h5md_as_3d.py BUILD_DIR WORKDIR   (run with Debian's /usr/bin/python3)
 """
@@ -54,11 +56,57 @@ def main():
         for col in ("n_mean", "n_eff_mean", "contacts"):
             x, y = a[f"nodes/coordination/scalars/{col}"][...], b[f"nodes/coordination/scalars/{col}"][...]
             assert np.array_equal(x, y), (col, x, y)
+    check_units(gp, work, t2, t3)
     # 0 is no thickness: refused by the command line.
     bad = subprocess.run([gp, "convert", t2, os.path.join(work, "t0.h5"), "--as-3d", "0"],
                          capture_output=True, text=True)
     assert bad.returncode != 0 and "--as-3d" in bad.stdout + bad.stderr, bad
     print("1 passed, 0 failed")
+
+
+def check_units(gp, work, t2, t3):
+    # The DEM's numbers are reduced (lj): no unit to convert, so MDAnalysis's defaults refuse
+    # them, as they should.
+    try:
+        H5MDReader(t3)
+        raise AssertionError("MDAnalysis read reduced units with convert_units=True")
+    except ValueError as e:
+        assert "units" in str(e), e
+    # Declared as SI and rescaled into LAMMPS real (A, fs, kcal/mol/A): MDAnalysis converts
+    # those to its own (A, ps, kJ/mol/A) by itself.
+    tr = os.path.join(work, "t3_real.h5md")
+    subprocess.run([gp, "-q", "convert", t2, tr, "--as-3d", "1.5", "--units", "si",
+                    "--to-units", "real"], check=True)
+    with h5py.File(t2, "r") as a:
+        x, f = a["particles/all/position/value"][...], a["particles/all/force/value"][...]
+        time = a["particles/all/position/time"][...]
+        edges = a["particles/all/box/edges/value"][...]
+    n_avogadro, kj = 6.02214076e23, 1000.0
+    traj = H5MDReader(tr)  # the defaults
+    assert traj.units == {"time": "fs", "length": "Angstrom", "velocity": None,
+                          "force": "kcal/(mol*Angstrom)"}, traj.units
+    for t, ts in enumerate(traj):
+        # float32 in MDAnalysis: 1e-6 relative.
+        assert np.allclose(ts.positions[:, :2], x[t] * 1e10, rtol=1e-6, atol=0), t
+        assert np.allclose(ts.dimensions[:3], [edges[t][0][0] * 1e10, edges[t][1][1] * 1e10,
+                                               1.5e10], rtol=1e-6), ts.dimensions
+        assert np.isclose(ts.time, time[t] * 1e12, rtol=1e-12), (ts.time, time[t])  # s -> ps
+        f_kj = f[t] / (kj / n_avogadro / 1e-10)  # N -> kJ/(mol A)
+        assert np.allclose(ts.forces[:, :2], f_kj, rtol=1e-5, atol=1e-3 * np.abs(f_kj).max()), t
+    with h5py.File(tr, "r") as b:
+        assert b["h5md/modules/units"].attrs["system"] == b"real"
+        assert b["particles/all/position/value"].attrs["unit"] == "Angstrom"
+        assert b["particles/all/force/value"].attrs["unit"] == "kcal mol-1 Angstrom-1"
+        assert b["particles/all/position/time"].attrs["unit"] == "fs"
+    # Refusals: rescaling reduced numbers nobody declared, and redeclaring declared ones.
+    bad = subprocess.run([gp, "convert", t2, os.path.join(work, "x.h5"), "--to-units", "real"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "declare what they stand for with --units" in bad.stderr, bad
+    bad = subprocess.run([gp, "convert", tr, os.path.join(work, "y.h5"), "--units", "metal"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "says its numbers are in real units" in bad.stderr, bad
+    out = subprocess.run([gp, "inspect", tr], capture_output=True, text=True, check=True).stdout
+    assert "units: real" in out, out
 
 
 if __name__ == "__main__":

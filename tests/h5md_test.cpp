@@ -398,3 +398,49 @@ TEST(H5mdTest, FiniteDifferenceRatesOverFramePairs) {
         << e.what();
   }
 }
+
+// The units module: the style a writer declares is what the reader says, every dimensioned
+// element carries its H5MD unit string (variable-length, as MDAnalysis reads it), time too;
+// a reduced style writes no `unit`, and an undeclared file no module.
+TEST(H5mdTest, UnitStylesRoundTrip) {
+  for (const std::string style : {"metal", "lj", ""}) {
+    const fs::path p = temp_path("units_" + style + ".h5");
+    {
+      H5mdWriterOptions o;
+      o.units = style;
+      H5mdWriter w(p.string(), 2, o);
+      w.append(make_frame(2, {1, 2, 3}, 0, false));
+    }
+    H5mdReader r(p.string());
+    EXPECT_EQ(r.info().units, style);
+    auto lock = hdf5_lock();
+    H5Id file(H5Fopen(p.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+    auto unit = [&](const std::string& ds) {
+      H5Id d(H5Dopen2(file, ds.c_str(), H5P_DEFAULT));
+      if (H5Aexists(d, "unit") > 0) {
+        H5Id a(H5Aopen(d, "unit", H5P_DEFAULT));
+        H5Id t(H5Aget_type(a));
+        EXPECT_GT(H5Tis_variable_str(t), 0) << ds;
+      }
+      return read_attr_string(d, "unit");
+    };
+    EXPECT_EQ(h5_exists(file, "h5md/modules/units"), !style.empty()) << style;
+    if (style == "metal") {
+      EXPECT_EQ(unit("particles/all/position/value"), "Angstrom");
+      EXPECT_EQ(unit("particles/all/position/time"), "ps");
+      EXPECT_EQ(unit("particles/all/radius/value"), "Angstrom");
+      EXPECT_EQ(unit("particles/all/box/edges/value"), "Angstrom");
+      EXPECT_EQ(unit("particles/all/angular_velocity/value"), "ps-1");
+      EXPECT_EQ(unit("connectivity/contacts_force/value"), "eV Angstrom-1");
+      EXPECT_EQ(unit("observables/cell_velocity_gradient/value"), "ps-1");
+      EXPECT_EQ(unit("particles/all/id/value"), "");        // a count has none
+      EXPECT_EQ(unit("particles/all/c_stress/value"), "");  // nor does an unknown column
+      EXPECT_EQ(unit("connectivity/contacts_shift/value"), "");
+    } else {
+      EXPECT_EQ(unit("particles/all/position/value"), "") << style;
+      EXPECT_EQ(unit("particles/all/position/time"), "") << style;
+    }
+  }
+  EXPECT_THROW(H5mdWriter(temp_path("units_bad.h5").string(), 2, {"a", "b", "", "Metal"}),
+               InputError);
+}

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <set>
+
 #include "granpipe/error.hpp"
 #include "granpipe_io/h5md_writer.hpp"
 #include "granpipe_io/lammps_writer.hpp"
@@ -9,6 +11,7 @@
 #include "pad_to_3d.hpp"
 #include "pipeline_file.hpp"
 #include "progress.hpp"
+#include "rescale_units.hpp"
 #include "source_factory.hpp"
 
 namespace fs = std::filesystem;
@@ -49,6 +52,39 @@ struct Partial {
     for (const auto& p : paths) fs::remove(p, ec);
   }
 };
+
+/// The style IN's numbers are in: what it says, or what --units declares where it says
+/// nothing or says lj. nullptr: unknown.
+const io::UnitStyle* input_units(const io::SourceInfo& info, const ConvertOptions& o) {
+  const io::UnitStyle* said = info.units.empty() ? nullptr : io::find_unit_style(info.units);
+  if (o.units.empty()) return said;
+  const io::UnitStyle& declared = io::unit_style(o.units, "convert --units");
+  if (said && !said->reduced && said != &declared)
+    throw InputError("convert --units " + o.units + ": " + info.path + " says its numbers are in " +
+                     std::string(said->name) +
+                     " units; --units declares the style of an input that does not say (a "
+                     "LAMMPS dump) or is reduced (lj). Use --to-units to rescale");
+  if (said && said->reduced && !declared.reduced)
+    spdlog::info("{}: reduced (lj) numbers declared as {} units", info.path, o.units);
+  return &declared;
+}
+
+/// The style to rescale into, checked against the input's.
+const io::UnitStyle* output_rescale(const io::UnitStyle* from, const io::SourceInfo& info,
+                                    const ConvertOptions& o) {
+  if (o.to_units.empty()) return nullptr;
+  const io::UnitStyle& to = io::unit_style(o.to_units, "convert --to-units");
+  if (to.reduced)
+    throw InputError("convert --to-units lj: reduced units have no scale to rescale into");
+  if (!from)
+    throw InputError("convert --to-units " + o.to_units + ": " + info.path +
+                     " does not say its unit style: declare it with --units STYLE (one of " +
+                     io::unit_style_names() + ")");
+  if (from->reduced)
+    throw InputError("convert --to-units " + o.to_units + ": " + info.path +
+                     " is in reduced units (lj): declare what they stand for with --units STYLE");
+  return &to;
+}
 
 }  // namespace
 
@@ -99,9 +135,18 @@ ConvertReport convert(const ConvertOptions& o) {
   std::unique_ptr<io::LammpsDumpWriter> dump;
   const bool pad = o.as_3d > 0 && info.dim == 2;
   if (o.as_3d > 0 && info.dim == 3) spdlog::info("{}: already 3D; --as-3d changes nothing", in);
+  const io::UnitStyle* from = input_units(info, o);
+  const io::UnitStyle* rescale = output_rescale(from, info, o);
+  const io::UnitStyle* out_units = rescale ? rescale : from;
+  std::set<std::string> unscaled;  // float columns of unknown dimension, left as they are
   if (of == OutFormat::kH5md) {
-    h5 = std::make_unique<io::H5mdWriter>(tmp_out.string(), pad ? 3 : info.dim);
+    io::H5mdWriterOptions wo;
+    if (out_units) wo.units = std::string(out_units->name);
+    h5 = std::make_unique<io::H5mdWriter>(tmp_out.string(), pad ? 3 : info.dim, wo);
   } else {
+    if (out_units)
+      spdlog::info("{}: a LAMMPS dump does not record units: its numbers are in {} units",
+                   o.out.string(), out_units->name);
     dump = std::make_unique<io::LammpsDumpWriter>(tmp_out.string(), tmp_contacts.string());
   }
   io::ColumnRequest req;  // every column
@@ -110,7 +155,8 @@ ConvertReport convert(const ConvertOptions& o) {
   for (std::int64_t k = start; k < stop; k += step) {
     Frame f = src->read(k, req);
     if (!contacts) f.contacts.reset();
-    if (pad) f = pad_to_3d(f, o.as_3d);
+    if (pad) f = pad_to_3d(f, o.as_3d);  // the thickness in IN's units, rescaled with the rest
+    if (rescale) f = rescale_units(f, *from, *rescale, unscaled);
     try {
       if (h5)
         h5->append(f);
@@ -126,6 +172,12 @@ ConvertReport convert(const ConvertOptions& o) {
     progress.update(report.frames);
   }
   progress.finish();
+  if (!unscaled.empty()) {
+    std::string names;
+    for (const auto& c : unscaled) names += (names.empty() ? "" : ", ") + c;
+    spdlog::warn("{}: columns of unknown dimension kept as they are (no unit written): {}", in,
+                 names);
+  }
   if (h5) {
     h5->flush();
     h5.reset();

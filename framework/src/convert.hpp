@@ -18,6 +18,13 @@ struct ConvertOptions {
   bool contacts = true;                ///< write the contacts the source has
   /// A 2D input written as a 3D slab this thick (pad_to_3d.hpp); 0: as it is.
   double as_3d = 0;
+  /// The unit style IN's numbers are in (unit_styles.hpp), for an input that does not say (a
+  /// LAMMPS dump) or says lj (reduced: what they stand for is the user's to declare). Empty:
+  /// as IN says. An H5MD output records it; a dump cannot.
+  std::string units;
+  /// Rescale every dimensioned number into this style (e.g. real, which MDAnalysis reads
+  /// with its defaults). Needs a physical input style. Empty: no rescaling.
+  std::string to_units;
   bool progress = true;
 };
 

@@ -13,6 +13,7 @@
 #include "exit_code.hpp"
 #include "granpipe/version.hpp"
 #include "granpipe_io/open_source.hpp"
+#include "granpipe_io/unit_styles.hpp"
 #include "pipeline_graph.hpp"
 #include "plugin_loader.hpp"
 #include "progress.hpp"
@@ -326,7 +327,7 @@ int cmd_inspect(const fs::path& file, const std::string& format) {
   std::cout << "\ncontacts: " << (info.has_contacts ? "yes" : "no");
   for (const auto& c : info.contact_columns) std::cout << " " << c.name;
   std::cout << "\ncell velocity gradient: " << (info.has_cell_velocity_gradient ? "yes" : "no")
-            << "\n";
+            << "\nunits: " << (info.units.empty() ? "not declared" : info.units) << "\n";
   try {
     io::ColumnRequest req;
     req.all = false;
@@ -440,8 +441,16 @@ int granpipe_main(int argc, char** argv) {
   conv->add_flag("--no-contacts", no_contacts, "Write particles only");
   conv->add_option("--as-3d", copt.as_3d,
                    "Write a 2D trajectory as a 3D slab THICKNESS thick (z = 0, not periodic), "
-                   "for readers that take only 3D boxes (MDAnalysis)")
+                   "for readers that take only 3D boxes (MDAnalysis); THICKNESS in IN's units")
       ->check(CLI::PositiveNumber);
+  conv->add_option("--units", copt.units,
+                   "The unit style IN's numbers are in, as LAMMPS names it (" +
+                       granpipe::io::unit_style_names() +
+                       "), where IN does not say (a LAMMPS dump) or is reduced (lj); H5MD "
+                       "output records it");
+  conv->add_option("--to-units", copt.to_units,
+                   "Rescale every dimensioned number into this unit style (real: what "
+                   "MDAnalysis reads with its defaults)");
 
   // `granpipe help [SUBCOMMAND]`, as git and cargo have it: exactly `granpipe SUBCOMMAND --help`.
   std::vector<const char*> help_args;

@@ -12,7 +12,8 @@ namespace granpipe {
 
 namespace {
 
-const io::H5mdWriterOptions kWriterOptions{"granpipe", "granpipe simulate", ""};
+// The DEM's numbers are reduced (a consistent set with no unit): H5MD's units module says lj.
+const io::H5mdWriterOptions kWriterOptions{"granpipe", "granpipe simulate", "", "lj"};
 
 /// The sealed segments of `dir`, by the index of their first frame.
 std::map<std::int64_t, fs::path> sealed_segments(const fs::path& dir) {

@@ -7,6 +7,7 @@
 #include "granpipe/error.hpp"
 #include "granpipe_io/h5md_names.hpp"
 #include "granpipe_io/kinematics.hpp"
+#include "granpipe_io/unit_styles.hpp"
 
 namespace granpipe::io {
 
@@ -74,6 +75,13 @@ H5mdReader::H5mdReader(const std::string& path) : path_(path) {
   info_.path = path;
   info_.inputs = {path};
   info_.format = "h5md";
+  if (h5_exists(file_, "h5md/modules/units")) {
+    // Our writer names a LAMMPS style as the system; another system (H5MD's "SI", which
+    // allows prefixed units) is left undeclared rather than guessed.
+    H5Id units(H5Gopen2(file_, "h5md/modules/units", H5P_DEFAULT));
+    const std::string system = read_attr_string(units, "system");
+    if (find_unit_style(system)) info_.units = system;
+  }
 
   // Discover elements: time-dependent groups (value/step) or plain datasets.
   auto add_element = [&](const std::string& epath) {

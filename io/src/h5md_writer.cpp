@@ -40,6 +40,7 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, H5mdWriterOptions optio
     : path_(path), dim_(dim) {
   if (dim != 2 && dim != 3)
     throw InputError("h5md: dimension must be 2 or 3 (got " + std::to_string(dim) + ")");
+  if (!options.units.empty()) units_ = &unit_style(options.units, "h5md: " + path);
   auto lock = hdf5_lock();
   hdf5_quiet();
   H5Id fcpl(H5Pcreate(H5P_FILE_CREATE));
@@ -55,6 +56,14 @@ H5mdWriter::H5mdWriter(const std::string& path, int dim, H5mdWriterOptions optio
   write_attr_string(
       creator, "version",
       options.creator_version.empty() ? GRANPIPE_VERSION_STRING : options.creator_version);
+  if (units_) {
+    // H5MD 1.1's units module. `system` names the style as LAMMPS does; a reduced style (lj)
+    // is declared here and leaves every `unit` out, which is how H5MD marks a number as
+    // having none.
+    H5Id units = ensure_group(h5md, "modules/units");
+    write_attr_ints(units, "version", {1, 0});
+    write_attr_string(units, "system", std::string(units_->name));
+  }
   H5Id box = ensure_group(file_, std::string(h5md_names::kParticles) + "/box");
   {
     H5Id space(H5Screate(H5S_SCALAR));
@@ -72,7 +81,7 @@ H5mdWriter::~H5mdWriter() {
 
 H5mdWriter::Element& H5mdWriter::element(const std::string& group_path, DType dtype, bool per_row,
                                          const std::vector<hsize_t>& inner, double fill,
-                                         std::size_t first_rows) {
+                                         Dimension unit, std::size_t first_rows) {
   auto it = elements_.find(group_path);
   if (it != elements_.end()) {
     if (it->second->dtype != dtype || it->second->inner != inner)
@@ -109,6 +118,11 @@ H5mdWriter::Element& H5mdWriter::element(const std::string& group_path, DType dt
   e->value = create_extendable(e->group, "value", type, dims, chunk, fillp);
   e->step = create_extendable(e->group, "step", H5T_NATIVE_INT64, {0}, {1024}, nullptr);
   e->time = create_extendable(e->group, "time", H5T_NATIVE_DOUBLE, {0}, {1024}, nullptr);
+  if (units_ && !units_->reduced) {
+    write_attr_vlen_string(e->time, "unit", std::string(units_->h5md[int(Dimension::kTime)]));
+    if (unit != Dimension::kNone)
+      write_attr_vlen_string(e->value, "unit", std::string(units_->h5md[int(unit)]));
+  }
   return *elements_.emplace(group_path, std::move(e)).first->second;
 }
 
@@ -182,10 +196,10 @@ void H5mdWriter::append(const Frame& f) {
     offset[p] = f.info.cell.origin()[p];
     for (int q = 0; q < dim_; ++q) edges[p * d + q] = f.info.cell.h()(q, p);
   }
-  append_element(element(P + "/box/edges", DType::kFloat64, false, {d, d}, 0.0), step, time, 0,
-                 edges.data());
-  append_element(element(P + "/box/offset", DType::kFloat64, false, {d}, 0.0), step, time, 0,
-                 offset.data());
+  append_element(element(P + "/box/edges", DType::kFloat64, false, {d, d}, 0.0, Dimension::kLength),
+                 step, time, 0, edges.data());
+  append_element(element(P + "/box/offset", DType::kFloat64, false, {d}, 0.0, Dimension::kLength),
+                 step, time, 0, offset.data());
 
   const std::size_t n = f.particles.rows();
   if (!f.particles.has(particle_col::kId))
@@ -197,9 +211,10 @@ void H5mdWriter::append(const Frame& f) {
     if (c.shape() == Shape::kTensor) inner = {d, d};
     const double fill =
         c.name() == particle_col::kId ? -1.0 : std::numeric_limits<double>::quiet_NaN();
-    auto& e = element(
-        P + "/" + c.name(), c.dtype(), true, inner,
-        c.dtype() == DType::kFloat64 ? fill : (c.name() == particle_col::kId ? -1.0 : 0.0), n);
+    auto& e =
+        element(P + "/" + c.name(), c.dtype(), true, inner,
+                c.dtype() == DType::kFloat64 ? fill : (c.name() == particle_col::kId ? -1.0 : 0.0),
+                particle_column_dimension(c.name()), n);
     append_element(e, step, time, n, c.data());
   }
 
@@ -220,7 +235,8 @@ void H5mdWriter::append(const Frame& f) {
       pairs[2 * k + 1] = ids[cj[k]];
     }
     const std::string C = h5md_names::kContacts;
-    append_element(element(C, DType::kInt64, true, {2}, -1.0, m), step, time, m, pairs.data());
+    append_element(element(C, DType::kInt64, true, {2}, -1.0, Dimension::kNone, m), step, time, m,
+                   pairs.data());
     for (const auto& c : ct.columns()) {
       if (c.name() == contact_col::kI || c.name() == contact_col::kJ) continue;
       std::vector<hsize_t> inner;
@@ -229,7 +245,8 @@ void H5mdWriter::append(const Frame& f) {
       if (c.shape() == Shape::kTensor) inner = {d, d};
       auto& e =
           element(C + "_" + c.name(), c.dtype(), true, inner,
-                  c.dtype() == DType::kFloat64 ? std::numeric_limits<double>::quiet_NaN() : 0.0, m);
+                  c.dtype() == DType::kFloat64 ? std::numeric_limits<double>::quiet_NaN() : 0.0,
+                  contact_column_dimension(c.name()), m);
       append_element(e, step, time, m, c.data());
     }
   }
@@ -237,7 +254,8 @@ void H5mdWriter::append(const Frame& f) {
     std::vector<double> l(d * d);
     for (int p = 0; p < dim_; ++p)
       for (int q = 0; q < dim_; ++q) l[p * d + q] = (*f.info.cell_velocity_gradient)(p, q);
-    append_element(element(h5md_names::kCellVelocityGradient, DType::kFloat64, false, {d, d}, 0.0),
+    append_element(element(h5md_names::kCellVelocityGradient, DType::kFloat64, false, {d, d}, 0.0,
+                           Dimension::kRate),
                    step, time, 0, l.data());
   }
   ++frames_;

@@ -123,6 +123,17 @@ void write_attr_string(hid_t obj, const std::string& name, const std::string& va
     throw Error("hdf5: cannot write attribute '" + name + "': " + hdf5_error_text());
 }
 
+void write_attr_vlen_string(hid_t obj, const std::string& name, const std::string& value) {
+  H5Id type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Id space(H5Screate(H5S_SCALAR));
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+  H5Id attr(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT));
+  const char* p = value.c_str();
+  if (!attr.valid() || H5Awrite(attr, type, &p) < 0)
+    throw Error("hdf5: cannot write attribute '" + name + "': " + hdf5_error_text());
+}
+
 void write_attr_ints(hid_t obj, const std::string& name, const std::vector<std::int32_t>& v) {
   hsize_t n = v.size();
   H5Id space(H5Screate_simple(1, &n, nullptr));

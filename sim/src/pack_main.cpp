@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
     const std::string tmp = out + ".tmp";
     granpipe::sim::PackerReport rep;
     {
-      granpipe::io::H5mdWriter w(tmp, 2, {"granpipe", "granpipe-pack", ""});
+      granpipe::io::H5mdWriter w(tmp, 2, {"granpipe", "granpipe-pack", "", "lj"});
       rep = granpipe::sim::run_quasistatic_packer(o, [&](const granpipe::Frame& f) {
         w.append(f);
         spdlog::info("frame {}: {} particles, {} contacts", f.info.time, f.particles.rows(),

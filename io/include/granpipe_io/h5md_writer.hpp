@@ -7,6 +7,7 @@
 
 #include "granpipe/frame.hpp"
 #include "granpipe_io/hdf5_util.hpp"
+#include "granpipe_io/unit_styles.hpp"
 
 namespace granpipe::io {
 
@@ -14,6 +15,10 @@ struct H5mdWriterOptions {
   std::string author = "granpipe";
   std::string creator = "granpipe";
   std::string creator_version;  ///< defaults to granpipe's version
+  /// The unit style of the frames' numbers (unit_styles.hpp), written as H5MD 1.1's units
+  /// module (system = the style's name) with a `unit` on every dimensioned element; empty:
+  /// not declared, no units module.
+  std::string units;
 };
 
 /// Appends frames to a new H5MD file: every column of the particle table, the contact table
@@ -37,12 +42,14 @@ class H5mdWriter {
  private:
   struct Element;
   Element& element(const std::string& group_path, DType dtype, bool per_row,
-                   const std::vector<hsize_t>& inner, double fill, std::size_t first_rows = 0);
+                   const std::vector<hsize_t>& inner, double fill, Dimension unit,
+                   std::size_t first_rows = 0);
   void append_element(Element& e, std::int64_t step, double time, std::size_t rows,
                       const void* data);
 
   std::string path_;
   int dim_;
+  const UnitStyle* units_ = nullptr;  ///< nullptr: not declared
   H5Id file_;
   std::map<std::string, std::unique_ptr<Element>> elements_;
   std::int64_t frames_ = 0;

@@ -56,9 +56,12 @@ bool dtype_from_h5(hid_t type, DType& out);
 
 bool h5_exists(hid_t loc, const std::string& path);
 
-/// Writes small attributes; strings are stored as fixed-length ASCII (what h5py and
-/// MDAnalysis read as str).
+/// Writes small attributes; strings are stored as fixed-length ASCII, as H5MD asks (h5py
+/// reads them as numpy bytes).
 void write_attr_string(hid_t obj, const std::string& name, const std::string& value);
+/// A variable-length ASCII string attribute, which h5py reads as str: MDAnalysis looks H5MD
+/// `unit` strings up in a dict of str and misses a fixed-length one.
+void write_attr_vlen_string(hid_t obj, const std::string& name, const std::string& value);
 void write_attr_ints(hid_t obj, const std::string& name, const std::vector<std::int32_t>& v);
 void write_attr_double(hid_t obj, const std::string& name, double v);
 std::string read_attr_string(hid_t obj, const std::string& name);  // "" when absent

@@ -36,6 +36,9 @@ struct SourceInfo {
   /// For provenance, in words: where velocities and the mean field come from.
   std::string rates = "none";
   std::string mean_field = "none";
+  /// The unit style of the numbers (unit_styles.hpp: lj, real, si, ...); empty when the
+  /// source does not say (a LAMMPS dump never does).
+  std::string units;
 };
 
 class TrajectorySource {
