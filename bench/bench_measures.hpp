@@ -12,23 +12,14 @@
 #include "granpipe/mean_field.hpp"
 #include "granpipe_io/contact_detection.hpp"
 #include "measure_instance.hpp"
+#include "memory_probe.hpp"
 #include "plugin_loader.hpp"
 
 namespace granpipe::bench {
 
 using Clock = std::chrono::steady_clock;
 
-/// Peak resident memory since the last reset, in MiB (Linux: /proc/self/status VmHWM).
-inline double vm_kib(const char* key) {
-  std::ifstream s("/proc/self/status");
-  std::string line;
-  while (std::getline(s, line))
-    if (line.rfind(key, 0) == 0) return std::stod(line.substr(std::string(key).size()));
-  return 0;
-}
-inline void reset_peak() {
-  std::ofstream("/proc/self/clear_refs") << "5";
-}
+inline double rss_mib() { return static_cast<double>(memory::resident_bytes()) / (1 << 20); }
 
 /// side^d lattice sites (hexagonal in 2D, simple cubic in 3D) with 10% left empty; radii
 /// 0.5 +- 5%, jitter 0.01, spacing 0.98; normal forces; velocities L x + noise.
@@ -115,15 +106,15 @@ struct Bench {
     if (!in.find(kMeanFieldTable)) with.set(kMeanFieldTable, &mean_field);
     std::vector<double> t;
     OutputTables out;
-    reset_peak();
-    const double base = vm_kib("VmRSS:");
+    memory::reset_peak();
+    const auto base = memory::resident_bytes();
     for (int k = 0; k < reps; ++k) {
       out = OutputTables{};
       const auto t0 = Clock::now();
       inst.compute(f.info, with, out);
       t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
     }
-    const double peak = vm_kib("VmHWM:") - base;
+    const double peak = static_cast<double>(memory::peak_bytes() - base) / 1024.0;  // KiB
     std::sort(t.begin(), t.end());
     const double med = t[t.size() / 2];
     std::printf("  %-28s %10.2f ms/frame  %7.1f ns/particle  peak +%7.1f MiB\n", label.c_str(),
@@ -139,7 +130,7 @@ void scene(Bench& b, int side, int dim, int reps) {
       "%dD, N = %zu particles, %zu contacts (%.2f per particle), RSS %.0f MiB\n", dim,
       f.particles.rows(), f.contacts->rows(),
       2.0 * static_cast<double>(f.contacts->rows()) / static_cast<double>(f.particles.rows()),
-      vm_kib("VmRSS:") / 1024.0);
+      rss_mib());
   InputTables base;
   base.set("particles", &f.particles);
   base.set("contacts", &*f.contacts);

@@ -15,6 +15,8 @@ add_library(granpipe_core STATIC
   src/output_checks.cpp
   src/pad_to_3d.cpp
   src/rescale_units.cpp
+  src/memory_probe.cpp
+  src/run_costs.cpp
   src/plugin_loader.cpp
   src/measure_instance.cpp
   src/results_store.cpp

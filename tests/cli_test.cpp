@@ -133,6 +133,15 @@ std::map<std::string, std::string> datasets(const fs::path& file,
 
 const char* kCoordination = "  coordination: {plugin: coordination}\n";
 
+/// A dataset of `datasets(...)` as values of T.
+template <class T>
+std::vector<T> values(const std::map<std::string, std::string>& ds, const std::string& path) {
+  const std::string& raw = ds.at(path);
+  std::vector<T> v(raw.size() / sizeof(T));
+  std::memcpy(v.data(), raw.data(), raw.size());
+  return v;
+}
+
 }  // namespace
 
 TEST(CliTest, RunsCoordinationAndItsNumbersMatchTheTrajectory) {
@@ -339,6 +348,15 @@ TEST(CliTest, ANodeFailingOnAFrameLosesOnlyThatResult) {
   ASSERT_EQ(frame.size(), 7u);
   EXPECT_TRUE(std::isnan(frame[4]));
   EXPECT_EQ(frame[5], 5.0);
+  // The run's costs: in the log, and per frame in provenance/timings, the failed frame too.
+  EXPECT_NE(r.out.find("time per frame (median of 7 frames): read "), std::string::npos) << r.out;
+  const auto prov = datasets(d / "out/results.h5", {"/provenance/timings"});
+  for (double t : values<double>(prov, "/provenance/timings/read_seconds")) EXPECT_GT(t, 0);
+  const auto seconds = values<double>(prov, "/provenance/timings/nodes/probe/seconds");
+  ASSERT_EQ(seconds.size(), 7u);
+  for (double t : seconds) EXPECT_TRUE(t > 0 && t < 60) << t;
+  for (auto b : values<std::int64_t>(prov, "/provenance/timings/nodes/probe/peak_bytes"))
+    EXPECT_GE(b, 0) << "-j 1 measures each node's peak";
   // --resume computes the failed result again; the fault is in the pipeline, so it fails again.
   const auto again =
       sh(kBin + " run -j 1 --resume " +
@@ -376,9 +394,26 @@ TEST(CliTest, AKilledRunResumesToTheSameResults) {
   EXPECT_LT(kept, 7);
   EXPECT_FALSE(fs::exists(d / "out/results.h5")) << "no half-written results";
 
-  const auto r = sh(kBin + " run -j 2 --resume " + pipeline);
+  const auto r = sh(kBin + " run -j 2 -v --resume " + pipeline);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("already finished"), std::string::npos) << r.out;
+  // -v: each frame computed here, with each node's time (no peak: two workers share memory).
+  EXPECT_NE(r.out.find("(step "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("; probe 3"), std::string::npos) << r.out;
+  // The costs of the frames kept from the killed run (-j 1: with peaks) stay in results.h5
+  // beside those computed on resume (-j 2: peak -1); the probe sleeps 300 ms on each.
+  {
+    const auto prov = datasets(d / "out/results.h5", {"/provenance/timings"});
+    const auto seconds = values<double>(prov, "/provenance/timings/nodes/probe/seconds");
+    const auto peaks = values<std::int64_t>(prov, "/provenance/timings/nodes/probe/peak_bytes");
+    ASSERT_EQ(seconds.size(), 7u);
+    int measured = 0;
+    for (std::size_t k = 0; k < 7; ++k) {
+      EXPECT_GE(seconds[k], 0.3) << k;
+      measured += peaks[k] >= 0;
+    }
+    EXPECT_EQ(measured, kept);
+  }
   EXPECT_EQ(slurp(ref / "out/series/coordination.csv"), slurp(d / "out/series/coordination.csv"));
   EXPECT_EQ(slurp(ref / "out/series/probe.csv"), slurp(d / "out/series/probe.csv"));
   EXPECT_TRUE(datasets(ref / "out/results.h5", {"/nodes", "/frames"}) ==

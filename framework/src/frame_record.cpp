@@ -9,9 +9,10 @@ namespace granpipe {
 namespace {
 // Version 2 added each node's build and failure, version 3 the whole FrameInfo (cell, rates,
 // mean field: a reduction fed from a record on --resume or on the root of an MPI run sees
-// what it saw when the frame was computed, and the assembly writes the cell and strain). An
-// older record is not a complete one for --resume, so that frame is computed again.
-constexpr char kMagic[8] = {'G', 'P', 'F', 'R', 'A', 'M', 'E', '3'};
+// what it saw when the frame was computed, and the assembly writes the cell and strain),
+// version 4 the frame's read time and each node's cost. An older record is not a complete
+// one for --resume, so that frame is computed again.
+constexpr char kMagic[8] = {'G', 'P', 'F', 'R', 'A', 'M', 'E', '4'};
 constexpr char kEnd[8] = {'G', 'P', 'F', 'R', 'E', 'N', 'D', '1'};
 
 std::uint64_t fnv1a(const char* p, std::size_t n) {
@@ -86,7 +87,7 @@ const NodeRecord* FrameRecordData::find(const std::string& node) const {
 }
 
 std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
-                                std::span<const std::int64_t> ids,
+                                std::span<const std::int64_t> ids, double read_seconds,
                                 const std::vector<NodeRecordView>& nodes) {
   Writer w;
   w.s.append(kMagic, 8);
@@ -106,11 +107,14 @@ std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
   w.put<std::uint8_t>(static_cast<std::uint8_t>(info.mean_field));
   w.put<std::uint64_t>(ids.size());
   if (!ids.empty()) w.s.append(reinterpret_cast<const char*>(ids.data()), ids.size_bytes());
+  w.put(read_seconds);
   w.put<std::uint32_t>(static_cast<std::uint32_t>(nodes.size()));
   for (const NodeRecordView& n : nodes) {
     w.str(n.node);
     w.str(n.build);
     w.str(n.failure);
+    w.put(n.cost.seconds);
+    w.put(n.cost.peak_bytes);
     std::vector<std::pair<const std::string*, const Table*>> kept;
     if (n.tables)
       for (const auto& port : n.ports)
@@ -175,12 +179,15 @@ FrameRecordData decode_frame_record(const std::string& bytes, const std::filesys
   d.ids.resize(nid);
   if (nid) std::memcpy(d.ids.data(), bytes.data() + r.at, nid * sizeof(std::int64_t));
   r.at += nid * sizeof(std::int64_t);
+  d.read_seconds = r.get<double>();
   const auto nn = r.get<std::uint32_t>();
   for (std::uint32_t n = 0; n < nn; ++n) {
     NodeRecord& nr = d.nodes.emplace_back();
     nr.node = r.str();
     nr.build = r.str();
     nr.failure = r.str();
+    nr.cost.seconds = r.get<double>();
+    nr.cost.peak_bytes = r.get<std::int64_t>();
     const auto nt = r.get<std::uint32_t>();
     for (std::uint32_t t = 0; t < nt; ++t) {
       const std::string port = r.str();

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <span>
 #include <string>
 #include <utility>
@@ -16,18 +17,28 @@
 
 namespace granpipe {
 
+/// What one node cost on one frame: wall time of its compute and of the host's checks of its
+/// outputs, and the rise of the process's peak resident memory over its size when the node
+/// began (-1: not measured, as with -j > 1, where threads share the process's memory).
+struct NodeCost {
+  double seconds = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t peak_bytes = -1;
+};
+
 /// One node's result on one frame, as stored.
 struct NodeRecord {
   std::string node;
   std::string build;    ///< plugin id, version and library SHA-256 that computed it
   std::string failure;  ///< empty when computed; else why not (and no tables)
   OutputTables tables;
+  NodeCost cost;
 };
 
 struct FrameRecordData {
   std::int64_t position = 0;
   FrameInfo info;  ///< all of it: index, step, time, dim, cell, rates, mean field
   std::vector<std::int64_t> ids;  ///< the frame's particle ids, row by row (empty: none)
+  double read_seconds = std::numeric_limits<double>::quiet_NaN();  ///< reading the frame
   std::vector<NodeRecord> nodes;
   const NodeRecord* find(const std::string& node) const;
 };
@@ -38,10 +49,11 @@ struct NodeRecordView {
   std::string node, build, failure;
   const OutputTables* tables = nullptr;  ///< null when the node failed
   std::vector<std::string> ports;        ///< which of `tables` to keep
+  NodeCost cost;
 };
 
 std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
-                                std::span<const std::int64_t> ids,
+                                std::span<const std::int64_t> ids, double read_seconds,
                                 const std::vector<NodeRecordView>& nodes);
 /// @throws FileIOError naming the file when the bytes are not a complete record.
 FrameRecordData decode_frame_record(const std::string& bytes, const std::filesystem::path& file);

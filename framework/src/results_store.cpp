@@ -57,6 +57,13 @@ void fsync_path(const fs::path& p) {
 
 std::string csv_number(double v);
 
+/// A dataset's `unit` and `description` attributes, as every results.h5 column has them.
+void describe(hid_t group, const char* name, const char* unit, const char* description) {
+  H5Id ds(H5Dopen2(group, name, H5P_DEFAULT));
+  io::write_attr_string(ds, "unit", unit);
+  io::write_attr_string(ds, "description", description);
+}
+
 /// An enumeration's values as labels: code k is labels[k]; NaN (no value) is empty, and a
 /// value that is no code is written as the number.
 std::vector<std::string> enum_labels(const std::vector<double>& v,
@@ -152,7 +159,8 @@ void ResultsStore::write_frame(const FrameRecord& frame,
                                const std::vector<NodeRecordView>& nodes) const {
   const fs::path final_path = frame_file(frame.position);
   const fs::path tmp = final_path.string() + ".tmp";
-  const std::string bytes = encode_frame_record(frame.position, frame.info, frame.ids, nodes);
+  const std::string bytes =
+      encode_frame_record(frame.position, frame.info, frame.ids, frame.read_seconds, nodes);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -178,8 +186,8 @@ FrameRecordData ResultsStore::read_frame(std::int64_t position) const {
   return decode_frame_record(bytes, p);
 }
 
-void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
-                            const std::vector<Failure>& run_failures, bool csv) const {
+RunCosts ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
+                                const std::vector<Failure>& run_failures, bool csv) const {
   const auto done = finished();
   const std::vector<std::int64_t> positions(done.begin(), done.end());
   const std::size_t T = positions.size();
@@ -198,6 +206,12 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
   std::vector<double> time(T);
   std::vector<FrameInfo> infos(T);
   std::vector<Failure> failures;
+  // Costs, per frame: reading it, and each node's time and peak memory (provenance/timings).
+  RunCosts costs;
+  costs.read_seconds.assign(T, stats::kNaN);
+  for (const auto& nl : nodes)
+    costs.nodes.push_back(
+        {nl.node, std::vector<double>(T, stats::kNaN), std::vector<std::int64_t>(T, -1)});
   auto plugin_of = [&](const std::string& node) {
     for (const auto& p : prov.plugins)
       if (p.node == node) return p.id;
@@ -214,6 +228,12 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
       step[k] = rec.info.step;
       time[k] = rec.info.time;
       infos[k] = rec.info;
+      costs.read_seconds[k] = rec.read_seconds;
+      for (NodeCosts& c : costs.nodes)
+        if (const NodeRecord* nr = rec.find(c.node)) {
+          c.seconds[k] = nr->cost.seconds;
+          c.peak_bytes[k] = nr->cost.peak_bytes;
+        }
       for (const NodeRecord& nr : rec.nodes)
         if (!nr.failure.empty())
           failures.push_back({positions[k], rec.info.index, rec.info.step, nr.node,
@@ -375,6 +395,23 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
       H5Id pg = io::ensure_group(g, "params");
       for (const auto& [k, v] : pl.params) io::write_attr_string(pg, k, v);
     }
+    {
+      H5Id g = io::ensure_group(p, "timings");
+      io::write_dataset(g, "position", DType::kInt64, {T}, positions.data());
+      io::write_dataset(g, "read_seconds", DType::kFloat64, {T}, costs.read_seconds.data());
+      describe(g, "read_seconds", "s", "wall time reading the frame from the source");
+      for (const NodeCosts& c : costs.nodes) {
+        H5Id ng = io::ensure_group(g, "nodes/" + c.node);
+        io::write_dataset(ng, "seconds", DType::kFloat64, {T}, c.seconds.data());
+        describe(ng, "seconds", "s",
+                 "wall time of the node's compute and of the host's checks of its outputs");
+        io::write_dataset(ng, "peak_bytes", DType::kInt64, {T}, c.peak_bytes.data());
+        describe(ng, "peak_bytes", "bytes",
+                 "rise of the process's peak resident memory during the node over its size "
+                 "when the node began; -1: not measured (-j > 1, or a kernel without "
+                 "/proc/self/clear_refs)");
+      }
+    }
     failures.insert(failures.end(), run_failures.begin(), run_failures.end());
     if (!failures.empty()) {
       H5Id g = io::ensure_group(out, "failures");
@@ -408,6 +445,7 @@ void ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenan
         write_file_atomic(dir_ / "series" / (node + ".csv"), text);
     }
   }
+  return costs;
 }
 
 void ResultsStore::discard_partial() const {

@@ -11,12 +11,18 @@
 //   /nodes/<node>/<output>/frame_<position>/...  other outputs: one table per frame
 //   /nodes/<node>/summary/<table>/...            cross-frame reductions
 //   /provenance/...                              versions, plugins, inputs, pipeline, times
+//   /provenance/timings/{position,read_seconds}  per frame: reading it
+//   /provenance/timings/nodes/<node>/{seconds,peak_bytes}
+//                                                per frame: each node's wall time and the rise
+//                                                of the process's peak memory (NaN / -1: not
+//                                                computed there or not measured)
 //   /failures/{position,index,step,node,plugin,message}
 //                                                one row per (node, frame) that failed, and per
 //                                                failure of the run itself (position -1)
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <set>
 #include <span>
@@ -25,6 +31,7 @@
 
 #include "frame_record.hpp"
 #include "granpipe/measure.hpp"
+#include "run_costs.hpp"
 
 namespace granpipe {
 
@@ -33,6 +40,7 @@ struct FrameRecord {
   FrameInfo info;
   /// The frame's particle ids (results.h5 gives every per-particle table an `id` column).
   std::span<const std::int64_t> ids;
+  double read_seconds = std::numeric_limits<double>::quiet_NaN();  ///< reading the frame
 };
 
 /// A failure of the run: a node on a frame, or the run itself (a read error, a reduction), whose
@@ -85,9 +93,9 @@ class ResultsStore {
   /// @throws FileIOError when the record is damaged.
   FrameRecordData read_frame(std::int64_t position) const;
   /// Builds results.h5 and series/<node>.csv from every finished frame. /failures holds the
-  /// records' failed nodes and `run_failures`.
-  void assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
-                const std::vector<Failure>& run_failures, bool csv) const;
+  /// records' failed nodes and `run_failures`. Returns the frames' costs it wrote.
+  RunCosts assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,
+                    const std::vector<Failure>& run_failures, bool csv) const;
   /// Removes .partial (after a complete, successful run).
   void discard_partial() const;
 

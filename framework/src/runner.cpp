@@ -5,11 +5,12 @@
 
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <condition_variable>
+#include <cstdio>
 #include <ctime>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -21,11 +22,13 @@
 #include "granpipe/mean_field.hpp"
 #include "granpipe/version.hpp"
 #include "measure_instance.hpp"
+#include "memory_probe.hpp"
 #include "output_checks.hpp"
 #include "progress.hpp"
 #include "rank_status.hpp"
 #include "ranks.hpp"
 #include "results_store.hpp"
+#include "run_costs.hpp"
 #include "sha256.hpp"
 
 namespace fs = std::filesystem;
@@ -149,21 +152,26 @@ struct Task {
   std::int64_t position;
   Frame frame;
   std::vector<bool> redo;  ///< resume: the nodes to compute again (empty: all of them)
+  double read_seconds = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One frame through the DAG: runs the nodes `run` marks (all when empty), in order. A node
 /// that throws or whose outputs the host refuses fails alone, and so does every node fed by
 /// it; the rest go on. failure[k] says why node k has no result.
+/// cost[k] is what node k took (memory measured only when `probe_memory`: one worker thread).
 struct FrameResult {
   std::vector<OutputTables> outs;
   std::vector<std::string> failure;
+  std::vector<NodeCost> cost;
 };
 
 FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureInstance>>& inst,
                           const Frame& frame, const std::vector<bool>& run,
-                          const std::string& source_path, const FirstTime& first) {
+                          const std::string& source_path, const FirstTime& first,
+                          bool probe_memory) {
   FrameResult r{std::vector<OutputTables>(dag.nodes.size()),
-                std::vector<std::string>(dag.nodes.size())};
+                std::vector<std::string>(dag.nodes.size()),
+                std::vector<NodeCost>(dag.nodes.size())};
   std::optional<Table> mean_field;  // the frame's `mean_field` table, made when asked for
   for (std::size_t k = 0; k < dag.nodes.size(); ++k) {
     if (!run.empty() && !run[k]) continue;
@@ -179,6 +187,9 @@ FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureIns
         break;
       }
     if (!r.failure[k].empty()) continue;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::int64_t base =
+        probe_memory && memory::reset_peak() ? memory::resident_bytes() : std::int64_t{-1};
     try {
       InputTables in;
       for (const auto& ri : node.inputs) {
@@ -200,6 +211,10 @@ FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureIns
       r.failure[k] = where + e.what();
       r.outs[k] = OutputTables();
     }
+    r.cost[k].seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (const std::int64_t peak = base >= 0 ? memory::peak_bytes() : -1; peak >= 0)
+      r.cost[k].peak_bytes = std::max<std::int64_t>(0, peak - base);
   }
   return r;
 }
@@ -333,6 +348,9 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   done = report.frames_resumed;
   progress.update(done);
 
+  // A node's memory is its own only when it runs alone: with one worker (the reader thread
+  // may still hold the next frame's tables, at most a frame's worth).
+  const bool probe_memory = jobs == 1;
   std::set<std::string> said;
   const FirstTime first_time = [&](const std::string& key) {
     std::lock_guard<std::mutex> lk(mu);
@@ -342,7 +360,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     std::optional<FrameRecordData> earlier;
     if (!task.redo.empty()) earlier = store.read_frame(task.position);
     const std::vector<bool> run = task.redo.empty() ? task.redo : nodes_to_run(dag, task.redo);
-    FrameResult r = compute_frame(dag, inst, task.frame, run, info.path, first_time);
+    FrameResult r = compute_frame(dag, inst, task.frame, run, info.path, first_time, probe_memory);
     std::vector<NodeRecordView> views;
     std::vector<std::unique_ptr<ReductionHandle>> reds(N);
     for (std::size_t k = 0; k < N; ++k) {
@@ -351,7 +369,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
       if (kept) {
         std::vector<std::string> ports;
         for (const auto& [port, t] : kept->tables.all()) ports.push_back(port);
-        views.push_back({kept->node, kept->build, kept->failure, &kept->tables, ports});
+        views.push_back({kept->node, kept->build, kept->failure, &kept->tables, ports, kept->cost});
         reds[k] = reduce(*inst[k], k, task.frame.info, kept->tables);
         r.failure[k].clear();  // run again only to feed a node redone: its record stands
         continue;
@@ -366,12 +384,15 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
       }
       const bool ok = r.failure[k].empty();
       views.push_back({dag.nodes[k].name, builds[k], r.failure[k], ok ? &r.outs[k] : nullptr,
-                       ok ? stored_ports(k) : std::vector<std::string>()});
+                       ok ? stored_ports(k) : std::vector<std::string>(), r.cost[k]});
     }
+    if (spdlog::should_log(spdlog::level::debug))
+      spdlog::debug("frame {} (step {}): {}", task.frame.info.index, task.frame.info.step,
+                    frame_cost_text(task.read_seconds, views));
     std::span<const std::int64_t> ids;
     if (const Column* id = task.frame.particles.find("id"); id && id->dtype() == DType::kInt64)
       ids = id->values<std::int64_t>();
-    store.write_frame({task.position, task.frame.info, ids}, views);
+    store.write_frame({task.position, task.frame.info, ids, task.read_seconds}, views);
     std::lock_guard<std::mutex> lk(mu);
     reductions[task.position] = std::move(reds);
     ++report.frames_computed;
@@ -423,7 +444,10 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     if (finished.count(pos) && redo == redo_at.end()) continue;
     Task task{pos, {}, redo == redo_at.end() ? std::vector<bool>() : redo->second};
     try {
+      const auto t0 = std::chrono::steady_clock::now();
       task.frame = source.read(selection[pos], dag.columns);
+      task.read_seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     } catch (const std::exception& e) {
       read_error = e.what();
       read_error_position = pos;
@@ -563,7 +587,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   }
   if (read_error) run_failures.insert(run_failures.begin(), {-1, -1, -1, "", "", *read_error});
   const auto assembly_start = std::chrono::steady_clock::now();
-  store.assemble(layout, prov, run_failures, spec.output.csv);
+  const RunCosts costs = store.assemble(layout, prov, run_failures, spec.output.csv);
+  for (const std::string& line : run_cost_lines(costs)) spdlog::info("{}", line);
   spdlog::debug(
       "results.h5 assembled from {} frame record(s) in {:.3f} s", report.frames_total,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - assembly_start).count());

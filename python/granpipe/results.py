@@ -118,6 +118,17 @@ class Results:
         """The run's provenance attributes (versions, host, times, command line)."""
         return {k: _text(v) for k, v in self._file["provenance"].attrs.items()}
 
+    @property
+    def timings(self):
+        """What each frame cost: a row per frame (position), `read_seconds`, and per node
+        `NODE_seconds` and `NODE_peak_bytes` (-1: not measured, as with -j > 1)."""
+        g = self._group("provenance/timings")
+        cols = {"position": g["position"][...], "read_seconds": g["read_seconds"][...]}
+        for node in g["nodes"]:
+            for name in ("seconds", "peak_bytes"):
+                cols[f"{node}_{name}"] = g[f"nodes/{node}/{name}"][...]
+        return pd.DataFrame(cols)
+
     def _group(self, path):
         if path not in self._file:
             raise KeyError(f"{self.path}: no {path}")

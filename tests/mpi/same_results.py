@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Exits 0 when two results directories hold the same results: every group, dataset (bytes,
 dtype, shape) and attribute of results.h5, and every series CSV byte for byte. Only the
-provenance's clock readings (start_time, end_time) may differ, and with --command-line-differs
-its command line. Usage: same_results.py [--command-line-differs] A B"""
+provenance's clock readings (start_time, end_time, and the values of provenance/timings:
+times and memory peaks, which must still have the same shape and type) may differ, and with
+--command-line-differs its command line. Usage: same_results.py [--command-line-differs] A B"""
 import sys
 from pathlib import Path
 
@@ -41,7 +42,8 @@ def main(a_dir, b_dir):
             oa, ob = wa[name], wb[name]
             if isinstance(oa, h5py.Dataset):
                 va, vb = oa[()], ob[()]
-                if oa.dtype != ob.dtype or oa.shape != ob.shape or not same(va, vb):
+                clock = name.startswith("provenance/timings/") and name != "provenance/timings/position"
+                if oa.dtype != ob.dtype or oa.shape != ob.shape or not (clock or same(va, vb)):
                     problems.append(f"{name}: dataset differs")
             aa, ab = attrs(oa, name), attrs(ob, name)
             for k in sorted(set(aa) | set(ab)):

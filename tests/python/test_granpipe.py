@@ -45,6 +45,14 @@ output: {{dir: {WORK}/out, want: [coordination, mean_field, stress]}}
         self.assertTrue(self.r.failures.empty)
         self.assertIn("granpipe_version", self.r.provenance)
 
+    def test_timings_give_every_frame_and_node_its_cost(self):
+        t = self.r.timings
+        self.assertEqual(list(t["position"]), [0, 1, 2, 3])
+        for node in ("coordination", "mean_field", "stress"):
+            self.assertTrue((t[f"{node}_seconds"] > 0).all(), t)
+            self.assertTrue((t[f"{node}_peak_bytes"] == -1).all(), "-j 2: not measured")
+        self.assertTrue((t["read_seconds"] > 0).all())
+
     def test_a_series_is_the_csv_with_units_and_strain(self):
         s = self.r.series("coordination")
         # round_trip: pandas' default float parser is off by an ulp now and then.

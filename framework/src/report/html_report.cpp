@@ -9,6 +9,7 @@
 #include "granpipe/stats.hpp"
 #include "report/number_text.hpp"
 #include "report/report_profile.hpp"
+#include "run_costs.hpp"
 
 namespace fs = std::filesystem;
 
@@ -129,6 +130,56 @@ void figure_list(std::ostringstream& h, const FigureSet& figures, const char* no
   for (const auto& why : figures.skipped) h << "<p>Not drawn: " << esc(why) << "</p>\n";
 }
 
+/// What each node cost per frame (provenance/timings), the reading first: the run's own
+/// figures, so a slow node is seen where its results are.
+std::string timings_section(const ResultsFile& results) {
+  const auto read = results.read("provenance/timings/read_seconds");
+  const auto nodes = results.children("provenance/timings/nodes");
+  if (!read || nodes.empty()) return "";
+  struct Row {
+    std::string name;
+    CostStats s;
+  };
+  std::vector<Row> rows{{"(reading the frame)", cost_stats(read->values, {})}};
+  double total = 0;
+  bool any_peak = false;
+  for (const auto& n : nodes) {
+    const std::string g = "provenance/timings/nodes/" + n;
+    const auto t = results.read(g + "/seconds");
+    const auto p = results.read(g + "/peak_bytes");
+    if (!t) continue;
+    std::vector<std::int64_t> peaks;
+    if (p)
+      for (double v : p->values) peaks.push_back(static_cast<std::int64_t>(v));
+    rows.push_back({n, cost_stats(t->values, peaks)});
+    total += rows.back().s.frames ? rows.back().s.total : 0;
+    any_peak |= rows.back().s.peak_max >= 0;
+  }
+  std::ostringstream h;
+  h << "<h2>Timings</h2>\n<p>Wall time per frame of reading each frame and of each node "
+       "(its compute and the host's checks of its outputs), over the frames this run computed "
+       "or resumed; the share is of all nodes' time.";
+  if (any_peak)
+    h << " Peak memory: the most the process held during the node beyond what it held when "
+         "the node began (measured with one worker, -j 1).";
+  else
+    h << " Peak memory is measured with one worker only (-j 1).";
+  h << "</p>\n<table><tr><th>node</th><th>frames</th><th>median</th><th>mean</th><th>max</th>"
+       "<th>share</th>"
+    << (any_peak ? "<th>largest peak</th>" : "") << "</tr>\n";
+  for (const Row& r : rows) {
+    h << "<tr><td>" << esc(r.name) << "</td><td>" << r.s.frames << "</td><td>"
+      << duration_text(r.s.median) << "</td><td>" << duration_text(r.s.mean) << "</td><td>"
+      << duration_text(r.s.max) << "</td><td>";
+    if (&r != &rows.front() && total > 0) h << num(100 * r.s.total / total, 3) << "%";
+    h << "</td>";
+    if (any_peak) h << "<td>" << (r.s.peak_max >= 0 ? peak_text(r.s.peak_max) : "") << "</td>";
+    h << "</tr>\n";
+  }
+  h << "</table>\n";
+  return h.str();
+}
+
 }  // namespace
 
 void write_html_report(const PipelineSpec& spec, const Dag& dag, const ReportProfile* profile,
@@ -189,6 +240,7 @@ void write_html_report(const PipelineSpec& spec, const Dag& dag, const ReportPro
         << "</details>\n";
     }
 
+  h << timings_section(results);
   h << "<h2>Provenance</h2>\n<table class=\"prov\">";
   for (const char* a :
        {"granpipe_version", "command_line", "host", "pipeline_file", "source_format", "rates",
