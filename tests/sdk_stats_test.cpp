@@ -244,6 +244,44 @@ TEST(QuantileSketchTest, ExactSmallSetsAndOrderFreeSamples) {
   EXPECT_NEAR(whole.iqr(), 2.69796, 0.08);
 }
 
+// The sample is exactly the values of the capacity lowest splitmix64 hashes of the keys,
+// whatever was asked in between (the cached sample goes stale on add and merge), and a
+// cleared sketch is a new one; a sketch of capacity 0 keeps nothing, merged or not.
+TEST(QuantileSketchTest, TheSampleIsTheLowestHashesWhateverIsAskedOnTheWay) {
+  auto splitmix = [](std::uint64_t x) {
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  };
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const std::size_t n = 50000, cap = 1000;
+  std::vector<std::pair<std::uint64_t, double>> all;
+  stats::QuantileSketch s(cap);
+  for (int round = 0; round < 2; ++round) {
+    all.clear();
+    s.clear();
+    for (std::size_t k = 0; k < n; ++k) {
+      const double v = u(rng);
+      all.emplace_back(splitmix(k * 7 + 3), v);
+      s.add(v, k * 7 + 3);
+      if (k % 9973 == 0) (void)s.median();  // asked on the way: must not freeze the sample
+    }
+    std::nth_element(all.begin(), all.begin() + cap, all.end());
+    std::vector<double> kept;
+    for (std::size_t k = 0; k < cap; ++k) kept.push_back(all[k].second);
+    for (double q : {0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0})
+      EXPECT_EQ(s.quantile(q), stats::quantile(kept, q)) << round << " " << q;
+    EXPECT_EQ(s.iqr(), stats::quantile(kept, 0.75) - stats::quantile(kept, 0.25));
+    EXPECT_EQ(s.count(), static_cast<std::int64_t>(n));
+  }
+  stats::QuantileSketch none(0), other(0);
+  other.add(1.0, 1);
+  none.merge(other);
+  EXPECT_TRUE(std::isnan(none.median()));
+}
+
 // HeterogeneityStats reports medians and interquartile ranges beside the means.
 TEST(QuantileSketchTest, HeterogeneityStatsReportRobustStatistics) {
   stats::HeterogeneityStats h;

@@ -314,10 +314,12 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   const int nt = std::max(1, std::min<int>(threads_, static_cast<int>(chunks)));
   // Medians and quartiles per rho from a bounded sample per thread (a paper-size frame has
   // 250,000 pairs at rho = 10); bottom-k samples merge to the same set for any thread count.
-  std::vector<std::vector<stats::HeterogeneityQuantiles>> quantiles(
-      static_cast<std::size_t>(nt),
-      std::vector<stats::HeterogeneityQuantiles>(static_cast<std::size_t>(rho_max_) + 1,
-                                                 stats::HeterogeneityQuantiles(kSampled)));
+  quantiles_.resize(static_cast<std::size_t>(nt), std::vector<stats::HeterogeneityQuantiles>(
+                                                      static_cast<std::size_t>(rho_max_) + 1,
+                                                      stats::HeterogeneityQuantiles(kSampled)));
+  for (auto& per_rho : quantiles_)
+    for (auto& q : per_rho) q.clear();
+  auto& quantiles = quantiles_;
   const double L_norm = L.norm();
 
   auto worker = [&](std::atomic<std::size_t>& next, int thread) {

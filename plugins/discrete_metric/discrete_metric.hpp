@@ -3,8 +3,10 @@
 #pragma once
 
 #include <granpipe/measure.hpp>
+#include <granpipe/stats.hpp>
 
 #include <cstdint>
+#include <vector>
 
 namespace granpipe::plugins {
 
@@ -21,6 +23,9 @@ class DiscreteMetric final : public Measure {
   double sample_;
   bool by_magnitudes_;  // normalisation: magnitudes (|L-bar| |l|) instead of |L-bar l|
   std::uint64_t seed_;
+  /// Per thread and rho, the medians' samples: kept from frame to frame so that their
+  /// buffers (0.5 MB each at a paper-size frame) are not faulted in anew each time.
+  std::vector<std::vector<stats::HeterogeneityQuantiles>> quantiles_;
 };
 
 }  // namespace granpipe::plugins

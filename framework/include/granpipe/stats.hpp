@@ -159,6 +159,11 @@ struct HeterogeneityQuantiles {
     perp.merge(o.perp);
     align.merge(o.align);
   }
+  void clear() {
+    par.clear();
+    perp.clear();
+    align.clear();
+  }
   /// Appends `<prefix>par_median`, `par_iqr`, `perp_median`, `perp_iqr`, `align_median`,
   /// `align_iqr`.
   template <class List>
