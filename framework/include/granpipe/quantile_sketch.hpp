@@ -26,10 +26,13 @@ class QuantileSketch {
 
   explicit QuantileSketch(std::size_t capacity = kUnbounded) : capacity_(capacity) {}
 
-  void add(double v, std::uint64_t key) {
+  void add(double v, std::uint64_t key) { add_hashed(v, hash(key)); }
+  /// The order a key takes in the sample (splitmix64): sketches of values with the same keys
+  /// hash each key once and add with add_hashed.
+  static std::uint64_t hash(std::uint64_t key) { return mix(key); }
+  void add_hashed(double v, std::uint64_t h) {
     if (std::isnan(v) || capacity_ == 0) return;
     ++seen_;
-    const std::uint64_t h = mix(key);
     // Above the largest hash kept at the last prune, a value can no longer be among the
     // capacity lowest (as many lower ones are kept already): most values stop here.
     if (h > bound_) return;

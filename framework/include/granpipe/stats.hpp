@@ -150,9 +150,10 @@ struct HeterogeneityQuantiles {
   explicit HeterogeneityQuantiles(std::size_t capacity = QuantileSketch::kUnbounded)
       : par(capacity), perp(capacity), align(capacity) {}
   void add(double p, double n, double a, std::uint64_t key) {
-    par.add(p, key);
-    perp.add(n, key);
-    align.add(a, key);
+    const std::uint64_t h = QuantileSketch::hash(key);
+    par.add_hashed(p, h);
+    perp.add_hashed(n, h);
+    align.add_hashed(a, h);
   }
   void merge(const HeterogeneityQuantiles& o) {
     par.merge(o.par);
