@@ -147,6 +147,32 @@ TEST_P(ConvertTest, RoundTripsThroughH5mdAndLammpsReadsTheResult) {
     expect_same_frame(h, b, 1e-12, "granpipe's dump");
   }
 
+  // Units: the dump's numbers declared as SI and rescaled into metal (A, ps, eV/A), then back:
+  // the cell, positions and velocities scale by the styles' factors, and the round trip
+  // returns the original to rounding.
+  r = sh(kBin + " -q convert " + (dir / "t.h5").string() + " " + (dir / "metal.h5").string() +
+         " --units si --to-units metal");
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = sh(kBin + " -q convert " + (dir / "metal.h5").string() + " " + (dir / "si.h5").string() +
+         " --to-units si");
+  ASSERT_EQ(r.code, 0) << r.out;
+  io::H5mdReader metal((dir / "metal.h5").string()), si((dir / "si.h5").string());
+  EXPECT_EQ(metal.info().units, "metal");
+  EXPECT_EQ(si.info().units, "si");
+  for (std::int64_t k = 0; k < orig->info().frames; ++k) {
+    const Frame h = h5.read(k, {}), m = metal.read(k, {});
+    const int d = s.dim;  // a 2D cell's third axis is no length
+    const Eigen::MatrixXd hh = h.info.cell.h().topLeftCorner(d, d);
+    EXPECT_LE((m.info.cell.h().topLeftCorner(d, d) - 1e10 * hh).cwiseAbs().maxCoeff(),
+              1e-5 * hh.cwiseAbs().maxCoeff())
+        << k;
+    EXPECT_NEAR(m.info.time, 1e12 * h.info.time, 1e-3 * std::abs(h.info.time) + 1e-300);
+    const auto vh = h.particles.column("velocity").values<double>();
+    const auto vm = m.particles.column("velocity").values<double>();
+    for (std::size_t q = 0; q < vh.size(); ++q) ASSERT_NEAR(vm[q], 1e-2 * vh[q], 1e-15) << q;
+    expect_same_frame(h, si.read(k, {}), 1e-12, "si -> metal -> si");
+  }
+
   // LAMMPS reads granpipe's dump (read_dump, box yes) and writes it again at full precision.
   const Frame last = h5.read(h5.info().frames - 1, {});
   const fs::path in = dir / "readback.in";
