@@ -574,7 +574,12 @@ bool map_panel(const Reader& rd, const Panel& p, const std::string& tag, Gnuplot
   const int comp = rd.component(v, values->width());
   std::vector<double> val;
   for (std::size_t r = 0; r < values->rows(); ++r) val.push_back(Reader::pick(*values, r, comp));
-  const Particles pt = particles_of(rd.context().source, rd.res().positions()[k]);
+  auto& drawn = *rd.context().particles;
+  const std::int64_t position = rd.res().positions()[k];
+  auto at = drawn.find(position);
+  if (at == drawn.end())
+    at = drawn.emplace(position, particles_of(rd.context().source, position)).first;
+  const Particles& pt = at->second;
   const std::string label = p.ylabel.empty() ? v.column : p.ylabel;
   if (p.kind == PanelKind::kParticleMap) {
     if (val.size() != pt.x.size()) {

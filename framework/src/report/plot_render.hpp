@@ -3,6 +3,8 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,7 @@
 #include "report/figure_set.hpp"
 #include "report/plot_spec.hpp"
 #include "report/results_file.hpp"
+#include "report/snapshot.hpp"
 
 namespace granpipe::report {
 
@@ -40,6 +43,10 @@ struct PlotContext {
   io::TrajectorySource& source;
   FrameStrains strains;
   bool negate = false;
+  /// The frames' particles the maps drew, by position: read from the source once however
+  /// many maps show the same frame.
+  std::shared_ptr<std::map<std::int64_t, Particles>> particles =
+      std::make_shared<std::map<std::int64_t, Particles>>();
 };
 
 /// Draws `plot` into `dir` (STEM.gp and STEM.<format>) and fills `figure`; false, with
