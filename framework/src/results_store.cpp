@@ -57,11 +57,11 @@ void fsync_path(const fs::path& p) {
 
 std::string csv_number(double v);
 
-/// A dataset's `unit` and `description` attributes, as every results.h5 column has them.
+/// A provenance column's `unit` and `description`, as a measure's columns carry theirs.
 void describe(hid_t group, const char* name, const char* unit, const char* description) {
   H5Id ds(H5Dopen2(group, name, H5P_DEFAULT));
-  io::write_attr_string(ds, "unit", unit);
-  io::write_attr_string(ds, "description", description);
+  const ColumnSpec spec{name, DType::kFloat64, Shape::kScalar, unit, description};
+  describe_column(ds, Shape::kScalar, 1, 1, &spec);
 }
 
 /// An enumeration's values as labels: code k is labels[k]; NaN (no value) is empty, and a
