@@ -333,18 +333,11 @@ TEST(CliTest, ANodeFailingOnAFrameLosesOnlyThatResult) {
   EXPECT_NE(r.out.find("failing on purpose at frame 4"), std::string::npos) << r.out;
   ASSERT_TRUE(fs::exists(d / "out/results.h5"));
   const auto ds = datasets(d / "out/results.h5", {"/frames", "/failures", "/nodes"});
-  auto ints = [&](const std::string& path) {
-    const std::string& raw = ds.at(path);
-    std::vector<std::int64_t> v(raw.size() / sizeof(std::int64_t));
-    std::memcpy(v.data(), raw.data(), raw.size());
-    return v;
-  };
   // Every frame is kept, the failed one too (its probe value is NaN), and /failures names it.
-  EXPECT_EQ(ints("/frames/index"), (std::vector<std::int64_t>{0, 1, 2, 3, 4, 5, 6}));
-  EXPECT_EQ(ints("/failures/index"), (std::vector<std::int64_t>{4}));
-  const std::string& raw = ds.at("/nodes/probe/scalars/frame");
-  std::vector<double> frame(raw.size() / sizeof(double));
-  std::memcpy(frame.data(), raw.data(), raw.size());
+  EXPECT_EQ(values<std::int64_t>(ds, "/frames/index"),
+            (std::vector<std::int64_t>{0, 1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(values<std::int64_t>(ds, "/failures/index"), (std::vector<std::int64_t>{4}));
+  const auto frame = values<double>(ds, "/nodes/probe/scalars/frame");
   ASSERT_EQ(frame.size(), 7u);
   EXPECT_TRUE(std::isnan(frame[4]));
   EXPECT_EQ(frame[5], 5.0);

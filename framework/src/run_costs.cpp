@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "granpipe/quantile_sketch.hpp"
+
 namespace granpipe {
 
 CostStats cost_stats(std::span<const double> seconds, std::span<const std::int64_t> peak_bytes) {
@@ -16,10 +18,8 @@ CostStats cost_stats(std::span<const double> seconds, std::span<const std::int64
   if (t.empty()) return s;
   for (double v : t) s.total += v;
   s.mean = s.total / static_cast<double>(t.size());
-  std::sort(t.begin(), t.end());
-  const std::size_t n = t.size();
-  s.median = n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
-  s.max = t.back();
+  s.max = *std::max_element(t.begin(), t.end());
+  s.median = stats::quantile_in_place(t, 0.5);
   return s;
 }
 
@@ -49,7 +49,7 @@ std::vector<std::string> run_cost_lines(const RunCosts& costs) {
   double total = 0;
   for (const NodeCosts& n : costs.nodes) {
     node.push_back(cost_stats(n.seconds, n.peak_bytes));
-    if (node.back().frames) total += node.back().median;
+    total += node.back().total;
   }
   if (read.frames == 0 && total == 0) return {};
   std::string times = "time per frame (median of " + std::to_string(read.frames) +
@@ -61,7 +61,7 @@ std::vector<std::string> run_cost_lines(const RunCosts& costs) {
     times += "; " + costs.nodes[k].node + " " + duration_text(s.median);
     if (total > 0) {
       char share[16];
-      std::snprintf(share, sizeof share, " (%.0f%%)", 100 * s.median / total);
+      std::snprintf(share, sizeof share, " (%.0f%%)", 100 * s.total / total);
       times += share;
     }
     if (s.peak_max >= 0)

@@ -34,7 +34,8 @@ struct CostStats {
 CostStats cost_stats(std::span<const double> seconds, std::span<const std::int64_t> peak_bytes);
 
 /// The run's summary for the log: the median time per frame of the reading and of each node
-/// with its share, and each node's largest peak where measured.
+/// with its share of all nodes' time (as the report gives it), and each node's largest peak
+/// where measured.
 std::vector<std::string> run_cost_lines(const RunCosts& costs);
 
 /// One frame's costs in a line: "read 12.1 ms; coordination 1.3 ms (+0.4 MB), ...".

@@ -11,6 +11,20 @@
 
 namespace granpipe::stats {
 
+/// Quantile q in [0, 1] of values without NaN (Hyndman-Fan type 7, numpy's default), by
+/// selecting its two neighbouring order statistics: O(n), and `v` is reordered. NaN for an
+/// empty set or a q outside [0, 1].
+inline double quantile_in_place(std::vector<double>& v, double q) {
+  if (v.empty() || !(q >= 0.0 && q <= 1.0)) return std::numeric_limits<double>::quiet_NaN();
+  const double h = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const auto at = v.begin() + static_cast<std::ptrdiff_t>(lo);
+  std::nth_element(v.begin(), at, v.end());
+  if (lo + 1 >= v.size()) return *at;
+  const double next = *std::min_element(at + 1, v.end());  // order statistic lo + 1
+  return *at + (h - static_cast<double>(lo)) * (next - *at);
+}
+
 /// Quantiles (Hyndman-Fan type 7, numpy's default) of the values added, NaN skipped.
 ///
 /// Exact while at most `capacity` values were added. Beyond, they are the quantiles of the
@@ -64,17 +78,7 @@ class QuantileSketch {
   /// q in [0, 1]; NaN for an empty set. Each quantile selects its two neighbouring order
   /// statistics from the sample (O(k), not a sort); the sample is gathered once until the
   /// next add or merge.
-  double quantile(double q) const {
-    std::vector<double>& v = sample();
-    if (v.empty() || !(q >= 0.0 && q <= 1.0)) return std::numeric_limits<double>::quiet_NaN();
-    const double h = q * static_cast<double>(v.size() - 1);
-    const auto lo = static_cast<std::size_t>(std::floor(h));
-    const auto at = v.begin() + static_cast<std::ptrdiff_t>(lo);
-    std::nth_element(v.begin(), at, v.end());
-    if (lo + 1 >= v.size()) return *at;
-    const double next = *std::min_element(at + 1, v.end());  // order statistic lo + 1
-    return *at + (h - static_cast<double>(lo)) * (next - *at);
-  }
+  double quantile(double q) const { return quantile_in_place(sample(), q); }
   double median() const { return quantile(0.5); }
   /// Interquartile range: quantile(0.75) - quantile(0.25).
   double iqr() const { return quantile(0.75) - quantile(0.25); }

@@ -293,14 +293,7 @@ inline std::vector<std::int64_t> integer_histogram(std::span<const std::int32_t>
 /// Hyndman-Fan type 7). NaN values are ignored; an empty set gives NaN.
 inline double quantile(std::vector<double> xs, double q) {
   xs.erase(std::remove_if(xs.begin(), xs.end(), [](double x) { return std::isnan(x); }), xs.end());
-  if (xs.empty() || !(q >= 0.0 && q <= 1.0)) return kNaN;
-  const double h = q * static_cast<double>(xs.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  std::nth_element(xs.begin(), xs.begin() + lo, xs.end());
-  const double xlo = xs[lo];
-  if (lo + 1 >= xs.size()) return xlo;
-  const double xhi = *std::min_element(xs.begin() + lo + 1, xs.end());
-  return xlo + (h - static_cast<double>(lo)) * (xhi - xlo);
+  return quantile_in_place(xs, q);
 }
 
 /// Ranked bins: the values sorted from largest to smallest, cut into `bins` groups of
