@@ -30,6 +30,24 @@ std::pair<double, double> p_q(const Eigen::Matrix<double, D, D>& s,
   }
 }
 
+/// The tensor that par, perp and align compare, in coordinates where the plain sum of
+/// component products is the chosen inner product: the symmetric and/or deviatoric part, and
+/// for the "independent" product the off-diagonal components scaled by 1/sqrt(2), so that a
+/// pair (ij, ji) counts once (for a symmetric 2D tensor: s11 t11 + s22 t22 + s12 t12). The
+/// map is linear, so the A^k-weighted mean of the compared sigma^k is the compared sigma-bar
+/// and Mean_A(par) stays 1 in every reading.
+template <int D>
+Eigen::Matrix<double, D, D> compared(Eigen::Matrix<double, D, D> s, bool symmetric, bool deviatoric,
+                                     bool independent) {
+  if (symmetric) s = (0.5 * (s + s.transpose())).eval();
+  if (deviatoric) s.diagonal().array() -= s.trace() / D;
+  if (independent)
+    for (int p = 0; p < D; ++p)
+      for (int q = 0; q < D; ++q)
+        if (p != q) s(p, q) *= std::numbers::sqrt2 / 2.0;
+  return s;
+}
+
 }  // namespace
 
 MeasureSpec ParticleStress::spec() {
@@ -64,6 +82,33 @@ MeasureSpec ParticleStress::spec() {
        {"solid_fraction", "laguerre"},
        "A^k: the solid area over the solid fraction (the paper), or the particle's Laguerre "
        "cell (wire the laguerre input to delaunay_cells.particles)"},
+      {"compare",
+       ParamType::kString,
+       std::string("full"),
+       "",
+       {},
+       {},
+       {"full", "deviatoric"},
+       "what par, perp and align compare: the full tensors (default) or their deviatoric "
+       "parts s = sigma - (tr sigma / d) I"},
+      {"symmetric",
+       ParamType::kBool,
+       false,
+       "",
+       {},
+       {},
+       {},
+       "compare the symmetric parts (sigma + sigma^T)/2 (the stored stress stays as computed)"},
+      {"inner_product",
+       ParamType::kString,
+       std::string("all_components"),
+       "",
+       {},
+       {},
+       {"all_components", "independent"},
+       "the tensor inner product of par, perp, align: all d^2 component products "
+       "(A_pq B_pq, default) or each off-diagonal pair once (2D: A11 B11 + A22 B22 + A12 B12 "
+       "for symmetric tensors)"},
       {"hist_lo", ParamType::kFloat, -2.0, "1", {}, {}, {}, "histogram range of p||p, q||q: low"},
       {"hist_hi", ParamType::kFloat, 6.0, "1", {}, {}, {}, "histogram range: high"},
       {"hist_bins", ParamType::kInt, std::int64_t{40}, "", 1.0, 100000.0, {}, "histogram bins"},
@@ -151,6 +196,9 @@ MeasureSpec ParticleStress::spec() {
 ParticleStress::ParticleStress(const ParamValues& params)
     : half_branch_(params.get_string("lever") == "half_branch"),
       laguerre_(params.get_string("area") == "laguerre"),
+      deviatoric_(params.get_string("compare") == "deviatoric"),
+      symmetric_(params.get_bool("symmetric")),
+      independent_(params.get_string("inner_product") == "independent"),
       hist_lo_(params.get_float("hist_lo")),
       hist_hi_(params.get_float("hist_hi")),
       hist_bins_(static_cast<int>(params.get_int("hist_bins"))) {
@@ -249,6 +297,7 @@ void ParticleStress::compute_d(const FrameInfo& frame, const InputTables& inputs
   const M sbar = area_total > 0.0 ? M(weighted / area_total) : M(M::Constant(kNaN));
   const M sbar_dev = sbar - (sbar.trace() / D) * M::Identity();
   const auto [p_bar, q_bar] = p_q<D>(sbar, sbar_dev);
+  const M sbar_cmp = compared<D>(sbar, symmetric_, deviatoric_, independent_);
   const double bs = branch_sum.norm();
   const double check = bs > 0.0 ? (moment_sum - branch_sum).norm() / bs : kNaN;
 
@@ -282,15 +331,16 @@ void ParticleStress::compute_d(const FrameInfo& frame, const InputTables& inputs
     o_p[k] = p;
     o_q[k] = q;
     o_area[k] = area;
-    o_par[k] = stats::participation(sk, sbar);
-    o_perp[k] = stats::nonconformity(sk, sbar);
-    o_align[k] = stats::alignment(sk, sbar);
+    const M sk_cmp = compared<D>(sk, symmetric_, deviatoric_, independent_);
+    o_par[k] = stats::participation(sk_cmp, sbar_cmp);
+    o_perp[k] = stats::nonconformity(sk_cmp, sbar_cmp);
+    o_align[k] = stats::alignment(sk_cmp, sbar_cmp);
     o_ppar[k] = stats::participation(p, p_bar);
     o_qpar[k] = stats::participation(q, q_bar);
     const bool in_set = att_col ? att_col->values<std::uint8_t>()[k] != 0 : touches[k] > 0;
     if (!in_set) continue;
     ++counted;
-    het.add(sk, sbar);
+    het.add_values(o_par[k], o_perp[k], o_align[k]);
     ppar.add(o_ppar[k]);
     qpar.add(o_qpar[k]);
     q_neg += o_qpar[k] < 0.0;

@@ -26,6 +26,15 @@ OutputTables run_stress(const SyntheticFrame& f, const std::string& lever = "con
   return m.compute(f.info, in);
 }
 
+/// The plugin with the given parameters (the readings of par, perp and align).
+OutputTables run_with(const SyntheticFrame& f, const ParamValues& p) {
+  LoadedMeasure m("particle_stress", p);
+  InputTables in;
+  in.set("particles", &f.particles);
+  in.set("contacts", &f.contacts);
+  return m.compute(f.info, in);
+}
+
 Eigen::Matrix2d stress2(const OutputTables& out, std::size_t k) {
   return get_tensor<2>(out.find("particles")->column("stress").values<double>(), k);
 }
@@ -112,6 +121,84 @@ TEST(ParticleStressTest, HandComputedThreeDiskCellWithFriction) {
   EXPECT_NEAR(col(out, "p_par", 1), 0.5 * sB.trace() / (0.5 * sbar.trace()), 1e-14);
 }
 
+TEST(ParticleStressTest, TheReadingsOfTheAlignmentByHand) {
+  // The three-disk cell with friction: B's stress is not symmetric. Each reading of
+  // par / perp / align computed by hand from B's and the assembly's tensors.
+  SyntheticFrame f =
+      three_disk_cell(Cell::orthogonal(2, {-2, -2, 0}, {3, 3, 1}, {false, false, false}));
+  set_contacts(f, {{0, 1, {0, 0, 0}, {1, 0.2, 0}},
+                   {0, 2, {0, 0, 0}, {0.1, 2, 0}},
+                   {1, 2, {0, 0, 0}, {-0.25, 0.35, 0}}});
+  const OutputTables plain = run_stress(f);
+  const Eigen::Matrix2d sB = stress2(plain, 1), sbar = frame_tensor(plain, "stress");
+  ASSERT_GT(std::abs(sB(0, 1) - sB(1, 0)), 1e-3);  // the case must tell symmetric apart
+  // The inner products: all four components, or the off-diagonal pair once
+  // (A11 B11 + A22 B22 + (A12 B12 + A21 B21)/2).
+  auto all = [](const Eigen::Matrix2d& a, const Eigen::Matrix2d& b) {
+    return a(0, 0) * b(0, 0) + a(1, 1) * b(1, 1) + a(0, 1) * b(0, 1) + a(1, 0) * b(1, 0);
+  };
+  auto indep = [](const Eigen::Matrix2d& a, const Eigen::Matrix2d& b) {
+    return a(0, 0) * b(0, 0) + a(1, 1) * b(1, 1) + 0.5 * (a(0, 1) * b(0, 1) + a(1, 0) * b(1, 0));
+  };
+  auto sym = [](const Eigen::Matrix2d& a) { return Eigen::Matrix2d(0.5 * (a + a.transpose())); };
+  auto dev = [](const Eigen::Matrix2d& a) {
+    return Eigen::Matrix2d(a - 0.5 * a.trace() * Eigen::Matrix2d::Identity());
+  };
+  struct Reading {
+    const char* compare;
+    bool symmetric;
+    const char* product;
+    Eigen::Matrix2d a, abar;
+  };
+  const Reading readings[] = {
+      {"full", false, "all_components", sB, sbar},
+      {"deviatoric", false, "all_components", dev(sB), dev(sbar)},
+      {"full", true, "all_components", sym(sB), sym(sbar)},
+      {"full", false, "independent", sB, sbar},
+      {"deviatoric", true, "independent", dev(sym(sB)), dev(sym(sbar))},
+  };
+  for (const Reading& r : readings) {
+    ParamValues p;
+    p.set("compare", std::string(r.compare));
+    p.set("symmetric", r.symmetric);
+    p.set("inner_product", std::string(r.product));
+    const OutputTables out = run_with(f, p);
+    const bool ind = std::string(r.product) == "independent";
+    auto dot = [&](const Eigen::Matrix2d& a, const Eigen::Matrix2d& b) {
+      return ind ? indep(a, b) : all(a, b);
+    };
+    const double par = dot(r.a, r.abar) / dot(r.abar, r.abar);
+    const Eigen::Matrix2d rest = r.a - par * r.abar;
+    const double perp = std::sqrt(dot(rest, rest) / dot(r.abar, r.abar));
+    const double align = dot(r.a, r.abar) / std::sqrt(dot(r.a, r.a) * dot(r.abar, r.abar));
+    const std::string what =
+        std::string(r.compare) + (r.symmetric ? " symmetric " : " ") + r.product;
+    EXPECT_NEAR(col(out, "par", 1), par, 1e-13) << what;
+    EXPECT_NEAR(col(out, "perp", 1), perp, 1e-13) << what;
+    EXPECT_NEAR(col(out, "align", 1), align, 1e-13) << what;
+    // The stored stress, p and q do not depend on the reading.
+    EXPECT_TRUE(stress2(out, 1).isApprox(sB, 1e-15)) << what;
+    EXPECT_EQ(col(out, "q_par", 1), col(plain, "q_par", 1)) << what;
+  }
+  // The readings differ on this cell (else the test above could not fail).
+  ParamValues d;
+  d.set("compare", std::string("deviatoric"));
+  EXPECT_GT(std::abs(col(run_with(f, d), "align", 1) - col(plain, "align", 1)), 0.05);
+}
+
+TEST(ParticleStressTest, DeviatoricReadingOfAnIsotropicStateIsUndefined) {
+  // Isotropic compression of a hexagonal lattice: s-bar = 0, so the deviatoric par, perp
+  // and align are NaN (no direction to compare with), never inf; the full reading gives 1.
+  SyntheticFrame f = hexagonal_lattice(6, 6);
+  normal_forces(f, 2.0);
+  ParamValues p;
+  p.set("compare", std::string("deviatoric"));
+  const OutputTables out = run_with(f, p);
+  EXPECT_TRUE(std::isnan(scalar(out, "par_mean")));
+  EXPECT_TRUE(std::isnan(scalar(out, "align_mean")));
+  EXPECT_TRUE(std::isnan(col(out, "par", 0)));
+}
+
 TEST(ParticleStressTest, HexagonalLatticeUnderIsotropicCompression) {
   // Normal force F on six contacts: sigma^k = (r F / A) 3 I with A = sqrt(3)/2 (the area
   // per disk of the lattice, since phi = pi/(2 sqrt 3)): p = sqrt(3) F, q = 0.
@@ -176,6 +263,20 @@ TEST(ParticleStressTest, AreaWeightedMeanParticipationIsOneOnRandomSets) {
   }
   EXPECT_NEAR(wsum / asum, 1.0, 1e-12);
   EXPECT_NEAR(asum, 400.0, 1e-9);  // sum A^k = V
+  // Every reading compares linear images of sigma^k and sigma-bar, so the identity holds in
+  // each (the random forces make the stresses unsymmetric and deviatoric).
+  for (const char* compare : {"full", "deviatoric"})
+    for (const bool symmetric : {false, true})
+      for (const char* product : {"all_components", "independent"}) {
+        ParamValues p;
+        p.set("compare", std::string(compare));
+        p.set("symmetric", symmetric);
+        p.set("inner_product", std::string(product));
+        const OutputTables o = run_with(f, p);
+        double w = 0;
+        for (int k = 0; k < n; ++k) w += col(o, "area", k) * col(o, "par", k);
+        EXPECT_NEAR(w / asum, 1.0, 1e-12) << compare << symmetric << product;
+      }
 }
 
 TEST(ParticleStressTest, AParticleTouchingItsOwnImages) {
@@ -252,6 +353,9 @@ TEST(ParticleStressTest, BadHistogramRangeIsRefused) {
   ParamValues p;
   p.set("lever", std::string("contact_point"));
   p.set("area", std::string("solid_fraction"));
+  p.set("compare", std::string("full"));
+  p.set("symmetric", false);
+  p.set("inner_product", std::string("all_components"));
   p.set("hist_lo", 1.0);
   p.set("hist_hi", 1.0);
   p.set("hist_bins", std::int64_t{10});
