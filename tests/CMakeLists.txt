@@ -77,7 +77,7 @@ function(granpipe_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
 endfunction()
 
-granpipe_test(sdk_test SOURCES sdk_cell_test.cpp sdk_stats_test.cpp sdk_table_test.cpp sha256_test.cpp
+granpipe_test(sdk_test SOURCES sdk_cell_test.cpp sdk_stats_test.cpp sdk_bootstrap_test.cpp sdk_table_test.cpp sha256_test.cpp
   LIBS granpipe_core)
 granpipe_test(h5md_test SOURCES h5md_test.cpp LIBS granpipe_io granpipe_sim)
 granpipe_test(pipeline_test SOURCES pipeline_test.cpp LIBS granpipe_core)
@@ -103,6 +103,11 @@ add_test(NAME h5md_as_3d_mdanalysis
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/h5md_as_3d.py ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/h5md_as_3d)
 set_tests_properties(h5md_as_3d_mdanalysis PROPERTIES TIMEOUT 900)
+# The block bootstrap's intervals through a real run of every measure (Debian's h5py).
+add_test(NAME bootstrap_run
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bootstrap_run.py ${CMAKE_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/bootstrap_run)
+set_tests_properties(bootstrap_run PROPERTIES TIMEOUT 900)
 add_test(NAME h5md_crossread_h5py_mdanalysis
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/h5md_crossread.py $<TARGET_FILE:write_h5md_sample>
           ${CMAKE_CURRENT_BINARY_DIR}/crossread)

@@ -43,8 +43,9 @@ TEST(PipelineTest, AValidPipelineBuildsInTopologicalOrderAndPrunes) {
   EXPECT_EQ(d.nodes[1].inputs[0].output, "graph");  // the one output that fits an edge table
   EXPECT_EQ(d.pruned, (std::vector<std::string>{"unused"}));
   EXPECT_EQ(d.nodes[0].params.get_int("min_contacts"), 3);
-  // Only the columns a needed node declares are read.
-  EXPECT_EQ(d.columns.particle_columns, (std::set<std::string>{"id"}));
+  // Only the columns a needed node declares are read (coordination: ids, and positions for
+  // its bootstrap's blocks).
+  EXPECT_EQ(d.columns.particle_columns, (std::set<std::string>{"id", "position"}));
   EXPECT_TRUE(d.columns.contacts);
   EXPECT_FALSE(d.columns.all);
   EXPECT_TRUE(d.nodes[0].written_outputs.empty());

@@ -1,5 +1,6 @@
 #include "cell_gradient.hpp"
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/mean_field.hpp>
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
@@ -49,6 +50,7 @@ MeasureSpec CellGradient::spec() {
        {},
        "a cell with |A| <= ratio x (longest edge)^d is degenerate: flagged, L^i NaN"},
   };
+  for (auto& p : stats::bootstrap_params()) s.params.push_back(std::move(p));
   s.inputs = {
       {"particles",
        RowKind::kParticle,
@@ -115,6 +117,11 @@ MeasureSpec CellGradient::spec() {
         {"filter_std", DType::kFloat64, Shape::kScalar, "1/time", "Std(L^i . Phi)"}},
        "per-frame statistics"},
   };
+  // The bootstrap's intervals, blocks by cell centroid.
+  for (auto& c : stats::interval_columns(stats::heterogeneity_interval_stats("")))
+    s.outputs.back().columns.push_back(std::move(c));
+  for (auto& c : stats::interval_columns({"filter_mean", "filter_std"}, "1/time"))
+    s.outputs.back().columns.push_back(std::move(c));
   s.figures = {
       {"conformity",
        FigureKind::kSeries,
@@ -140,7 +147,8 @@ MeasureSpec CellGradient::spec() {
 
 CellGradient::CellGradient(const ParamValues& params)
     : bins_(static_cast<int>(params.get_int("bins"))),
-      min_area_ratio_(params.get_float("min_area_ratio")) {
+      min_area_ratio_(params.get_float("min_area_ratio")),
+      bootstrap_(stats::BootstrapSettings::from(params)) {
   const std::string& f = params.get_string("filter");
   if (f == "right")
     phi_ << 0.49, 0.41, -0.58, -0.49;
@@ -191,6 +199,8 @@ void CellGradient::compute_d(const FrameInfo& frame, const InputTables& inputs,
   auto o_deg = ct.add_values<std::uint8_t>("degenerate");
   stats::HeterogeneityStats het;
   stats::RunningStats filt;
+  const stats::BlockBootstrap boot(bootstrap_, frame.cell, D, n, frame.index);
+  stats::BlockedMoments filt_blocks;
   std::vector<double> pars, areas;
   M area_L = M::Zero();
   double area_total = 0.0, neg_area = 0.0, par_area = 0.0;
@@ -261,8 +271,13 @@ void CellGradient::compute_d(const FrameInfo& frame, const InputTables& inputs,
     if constexpr (D == 2) f = stats::inner(Li, phi_);
     o_filter[i] = f;
     o_fnorm[i] = lnorm > 0.0 ? f / lnorm : nan;
-    het.add(Li, L);
+    V centroid = V::Zero();
+    for (const auto& pk : p) centroid += pk;
+    const V c = origin + centroid / m;
+    const int block = boot.block_of(c.data());
+    het.add(Li, L, block);
     filt.add(f);
+    filt_blocks.add(f, block);
     pars.push_back(o_par[i]);
     areas.push_back(area);
     area_L += area * Li;
@@ -297,6 +312,14 @@ void CellGradient::compute_d(const FrameInfo& frame, const InputTables& inputs,
       .add("area_mean_error", lnorm > 0.0 ? (amean - L).norm() / lnorm : nan)
       .add("filter_mean", filt.mean())
       .add("filter_std", filt.std());
+  if (boot.on()) {
+    std::vector<std::pair<std::string, double>> ci;
+    stats::append_intervals(ci, "", het, boot);
+    const auto fi = boot.intervals(filt_blocks);
+    stats::append_interval(ci, "filter_mean", fi.mean);
+    stats::append_interval(ci, "filter_std", fi.std);
+    row.add(ci);
+  }
   outputs.set("cells", std::move(ct));
   outputs.set("ranked", std::move(rt));
   outputs.set("scalars", row.take());

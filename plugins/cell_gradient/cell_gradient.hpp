@@ -3,6 +3,7 @@
 // (MEASURES.md "Void-cell deformation"; paper section 3.3, Figs. 8-9). See README.md.
 #pragma once
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/measure.hpp>
 
 #include <Eigen/Core>
@@ -21,6 +22,7 @@ class CellGradient final : public Measure {
   Eigen::Matrix2d phi_;
   int bins_;
   double min_area_ratio_;
+  stats::BootstrapSettings bootstrap_;
 };
 
 }  // namespace granpipe::plugins

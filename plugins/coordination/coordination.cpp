@@ -1,5 +1,7 @@
 #include "coordination.hpp"
 
+#include <granpipe/block_bootstrap.hpp>
+#include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <algorithm>
@@ -35,11 +37,12 @@ MeasureSpec Coordination::spec() {
                1000.0,
                {},
                "particles with fewer contacts are removed, iteratively; 0 = 2 in 2D, 3 in 3D"}};
+  for (auto& p : stats::bootstrap_params()) s.params.push_back(std::move(p));
   s.inputs = {
       {"particles",
        RowKind::kParticle,
-       {{"id", DType::kInt64, Shape::kScalar, "", "particle id"}},
-       "the frame's particles"},
+       {{"id", DType::kInt64, Shape::kScalar, "", "particle id"}, ports::position()},
+       "the frame's particles (positions: the bootstrap's blocks)"},
       {"contacts",
        RowKind::kContact,
        {{"i", DType::kInt64, Shape::kScalar, "", "particle row"},
@@ -89,6 +92,10 @@ MeasureSpec Coordination::spec() {
         {"count_attached", DType::kInt64, Shape::kScalar, "", "attached particles with n_eff = n"}},
        "histogram of n^k"},
   };
+  for (auto& c : stats::interval_columns({"n_mean", "n_eff_mean", "n_eff_std"}, "contacts"))
+    s.outputs[2].columns.push_back(std::move(c));
+  for (auto& c : stats::interval_columns({"n_eff_cov"}))
+    s.outputs[2].columns.push_back(std::move(c));
   s.figures = {
       {"topology",
        FigureKind::kSeries,
@@ -113,7 +120,8 @@ MeasureSpec Coordination::spec() {
 }
 
 Coordination::Coordination(const ParamValues& params)
-    : min_contacts_(static_cast<int>(params.get_int("min_contacts"))) {
+    : min_contacts_(static_cast<int>(params.get_int("min_contacts"))),
+      bootstrap_(stats::BootstrapSettings::from(params)) {
   if (min_contacts_ < 0)
     throw InputError("coordination: min_contacts must be >= 0 (got " +
                      std::to_string(min_contacts_) + ")");
@@ -229,13 +237,19 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs,
   auto att_out = pt.add_values<std::uint8_t>("attached");
   stats::RunningStats neff_stats;
   std::int64_t n_attached = 0;
+  const stats::BlockBootstrap boot(bootstrap_, frame.cell, d, particles.rows(), frame.index);
+  stats::BlockedMoments n_blocks, neff_blocks;
+  const double* x = boot.on() ? particles.column("position").values<double>().data() : nullptr;
   for (std::int64_t k = 0; k < n_part; ++k) {
     n_out[k] = deg[k];
     att_out[k] = attached[k];
     neff_out[k] = attached[k] ? deg_eff[k] : 0;
+    const int block = x ? boot.block_of(x + k * d) : -1;
+    n_blocks.add(deg[k], block);
     if (attached[k]) {
       ++n_attached;
       neff_stats.add(deg_eff[k]);
+      neff_blocks.add(deg_eff[k], block);
     }
   }
 
@@ -276,20 +290,27 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs,
   const double N = static_cast<double>(n_part);
   outputs.set("particles", std::move(pt));
   outputs.set("graph", std::move(gt));
-  outputs.set(
-      "scalars",
-      make_frame_scalars({
-          {"n_mean", n_part > 0 ? 2.0 * static_cast<double>(edges.size()) / N : stats::kNaN},
-          {"n_eff_mean", neff_stats.mean()},
-          {"n_eff_std", neff_stats.std()},
-          {"n_eff_cov", neff_stats.cov()},
-          {"particles", N},
-          {"attached", static_cast<double>(n_attached)},
-          {"rattlers", N - static_cast<double>(n_attached)},
-          {"contacts", static_cast<double>(edges.size())},
-          {"contacts_eff", static_cast<double>(alive)},
-          {"duplicates", static_cast<double>(duplicates)},
-      }));
+  std::vector<std::pair<std::string, double>> scalars = {
+      {"n_mean", n_part > 0 ? 2.0 * static_cast<double>(edges.size()) / N : stats::kNaN},
+      {"n_eff_mean", neff_stats.mean()},
+      {"n_eff_std", neff_stats.std()},
+      {"n_eff_cov", neff_stats.cov()},
+      {"particles", N},
+      {"attached", static_cast<double>(n_attached)},
+      {"rattlers", N - static_cast<double>(n_attached)},
+      {"contacts", static_cast<double>(edges.size())},
+      {"contacts_eff", static_cast<double>(alive)},
+      {"duplicates", static_cast<double>(duplicates)},
+  };
+  if (boot.on()) {
+    // n_mean = 2 N_c / N is the mean of n^k over all particles.
+    stats::append_interval(scalars, "n_mean", boot.intervals(n_blocks).mean);
+    const auto e = boot.intervals(neff_blocks);
+    stats::append_interval(scalars, "n_eff_mean", e.mean);
+    stats::append_interval(scalars, "n_eff_std", e.std);
+    stats::append_interval(scalars, "n_eff_cov", e.cov);
+  }
+  outputs.set("scalars", make_frame_scalars(scalars));
 
   // Histogram of n over all particles and of n_eff over attached ones.
   const auto all_counts = stats::integer_histogram(n_out);

@@ -2,6 +2,7 @@
 // (MEASURES.md "Topology"; paper section 3.1). See README.md beside this file.
 #pragma once
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/measure.hpp>
 
 #include <array>
@@ -30,6 +31,7 @@ class Coordination final : public Measure {
     std::int64_t c;
   };
   int min_contacts_;
+  stats::BootstrapSettings bootstrap_;
   // Per-worker scratch, reused across frames (one instance per worker thread): large frames
   // would otherwise pay page faults and zeroing for fresh buffers every frame.
   std::vector<Edge> raw_, edges_;

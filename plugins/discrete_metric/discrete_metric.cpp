@@ -1,5 +1,6 @@
 #include "discrete_metric.hpp"
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/graph.hpp>
 #include <granpipe/mean_field.hpp>
 #include <granpipe/ports.hpp>
@@ -195,6 +196,7 @@ MeasureSpec DiscreteMetric::spec() {
        {},
        "threads over sources within a frame (results do not depend on it)"},
   };
+  for (auto& p : stats::bootstrap_params()) s.params.push_back(std::move(p));
   s.inputs = {
       {"particles",
        RowKind::kParticle,
@@ -210,6 +212,10 @@ MeasureSpec DiscreteMetric::spec() {
   std::vector<ColumnSpec> rho_cols = {{"rho", DType::kInt32, Shape::kScalar, "contacts", "rho"}};
   for (const char* c : per_rho)
     rho_cols.push_back({c, DType::kFloat64, Shape::kScalar, "", "see README"});
+  // The bootstrap's intervals (blocks by the pair's source particle), when asked.
+  const std::vector<ColumnSpec> intervals =
+      stats::interval_columns(stats::heterogeneity_interval_stats(""));
+  for (const auto& c : intervals) rho_cols.push_back(c);
   std::vector<ColumnSpec> frame_cols = {
       {"sources", DType::kFloat64, Shape::kScalar, "", "BFS sources used"},
       {"sample_fraction", DType::kFloat64, Shape::kScalar, "1", "sources / attached"},
@@ -218,6 +224,11 @@ MeasureSpec DiscreteMetric::spec() {
     for (const char* c : per_rho)
       frame_cols.push_back({std::string(c) + "_rho" + std::to_string(r), DType::kFloat64,
                             Shape::kScalar, "", "the rho table's value, flattened", false});
+  for (int r = 1; r <= 10; ++r)
+    for (const auto& c : intervals) {
+      frame_cols.push_back(c);
+      frame_cols.back().name += "_rho" + std::to_string(r);
+    }
   s.outputs = {
       {"rho", RowKind::kBin, rho_cols, "per-rho statistics, rho = 1 .. rho_max"},
       {"theta",
@@ -259,7 +270,8 @@ DiscreteMetric::DiscreteMetric(const ParamValues& params)
       threads_(static_cast<int>(params.get_int("threads"))),
       sample_(params.get_float("sample_sources")),
       by_magnitudes_(params.get_string("normalisation") == "magnitudes"),
-      seed_(static_cast<std::uint64_t>(params.get_int("seed"))) {
+      seed_(static_cast<std::uint64_t>(params.get_int("seed"))),
+      bootstrap_(stats::BootstrapSettings::from(params)) {
   if (rho_max_ < 1) throw InputError("discrete_metric: rho_max must be >= 1");
   if (!(sample_ > 0.0 && sample_ <= 1.0))
     throw InputError("discrete_metric: sample_sources must be in (0, 1]");
@@ -321,6 +333,12 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     for (auto& q : per_rho) q.clear();
   auto& quantiles = quantiles_;
   const double L_norm = L.norm();
+  // The bootstrap's blocks are those of the pairs' sources: each source's pairs are summed
+  // apart (per rho: par, perp, align, par < 0), then into their block in source order, so
+  // the intervals do not depend on the thread count. About 1 KB per source at rho_max 10.
+  const stats::BlockBootstrap boot(bootstrap_, frame.cell, D, n, frame.index);
+  const std::size_t per_rho_stats = 4, per_source = (static_cast<std::size_t>(rho_max_) + 1) * 4;
+  std::vector<stats::RunningStats> source_stats(boot.on() ? sources.size() * per_source : 0);
 
   auto worker = [&](std::atomic<std::size_t>& next, int thread) {
     auto& q = quantiles[static_cast<std::size_t>(thread)];
@@ -364,6 +382,14 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
             perp = stats::nonconformity(vhat, m);
           }
           a.het[r].add_values(par, perp, align);
+          if (!source_stats.empty()) {
+            stats::RunningStats* st =
+                &source_stats[si * per_source + static_cast<std::size_t>(r) * per_rho_stats];
+            st[0].add(par);
+            st[1].add(perp);
+            st[2].add(align);
+            if (!std::isnan(par)) st[3].add(par < 0.0 ? 1.0 : 0.0);
+          }
           q[static_cast<std::size_t>(r)].add(
               par, perp, align, static_cast<std::uint64_t>(std::min(s, t)) * n + std::max(s, t));
           a.ill[r] += m.norm() < 0.1 * L_norm * len;
@@ -396,6 +422,18 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   }
   Accumulator total(rho_max_, bins);
   for (const auto& a : acc) total.merge(a);
+  std::vector<stats::HeterogeneityStats> blocked(boot.on() ? rho_max_ + 1 : 0);
+  for (std::size_t si = 0; si < sources.size() && boot.on(); ++si) {
+    const int block = boot.block_of(x.data() + sources[si] * D);
+    for (int r = 1; r <= rho_max_; ++r) {
+      const stats::RunningStats* st =
+          &source_stats[si * per_source + static_cast<std::size_t>(r) * per_rho_stats];
+      blocked[r].par_blocks.add(st[0], block);
+      blocked[r].perp_blocks.add(st[1], block);
+      blocked[r].align_blocks.add(st[2], block);
+      blocked[r].negative_blocks.add(st[3], block);
+    }
+  }
 
   // Sampled sources count ordered pairs (s, t) for t anywhere: each unordered pair is seen
   // from each sampled end, so the pair count estimate is counted / (2 fraction). The
@@ -441,6 +479,19 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     for (std::size_t c = 0; c < cols.size(); ++c) {
       cols[c][r - 1] = v[c];
       row.add(std::string(names[c]) + "_rho" + std::to_string(r), v[c]);
+    }
+  }
+  if (boot.on()) {
+    std::vector<std::span<double>> ci_cols;
+    for (const auto& name : stats::interval_names(stats::heterogeneity_interval_stats("")))
+      ci_cols.push_back(rt.add_values<double>(name));
+    for (int r = 1; r <= rho_max_; ++r) {
+      std::vector<std::pair<std::string, double>> ci;
+      stats::append_intervals(ci, "", blocked[r], boot);
+      for (std::size_t c = 0; c < ci.size(); ++c) {
+        ci_cols[c][r - 1] = ci[c].second;
+        row.add(ci[c].first + "_rho" + std::to_string(r), ci[c].second);
+      }
     }
   }
 

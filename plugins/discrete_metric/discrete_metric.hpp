@@ -2,6 +2,7 @@
 // the mean field (MEASURES.md "Kinematics"; paper section 3.3, Figs. 5-7). See README.md.
 #pragma once
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/measure.hpp>
 #include <granpipe/stats.hpp>
 
@@ -23,6 +24,7 @@ class DiscreteMetric final : public Measure {
   double sample_;
   bool by_magnitudes_;  // normalisation: magnitudes (|L-bar| |l|) instead of |L-bar l|
   std::uint64_t seed_;
+  stats::BootstrapSettings bootstrap_;
   /// Per thread and rho, the medians' samples: kept from frame to frame so that their
   /// buffers (0.5 MB each at a paper-size frame) are not faulted in anew each time.
   std::vector<std::vector<stats::HeterogeneityQuantiles>> quantiles_;

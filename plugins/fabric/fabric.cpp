@@ -26,6 +26,7 @@ MeasureSpec Fabric::spec() {
       "(the paper's eq:Fbar divides by 2 N_eff instead, trace n_eff/2; MEASURES.md explains "
       "the choice). alpha^k = beta(F^k), alpha_bar = beta(F-bar), beta(T) = |T'|/sqrt(2) "
       "(eq:beta). Statistics over the particles of the graph.";
+  s.params = stats::bootstrap_params();
   s.inputs = {
       {"particles", RowKind::kParticle, {ports::position()}, "the frame's particles"},
       ports::graph(),
@@ -54,6 +55,8 @@ MeasureSpec Fabric::spec() {
         {"contacts", DType::kFloat64, Shape::kScalar, "", "N_c, contacts of the graph"}},
        "per-frame statistics"},
   };
+  for (auto& c : stats::interval_columns({"alpha_mean", "alpha_std", "alpha_cov"}))
+    s.outputs[1].columns.push_back(std::move(c));
   s.figures = {
       {"anisotropy",
        FigureKind::kSeries,
@@ -77,7 +80,7 @@ MeasureSpec Fabric::spec() {
   return s;
 }
 
-Fabric::Fabric(const ParamValues&) {}
+Fabric::Fabric(const ParamValues& params) : bootstrap_(stats::BootstrapSettings::from(params)) {}
 
 void Fabric::compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) {
   with_dimension(frame.dim, [&](auto d) { compute_d<d()>(frame, inputs, outputs); });
@@ -98,6 +101,8 @@ void Fabric::compute_d(const FrameInfo& frame, const InputTables& inputs, Output
   auto deg = pt.add_values<std::int32_t>("n");
   M sum = M::Zero();
   stats::RunningStats alpha_stats;
+  const stats::BlockBootstrap boot(bootstrap_, frame.cell, D, n, frame.index);
+  stats::BlockedMoments alpha_blocks;
   std::int64_t on_graph = 0;
   for (std::size_t k = 0; k < n; ++k) {
     M f = M::Zero();
@@ -124,6 +129,7 @@ void Fabric::compute_d(const FrameInfo& frame, const InputTables& inputs, Output
     }
     alpha[k] = a;
     alpha_stats.add(a);
+    if (deg[k] > 0) alpha_blocks.add(a, boot.block_of(x.data() + k * D));
     put_tensor(fk, k, f);
   }
 
@@ -164,6 +170,14 @@ void Fabric::compute_d(const FrameInfo& frame, const InputTables& inputs, Output
       .add("alpha_cov", alpha_stats.cov())
       .add("particles", static_cast<double>(on_graph))
       .add("contacts", edges / 2.0);
+  if (boot.on()) {
+    std::vector<std::pair<std::string, double>> ci;
+    const auto i = boot.intervals(alpha_blocks);
+    stats::append_interval(ci, "alpha_mean", i.mean);
+    stats::append_interval(ci, "alpha_std", i.std);
+    stats::append_interval(ci, "alpha_cov", i.cov);
+    row.add(ci);
+  }
   outputs.set("scalars", row.take());
 }
 

@@ -2,6 +2,7 @@
 // section 3.2, eqs. labelled eq:beta and eq:Fbar). See README.md beside this file.
 #pragma once
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/measure.hpp>
 
 #include <Eigen/Core>
@@ -26,6 +27,7 @@ class Fabric final : public Measure {
  private:
   template <int D>
   void compute_d(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs);
+  stats::BootstrapSettings bootstrap_;
 };
 
 }  // namespace granpipe::plugins

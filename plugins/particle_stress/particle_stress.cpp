@@ -1,5 +1,6 @@
 #include "particle_stress.hpp"
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
@@ -113,6 +114,7 @@ MeasureSpec ParticleStress::spec() {
       {"hist_hi", ParamType::kFloat, 6.0, "1", {}, {}, {}, "histogram range: high"},
       {"hist_bins", ParamType::kInt, std::int64_t{40}, "", 1.0, 100000.0, {}, "histogram bins"},
   };
+  for (auto& p : stats::bootstrap_params()) s.params.push_back(std::move(p));
   s.inputs = {
       {"particles",
        RowKind::kParticle,
@@ -170,6 +172,10 @@ MeasureSpec ParticleStress::spec() {
   for (const char* n :
        {"p_par_mean", "p_par_std", "q_par_mean", "q_par_std", "q_neg_frac", "particles"})
     sc.push_back({n, DType::kFloat64, Shape::kScalar, "1", "over the attached particles"});
+  auto interval_stats = stats::heterogeneity_interval_stats("");
+  for (const char* n : {"p_par_mean", "p_par_std", "q_par_mean", "q_par_std", "q_neg_frac"})
+    interval_stats.push_back(n);
+  for (auto& c : stats::interval_columns(interval_stats)) sc.push_back(std::move(c));
   s.figures = {
       {"conformity",
        FigureKind::kSeries,
@@ -201,7 +207,8 @@ ParticleStress::ParticleStress(const ParamValues& params)
       independent_(params.get_string("inner_product") == "independent"),
       hist_lo_(params.get_float("hist_lo")),
       hist_hi_(params.get_float("hist_hi")),
-      hist_bins_(static_cast<int>(params.get_int("hist_bins"))) {
+      hist_bins_(static_cast<int>(params.get_int("hist_bins"))),
+      bootstrap_(stats::BootstrapSettings::from(params)) {
   if (!(hist_hi_ > hist_lo_))
     throw InputError("particle_stress: hist_hi (" + std::to_string(hist_hi_) +
                      ") must exceed hist_lo (" + std::to_string(hist_lo_) + ")");
@@ -321,6 +328,9 @@ void ParticleStress::compute_d(const FrameInfo& frame, const InputTables& inputs
   auto o_qpar = pt.add_values<double>("q_par");
   stats::HeterogeneityStats het;
   stats::RunningStats ppar, qpar;
+  const stats::BlockBootstrap boot(bootstrap_, frame.cell, D, static_cast<std::size_t>(n),
+                                   frame.index);
+  stats::BlockedMoments ppar_blocks, qpar_blocks, qneg_blocks;
   std::int64_t q_neg = 0, counted = 0;
   stats::Histogram hp(hist_lo_, hist_hi_, hist_bins_), hq(hist_lo_, hist_hi_, hist_bins_);
   for (std::int64_t k = 0; k < n; ++k) {
@@ -340,9 +350,13 @@ void ParticleStress::compute_d(const FrameInfo& frame, const InputTables& inputs
     const bool in_set = att_col ? att_col->values<std::uint8_t>()[k] != 0 : touches[k] > 0;
     if (!in_set) continue;
     ++counted;
-    het.add_values(o_par[k], o_perp[k], o_align[k]);
+    const int block = boot.block_of(x.data() + k * D);
+    het.add_values(o_par[k], o_perp[k], o_align[k], block);
     ppar.add(o_ppar[k]);
     qpar.add(o_qpar[k]);
+    ppar_blocks.add(o_ppar[k], block);
+    qpar_blocks.add(o_qpar[k], block);
+    if (!std::isnan(o_qpar[k])) qneg_blocks.add(o_qpar[k] < 0.0 ? 1.0 : 0.0, block);
     q_neg += o_qpar[k] < 0.0;
     hp.add(o_ppar[k]);
     hq.add(o_qpar[k]);
@@ -365,6 +379,17 @@ void ParticleStress::compute_d(const FrameInfo& frame, const InputTables& inputs
       .add("q_neg_frac",
            qpar.count() > 0 ? static_cast<double>(q_neg) / static_cast<double>(qpar.count()) : kNaN)
       .add("particles", static_cast<double>(counted));
+  if (boot.on()) {
+    std::vector<std::pair<std::string, double>> ci;
+    stats::append_intervals(ci, "", het, boot);
+    const auto pi = boot.intervals(ppar_blocks), qi = boot.intervals(qpar_blocks);
+    stats::append_interval(ci, "p_par_mean", pi.mean);
+    stats::append_interval(ci, "p_par_std", pi.std);
+    stats::append_interval(ci, "q_par_mean", qi.mean);
+    stats::append_interval(ci, "q_par_std", qi.std);
+    stats::append_interval(ci, "q_neg_frac", boot.intervals(qneg_blocks).mean);
+    row.add(ci);
+  }
 
   const int bins = hist_bins_ + 2;
   Table ht(RowKind::kBin, static_cast<std::size_t>(bins), D);

@@ -3,6 +3,7 @@
 // section 3.4). See README.md beside this file.
 #pragma once
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/measure.hpp>
 
 #include <string>
@@ -27,6 +28,7 @@ class ParticleStress final : public Measure {
   bool independent_;  ///< inner_product "independent": each off-diagonal pair once
   double hist_lo_, hist_hi_;
   int hist_bins_;
+  stats::BootstrapSettings bootstrap_;
 };
 
 }  // namespace granpipe::plugins

@@ -1,5 +1,6 @@
 #include "rotation.hpp"
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/mean_field.hpp>
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
@@ -43,12 +44,14 @@ MeasureSpec Rotation::spec() {
        {},
        "3D: the axis (1-3) whose spin component is signed"},
   };
+  for (auto& p : stats::bootstrap_params()) s.params.push_back(std::move(p));
   s.inputs = {
       {"particles",
        RowKind::kParticle,
        {{"angular_velocity", DType::kFloat64, Shape::kAxial, "1/time",
-         "counter-clockwise positive in 2D"}},
-       "the frame's particles"},
+         "counter-clockwise positive in 2D"},
+        ports::position()},
+       "the frame's particles (positions: the bootstrap's blocks)"},
       ports::attached("statistics and map over the attached particles (without it, "
                       "all particles)"),
       mean_field_port(),
@@ -79,6 +82,11 @@ MeasureSpec Rotation::spec() {
         {"shown", DType::kFloat64, Shape::kScalar, "", "particles the sign filter keeps"}},
        "per-frame statistics"},
   };
+  for (auto& c :
+       stats::interval_columns({"omega_mean", "omega_std", "abs_mean", "abs_std", "ccw_frac"}))
+    s.outputs[1].columns.push_back(std::move(c));
+  for (auto& c : stats::interval_columns({"raw_mean", "raw_std"}, "1/time"))
+    s.outputs[1].columns.push_back(std::move(c));
   s.figures = {
       {"spin",
        FigureKind::kSeries,
@@ -106,7 +114,8 @@ Rotation::Rotation(const ParamValues& params)
     : sign_(params.get_string("sign") == "ccw"  ? 1
             : params.get_string("sign") == "cw" ? -1
                                                 : 0),
-      axis_(static_cast<int>(params.get_int("axis")) - 1) {}
+      axis_(static_cast<int>(params.get_int("axis")) - 1),
+      bootstrap_(stats::BootstrapSettings::from(params)) {}
 
 void Rotation::compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) {
   const int d = frame.dim;
@@ -141,6 +150,9 @@ void Rotation::compute(const FrameInfo& frame, const InputTables& inputs, Output
   auto o_mag = pt.add_values<double>("magnitude");
   auto o_shown = pt.add_values<std::uint8_t>("shown");
   stats::RunningStats raw, mag;
+  const stats::BlockBootstrap boot(bootstrap_, frame.cell, d, n, frame.index);
+  stats::BlockedMoments raw_blocks, mag_blocks, ccw_blocks;
+  const auto x = particles.column("position").values<double>();
   std::vector<double> mags;
   std::int64_t ccw = 0, shown = 0;
   for (std::size_t k = 0; k < n; ++k) {
@@ -160,24 +172,41 @@ void Rotation::compute(const FrameInfo& frame, const InputTables& inputs, Output
     mag.add(std::sqrt(m2));
     mags.push_back(std::sqrt(m2));
     ccw += wk > 0.0;
+    const int block = boot.block_of(x.data() + k * d);
+    raw_blocks.add(wk, block);
+    mag_blocks.add(std::sqrt(m2), block);
+    if (!std::isnan(wk)) ccw_blocks.add(wk > 0.0 ? 1.0 : 0.0, block);
   }
 
   const double set = static_cast<double>(raw.count());
   outputs.set("particles", std::move(pt));
-  outputs.set("scalars", make_frame_scalars({
-                             {"L_norm", lnorm},
-                             {"spin_bar", spin * inv},
-                             {"omega_mean", raw.mean() * inv},
-                             {"omega_std", raw.std() * inv},
-                             {"abs_mean", mag.mean() * inv},
-                             {"abs_std", mag.std() * inv},
-                             {"abs_q90", stats::quantile(std::move(mags), 0.9) * inv},
-                             {"raw_mean", raw.mean()},
-                             {"raw_std", raw.std()},
-                             {"ccw_frac", set > 0 ? static_cast<double>(ccw) / set : stats::kNaN},
-                             {"particles", set},
-                             {"shown", static_cast<double>(shown)},
-                         }));
+  std::vector<std::pair<std::string, double>> scalars = {
+      {"L_norm", lnorm},
+      {"spin_bar", spin * inv},
+      {"omega_mean", raw.mean() * inv},
+      {"omega_std", raw.std() * inv},
+      {"abs_mean", mag.mean() * inv},
+      {"abs_std", mag.std() * inv},
+      {"abs_q90", stats::quantile(std::move(mags), 0.9) * inv},
+      {"raw_mean", raw.mean()},
+      {"raw_std", raw.std()},
+      {"ccw_frac", set > 0 ? static_cast<double>(ccw) / set : stats::kNaN},
+      {"particles", set},
+      {"shown", static_cast<double>(shown)},
+  };
+  if (boot.on()) {
+    // Intervals of the normalised statistics: those of the raw ones over |L-bar|.
+    const auto r = boot.intervals(raw_blocks), m = boot.intervals(mag_blocks);
+    auto scaled = [&](stats::Interval i) { return stats::Interval{i.lo * inv, i.hi * inv}; };
+    stats::append_interval(scalars, "omega_mean", scaled(r.mean));
+    stats::append_interval(scalars, "omega_std", scaled(r.std));
+    stats::append_interval(scalars, "abs_mean", scaled(m.mean));
+    stats::append_interval(scalars, "abs_std", scaled(m.std));
+    stats::append_interval(scalars, "raw_mean", r.mean);
+    stats::append_interval(scalars, "raw_std", r.std);
+    stats::append_interval(scalars, "ccw_frac", boot.intervals(ccw_blocks).mean);
+  }
+  outputs.set("scalars", make_frame_scalars(scalars));
 }
 
 }  // namespace granpipe::plugins

@@ -2,6 +2,7 @@
 // "Rotation"; paper section 3.3, Fig. 12). See README.md beside this file.
 #pragma once
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/measure.hpp>
 
 namespace granpipe::plugins {
@@ -15,6 +16,7 @@ class Rotation final : public Measure {
  private:
   int sign_;  ///< +1: counter-clockwise only, -1: clockwise only, 0: all
   int axis_;  ///< 3D: the axis (0-based) whose component the sign filter and means use
+  stats::BootstrapSettings bootstrap_;
 };
 
 }  // namespace granpipe::plugins

@@ -26,6 +26,7 @@ MeasureSpec VoidCells::spec() {
       "walks around trees are counted but left out. Valence m^i = edges on the walk (an edge "
       "walked twice counts twice). Cells and their vertices share one schema with "
       "delaunay_cells.";
+  s.params = stats::bootstrap_params();
   s.inputs = {
       {"particles", RowKind::kParticle, {ports::position()}, "the frame's particles"},
       ports::graph(true),
@@ -83,10 +84,15 @@ MeasureSpec VoidCells::spec() {
       {"map", FigureKind::kCellMap, "cells", {"valence"}, "", "Void cells coloured by valence mⁱ"},
   };
   s.polygons = {{"cells", "vertices"}};
+  // The bootstrap's intervals, blocks by cell centroid.
+  for (auto& c : stats::interval_columns({"m_mean", "m_std"}, ""))
+    s.outputs[2].columns.push_back(std::move(c));
+  for (auto& c : stats::interval_columns({"m_cov"})) s.outputs[2].columns.push_back(std::move(c));
   return s;
 }
 
-VoidCells::VoidCells(const ParamValues&) {}
+VoidCells::VoidCells(const ParamValues& params)
+    : bootstrap_(stats::BootstrapSettings::from(params)) {}
 
 void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) {
   if (frame.dim != 2)
@@ -229,6 +235,8 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
   auto o_cen = ct.add_values<double>("centroid", Shape::kVector);
   auto o_first = ct.add_values<std::int64_t>("first");
   stats::RunningStats m;
+  const stats::BlockBootstrap boot(bootstrap_, frame.cell, 2, n, frame.index);
+  stats::BlockedMoments m_blocks;
   double area_sum = 0.0;
   for (std::size_t i = 0; i < cells; ++i) {
     o_val[i] = valence[i];
@@ -237,6 +245,7 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
     o_cen[2 * i + 1] = centroids[i][1];
     o_first[i] = first[i];
     m.add(valence[i]);
+    m_blocks.add(valence[i], boot.block_of(centroids[i].data()));
     area_sum += areas[i];
   }
   Table vt(RowKind::kVertex, v_particle.size(), 2);
@@ -258,21 +267,27 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
   const double cell_area = frame.cell.volume();
   outputs.set("cells", std::move(ct));
   outputs.set("vertices", std::move(vt));
-  outputs.set("scalars",
-              make_frame_scalars({
-                  {"cells", static_cast<double>(cells)},
-                  {"m_mean", m.mean()},
-                  {"m_std", m.std()},
-                  {"m_cov", m.cov()},
-                  {"area_sum", area_sum},
-                  {"area_fraction", area_sum / cell_area},
-                  {"faces", static_cast<double>(faces)},
-                  {"outer", static_cast<double>(outer)},
-                  {"wrapping", static_cast<double>(wrapping)},
-                  {"degenerate", static_cast<double>(degenerate)},
-                  {"euler", static_cast<double>(vertices_on_graph) - static_cast<double>(E) / 2.0 +
-                                static_cast<double>(faces)},
-              }));
+  std::vector<std::pair<std::string, double>> scalars = {
+      {"cells", static_cast<double>(cells)},
+      {"m_mean", m.mean()},
+      {"m_std", m.std()},
+      {"m_cov", m.cov()},
+      {"area_sum", area_sum},
+      {"area_fraction", area_sum / cell_area},
+      {"faces", static_cast<double>(faces)},
+      {"outer", static_cast<double>(outer)},
+      {"wrapping", static_cast<double>(wrapping)},
+      {"degenerate", static_cast<double>(degenerate)},
+      {"euler", static_cast<double>(vertices_on_graph) - static_cast<double>(E) / 2.0 +
+                    static_cast<double>(faces)},
+  };
+  if (boot.on()) {
+    const auto i = boot.intervals(m_blocks);
+    stats::append_interval(scalars, "m_mean", i.mean);
+    stats::append_interval(scalars, "m_std", i.std);
+    stats::append_interval(scalars, "m_cov", i.cov);
+  }
+  outputs.set("scalars", make_frame_scalars(scalars));
   const auto counts = stats::integer_histogram(valence);
   const std::size_t bins = cells > 0 ? counts.size() : 0;
   Table ht(RowKind::kBin, bins, 2);

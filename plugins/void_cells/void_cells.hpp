@@ -3,6 +3,7 @@
 // section 3.1). See README.md beside this file.
 #pragma once
 
+#include <granpipe/block_bootstrap.hpp>
 #include <granpipe/measure.hpp>
 
 #include <cstdint>
@@ -17,6 +18,7 @@ class VoidCells final : public Measure {
   void compute(const FrameInfo& frame, const InputTables& inputs, OutputTables& outputs) override;
 
  private:
+  stats::BootstrapSettings bootstrap_;
   // Per-worker scratch, reused across frames.
   std::vector<std::int64_t> sorted_, rev_, slot_, walk_;
   std::vector<double> angle_;

@@ -143,6 +143,36 @@ class RunningStats {
   double mean_ = 0.0, m2_ = 0.0;
 };
 
+/// One variable's values by block: each block's count, mean and M2, so that a replicate's
+/// Mean and Std follow from sums over the blocks it drew. A value with block < 0 is not kept
+/// (the bootstrap is off); NaN is left out, as RunningStats does. The intervals:
+/// granpipe/block_bootstrap.hpp.
+class BlockedMoments {
+ public:
+  void add(double x, int block) {
+    if (block < 0) return;
+    if (static_cast<std::size_t>(block) >= blocks_.size())
+      blocks_.resize(static_cast<std::size_t>(block) + 1);
+    blocks_[static_cast<std::size_t>(block)].add(x);
+  }
+  /// Adds a set of values accumulated elsewhere (one source's pairs) to a block.
+  void add(const RunningStats& values, int block) {
+    if (block < 0) return;
+    if (static_cast<std::size_t>(block) >= blocks_.size())
+      blocks_.resize(static_cast<std::size_t>(block) + 1);
+    blocks_[static_cast<std::size_t>(block)].merge(values);
+  }
+  void merge(const BlockedMoments& o) {
+    if (o.blocks_.size() > blocks_.size()) blocks_.resize(o.blocks_.size());
+    for (std::size_t b = 0; b < o.blocks_.size(); ++b) blocks_[b].merge(o.blocks_[b]);
+  }
+  void clear() { blocks_.clear(); }
+  const std::vector<RunningStats>& blocks() const { return blocks_; }
+
+ private:
+  std::vector<RunningStats> blocks_;
+};
+
 /// Median and interquartile range of the three heterogeneity measures (robust beside Mean and
 /// Std: a few pairs with a near-zero |abar| do not move them).
 struct HeterogeneityQuantiles {
@@ -192,23 +222,30 @@ struct HeterogeneityStats {
   RunningStats par, perp, align;
   std::int64_t negative = 0;
   HeterogeneityQuantiles quantiles;
+  /// By bootstrap block (values added with a block >= 0): par, perp, align and the
+  /// indicator of a negative participation, whose mean is neg_frac.
+  BlockedMoments par_blocks, perp_blocks, align_blocks, negative_blocks;
 
+  /// `block`: the value's bootstrap block (BlockBootstrap::block_of), -1 without one.
   template <class A, class B>
-  void add(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar) {
-    push(participation(a, abar), nonconformity(a, abar), alignment(a, abar));
+  void add(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar, int block = -1) {
+    push(participation(a, abar), nonconformity(a, abar), alignment(a, abar), block);
   }
-  void add(double a, double abar) {
-    push(participation(a, abar), nonconformity(a, abar), alignment(a, abar));
+  void add(double a, double abar, int block = -1) {
+    push(participation(a, abar), nonconformity(a, abar), alignment(a, abar), block);
   }
-  /// Adds values computed elsewhere (another normalisation); `key` identifies the value for
-  /// the quantiles' sample.
-  void add_values(double p, double n, double a) { push(p, n, a); }
+  /// Adds values computed elsewhere (another normalisation).
+  void add_values(double p, double n, double a, int block = -1) { push(p, n, a, block); }
   void merge(const HeterogeneityStats& o) {
     par.merge(o.par);
     perp.merge(o.perp);
     align.merge(o.align);
     negative += o.negative;
     quantiles.merge(o.quantiles);
+    par_blocks.merge(o.par_blocks);
+    perp_blocks.merge(o.perp_blocks);
+    align_blocks.merge(o.align_blocks);
+    negative_blocks.merge(o.negative_blocks);
   }
   /// negative / (values with a defined participation); NaN for an empty set.
   double neg_frac() const {
@@ -239,12 +276,17 @@ struct HeterogeneityStats {
   }
 
  private:
-  void push(double p, double n, double a) {
+  void push(double p, double n, double a, int block) {
     par.add(p);
     perp.add(n);
     align.add(a);
     negative += p < 0.0;
     quantiles.add(p, n, a, static_cast<std::uint64_t>(added_++));
+    if (block < 0) return;
+    par_blocks.add(p, block);
+    perp_blocks.add(n, block);
+    align_blocks.add(a, block);
+    if (!std::isnan(p)) negative_blocks.add(p < 0.0 ? 1.0 : 0.0, block);
   }
   std::int64_t added_ = 0;  // the quantiles' keys: values in the order added
 };
