@@ -34,22 +34,22 @@ def at(series, eps22, column):
 
 def main(path):
     with results.Results(path) as r:
-        print("| reading | Mean(σ∘σ̄) at ε22 ≈ −0.0005 / −0.005 / −0.01 | its range after ε22 = −0.0005 "
+        print("| reading | Mean(σ∘σ̄), ε22 = 0 / −0.0005 / −0.005 / −0.01 | Std(σ∥σ̄), ε22 = 0 / −0.001 / −0.01 "
               "| Std(p∥p̄) | Std(q∥q̄) | q∥q̄ < 0 |")
         print("| --- | --- | --- | --- | --- | --- |")
-        print("| the paper | below 0.6, little change | little change | 0.60 | 1.0 | about 15% |")
+        print("| the paper | below 0.6, little change during loading | decreases at small strains, then "
+              "increases | 0.60 | 1.0 | about 15% |")
         for node, what in READINGS.items():
             if node not in r.nodes:
                 continue
             s = r.series(node)
-            a = [at(s, e, "align_mean")[0] for e in (-0.0005, -0.005, -0.01)]
-            later = s[s["strain_yy"] <= -0.0005 + 1e-6]["align_mean"]
+            a = " / ".join(f"{at(s, e, 'align_mean')[0]:.3f}" for e in (0.0, -0.0005, -0.005, -0.01))
+            d = " / ".join(f"{at(s, e, 'par_std')[0]:.3f}" for e in (0.0, -0.001, -0.01))
             p, _ = at(s, -0.005, "p_par_std")
             q, _ = at(s, -0.005, "q_par_std")
             neg, e = at(s, -0.005, "q_neg_frac")
-            print(f"| `{node}`: {what} | {a[0]:.3f} / {a[1]:.3f} / {a[2]:.3f} | "
-                  f"{later.min():.3f}–{later.max():.3f} | {p:.3f} | {q:.3f} | {100 * neg:.1f}% |")
-        print(f"\nStd and the negative share at ε22 = {e:.5f} (the frame nearest −0.005).")
+            print(f"| `{node}`: {what} | {a} | {d} | {p:.3f} | {q:.3f} | {100 * neg:.1f}% |")
+        print(f"\nThe last three at ε22 = {e:.5f}, the frame nearest −0.005.")
 
 
 if __name__ == "__main__":
