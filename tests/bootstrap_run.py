@@ -22,7 +22,7 @@ def check(ok, what):
         print("FAIL:", what)
 
 
-def pipeline(name, boot, jobs_dm=1, block=4.0):
+def pipeline(name, boot, jobs_dm=1, block=4.0, figures=False):
     params = f"bootstrap: {boot}, bootstrap_block: {block}"
     text = f"""source: {{format: h5md, path: {WORK}/t.h5, rates: finite_difference, rate_interval: 100}}
 nodes:
@@ -37,7 +37,7 @@ nodes:
     inputs: {{cells: void_cells.cells, vertices: void_cells.vertices}}
     params: {{{params}}}
   motion: {{plugin: discrete_metric, inputs: {{graph: coordination}}, params: {{rho_max: 4, threads: {jobs_dm}, {params}}}}}
-output: {{dir: {WORK}/{name}, want: [coordination, fabric, stress, rotation, void_cells, deformation, motion]}}
+output: {{dir: {WORK}/{name}, want: [coordination, fabric, stress, rotation, void_cells, deformation, motion]{", figures: [svg]" if figures else ""}}}
 """
     path = os.path.join(WORK, name + ".yaml")
     with open(path, "w") as f:
@@ -45,8 +45,8 @@ output: {{dir: {WORK}/{name}, want: [coordination, fabric, stress, rotation, voi
     return path
 
 
-def run(name, boot, jobs=1, jobs_dm=1, block=4.0):
-    p = pipeline(name, boot, jobs_dm, block)
+def run(name, boot, jobs=1, jobs_dm=1, block=4.0, figures=False):
+    p = pipeline(name, boot, jobs_dm, block, figures)
     r = subprocess.run([GRANPIPE, "run", p, "-j", str(jobs), "-q"], capture_output=True, text=True)
     check(r.returncode == 0, f"{name}: exit {r.returncode}: {r.stderr[-2000:]}")
     return h5py.File(os.path.join(WORK, name, "results.h5"), "r")
@@ -78,8 +78,8 @@ output: {trajectory: t.h5, frames_every: 4000, rate_interval: 100}
 subprocess.run([GRANPIPE, "simulate", os.path.join(WORK, "scene.yaml"), "--out", WORK, "-q"], check=True,
                capture_output=True)
 
-on = run("on", 300)
-off = run("off", 0)
+on = run("on", 300, figures=True)
+off = run("off", 0, figures=True)
 two = run("two", 300, jobs=2, jobs_dm=2)
 wide = run("wide", 300, block=8.0)
 tiny = run("tiny", 300, block=0.5)
@@ -91,7 +91,7 @@ for node, plugin in plugins.items():
     names = declared_intervals(plugin)
     check(len(names) >= 2, f"{plugin}: declares no interval columns")
     if plugin == "discrete_metric":  # the per-rho flattening of the rho table's columns
-        names = [n for n in names if n.endswith(("_rho1", "_rho2", "_rho3", "_rho4"))]
+        names = [n for n in names if any(f"_rho{r}_" in n for r in (1, 2, 3, 4))]
     scalars = on[f"nodes/{node}/scalars"]
     for name in names:
         check(name in scalars, f"{node}: {name} not written with bootstrap on")
@@ -101,9 +101,9 @@ for node, plugin in plugins.items():
         a = scalars[name][...]
         b = two[f"nodes/{node}/scalars"][name][...]
         check(np.array_equal(a, b, equal_nan=True), f"{node}: {name} differs at -j 2")
-    for name in [n for n in names if n.endswith("_lo") or "_lo_rho" in n]:
-        hi_name = name.replace("_lo", "_hi")
-        stat_name = name.replace("_lo", "")
+    for name in [n for n in names if n.endswith("_lo")]:
+        hi_name = name[:-3] + "_hi"
+        stat_name = name[:-3]
         if name not in scalars or stat_name not in scalars:
             continue
         lo, hi, stat = scalars[name][...], scalars[hi_name][...], scalars[stat_name][...]
@@ -120,6 +120,14 @@ for node, plugin in plugins.items():
     for name in off[f"nodes/{node}/scalars"]:
         a, b = off[f"nodes/{node}/scalars"][name][...], scalars[name][...]
         check(np.array_equal(a, b, equal_nan=True), f"{node}: {name} changed by the bootstrap")
+
+# The report draws each interval as a band under its series (a filled curve between _lo and
+# _hi), and none without them.
+for fig in ["coordination_topology", "stress_conformity", "deformation_conformity"]:
+    with open(os.path.join(WORK, "on", "figures", fig + ".gp")) as f:
+        check("filledcurves" in f.read(), f"{fig}: no band with the bootstrap on")
+    with open(os.path.join(WORK, "off", "figures", fig + ".gp")) as f:
+        check("filledcurves" not in f.read(), f"{fig}: a band without the bootstrap")
 
 # The block size reaches the measures (its effect at paper size: bench/README.md,
 # "The bootstrap's cost and its block size"; the widening by correlated blocks is tested on

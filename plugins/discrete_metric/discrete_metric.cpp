@@ -81,6 +81,14 @@ struct DepthLimitedQueue {
 };
 
 /// Mean-type statistics without their own quantiles (those are sampled per thread).
+/// An interval column of the rho table flattened into the frame scalars: par_mean_lo at
+/// rho = 3 is par_mean_rho3_lo, the interval of the series par_mean_rho3 (the report draws it
+/// as that series' band).
+std::string flattened_interval(const std::string& interval, int rho) {
+  const std::size_t cut = interval.size() - 3;  // "_lo" or "_hi"
+  return interval.substr(0, cut) + "_rho" + std::to_string(rho) + interval.substr(cut);
+}
+
 stats::HeterogeneityStats quantile_free() {
   stats::HeterogeneityStats h;
   h.quantiles = stats::HeterogeneityQuantiles(0);
@@ -227,7 +235,7 @@ MeasureSpec DiscreteMetric::spec() {
   for (int r = 1; r <= 10; ++r)
     for (const auto& c : intervals) {
       frame_cols.push_back(c);
-      frame_cols.back().name += "_rho" + std::to_string(r);
+      frame_cols.back().name = flattened_interval(c.name, r);
     }
   s.outputs = {
       {"rho", RowKind::kBin, rho_cols, "per-rho statistics, rho = 1 .. rho_max"},
@@ -490,7 +498,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
       stats::append_intervals(ci, "", blocked[r], boot);
       for (std::size_t c = 0; c < ci.size(); ++c) {
         ci_cols[c][r - 1] = ci[c].second;
-        row.add(ci[c].first + "_rho" + std::to_string(r), ci[c].second);
+        row.add(flattened_interval(ci[c].first, r), ci[c].second);
       }
     }
   }

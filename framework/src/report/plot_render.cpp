@@ -286,7 +286,7 @@ bool series_panel(const Reader& rd, const Panel& p, const std::string& tag, Gnup
   const auto [x, default_xlabel] = rd.series_x(p.against);
   const std::string xlabel = p.xlabel.empty() ? default_xlabel : p.xlabel;
   Columns cols = {x};
-  std::vector<std::string> plots, units;
+  std::vector<std::string> plots, units, bands;
   for (std::size_t li = 0; li < p.lines.size(); ++li) {
     const Line& l = p.lines[li];
     const auto a = rd.series(l.y);
@@ -323,9 +323,29 @@ bool series_panel(const Reader& rd, const Panel& p, const std::string& tag, Gnup
             y[k] = NAN;
       }
       cols.push_back(y);
+      const std::size_t y_col = cols.size();
+      // A confidence interval beside the column (COLUMN_lo and COLUMN_hi, as a measure's
+      // bootstrap writes them) is drawn as a band in the line's colour, under the lines.
+      if (comps.size() == 1 && a->width() == 1 && !l.relative_to_first && !l.divide_by_first &&
+          !l.mask) {
+        ValueRef lo = l.y, hi = l.y;
+        lo.column += "_lo";
+        hi.column += "_hi";
+        const auto lo_v = rd.series_values(lo), hi_v = rd.series_values(hi);
+        if (lo_v.size() == y.size() && hi_v.size() == y.size() && !y.empty()) {
+          cols.push_back(lo_v);
+          cols.push_back(hi_v);
+          const std::string colour = l.color.empty() ? " lc " + std::to_string(plots.size() + 1)
+                                                     : " lc rgb '" + l.color + "'";
+          bands.push_back("$" + tag + " using 1:" + std::to_string(cols.size() - 1) + ":" +
+                          std::to_string(cols.size()) +
+                          " with filledcurves fs transparent solid 0.2 noborder" + colour +
+                          " notitle");
+        }
+      }
       std::string title = l.title.empty() ? l.y.column : l.title;
       if (comps.size() > 1) title += "_" + names[static_cast<std::size_t>(q)];
-      plots.push_back("$" + tag + " using 1:" + std::to_string(cols.size()) +
+      plots.push_back("$" + tag + " using 1:" + std::to_string(y_col) +
                       line_style(l, plots.size(), 0) + " title " + gp_string(title));
     }
     units.push_back(rd.unit(l.y));
@@ -344,7 +364,9 @@ bool series_panel(const Reader& rd, const Panel& p, const std::string& tag, Gnup
             : "set ylabel " + gp_string(p.ylabel))
     << key_for(plots.size()) << "set grid"
     << "set autoscale xfix";
-  g << plot_command(plots);
+  std::vector<std::string> all = bands;
+  all.insert(all.end(), plots.begin(), plots.end());
+  g << plot_command(all);
   out.lines = plots.size();
   return true;
 }
