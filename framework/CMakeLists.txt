@@ -73,7 +73,7 @@ if(GRANPIPE_SANITIZE)
 endif()
 install(TARGETS granpipe_testing EXPORT granpipeTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
-add_executable(granpipe src/main.cpp src/simulate_command.cpp)
+add_executable(granpipe src/main.cpp src/simulate_command.cpp src/initial_packing.cpp)
 target_link_libraries(granpipe PRIVATE granpipe_core granpipe_sim CLI11::CLI11)
 set_target_properties(granpipe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 granpipe_warnings(granpipe)

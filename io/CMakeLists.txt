@@ -24,7 +24,8 @@ add_library(granpipe_io STATIC
   src/kinematics.cpp
   src/fit_sums_avx512.cpp
   src/lammps/lammps_source.cpp
-  src/lammps/lammps_writer.cpp)
+  src/lammps/lammps_writer.cpp
+  src/lammps/lammps_data.cpp)
 target_include_directories(granpipe_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${HDF5_INCLUDE_DIRS})
 target_link_libraries(granpipe_io PUBLIC granpipe_sdk ${HDF5_C_LIBRARIES} PRIVATE granpipe_dump_parser ZLIB::ZLIB spdlog::spdlog)
 target_compile_definitions(granpipe_io PUBLIC ${HDF5_DEFINITIONS})

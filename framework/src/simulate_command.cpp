@@ -1,5 +1,7 @@
 #include "simulate_command.hpp"
 
+#include "initial_packing.hpp"
+
 #include "directory_lock.hpp"
 
 #include <spdlog/spdlog.h>
@@ -106,6 +108,18 @@ std::string read_text(const fs::path& file) {
 int cmd_simulate(const SimulateOptions& o) {
   try {
     sim::dem::Scene scene = sim::dem::parse_scene_file(o.scene);
+    // A start from an existing packing: read before anything is created, so that a bad file
+    // costs nothing; its count and dimension are the scene's from here on (also on --resume,
+    // whose checkpoint is of that dimension).
+    std::optional<Frame> initial;
+    if (scene.initial) {
+      initial = read_initial_packing(*scene.initial, scene.dimension, scene.dimension_given);
+      scene.dimension = initial->info.dim;
+      scene.particles = static_cast<std::int64_t>(initial->particles.rows());
+      spdlog::info("{}: starting from {} ({} particles, {}D; contact histories start at zero)",
+                   o.scene.string(), scene.initial->from.string(), scene.particles,
+                   scene.dimension);
+    }
     // One default with `run -j`: all cores, but no more than one thread per kParticlesPerThread
     // particles: a step of 1,000 disks is too short for the pool's two wake-ups a step (2
     // threads ran the quickstart in 13.2 s against 7.1 s on one). A DEM run is reproducible
@@ -179,7 +193,8 @@ int cmd_simulate(const SimulateOptions& o) {
         spdlog::info("{}: {} steps; {}", stage, done, status);
       }
     };
-    const sim::dem::SimulationReport r = sim::dem::run_scene(scene, sinks, ck);
+    const sim::dem::SimulationReport r =
+        sim::dem::run_scene(scene, sinks, ck, initial ? &*initial : nullptr);
     if (bar) bar->finish();
     const std::int64_t frames = trajectory.finish();
     thermo.finish();

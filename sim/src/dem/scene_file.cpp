@@ -108,8 +108,38 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
   }
   if (!root.IsMap()) throw InputError(file.string() + ":1:1: a scene is a mapping");
   c.keys(root, "the scene",
-         {"particles", "material", "time_step", "skin", "threads", "stages", "output"});
+         {"particles", "initial", "material", "time_step", "skin", "threads", "stages", "output"});
+  if (const auto in = root["initial"]) {
+    c.keys(in, "initial", {"from", "frame", "format"});
+    if (!in["from"]) c.fail(in, "initial: 'from' (the packing's file) is needed");
+    InitialState init;
+    init.from = c.get<std::string>(in["from"], "initial.from", "a path");
+    if (init.from.empty()) c.fail(in["from"], "initial.from must be a path");
+    if (init.from.is_relative()) init.from = file.parent_path() / init.from;
+    if (in["frame"])
+      init.frame = c.integer(in["frame"], "initial.frame (negative: from the end)", -kMaxParticles,
+                             kMaxParticles);
+    if (in["format"]) {
+      init.format = c.get<std::string>(in["format"], "initial.format", "a format name");
+      if (init.format != "auto" && init.format != "h5md" && init.format != "lammps" &&
+          init.format != "liggghts" && init.format != "lammps_data")
+        c.fail(in["format"],
+               "initial.format must be auto, h5md, lammps, liggghts or lammps_data "
+               "(got '" +
+                   init.format + "')");
+    }
+    const auto m = in["from"].Mark();
+    init.where =
+        file.string() + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+    s.initial = std::move(init);
+  }
   if (const auto p = root["particles"]) {
+    if (s.initial)
+      for (const char* k : {"count", "diameter", "seed", "solid_fraction"})
+        if (p[k])
+          c.fail(p[k], std::string("particles.") + k +
+                           ": the particles come from initial.from (only particles.dimension "
+                           "may be given, and must agree with the file)");
     c.keys(p, "particles", {"count", "dimension", "diameter", "seed", "solid_fraction"});
     if (p["count"]) {
       // The memory a count needs is checked against the machine before the run
@@ -120,6 +150,7 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
       s.dimension = c.get<int>(p["dimension"], "particles.dimension", "2 or 3");
       if (s.dimension != 2 && s.dimension != 3)
         c.fail(p["dimension"], "particles.dimension must be 2 or 3");
+      s.dimension_given = true;
     }
     if (const auto d = p["diameter"]) {
       c.keys(d, "particles.diameter", {"min", "max"});

@@ -87,6 +87,57 @@ System<D> sparse_packing(const Scene& s) {
   return sys;
 }
 
+/// The system of an existing packing (a scene's `initial:`): the frame's cell and particles,
+/// their velocities (the frame's total velocity: the cell is at rest as the run starts) and
+/// spins where it has them; contact histories start at zero. The skin is the scene's times
+/// the packing's mean diameter, as the random start's lengths are in mean diameters.
+template <int D>
+System<D> packing_from(const Frame& f, const Scene& s) {
+  const std::string where = s.initial ? s.initial->where + ": " + s.initial->from.string() : "";
+  auto fail = [&](const std::string& what) { throw InputError(where + ": " + what); };
+  if (f.info.dim != D)
+    fail("the packing is " + std::to_string(f.info.dim) + "D, the scene " + std::to_string(D) +
+         "D (particles.dimension)");
+  for (int a = 0; a < D; ++a)
+    if (!f.info.cell.periodic(a))
+      fail(std::string("the cell is not periodic along ") + "xyz"[a] +
+           ": granpipe's DEM runs in a fully periodic cell");
+  const Table& t = f.particles;
+  if (t.rows() == 0) fail("the frame has no particles");
+  const Column* rc = t.find(particle_col::kRadius);
+  if (!rc)
+    fail(
+        "the frame has no 'radius' column (a LAMMPS dump needs radius or diameter among its "
+        "columns)");
+  const auto id = t.column(particle_col::kId).values<std::int64_t>();
+  const auto rad = rc->values<double>();
+  const auto x = t.column(particle_col::kPosition).values<double>();
+  const Column* vc = t.find(particle_col::kVelocity);
+  const Column* wc = t.find(particle_col::kAngularVelocity);
+  double mean_d = 0;
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    if (!(rad[k] > 0) || !std::isfinite(rad[k]))
+      fail("particle id " + std::to_string(id[k]) + " has radius " + std::to_string(rad[k]) +
+           ": a radius must be positive and finite");
+    mean_d += 2 * rad[k];
+  }
+  mean_d /= static_cast<double>(t.rows());
+  const Mat<D> h = f.info.cell.h().topLeftCorner<D, D>();
+  const Vec<D> origin = f.info.cell.origin().head<D>();
+  System<D> sys(h, origin, s.material, s.skin * mean_d);
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    const Vec<D> xk = Eigen::Map<const Vec<D>>(x.data() + k * D);
+    if (!xk.allFinite()) fail("particle id " + std::to_string(id[k]) + " has no finite position");
+    sys.add(id[k], xk, rad[k]);
+    if (vc) sys.u[k] = Eigen::Map<const Vec<D>>(vc->values<double>().data() + k * D);
+    if (wc && wc->components() == Spin<D>::RowsAtCompileTime)
+      sys.w[k] = Eigen::Map<const Spin<D>>(wc->values<double>().data() + k * wc->components());
+    if (!sys.u[k].allFinite() || !sys.w[k].allFinite())
+      fail("particle id " + std::to_string(id[k]) + " has a velocity that is not finite");
+  }
+  return sys;
+}
+
 template <int D>
 Frame frame_of(const System<D>& s, std::int64_t index) {
   Frame f;
@@ -168,17 +219,22 @@ constexpr std::uint32_t kCheckpointVersion = 2;  // 2: checksummed sections
 template <int D>
 class Run {
  public:
-  Run(const Scene& scene, const SimulationSinks& sinks, const CheckpointOptions& ck)
+  Run(const Scene& scene, const SimulationSinks& sinks, const CheckpointOptions& ck,
+      const Frame* initial)
       : scene_(scene),
         sinks_(sinks),
         ck_(ck),
+        initial_(initial),
         s_(Mat<D>::Identity(), Vec<D>::Zero(), scene.material, scene.skin) {}
 
   SimulationReport operator()() {
     if (ck_.resume) {
       load_checkpoint();
     } else {
-      s_ = sparse_packing<D>(scene_);
+      if (scene_.initial && !initial_)
+        throw InternalError("run_scene: the scene starts from " + scene_.initial->from.string() +
+                            " but no packing was given");
+      s_ = initial_ ? packing_from<D>(*initial_, scene_) : sparse_packing<D>(scene_);
       write_thermo_header();
       s_.compute_forces();
     }
@@ -489,6 +545,7 @@ class Run {
   const Scene& scene_;
   const SimulationSinks& sinks_;
   const CheckpointOptions& ck_;
+  const Frame* initial_;
   System<D> s_;
   SimulationReport rep_;
   std::size_t stage_ = 0;
@@ -507,11 +564,11 @@ class Run {
 }  // namespace
 
 SimulationReport run_scene(const Scene& scene, const SimulationSinks& sinks,
-                           const CheckpointOptions& checkpoint) {
+                           const CheckpointOptions& checkpoint, const Frame* initial) {
   if (checkpoint.resume || checkpoint.every > 0)
     if (checkpoint.file.empty()) throw InputError("dem: checkpoints need a file");
-  if (scene.dimension == 2) return Run<2>(scene, sinks, checkpoint)();
-  return Run<3>(scene, sinks, checkpoint)();
+  if (scene.dimension == 2) return Run<2>(scene, sinks, checkpoint, initial)();
+  return Run<3>(scene, sinks, checkpoint, initial)();
 }
 
 }  // namespace granpipe::sim::dem

@@ -30,6 +30,17 @@ struct Stage {
   double max_rate = 0.0;  ///< servo's largest strain rate per time (0: from the time step)
 };
 
+/// A start from an existing packing instead of the random sparse one (`initial:` in a scene):
+/// its particles (id, radius, position, velocity and angular velocity where the file has them)
+/// and its cell; contact histories start at zero. The host reads it (framework's
+/// initial_packing) and hands the frame to run_scene.
+struct InitialState {
+  std::filesystem::path from;   ///< relative paths are resolved against the scene's folder
+  std::int64_t frame = 0;       ///< negative: from the end (-1 the last)
+  std::string format = "auto";  ///< auto, h5md, lammps, liggghts, lammps_data
+  std::string where;            ///< "SCENE:LINE:COL" of `initial.from`, for messages
+};
+
 struct Scene {
   std::filesystem::path file;  ///< for messages and relative paths
   int dimension = 2;
@@ -37,6 +48,8 @@ struct Scene {
   double d_min = 0.56, d_max = 1.7;  ///< diameters uniform in [d_min, d_max], rescaled to mean 1
   std::uint64_t seed = 1;
   double solid_fraction = 0.3;  ///< of the random sparse start
+  bool dimension_given = false;         ///< the scene sets particles.dimension
+  std::optional<InitialState> initial;  ///< start from this packing (then no count, diameters)
   Material material;
   double time_step = 0.2;  ///< fraction of the critical step; above 1 is refused
   double skin = 0.1;       ///< Verlet skin, x mean diameter

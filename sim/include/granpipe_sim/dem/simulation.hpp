@@ -64,7 +64,10 @@ struct SimulationReport {
 /// uninterrupted run's bit for bit, for the same thread count.
 /// @throws InputError for a scene that cannot run (e.g. more particles than fit), FileIOError
 /// for a checkpoint that cannot be read or belongs to another scene.
+/// `initial`: the packing to start from when the scene has `initial:` (a frame the host read
+/// from initial.from; packing_from checks it), else nullptr and the random sparse start.
 SimulationReport run_scene(const Scene& scene, const SimulationSinks& sinks,
-                           const CheckpointOptions& checkpoint = {});
+                           const CheckpointOptions& checkpoint = {},
+                           const Frame* initial = nullptr);
 
 }  // namespace granpipe::sim::dem
