@@ -20,7 +20,7 @@ target_compile_definitions(bench_rate_geometry PRIVATE GRANPIPE_SOURCE_DIR="${CM
 granpipe_warnings(bench_rate_geometry)
 
 add_executable(bench_dem bench_dem.cpp)
-target_link_libraries(bench_dem PRIVATE granpipe_sim)
+target_link_libraries(bench_dem PRIVATE granpipe_sim granpipe_io)
 granpipe_warnings(bench_dem)
 
 add_executable(bench_statics bench_statics.cpp)

@@ -272,9 +272,13 @@ void System<D>::compute_forces() {
     auto& to = t_part_[t];
     fo.assign(n, Vec<D>::Zero());
     to.assign(n, Spin<D>::Zero());
-    sums_part_[t] = ContactSums{};
+    // The sums on this thread's stack, stored once at the end: the threads' entries of
+    // sums_part_ share cache lines, and updating them per pair made 2 threads slower than 1
+    // (false sharing: 0.77x on the paper's packing).
+    ContactSums sums;
     const std::size_t lo = np * t / T, hi = np * (t + 1) / T;
-    for (std::size_t k = lo; k < hi; ++k) pair_force(pairs_[k], fo, to, sums_part_[t]);
+    for (std::size_t k = lo; k < hi; ++k) pair_force(pairs_[k], fo, to, sums);
+    sums_part_[t] = sums;
   });
   pool_->run([&](int t) {
     // The particles' totals, threads' parts added in thread order.

@@ -1,8 +1,10 @@
 // A persistent fork-join pool for the DEM's per-step loops: run(job) calls job(t) for
 // t = 0 .. threads-1 (t = 0 on the calling thread) and returns when all are done. Threads
-// stay parked between steps, so a step pays two wake-ups, not thread creation.
+// spin briefly, then park, between phases: a step pays no thread creation and, while it
+// runs, no sleeping wake-ups.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -23,45 +25,66 @@ class ForkJoin {
     {
       std::lock_guard<std::mutex> lock(m_);
       stop_ = true;
-      ++generation_;
+      generation_.fetch_add(1, std::memory_order_release);
     }
     go_.notify_all();
     for (auto& w : workers_) w.join();
   }
-
   int threads() const { return threads_; }
-
   void run(const std::function<void(int)>& job) {
     if (threads_ == 1) return job(0);
+    job_ = &job;
+    pending_.store(threads_ - 1, std::memory_order_relaxed);
     {
       std::lock_guard<std::mutex> lock(m_);
-      job_ = &job;
-      pending_ = threads_ - 1;
-      ++generation_;
+      generation_.fetch_add(1, std::memory_order_release);  // publishes job_ and pending_
     }
     go_.notify_all();
     job(0);
-    std::unique_lock<std::mutex> lock(m_);
-    done_.wait(lock, [this] { return pending_ == 0; });
+    // Spin a while before sleeping: a phase of a step lasts tens to hundreds of
+    // microseconds, and a futex wake-up on a VM costs about as much (measured: 2 threads gave
+    // 1.09x over 1 on the paper's packing with wake-ups only).
+    for (int spin = 0; pending_.load(std::memory_order_acquire) != 0; ++spin) {
+      if (spin < kSpin) {
+        pause();
+        continue;
+      }
+      std::unique_lock<std::mutex> lock(m_);
+      done_.wait(lock, [this] { return pending_.load(std::memory_order_acquire) == 0; });
+      break;
+    }
     job_ = nullptr;
   }
 
  private:
+  /// About 50 us of spinning (a pause is 10-40 ns): longer than a step's gap between phases,
+  /// short enough that a pool left idle soon sleeps.
+  static constexpr int kSpin = 4000;
+  static void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+
   void loop(int t) {
     std::uint64_t seen = 0;
     while (true) {
-      const std::function<void(int)>* job = nullptr;
-      {
+      for (int spin = 0; spin < kSpin && generation_.load(std::memory_order_acquire) == seen;
+           ++spin)
+        pause();
+      if (generation_.load(std::memory_order_acquire) == seen) {
         std::unique_lock<std::mutex> lock(m_);
-        go_.wait(lock, [&] { return generation_ != seen; });
-        seen = generation_;
-        if (stop_) return;
-        job = job_;
+        go_.wait(lock, [&] { return generation_.load(std::memory_order_acquire) != seen; });
       }
-      (*job)(t);
+      seen = generation_.load(std::memory_order_acquire);
       {
         std::lock_guard<std::mutex> lock(m_);
-        if (--pending_ == 0) done_.notify_one();
+        if (stop_) return;
+      }
+      (*job_)(t);
+      if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+        std::lock_guard<std::mutex> lock(m_);
+        done_.notify_one();
       }
     }
   }
@@ -71,8 +94,8 @@ class ForkJoin {
   std::mutex m_;
   std::condition_variable go_, done_;
   const std::function<void(int)>* job_ = nullptr;
-  int pending_ = 0;
-  std::uint64_t generation_ = 0;
+  std::atomic<int> pending_{0};
+  std::atomic<std::uint64_t> generation_{0};
   bool stop_ = false;
 };
 
