@@ -12,6 +12,8 @@ import h5py
 import numpy as np
 
 BUILD, WORK = sys.argv[1], sys.argv[2]
+PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples", "paper",
+                       "report_profile.yaml")
 GRANPIPE = os.path.join(BUILD, "granpipe")
 failures = []
 
@@ -37,7 +39,7 @@ nodes:
     inputs: {{cells: void_cells.cells, vertices: void_cells.vertices}}
     params: {{{params}}}
   motion: {{plugin: discrete_metric, inputs: {{graph: coordination}}, params: {{rho_max: 4, threads: {jobs_dm}, {params}}}}}
-output: {{dir: {WORK}/{name}, want: [coordination, fabric, stress, rotation, void_cells, deformation, motion]{", figures: [svg]" if figures else ""}}}
+output: {{dir: {WORK}/{name}, want: [coordination, fabric, stress, rotation, void_cells, deformation, motion]{", figures: [svg], report: {profile: " + PROFILE + "}" if figures else ""}}}
 """
     path = os.path.join(WORK, name + ".yaml")
     with open(path, "w") as f:
@@ -128,6 +130,19 @@ for fig in ["coordination_topology", "stress_conformity", "deformation_conformit
         check("filledcurves" in f.read(), f"{fig}: no band with the bootstrap on")
     with open(os.path.join(WORK, "off", "figures", fig + ".gp")) as f:
         check("filledcurves" not in f.read(), f"{fig}: a band without the bootstrap")
+
+# The report's comparison table gives each number its interval, "4.11 [4.09, 4.12]".
+def number_row(run, column):
+    with open(os.path.join(WORK, run, "report.html")) as f:
+        html = f.read()
+    i = html.find("coordination.scalars." + column)
+    return html[html.rfind("<tr", 0, i):i] if i >= 0 else ""
+
+
+row_on, row_off = number_row("on", "n_eff_mean"), number_row("off", "n_eff_mean")
+check(row_on != "" and row_off != "", "report.html lacks the n_eff_mean number")
+check("[" in row_on and "]" in row_on, f"no interval beside n_eff_mean: {row_on[-300:]}")
+check("[" not in row_off, f"an interval without the bootstrap: {row_off[-300:]}")
 
 # The block size reaches the measures (its effect at paper size: bench/README.md,
 # "The bootstrap's cost and its block size"; the widening by correlated blocks is tested on

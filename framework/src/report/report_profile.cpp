@@ -274,6 +274,13 @@ NumberText number_text(const ProfileNumber& n, const PlotContext& c) {
     if (!std::isfinite(x)) return std::string("—");
     return n.percent ? significant(100 * x, n.digits) + "%" : significant(x, n.digits);
   };
+  // A confidence interval beside the value (VALUE_lo, VALUE_hi: a measure's bootstrap) is
+  // shown after it, "0.82 [0.79, 0.85]", at a chosen frame.
+  ValueRef lo_ref = n.value, hi_ref = n.value;
+  lo_ref.column += "_lo";
+  hi_ref.column += "_hi";
+  std::string unused;
+  const std::vector<double> lo = series_of(c, lo_ref, unused), hi = series_of(c, hi_ref, unused);
   std::vector<std::string> values, frames;
   for (const auto& at : n.at) {
     double x = NAN;
@@ -281,6 +288,11 @@ NumberText number_text(const ProfileNumber& n, const PlotContext& c) {
       const std::size_t k = frame_of(c, at.frame);
       if (k < v.size()) x = v[k];
       frames.push_back(frame_text(c, k));
+      if (k < lo.size() && k < hi.size() && std::isfinite(x) && std::isfinite(lo[k]) &&
+          std::isfinite(hi[k])) {
+        values.push_back(shown(x) + " [" + shown(lo[k]) + ", " + shown(hi[k]) + "]");
+        continue;
+      }
     } else {
       for (double e : v)
         if (std::isfinite(e) &&
