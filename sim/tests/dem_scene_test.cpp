@@ -1,6 +1,9 @@
 // Scenes: the file's errors, and whole runs (compaction, then biaxial loading) in 2D and 3D.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <sstream>
 
 #include "granpipe/error.hpp"
@@ -199,4 +202,85 @@ output: {thermo_every: 100, frames_every: 1000, rate_interval: 50}
   EXPECT_NEAR(thermo_column(a.thermo, "strain_zz", "shear").back(), -0.01, 1e-6);
   EXPECT_EQ(a.frames.back().info.dim, 3);
   EXPECT_EQ(a.frames.back().particles.column("angular_velocity").components(), 3);
+}
+
+TEST(Scene, FireCompactionReachesTheTargetsInFewerStepsThanDamping) {
+  // The same frictionless compaction of the quickstart's 1,000 disks to an unbalanced-force
+  // ratio of 1e-3: with FIRE (no local damping) and with local damping 0.1, the examples'
+  // setting (27,648 against 67,515 steps when written; at 400 disks the gain is a fifth).
+  auto scene = [](const std::string& relaxation) {
+    return "particles: {count: 1000, dimension: 2, seed: 1, solid_fraction: 0.4}\n"
+           "material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7}\n"
+           "stages:\n  - {name: c, type: compaction, friction: 0.0, " +
+           relaxation +
+           " mean_stress: 5.0e-4, tolerance: 0.02, unbalanced: 1.0e-3, steps: 400000}\n"
+           "output: {thermo_every: 1000, rate_interval: 0}\n";
+  };
+  const SceneRun fire = run(scene("relaxation: fire,"));
+  const SceneRun damped = run(scene("local_damping: 0.1,"));
+  for (const SceneRun* r : {&fire, &damped}) {
+    const StageReport& c = r->report.stages.at(0);
+    EXPECT_TRUE(c.converged);
+    EXPECT_LT(c.unbalanced, 1e-3);
+    EXPECT_NEAR(c.mean_stress, 5.0, 0.02 * 5.0);
+    EXPECT_GT(c.solid_fraction, 0.8);
+  }
+  EXPECT_LT(fire.report.stages[0].steps, damped.report.stages[0].steps / 2)
+      << "FIRE " << fire.report.stages[0].steps << ", damping " << damped.report.stages[0].steps;
+  // Deterministic, as every stage.
+  EXPECT_EQ(run(scene("relaxation: fire,")).thermo, fire.thermo);
+}
+
+TEST(Scene, FireIsACompactionsAndExcludesLocalDamping) {
+  EXPECT_NE(error_of("stages: [{steps: 10, relaxation: fire}]\n")
+                .find("scene.yaml:1:34: stage.relaxation is a compaction's"),
+            std::string::npos)
+      << error_of("stages: [{steps: 10, relaxation: fire}]\n");
+  EXPECT_NE(error_of("stages: [{type: compaction, relaxation: fast}]\n")
+                .find("stage.relaxation must be damping or fire (got 'fast')"),
+            std::string::npos);
+  EXPECT_NE(error_of("stages: [{type: compaction, relaxation: fire, local_damping: 0.1}]\n")
+                .find("FIRE relaxes without local damping"),
+            std::string::npos);
+  EXPECT_NE(error_of("stages: [{type: compaction, fire_max_step: 0.5}]\n")
+                .find("stage.fire_max_step needs relaxation: fire"),
+            std::string::npos);
+  EXPECT_NE(error_of("stages: [{type: compaction, relaxation: fire, fire_max_step: 1.5}]\n")
+                .find("must be a finite number in (0, 1]"),
+            std::string::npos);
+}
+
+TEST(Scene, AFireCompactionResumedFromItsCheckpointIsBitForBit) {
+  // FIRE's step, mixing and count are part of the checkpoint: a run resumed from the last one
+  // ends exactly where the uninterrupted run ended.
+  const std::string text =
+      "particles: {count: 300, dimension: 2, seed: 4, solid_fraction: 0.4}\n"
+      "material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7}\n"
+      "stages:\n  - {name: c, type: compaction, friction: 0.0, relaxation: fire, mean_stress: "
+      "5.0e-4, tolerance: 0.02, unbalanced: 1.0e-3, steps: 400000}\n"
+      "output: {thermo_every: 1000, rate_interval: 0, checkpoint_every: 3000}\n";
+  const Scene scene = parse_scene_text(text, "scene.yaml");
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("granpipe_fire_checkpoint_" + std::to_string(::getpid()));
+  CheckpointOptions ck;
+  ck.file = file;
+  ck.every = 3000;
+  ck.scene_key = "fire";
+  std::vector<Frame> whole, resumed;
+  SimulationSinks sinks;
+  sinks.frame = [&](const Frame& f) { whole.push_back(f); };
+  const SimulationReport a = run_scene(scene, sinks, ck);
+  ASSERT_GT(a.checkpoints, 1);
+  ASSERT_TRUE(std::filesystem::exists(file));  // the last one, before the end
+  sinks.frame = [&](const Frame& f) { resumed.push_back(f); };
+  ck.resume = true;
+  const SimulationReport b = run_scene(scene, sinks, ck);
+  std::filesystem::remove(file);
+  EXPECT_GT(b.resumed_from, 0);
+  EXPECT_EQ(a.steps, b.steps);
+  ASSERT_FALSE(whole.empty());
+  ASSERT_FALSE(resumed.empty());
+  const auto xa = whole.back().particles.column("position").values<double>();
+  const auto xb = resumed.back().particles.column("position").values<double>();
+  EXPECT_TRUE(std::equal(xa.begin(), xa.end(), xb.begin(), xb.end()));
 }

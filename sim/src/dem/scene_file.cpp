@@ -204,7 +204,7 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
   for (const auto& n : st) {
     c.keys(n, "stage",
            {"name", "type", "friction", "local_damping", "mean_stress", "tolerance", "unbalanced",
-            "steps", "strain", "stress", "max_rate"});
+            "steps", "strain", "stress", "max_rate", "relaxation", "fire_max_step"});
     Stage g;
     g.name = n["name"] ? c.get<std::string>(n["name"], "stage.name", "a string")
                        : "stage" + std::to_string(s.stages.size());
@@ -222,6 +222,24 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
     if (n["tolerance"]) g.tolerance = c.positive(n["tolerance"], "stage.tolerance", 1);
     if (n["unbalanced"]) g.unbalanced = c.positive(n["unbalanced"], "stage.unbalanced", 1);
     if (n["max_rate"]) g.max_rate = c.positive(n["max_rate"], "stage.max_rate");
+    if (n["relaxation"]) {
+      const auto r = c.get<std::string>(n["relaxation"], "stage.relaxation", "damping or fire");
+      if (r == "fire")
+        g.relaxation = Stage::Relaxation::kFire;
+      else if (r != "damping")
+        c.fail(n["relaxation"], "stage.relaxation must be damping or fire (got '" + r + "')");
+      if (g.kind != Stage::Kind::kCompaction)
+        c.fail(n["relaxation"], "stage.relaxation is a compaction's (a loading stage is dynamics)");
+      if (g.relaxation == Stage::Relaxation::kFire && n["local_damping"])
+        c.fail(n["local_damping"], "stage.local_damping: FIRE relaxes without local damping");
+    }
+    if (n["fire_max_step"]) {
+      // A fraction of the critical step, as time_step; above 1 leapfrog is unstable.
+      g.fire_max_step =
+          c.number(n["fire_max_step"], "stage.fire_max_step (x the critical step)", 0, 1, true);
+      if (g.relaxation != Stage::Relaxation::kFire)
+        c.fail(n["fire_max_step"], "stage.fire_max_step needs relaxation: fire");
+    }
     if (n["steps"]) g.steps = c.integer(n["steps"], "stage.steps", 1, kMaxSteps);
     if (g.kind == Stage::Kind::kLoading) {
       if (!n["steps"]) c.fail(n, "stage '" + g.name + "': a loading stage needs steps");

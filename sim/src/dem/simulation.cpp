@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "granpipe/error.hpp"
+#include "granpipe_sim/dem/fire.hpp"
 #include "granpipe_sim/dem/system.hpp"
 
 namespace granpipe::sim::dem {
@@ -212,7 +213,7 @@ void stage_report_fields(Report& r, Visit&& visit) {
 }
 
 constexpr const char* kCheckpointMagic = "granpipe-dem-checkpoint";
-constexpr std::uint32_t kCheckpointVersion = 2;  // 2: checksummed sections
+constexpr std::uint32_t kCheckpointVersion = 3;  // 2: checksummed sections; 3: FIRE's state
 
 /// One run of a scene: the system and the protocol's own state (stage, steps done in it,
 /// frames emitted, the rate pair due, the stress targets), all of which a checkpoint holds.
@@ -298,8 +299,9 @@ class Run {
     emit();
     pair_due_ = scene_.rate_interval > 0 ? s_.steps + scene_.rate_interval : -1;
   }
-  void advance() {
-    s_.step(dt_);
+  void advance() { advance(dt_); }
+  void advance(double dt) {
+    s_.step(dt);
     check_motion();
     if (s_.steps == pair_due_) {
       emit();
@@ -332,6 +334,9 @@ class Run {
       s_.material.mu = g.friction ? *g.friction : scene_.material.mu;
       s_.material.local_damping =
           g.local_damping ? *g.local_damping : scene_.material.local_damping;
+      // FIRE replaces local damping: both would fight over the same velocities.
+      if (g.relaxation == Stage::Relaxation::kFire) s_.material.local_damping = 0;
+      fire_ = FireState{};
       // Each stage's step from its own critical step: a frictionless compaction may take a
       // step sqrt(1 + m r^2 / I) longer (sqrt 3 for disks) than a frictional stage.
       critical_dt_ = s_.critical_time_step();
@@ -376,19 +381,22 @@ class Run {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
   }
 
-  // The servo's largest strain rate: by default 1e-4 of strain per step.
-  double max_rate(const Stage& g) const { return g.max_rate > 0 ? g.max_rate : 1e-4 / dt_; }
+  // The servo's largest strain rate: by default 1e-4 of strain per step (of length dt).
+  double max_rate(const Stage& g, double dt) const {
+    return g.max_rate > 0 ? g.max_rate : 1e-4 / dt;
+  }
 
   // Compression positive: above target -> expand (L > 0). The rate corrects a fraction (gain)
   // of the error per step through the packing's current stiffness K = (1 / D V) sum kn |l|^2
   // (a strain e changes the stress by about K e), so that the servo neither lags on a soft
   // packing nor overshoots on a stiff one.
-  double servo(const Stage& g, double sigma, double target) const {
+  // `dt`: the step the rate will act over (a FIRE compaction's varies).
+  double servo(const Stage& g, double sigma, double target, double dt) const {
     const double gain = g.kind == Stage::Kind::kCompaction ? 0.02 : 0.1;
-    const double rmax = max_rate(g);
+    const double rmax = max_rate(g, dt);
     const double k = s_.stiffness();
     if (!(k > 0)) return -rmax;  // no contacts yet: compress
-    return std::clamp(gain * (sigma - target) / (k * dt_), -rmax, rmax);
+    return std::clamp(gain * (sigma - target) / (k * dt), -rmax, rmax);
   }
 
   /// Returns whether the targets were met before the step limit.
@@ -406,10 +414,12 @@ class Run {
       // Within tolerance the cell is held still so that the packing can come to rest (a
       // servo that keeps moving the walls keeps the forces out of balance); outside it the
       // servo drives the mean stress back.
+      const bool fire = g.relaxation == Stage::Relaxation::kFire;
+      const double dt = fire ? fire_mix(s_, fire_, g.fire_max_step * critical_dt_) : dt_;
       s_.L = Mat<D>::Zero();
       if (std::abs(p - target) >= g.tolerance * target)
-        for (int a = 0; a < D; ++a) s_.L(a, a) = servo(g, p, target);  // isotropic
-      advance();
+        for (int a = 0; a < D; ++a) s_.L(a, a) = servo(g, p, target, dt);  // isotropic
+      advance(dt);
       if (s_.steps % scene_.thermo_every == 0) {
         thermo_row(g);
         if (sinks_.progress) {
@@ -437,7 +447,7 @@ class Run {
         if (auto e = g.strain.find(a); e != g.strain.end())
           s_.L(a, a) = std::log1p(e->second) / T;  // exact for (I + L dt)^n to first order
         else if (auto t = target_.find(a); t != target_.end())
-          s_.L(a, a) = servo(g, sig(a, a), t->second);
+          s_.L(a, a) = servo(g, sig(a, a), t->second, dt_);
       }
       advance();
       if (s_.steps % scene_.thermo_every == 0) {
@@ -479,6 +489,9 @@ class Run {
     a.put(frame_index_);
     a.put(pair_due_);
     a.put(last_written_);
+    a.put(fire_.dt);
+    a.put(fire_.alpha);
+    a.put(fire_.positive);
     a.put(static_cast<std::uint64_t>(target_.size()));
     for (const auto& [axis, t] : target_) {
       a.put(static_cast<std::int32_t>(axis));
@@ -525,6 +538,9 @@ class Run {
     a.get(frame_index_);
     a.get(pair_due_);
     a.get(last_written_);
+    a.get(fire_.dt);
+    a.get(fire_.alpha);
+    a.get(fire_.positive);
     target_.clear();
     for (std::size_t k = a.count(); k > 0; --k) {
       std::int32_t axis = 0;
@@ -559,6 +575,7 @@ class Run {
   std::int64_t pair_due_ = -1;      // step at which the last frame's rate pair is written
   std::int64_t last_written_ = -1;  // step of the last frame written
   std::map<int, double> target_;    // loading: the stress held on each servoed axis
+  FireState fire_;                  // a FIRE compaction's step, mixing and count
 };
 
 }  // namespace

@@ -28,6 +28,11 @@ struct Stage {
   std::map<int, double> strain;         ///< axis -> engineering strain reached at the end
   std::map<int, std::optional<double>> stress;  ///< axis -> target x kn (nullopt: as it starts)
   double max_rate = 0.0;  ///< servo's largest strain rate per time (0: from the time step)
+  /// Compaction: how the packing comes to rest between servo moves. kDamping: the stage's
+  /// local damping at its fixed step; kFire: FIRE (fire.hpp) with no local damping, its step
+  /// up to `fire_max_step` x the critical step.
+  enum class Relaxation { kDamping, kFire } relaxation = Relaxation::kDamping;
+  double fire_max_step = 0.5;
 };
 
 /// A start from an existing packing instead of the random sparse one (`initial:` in a scene):
