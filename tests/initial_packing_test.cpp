@@ -182,6 +182,11 @@ TEST(InitialPackingTest, BadPackingsAreNamedWithTheirPlace) {
        "z.data:13: z = 0.25 in a 2D packing", 3},
       {"from: " + write("twice.data", head + "Atoms # sphere\n\n1 1 1 1 1 1 0\n1 1 1 1 2 2 0\n"),
        "", "twice.data:13: atom id 1 appears twice", 3},
+      {"from: " +
+           write("tilt.data",
+                 "title\n\n2 atoms\n1 atom types\n\n0 4 xlo xhi\n0 4 ylo yhi\n-0.5 0.5 zlo "
+                 "zhi\n0 0.5 0 xy xz yz\n\nAtoms # sphere\n\n1 1 1 1 1 1 0\n2 1 1 1 2 2 0\n"),
+       "", "tilt.data:9: xz and yz tilts in a 2D packing", 3},
       {"from: " + write("nobox.data", "title\n\n2 atoms\n0 4 xlo xhi\n\nAtoms\n\n"), "",
        "no 'ylo yhi' line", 3},
       {"from: x.h5", "particles: {count: 10}\n",

@@ -65,6 +65,17 @@ TEST(BlockBootstrapTest, BlocksOfAShearedCellAndAtHugeOffsets) {
   }
 }
 
+TEST(BlockBootstrapTest, AnAxisThatIsNotPeriodicClampsInsteadOfWrapping) {
+  // A box walled along y: a particle just outside the top wall is in the top row of blocks,
+  // not wrapped to the bottom one; along the periodic x it wraps.
+  const Cell box = Cell::orthogonal(2, {0, 0, 0}, {100, 100, 1}, {true, false, false});
+  const BlockBootstrap boot(settings(10), box, 2, 10000, 0);
+  const double above[2] = {0.5, 100.2}, below[2] = {0.5, -0.3}, right[2] = {100.5, 0.5};
+  EXPECT_EQ(boot.block_of(above), 24 * 25);
+  EXPECT_EQ(boot.block_of(below), 0);
+  EXPECT_EQ(boot.block_of(right), 0);
+}
+
 TEST(BlockBootstrapTest, OffOrEmptyGivesNaNAndNoBlocks) {
   const BlockBootstrap off;
   const double x[2] = {1, 1};

@@ -346,7 +346,9 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   // the intervals do not depend on the thread count. About 1 KB per source at rho_max 10.
   const stats::BlockBootstrap boot(bootstrap_, frame.cell, D, n, frame.index);
   const std::size_t per_rho_stats = 4, per_source = (static_cast<std::size_t>(rho_max_) + 1) * 4;
-  std::vector<stats::RunningStats> source_stats(boot.on() ? sources.size() * per_source : 0);
+  // Kept across frames (as the quantiles are), so a frame does not fault in ~1 KB a source.
+  auto& source_stats = source_stats_;
+  source_stats.assign(boot.on() ? sources.size() * per_source : 0, stats::RunningStats{});
 
   auto worker = [&](std::atomic<std::size_t>& next, int thread) {
     auto& q = quantiles[static_cast<std::size_t>(thread)];

@@ -25,6 +25,7 @@ class DiscreteMetric final : public Measure {
   bool by_magnitudes_;  // normalisation: magnitudes (|L-bar| |l|) instead of |L-bar l|
   std::uint64_t seed_;
   stats::BootstrapSettings bootstrap_;
+  std::vector<stats::RunningStats> source_stats_;  ///< the bootstrap's per-source sums
   /// Per thread and rho, the medians' samples: kept from frame to frame so that their
   /// buffers (0.5 MB each at a paper-size frame) are not faulted in anew each time.
   std::vector<std::vector<stats::HeterogeneityQuantiles>> quantiles_;

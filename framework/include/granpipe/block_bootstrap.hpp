@@ -133,7 +133,7 @@ class BlockBootstrap {
       double f = 0.0;
       for (int q = 0; q < dim_; ++q) f += cell_.h_inverse()(a, q) * (x[q] - cell_.origin()[q]);
       if (!std::isfinite(f)) return -1;
-      f -= std::floor(f);
+      f = cell_.periodic(a) ? f - std::floor(f) : std::clamp(f, 0.0, 1.0);
       const int i = std::min(per_axis_[a] - 1, static_cast<int>(f * per_axis_[a]));
       block = block * per_axis_[a] + i;
     }

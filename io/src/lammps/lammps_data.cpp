@@ -128,6 +128,7 @@ class Reader {
         fail(l.number, "the box's high bound must exceed its low bound");
     } else if (w.size() == 6 && w[3] == "xy" && w[4] == "xz" && w[5] == "yz") {
       tilt_ = {number(l, 0, "xy"), number(l, 1, "xz"), number(l, 2, "yz")};
+      tilt_line_ = l.number;
     }
     // Other header lines (atom types, bonds, extra/atom ...) say nothing granpipe needs.
   }
@@ -214,7 +215,7 @@ class Reader {
     h(0, 2) = tilt_[1];
     h(1, 2) = tilt_[2];
     if (dim_ == 2 && (tilt_[1] != 0.0 || tilt_[2] != 0.0))
-      fail(1, "xz and yz tilts in a 2D packing: a 2D cell tilts in xy only");
+      fail(tilt_line_, "xz and yz tilts in a 2D packing: a 2D cell tilts in xy only");
     Frame f;
     f.info.dim = dim_;
     f.info.cell = Cell(dim_, h, origin, {true, true, dim_ == 3});
@@ -255,6 +256,7 @@ class Reader {
   std::optional<std::int64_t> atoms_;
   std::optional<std::pair<double, double>> bounds_[3];
   std::array<double, 3> tilt_ = {0, 0, 0};
+  std::int64_t tilt_line_ = 0;
   std::vector<std::int64_t> id_;
   std::unordered_map<std::int64_t, std::size_t> row_of_;
   std::vector<double> radius_;
