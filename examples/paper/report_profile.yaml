@@ -50,6 +50,10 @@ numbers:
      theirs: "about 6.5", value: deformation.scalars.top10_over_bottom10, at: -0.0005,
      note: "Negative when the bottom tenth of the cells deforms against the mean field (its
        mean participation is below zero), as in small assemblies"}
+  - {quantity: "its numerator: the top 10%'s mean participation over the mean, moderate strain",
+     theirs: "—", value: deformation.scalars.top10_over_mean, at: -0.0005}
+  - {quantity: "its denominator: the bottom 10%'s over the mean, moderate strain",
+     theirs: "—", value: deformation.scalars.bottom10_over_mean, at: -0.0005}
   - {quantity: "smallest top fraction of cells that accounts for the whole, ε22 = −0.005",
      theirs: "31%", value: deformation.scalars.whole_fraction, at: -0.005, percent: true}
 

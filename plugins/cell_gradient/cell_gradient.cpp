@@ -108,6 +108,12 @@ MeasureSpec CellGradient::spec() {
         {"neg_area_frac", DType::kFloat64, Shape::kScalar, "1", "their share of the area"},
         {"top10_over_bottom10", DType::kFloat64, Shape::kScalar, "1",
          "Mean par of the top 10% of cells over that of the bottom 10%"},
+        {"top10_over_mean", DType::kFloat64, Shape::kScalar, "1",
+         "Mean par of the top 10% of cells over Mean(par): the ratio's numerator, well "
+         "conditioned"},
+        {"bottom10_over_mean", DType::kFloat64, Shape::kScalar, "1",
+         "Mean par of the bottom 10% over Mean(par): the denominator, near 0 when the ratio "
+         "blows up"},
         {"whole_fraction", DType::kFloat64, Shape::kScalar, "1",
          "smallest top fraction of cells whose contributions reach the whole"},
         {"area_mean_L", DType::kFloat64, Shape::kTensor, "1/time", "sum A^i L^i / sum A^i"},
@@ -307,6 +313,8 @@ void CellGradient::compute_d(const FrameInfo& frame, const InputTables& inputs,
   row.add(h_list)
       .add("neg_area_frac", par_area > 0.0 ? neg_area / par_area : nan)
       .add("top10_over_bottom10", deciles.mean[9] != 0.0 ? deciles.mean[0] / deciles.mean[9] : nan)
+      .add("top10_over_mean", het.par.mean() != 0.0 ? deciles.mean[0] / het.par.mean() : nan)
+      .add("bottom10_over_mean", het.par.mean() != 0.0 ? deciles.mean[9] / het.par.mean() : nan)
       .add("whole_fraction", ranked.whole_fraction)
       .add("area_mean_L", amean)
       .add("area_mean_error", lnorm > 0.0 ? (amean - L).norm() / lnorm : nan)

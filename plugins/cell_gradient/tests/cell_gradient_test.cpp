@@ -114,6 +114,8 @@ TEST(CellGradientTest, AffineMotionGivesLBarInEveryVoidCell) {
     // Equal cells, equal participation: each ranked bin's share is its share of the cells
     // (72 cells in 20 bins: 3 or 4 each).
     EXPECT_NEAR(scalar(out, "top10_over_bottom10"), 1.0, 1e-5);
+    EXPECT_NEAR(scalar(out, "top10_over_mean"), 1.0, 1e-5);
+    EXPECT_NEAR(scalar(out, "bottom10_over_mean"), 1.0, 1e-5);
     const auto share = out.find("ranked")->column("share").values<double>();
     const auto count = out.find("ranked")->column("cells").values<std::int64_t>();
     for (std::size_t b = 0; b < share.size(); ++b) EXPECT_NEAR(share[b], count[b] / 72.0, 1e-5);
@@ -150,6 +152,12 @@ TEST(CellGradientTest, AreaWeightedMeanIsLBarUnderNonAffineMotion) {
     }
     EXPECT_NEAR(scalar(out, "area_mean_error"), 0.0, 1e-9) << plugin;
     EXPECT_GT(scalar(out, "perp_mean"), 0.1) << plugin;  // the noise is there
+    // The decile ratio is the quotient of its two well-conditioned parts.
+    EXPECT_NEAR(scalar(out, "top10_over_bottom10"),
+                scalar(out, "top10_over_mean") / scalar(out, "bottom10_over_mean"), 1e-12)
+        << plugin;
+    EXPECT_GT(scalar(out, "top10_over_mean"), 1.0) << plugin;
+    EXPECT_LT(scalar(out, "bottom10_over_mean"), 1.0) << plugin;
   }
   SyntheticFrame f3 = random_packing(3, 150, 6);
   Eigen::MatrixXd L = Eigen::MatrixXd::Identity(3, 3) * 0.01;
