@@ -1,5 +1,5 @@
 """The block bootstrap through a real run: every measure of the paper with `bootstrap: 300` on a
-small biaxial test of granpipe's DEM (the quickstart's protocol at 500 disks). Every interval column a measure declares is written, with lo <= hi,
+small biaxial test of granpipe's DEM (the quickstart's protocol at 500 disks, compacted loosely). Every interval column a measure declares is written, with lo <= hi,
 around its statistic where both are finite; none is written without the parameter; the
 intervals are the same bits at -j 1 and -j 2 and with discrete_metric on 2 threads; the
 statistics themselves are those of a run without it. Usage: bootstrap_run.py BUILD_DIR WORK_DIR (Debian's /usr/bin/python3: h5py)."""
@@ -68,14 +68,15 @@ def declared_intervals(plugin):
 
 os.makedirs(WORK, exist_ok=True)
 with open(os.path.join(WORK, "scene.yaml"), "w") as f:
+    # FIRE and a loose imbalance: the sanitizer build steps about 50 times slower.
     f.write("""particles: {count: 500, dimension: 2, diameter: {min: 0.56, max: 1.7}, seed: 3, solid_fraction: 0.4}
 material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
 time_step: 0.2
 skin: 0.1
 stages:
-  - {name: compaction, type: compaction, friction: 0.0, local_damping: 0.1, mean_stress: 5.0e-4, tolerance: 0.02, unbalanced: 2.0e-3, steps: 400000}
-  - {name: biaxial, strain: {yy: -0.004}, stress: {xx: initial}, steps: 12000}
-output: {trajectory: t.h5, frames_every: 4000, rate_interval: 100}
+  - {name: compaction, type: compaction, friction: 0.0, relaxation: fire, mean_stress: 5.0e-4, tolerance: 0.05, unbalanced: 2.0e-2, steps: 400000}
+  - {name: biaxial, strain: {yy: -0.004}, stress: {xx: initial}, steps: 6000}
+output: {trajectory: t.h5, frames_every: 2000, rate_interval: 100}
 """)
 subprocess.run([GRANPIPE, "simulate", os.path.join(WORK, "scene.yaml"), "--out", WORK, "-q"], check=True,
                capture_output=True)

@@ -73,8 +73,8 @@ TEST(InitialPackingTest, OurOwnTrajectoryContinuesFromItsLastFrame) {
   std::ofstream(d / "pack.yaml")
       << "particles: {count: 300, dimension: 2, seed: 5, solid_fraction: 0.4}\n"
          "material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7}\n"
-         "stages:\n  - {name: compaction, type: compaction, friction: 0.0, local_damping: 0.1, "
-         "mean_stress: 5.0e-4, tolerance: 0.02, unbalanced: 5.0e-3, steps: 400000}\n"
+         "stages:\n  - {name: compaction, type: compaction, friction: 0.0, relaxation: fire, "
+         "mean_stress: 5.0e-4, tolerance: 0.05, unbalanced: 2.0e-2, steps: 400000}\n"
          "output: {trajectory: packed.h5, rate_interval: 0}\n";
   ASSERT_EQ(sh(kBin + " simulate -q " + (d / "pack.yaml").string() + " --out " + d.string()).code,
             0);
