@@ -76,6 +76,20 @@ TEST(BlockBootstrapTest, AnAxisThatIsNotPeriodicClampsInsteadOfWrapping) {
   EXPECT_EQ(boot.block_of(right), 0);
 }
 
+TEST(BlockBootstrapTest, ATinyBlockOnALargeFrameIsRefusedNotAllocated) {
+  // 10^6 particles with blocks of 10^-3 spacings: 10^12 blocks; the error says what to change.
+  try {
+    BlockBootstrap(settings(1000, 1e-3), square(1000), 2, 1000000, 0);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("use a larger bootstrap_block or fewer replicates"),
+              std::string::npos)
+        << e.what();
+  }
+  // At the limit's other side: 1000 replicates of 625 blocks is 5 MB.
+  EXPECT_EQ(BlockBootstrap(settings(1000), square(100), 2, 10000, 0).blocks(), 625);
+}
+
 TEST(BlockBootstrapTest, OffOrEmptyGivesNaNAndNoBlocks) {
   const BlockBootstrap off;
   const double x[2] = {1, 1};

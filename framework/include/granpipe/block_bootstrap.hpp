@@ -80,6 +80,8 @@ inline std::vector<ParamSpec> bootstrap_params() {
 class BlockBootstrap {
  public:
   static constexpr double kLevel = 0.95;
+  /// The most the replicates' draws may take (1 GiB: 1000 replicates of 134,000 blocks).
+  static constexpr double kMaxDrawBytes = 1024.0 * 1024 * 1024;
 
   /// Off: block_of gives -1 and every interval is NaN.
   BlockBootstrap() = default;
@@ -95,13 +97,24 @@ class BlockBootstrap {
     if (!(volume > 0.0) || !std::isfinite(volume)) return;
     const double spacing = std::pow(volume / static_cast<double>(particles), 1.0 / dim);
     length_ = s.block * spacing;
-    int blocks = 1;
+    double cells = 1;
     for (int a = 0; a < dim; ++a) {
       // The distance between the faces across axis a: 1 / |row a of h^-1|.
       const double width = 1.0 / cell.h_inverse().row(a).head(dim).norm();
-      per_axis_[a] = std::max(1, static_cast<int>(std::floor(width / length_)));
-      blocks *= per_axis_[a];
+      const double n = std::max(1.0, std::floor(width / length_));
+      cells *= n;
+      per_axis_[a] = static_cast<int>(std::min(n, 1e9));
     }
+    // The draw matrix is replicates x blocks doubles: a tiny block on a large frame would ask
+    // for terabytes (or overflow the count), so it is refused with what to change.
+    const double bytes = cells * static_cast<double>(s.replicates) * sizeof(double);
+    if (cells > 1e9 || bytes > kMaxDrawBytes)
+      throw InputError("bootstrap: " + std::to_string(s.replicates) + " replicates of " +
+                       std::to_string(cells) + " blocks (bootstrap_block " +
+                       std::to_string(s.block) + " spacings) need " +
+                       std::to_string(bytes / (1 << 30)) +
+                       " GiB of draws; use a larger bootstrap_block or fewer replicates");
+    const int blocks = static_cast<int>(cells);
     draws_ = Eigen::MatrixXd::Zero(s.replicates, blocks);
     // splitmix64 (a counter through its mixer): the same draws on every platform and build.
     const std::uint64_t base = QuantileSketch::hash(static_cast<std::uint64_t>(s.seed)) ^
