@@ -1,6 +1,6 @@
 // Benchmarks of the kinematic measures (issue "Kinematic heterogeneity"): discrete_metric
-// (rho <= 10) at 10,816 disks with 1 and 2 threads, its scaling to 10^6 disks, the
-// speed/accuracy trade of sample_sources, and cell gradients per frame. Through the real
+// (rho <= 10) at 10,816 disks with 1 and 2 threads, its two BFS side by side, its scaling to 10^6
+// disks, the speed/accuracy trade of sample_sources, and cell gradients per frame. Through the real
 // loader, on the jittered-lattice packings of bench_measures.hpp. Figures, not pass/fail.
 // Usage: bench_kinematics [--quick]
 #include <spdlog/spdlog.h>
@@ -33,16 +33,21 @@ void scene(Bench& b, int side, int reps, bool trade) {
   const OutputTables coord = b.run("coordination", "coordination", f, in, reps);
   in.set("graph", coord.find("graph"));
   OutputTables exact;
-  for (const std::int64_t threads : {1, 2}) {
-    ParamValues p;
-    p.set("threads", threads);
-    const auto t0 = Clock::now();
-    exact = b.run("discrete_metric, " + std::to_string(threads) + " thread(s)", "discrete_metric",
-                  f, in, reps, p);
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count() / reps;
-    std::printf("  %-28s %.3g pairs (rho 1..10) per frame, %.3g pairs/s\n", "", pairs_total(exact),
-                pairs_total(exact) / s);
-  }
+  // The BFS one source at a time (tree: the reference) against 64 at once (auto), alternated.
+  for (int round = 0; round < 2; ++round)
+    for (const char* bfs : {"tree", "auto"})
+      for (const std::int64_t threads : {1, 2}) {
+        ParamValues p;
+        p.set("threads", threads);
+        p.set("bfs", std::string(bfs));
+        const auto t0 = Clock::now();
+        exact = b.run("discrete_metric, bfs " + std::string(bfs) + ", " + std::to_string(threads) +
+                          " thread(s)",
+                      "discrete_metric", f, in, reps, p);
+        const double s = std::chrono::duration<double>(Clock::now() - t0).count() / reps;
+        std::printf("  %-28s %.3g pairs (rho 1..10) per frame, %.3g pairs/s\n", "",
+                    pairs_total(exact), pairs_total(exact) / s);
+      }
   const OutputTables vc = b.run("void_cells", "void_cells", f, in, reps);
   in.set("cells", vc.find("cells"));
   in.set("vertices", vc.find("vertices"));

@@ -201,6 +201,104 @@ TEST(StatsTest, HugeAndTinyMagnitudesKeepParticipationAndNonconformity) {
   EXPECT_NEAR(nonconformity(V2(1.0, 1e-9), V2(1.0, 0.0)), 1e-9, 1e-24);
 }
 
+// heterogeneity(): the three measures from one set of dot products, against the three
+// functions: to a few ulps on random vectors over magnitudes 1e-70..1e70 and nearly parallel
+// pairs; the same NaNs at the edge cases; and the functions themselves at the extremes.
+TEST(StatsTest, FusedHeterogeneityEqualsTheThreeFunctions) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1, 1), e(-70, 70);
+  auto check = [](const auto& a, const auto& abar) {
+    const Heterogeneity h = heterogeneity(a, abar);
+    const double p = participation(a, abar), n = nonconformity(a, abar), c = alignment(a, abar);
+    // A dot product's rounding is relative to |a| |abar|, not to a . abar: both forms are off
+    // by up to a few ulps of |a| / |abar| in par and perp.
+    const double scale = a.norm() / abar.norm();
+    EXPECT_NEAR(h.par, p, 1e-14 * (std::abs(p) + scale))
+        << a.transpose() << " | " << abar.transpose();
+    EXPECT_NEAR(h.perp, n, 1e-14 * (std::abs(n) + scale))
+        << a.transpose() << " | " << abar.transpose();
+    EXPECT_NEAR(h.align, c, 1e-14) << a.transpose() << " | " << abar.transpose();
+  };
+  for (int k = 0; k < 20000; ++k) {
+    const double sa = std::pow(10.0, e(rng)), sb = std::pow(10.0, e(rng));
+    check(V2(u(rng), u(rng)) * sa, V2(u(rng), u(rng)) * sb);
+    check(Eigen::Vector3d(u(rng), u(rng), u(rng)) * sa,
+          Eigen::Vector3d(u(rng), u(rng), u(rng)) * sb);
+    const V2 b(u(rng), u(rng));
+    check(V2(b * 3.0 + V2(-b[1], b[0]) * 1e-9), b);  // nearly parallel
+  }
+  for (const double scale : {1e-300, 1e-200, 1e200, 1e300}) {  // beyond 2^250: the functions
+    const Heterogeneity h = heterogeneity(V2(3 * scale, 4 * scale), V2(2 * scale, 0));
+    EXPECT_NEAR(h.par, 1.5, 1e-15) << scale;
+    EXPECT_NEAR(h.perp, 2.0, 1e-15) << scale;
+    EXPECT_NEAR(h.align, 0.6, 1e-15) << scale;
+  }
+  const double nan = kNaN;
+  const Heterogeneity zero_abar = heterogeneity(V2(1, 2), V2(0, 0));
+  EXPECT_TRUE(std::isnan(zero_abar.par) && std::isnan(zero_abar.perp) &&
+              std::isnan(zero_abar.align));
+  const Heterogeneity zero_a = heterogeneity(V2(0, 0), V2(1, 2));
+  EXPECT_EQ(zero_a.par, 0.0);
+  EXPECT_EQ(zero_a.perp, 0.0);
+  EXPECT_TRUE(std::isnan(zero_a.align));
+  // Non-finite values: whatever the three functions give (they are called).
+  auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
+  for (const V2& bad : {V2(nan, 1), V2(INFINITY, 1)})
+    for (const auto& [a, abar] : {std::pair{bad, V2(1, 2)}, std::pair{V2(1, 2), bad}}) {
+      const Heterogeneity h = heterogeneity(a, abar);
+      EXPECT_TRUE(same(h.par, participation(a, abar)))
+          << a.transpose() << " | " << abar.transpose();
+      EXPECT_TRUE(same(h.perp, nonconformity(a, abar)));
+      EXPECT_TRUE(same(h.align, alignment(a, abar)));
+    }
+}
+
+// RunningStats::of (two passes over a batch) against adding the values one at a time: the same
+// count and NaN count, mean and variance to rounding, under a large offset too; empty and
+// all-NaN batches as add() leaves them; merging batches equals one pass.
+TEST(StatsTest, MomentsOfABatchEqualAddingOneByOne) {
+  std::mt19937_64 rng(22);
+  std::normal_distribution<double> g(0, 1);
+  for (const double offset : {0.0, 1e9}) {
+    std::vector<double> v(5000);
+    for (auto& x : v) x = offset + g(rng);
+    v[17] = kNaN;
+    v[4000] = kNaN;
+    RunningStats one;
+    for (double x : v) one.add(x);
+    const RunningStats batch = RunningStats::of(v);
+    EXPECT_EQ(batch.count(), 4998);
+    EXPECT_EQ(batch.nan_count(), 2);
+    // The reference in long double: the batch's mean within 3 ulps of it; Welford's update
+    // rounds its mean at every value, a walk of sqrt(5000) ulps (1e-5 at offset 1e9).
+    long double sum = 0, m2 = 0;
+    for (double x : v)
+      if (!std::isnan(x)) sum += x;
+    const long double mean = sum / 4998;
+    for (double x : v)
+      if (!std::isnan(x)) m2 += (x - mean) * (x - mean);
+    const double ulp = std::nextafter(offset + 1.0, 1e300) - (offset + 1.0);
+    EXPECT_NEAR(batch.mean(), static_cast<double>(mean), 3 * ulp);
+    EXPECT_NEAR(one.mean(), static_cast<double>(mean), 300 * ulp);
+    EXPECT_NEAR(batch.variance(), static_cast<double>(m2 / 4998), 1e-12 * batch.variance());
+    EXPECT_NEAR(one.variance(), batch.variance(), (1e-13 + 1e-15 * offset) * batch.variance());
+    const double tol = 1e-13 + 3 * ulp;
+    RunningStats halves = RunningStats::of(std::span<const double>(v).first(2000));
+    halves.merge(RunningStats::of(std::span<const double>(v).subspan(2000)));
+    EXPECT_NEAR(halves.mean(), batch.mean(), tol);
+    // Chan's merge takes the difference of two means each held to an ulp of the offset.
+    EXPECT_NEAR(halves.variance(), batch.variance(), (1e-12 + 1e-17 * offset) * batch.variance());
+  }
+  EXPECT_EQ(RunningStats::of({}).count(), 0);
+  EXPECT_TRUE(std::isnan(RunningStats::of({}).mean()));
+  const std::vector<double> nans = {kNaN, kNaN};
+  EXPECT_EQ(RunningStats::of(nans).nan_count(), 2);
+  EXPECT_TRUE(std::isnan(RunningStats::of(nans).std()));
+  const std::vector<double> three = {1.0, 2.0, 6.0};
+  EXPECT_DOUBLE_EQ(RunningStats::of(three).mean(), 3.0);
+  EXPECT_DOUBLE_EQ(RunningStats::of(three).variance(), 14.0 / 3.0);  // (4 + 1 + 9) / 3
+}
+
 // QuantileSketch: exact while the set fits (equal to stats::quantile); beyond, a sample chosen
 // by key, identical however the set is split and merged, and within its stated rank error.
 TEST(QuantileSketchTest, ExactSmallSetsAndOrderFreeSamples) {

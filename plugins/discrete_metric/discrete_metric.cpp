@@ -1,15 +1,20 @@
 #include "discrete_metric.hpp"
 
+#include "batched_bfs.hpp"
+
 #include <granpipe/block_bootstrap.hpp>
 #include <granpipe/graph.hpp>
 #include <granpipe/mean_field.hpp>
+#include <granpipe/morton_order.hpp>
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
 #include <atomic>
+#include <bit>
 #include <boost/graph/breadth_first_search.hpp>
 #include <boost/graph/compressed_sparse_row_graph.hpp>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -80,7 +85,6 @@ struct DepthLimitedQueue {
   }
 };
 
-/// Mean-type statistics without their own quantiles (those are sampled per thread).
 /// An interval column of the rho table flattened into the frame scalars: par_mean_lo at
 /// rho = 3 is par_mean_rho3_lo, the interval of the series par_mean_rho3 (the report draws it
 /// as that series' band).
@@ -89,23 +93,32 @@ std::string flattened_interval(const std::string& interval, int rho) {
   return interval.substr(0, cut) + "_rho" + std::to_string(rho) + interval.substr(cut);
 }
 
-stats::HeterogeneityStats quantile_free() {
-  stats::HeterogeneityStats h;
-  h.quantiles = stats::HeterogeneityQuantiles(0);
-  return h;
-}
+/// Per rho, the values of one chunk's pairs, kept until the chunk ends and then reduced to
+/// moments in two passes (RunningStats::of): no division per pair, as Welford's adds take.
+struct PairValues {
+  std::vector<std::vector<double>> par, perp, align, length;  // [rho][pair]
+  explicit PairValues(int rho_max)
+      : par(rho_max + 1), perp(rho_max + 1), align(rho_max + 1), length(rho_max + 1) {}
+  void clear() {
+    for (auto* v : {&par, &perp, &align, &length})
+      for (auto& r : *v) r.clear();
+  }
+};
 
 /// Statistics of one chunk of sources (merged in chunk order: thread-count independent).
 struct Accumulator {
-  std::vector<stats::HeterogeneityStats> het;        // per rho
-  std::vector<stats::RunningStats> length;           // |l| per rho
-  std::vector<std::int64_t> pairs;                   // per rho
+  std::vector<stats::RunningStats> par, perp, align, length;  // per rho
+  std::vector<std::int64_t> negative;                         // per rho: v-hat . L-bar l < 0
+  std::vector<std::int64_t> pairs;                            // per rho
   std::vector<std::int64_t> ill;                     // per rho: |L-bar l| < 0.1 |L-bar| |l|
   std::vector<double> n_sum, t_sum, mn_sum, mt_sum;  // per (rho, theta bin)
   std::vector<std::int64_t> bin_count;
   Accumulator(int rho_max, int bins)
-      : het(rho_max + 1, quantile_free()),
+      : par(rho_max + 1),
+        perp(rho_max + 1),
+        align(rho_max + 1),
         length(rho_max + 1),
+        negative(rho_max + 1, 0),
         pairs(rho_max + 1, 0),
         ill(rho_max + 1, 0),
         n_sum((rho_max + 1) * bins, 0.0),
@@ -113,10 +126,23 @@ struct Accumulator {
         mn_sum(n_sum.size(), 0.0),
         mt_sum(n_sum.size(), 0.0),
         bin_count(n_sum.size(), 0) {}
+  /// The chunk's buffered values into its moments; empties the buffers.
+  void take(PairValues& v) {
+    for (std::size_t r = 0; r < par.size(); ++r) {
+      par[r] = stats::RunningStats::of(v.par[r]);
+      perp[r] = stats::RunningStats::of(v.perp[r]);
+      align[r] = stats::RunningStats::of(v.align[r]);
+      length[r] = stats::RunningStats::of(v.length[r]);
+    }
+    v.clear();
+  }
   void merge(const Accumulator& o) {
-    for (std::size_t r = 0; r < het.size(); ++r) {
-      het[r].merge(o.het[r]);
+    for (std::size_t r = 0; r < par.size(); ++r) {
+      par[r].merge(o.par[r]);
+      perp[r].merge(o.perp[r]);
+      align[r].merge(o.align[r]);
       length[r].merge(o.length[r]);
+      negative[r] += o.negative[r];
       pairs[r] += o.pairs[r];
       ill[r] += o.ill[r];
     }
@@ -128,9 +154,74 @@ struct Accumulator {
       bin_count[b] += o.bin_count[b];
     }
   }
+  double neg_frac(int r) const {
+    return par[r].count() > 0
+               ? static_cast<double>(negative[r]) / static_cast<double>(par[r].count())
+               : stats::kNaN;
+  }
 };
 
-constexpr std::size_t kChunk = 256;      // sources per chunk
+/// The theta bin of a pair (2D): floor(theta / 90 * bins) with theta = atan2(|l_y|, |l_x|) in
+/// degrees, found by comparing |l_y| with tan(edge) |l_x|; within 1e-9 of an edge it takes
+/// atan2 itself, so the bin is always the one atan2 gives.
+class ThetaBins {
+ public:
+  explicit ThetaBins(int bins) : bins_(bins), tan_edge_(bins + 1, 0.0) {
+    for (int b = 1; b < bins; ++b)
+      tan_edge_[b] = std::tan(std::numbers::pi / 2 * static_cast<double>(b) / bins);
+  }
+  int bin(double lx, double ly) const {
+    const double ax = std::abs(lx), ay = std::abs(ly);
+    int b = 0;  // edges passed, without a branch per edge
+    for (int e = 1; e < bins_; ++e) b += ay >= tan_edge_[e] * ax;
+    const bool near_low = b > 0 && std::abs(ay - tan_edge_[b] * ax) <= 1e-9 * ay;
+    const bool near_high = b + 1 < bins_ && std::abs(ay - tan_edge_[b + 1] * ax) <= 1e-9 * ay;
+    if (!near_low && !near_high) return b;
+    const double theta = std::atan2(ay, ax) * 180.0 / std::numbers::pi;
+    return std::min(bins_ - 1, static_cast<int>(theta / 90.0 * bins_));
+  }
+
+ private:
+  int bins_;
+  std::vector<double> tan_edge_;
+};
+
+/// True when a path of rho_max contacts could reach half across the cell along a periodic
+/// axis (its displacement then depends on the path's winding): only there must the branch
+/// vector be summed along the BFS tree. The margin covers the rounding of the widths.
+template <int D>
+bool ball_can_wrap(const GraphView& g, std::span<const double> x, const Cell& cell, int rho_max) {
+  double longest = 0.0;
+  for (std::size_t e = 0; e < g.edges(); ++e)
+    longest = std::max(longest, g.branch<D>(static_cast<std::int64_t>(e), x, cell).norm());
+  if (!std::isfinite(longest)) return true;
+  for (int a = 0; a < D; ++a) {
+    if (!cell.periodic(a)) continue;
+    const double width = 1.0 / cell.h_inverse().row(a).head(D).norm();
+    if (!(static_cast<double>(rho_max) * longest < 0.5 * width * (1.0 - 1e-9))) return true;
+  }
+  return false;
+}
+
+/// Cell::min_image with the rounding inlined (x86-64's baseline has no round instruction, and
+/// nearbyint is a library call per component per pair): adding and taking away 1.5 * 2^52
+/// rounds to nearest even, as nearbyint does, for |s| < 2^51; beyond, nearbyint itself.
+template <int D>
+Eigen::Matrix<int, D, 1> min_image(const Cell& cell, Eigen::Matrix<double, D, 1>& dx) {
+  constexpr double kMagic = 0x1.8p52;
+  const Eigen::Matrix<double, D, 1> s = cell.h_inverse().topLeftCorner<D, D>() * dx;
+  Eigen::Matrix<int, D, 1> n = Eigen::Matrix<int, D, 1>::Zero();
+  for (int a = 0; a < D; ++a) {
+    if (!cell.periodic(a)) continue;
+    // Not folded away: without -ffast-math (s + c) - c is no identity to the compiler.
+    const double r = std::abs(s[a]) < 0x1p51 ? (s[a] + kMagic) - kMagic : std::nearbyint(s[a]);
+    n[a] = -static_cast<int>(r);
+  }
+  dx += cell.h().topLeftCorner<D, D>() * n.template cast<double>();
+  return n;
+}
+
+constexpr std::size_t kChunk = 256;      // sources per chunk (BFS one source at a time)
 constexpr std::size_t kSampled = 16384;  // values per rho kept for medians and quartiles
 
 /// Calls f on every BFS tree edge: the pair at its target is first reached through it. The
@@ -195,6 +286,17 @@ MeasureSpec DiscreteMetric::spec() {
        "|L-bar l| (the paper; ill-posed for pairs nearly perpendicular to a rank-deficient "
        "L-bar); magnitudes: over (|L-bar| |l|)^2 and |L-bar| |l| instead, well-posed for "
        "every L-bar (alignment is the same)"},
+      {"bfs",
+       ParamType::kString,
+       std::string("auto"),
+       "",
+       {},
+       {},
+       {"auto", "tree"},
+       "auto: 64 sources at once (bit-parallel BFS, sources in Morton order) with l the "
+       "minimum-image separation wherever no path of rho_max contacts reaches half across the "
+       "cell, tree elsewhere; tree: Boost's BFS from each source with l summed along its tree "
+       "path (the reference; auto differs from it by rounding only)"},
       {"threads",
        ParamType::kInt,
        std::int64_t{1},
@@ -227,7 +329,9 @@ MeasureSpec DiscreteMetric::spec() {
   std::vector<ColumnSpec> frame_cols = {
       {"sources", DType::kFloat64, Shape::kScalar, "", "BFS sources used"},
       {"sample_fraction", DType::kFloat64, Shape::kScalar, "1", "sources / attached"},
-      {"L22", DType::kFloat64, Shape::kScalar, "1/time", "L-bar22, the normaliser"}};
+      {"L22", DType::kFloat64, Shape::kScalar, "1/time", "L-bar22, the normaliser"},
+      {"batched", DType::kFloat64, Shape::kScalar, "",
+       "1: the batched BFS ran (bfs: auto, no path of rho_max contacts wraps); 0: the tree"}};
   for (int r = 1; r <= 10; ++r)
     for (const char* c : per_rho)
       frame_cols.push_back({std::string(c) + "_rho" + std::to_string(r), DType::kFloat64,
@@ -279,6 +383,7 @@ DiscreteMetric::DiscreteMetric(const ParamValues& params)
       sample_(params.get_float("sample_sources")),
       by_magnitudes_(params.get_string("normalisation") == "magnitudes"),
       seed_(static_cast<std::uint64_t>(params.get_int("seed"))),
+      tree_only_(params.get_string("bfs") == "tree"),
       bootstrap_(stats::BootstrapSettings::from(params)) {
   if (rho_max_ < 1) throw InputError("discrete_metric: rho_max must be >= 1");
   if (!(sample_ > 0.0 && sample_ <= 1.0))
@@ -295,6 +400,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
                                OutputTables& outputs) {
   using V = Eigen::Matrix<double, D, 1>;
   using M = Eigen::Matrix<double, D, D>;
+  using IV = Eigen::Matrix<int, D, 1>;
   const double nan = stats::kNaN;
   const Table& particles = inputs.get("particles");
   const std::size_t n = particles.rows();
@@ -307,19 +413,6 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   const M hL = L * frame.cell.h().topLeftCorner<D, D>();  // velocity of one image step
   const int bins = D == 2 ? theta_bins_ : 1;
 
-  // The graph for Boost: CSR over the same edge rows (edge_index = graph row).
-  const std::size_t E = g.edges();
-  std::vector<std::pair<std::size_t, std::size_t>> pairs_list(E);
-  std::vector<V> branch(E);
-  std::vector<Eigen::Matrix<int, D, 1>> shift(E);
-  for (std::size_t e = 0; e < E; ++e) {
-    pairs_list[e] = {static_cast<std::size_t>(g.src(e)), static_cast<std::size_t>(g.dst(e))};
-    branch[e] = g.branch<D>(static_cast<std::int64_t>(e), x, frame.cell);
-    shift[e] = g.shift<D>(static_cast<std::int64_t>(e));
-  }
-  const Csr csr(boost::edges_are_sorted, pairs_list.begin(), pairs_list.end(), n);
-  const auto edge_index = get(boost::edge_index, csr);
-
   // Sources: the particles on the graph, sampled by a seeded hash when asked.
   std::vector<std::size_t> sources;
   std::size_t on_graph = 0;
@@ -329,7 +422,23 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     if (sample_ >= 1.0 || unit_hash(seed_, k) < sample_) sources.push_back(k);
   }
   const bool exact = sample_ >= 1.0;
-  const std::size_t chunks = (sources.size() + kChunk - 1) / kChunk;
+  // Batched (64 sources at once, minimum-image branch vectors) wherever no path of rho_max
+  // contacts can reach half across the cell: there every path between two particles has the
+  // same displacement, so the BFS tree's path adds nothing but rounding.
+  const bool batched = !tree_only_ && !ball_can_wrap<D>(g, x, frame.cell, rho_max_) &&
+                       n < std::numeric_limits<std::uint32_t>::max() &&
+                       g.edges() < std::numeric_limits<std::uint32_t>::max();
+  const std::size_t per_chunk = batched ? BatchedBfs::kWidth : kChunk;
+  if (batched) {
+    // Batches of 64 consecutive along the Morton curve, each batch in row order: a source's
+    // bit then says whether its row is below a reached vertex's (the pairs counted there).
+    sources = morton_order<D>(x, frame.cell, std::move(sources));
+    for (std::size_t first = 0; first < sources.size(); first += per_chunk)
+      std::sort(sources.begin() + static_cast<std::ptrdiff_t>(first),
+                sources.begin() +
+                    static_cast<std::ptrdiff_t>(std::min(sources.size(), first + per_chunk)));
+  }
+  const std::size_t chunks = (sources.size() + per_chunk - 1) / per_chunk;
   std::vector<Accumulator> acc(chunks, Accumulator(rho_max_, bins));
   const int nt = std::max(1, std::min<int>(threads_, static_cast<int>(chunks)));
   // Medians and quartiles per rho from a bounded sample per thread (a paper-size frame has
@@ -350,85 +459,135 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   auto& source_stats = source_stats_;
   source_stats.assign(boot.on() ? sources.size() * per_source : 0, stats::RunningStats{});
 
-  auto worker = [&](std::atomic<std::size_t>& next, int thread) {
-    auto& q = quantiles[static_cast<std::size_t>(thread)];
-    std::vector<std::uint32_t> stamp(n, 0);
-    std::vector<boost::default_color_type> color(n);
-    std::vector<std::int32_t> depth(n, 0);
-    std::vector<V> lsum(n);
-    std::vector<Eigen::Matrix<int, D, 1>> ssum(n);
-    DepthLimitedQueue queue{{}, 0, &depth, rho_max_};
-    for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
-      Accumulator& a = acc[c];
-      for (std::size_t si = c * kChunk; si < std::min(sources.size(), (c + 1) * kChunk); ++si) {
-        const std::size_t s = sources[si];
-        const StampedColors colors{&stamp, &color, static_cast<std::uint32_t>(si + 1)};
-        depth[s] = 0;
-        lsum[s].setZero();
-        ssum[s].setZero();
-        const V vs = Eigen::Map<const V>(vel.data() + s * D);
-        auto tree = [&](Csr::edge_descriptor e) {
-          const std::size_t u = source(e, csr), t = target(e, csr);
-          const std::size_t ei = get(edge_index, e);
-          depth[t] = depth[u] + 1;
-          lsum[t] = lsum[u] + branch[ei];
-          ssum[t] = ssum[u] + shift[ei];
-          if (exact && t < s) return;  // each unordered pair once, from its smaller row
-          const int r = depth[t];
-          const V l = lsum[t];
-          const V vhat =
-              Eigen::Map<const V>(vel.data() + t * D) + hL * ssum[t].template cast<double>() - vs;
-          const V m = L * l;
-          const double len = l.norm();
-          double par, perp;
-          const double align = stats::alignment(vhat, m);
-          if (by_magnitudes_) {
-            const double scale = L_norm * len;
-            const double mm = m.squaredNorm();
-            par = vhat.dot(m) / (scale * scale);
-            perp = (mm > 0 ? V(vhat - (vhat.dot(m) / mm) * m) : vhat).norm() / scale;
-          } else {
-            par = stats::participation(vhat, m);
-            perp = stats::nonconformity(vhat, m);
-          }
-          a.het[r].add_values(par, perp, align);
-          if (!source_stats.empty()) {
-            stats::RunningStats* st =
-                &source_stats[si * per_source + static_cast<std::size_t>(r) * per_rho_stats];
-            st[0].add(par);
-            st[1].add(perp);
-            st[2].add(align);
-            if (!std::isnan(par)) st[3].add(par < 0.0 ? 1.0 : 0.0);
-          }
-          q[static_cast<std::size_t>(r)].add(
-              par, perp, align, static_cast<std::uint64_t>(std::min(s, t)) * n + std::max(s, t));
-          a.ill[r] += m.norm() < 0.1 * L_norm * len;
-          a.length[r].add(len);
-          ++a.pairs[r];
-          if constexpr (D == 2) {
-            const double theta =
-                std::atan2(std::abs(l[1]), std::abs(l[0])) * 180.0 / std::numbers::pi;
-            const int b = std::min(bins - 1, static_cast<int>(theta / 90.0 * bins));
-            const V eta = l / len, tang(-eta[1], eta[0]);
-            const std::size_t k = static_cast<std::size_t>(r) * bins + b;
-            a.n_sum[k] += vhat.dot(eta);
-            a.t_sum[k] += vhat.dot(tang);
-            a.mn_sum[k] += m.dot(eta);
-            a.mt_sum[k] += m.dot(tang);
-            ++a.bin_count[k];
-          }
-        };
-        queue.clear();
-        boost::breadth_first_visit(csr, s, queue, TreeEdgeVisitor<decltype(tree)>(tree), colors);
-      }
+  // One pair (s, t) at distance r: l = x_t + h S - x_s, its image shift S.
+  const ThetaBins theta_bins(bins);
+  const double ill_bound2 = 0.01 * L_norm * L_norm;  // |L-bar l|^2 < (0.1 |L-bar| |l|)^2
+  auto add_pair = [&](Accumulator& a, PairValues& values,
+                      std::vector<stats::HeterogeneityQuantiles>& q, std::size_t si, std::size_t s,
+                      std::size_t t, int r, const V& l, const IV& S) {
+    const V vhat = Eigen::Map<const V>(vel.data() + t * D) + hL * S.template cast<double>() -
+                   Eigen::Map<const V>(vel.data() + s * D);
+    const V m = L * l;
+    const double len2 = l.squaredNorm(), len = std::sqrt(len2);
+    stats::Heterogeneity h = stats::heterogeneity(vhat, m);
+    if (by_magnitudes_) {
+      const double scale = L_norm * len;
+      const double mm = m.squaredNorm();
+      h.par = vhat.dot(m) / (scale * scale);
+      h.perp = (mm > 0 ? V(vhat - (vhat.dot(m) / mm) * m) : vhat).norm() / scale;
+    }
+    values.par[r].push_back(h.par);
+    values.perp[r].push_back(h.perp);
+    values.align[r].push_back(h.align);
+    values.length[r].push_back(len);
+    a.negative[r] += h.par < 0.0;
+    if (!source_stats.empty()) {
+      stats::RunningStats* st =
+          &source_stats[si * per_source + static_cast<std::size_t>(r) * per_rho_stats];
+      st[0].add(h.par);
+      st[1].add(h.perp);
+      st[2].add(h.align);
+      if (!std::isnan(h.par)) st[3].add(h.par < 0.0 ? 1.0 : 0.0);
+    }
+    q[static_cast<std::size_t>(r)].add(
+        h.par, h.perp, h.align, static_cast<std::uint64_t>(std::min(s, t)) * n + std::max(s, t));
+    a.ill[r] += m.squaredNorm() < ill_bound2 * len2;
+    ++a.pairs[r];
+    if constexpr (D == 2) {
+      const std::size_t k = static_cast<std::size_t>(r) * bins + theta_bins.bin(l[0], l[1]);
+      const double inv_len = 1.0 / len;
+      const V tang(-l[1], l[0]);  // eta turned +90 degrees, times |l|
+      a.n_sum[k] += vhat.dot(l) * inv_len;
+      a.t_sum[k] += vhat.dot(tang) * inv_len;
+      a.mn_sum[k] += m.dot(l) * inv_len;
+      a.mt_sum[k] += m.dot(tang) * inv_len;
+      ++a.bin_count[k];
     }
   };
-  {
+
+  // Chunks go to threads as they free up; their statistics merge in chunk order below.
+  auto run_threads = [nt](const auto& worker) {
     std::atomic<std::size_t> next{0};
     std::vector<std::thread> pool;
-    for (int t = 1; t < nt; ++t) pool.emplace_back(worker, std::ref(next), t);
+    for (int t = 1; t < nt; ++t) pool.emplace_back(std::cref(worker), std::ref(next), t);
     worker(next, 0);
     for (auto& t : pool) t.join();
+  };
+  if (batched) {
+    // 64 sources a chunk; each pair's l is its minimum-image separation.
+    run_threads([&](std::atomic<std::size_t>& next, int thread) {
+      auto& q = quantiles[static_cast<std::size_t>(thread)];
+      PairValues values(rho_max_);
+      BatchedBfs bfs(g);
+      for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
+        Accumulator& a = acc[c];
+        const std::size_t first = c * per_chunk;
+        const int count = static_cast<int>(std::min(per_chunk, sources.size() - first));
+        const std::size_t* rows = sources.data() + first;
+        bfs.run(rows, count, rho_max_, [&](int r, std::size_t t, std::uint64_t bits) {
+          if (exact) {  // each unordered pair once: only the sources whose rows are below t
+            const auto below = std::lower_bound(rows, rows + count, t) - rows;
+            bits &= below >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << below) - 1;
+          }
+          for (; bits != 0; bits &= bits - 1) {
+            const std::size_t si = first + static_cast<std::size_t>(std::countr_zero(bits));
+            const std::size_t s = sources[si];
+            V l = Eigen::Map<const V>(x.data() + t * D) - Eigen::Map<const V>(x.data() + s * D);
+            const IV S = min_image(frame.cell, l);
+            add_pair(a, values, q, si, s, t, r, l, S);
+          }
+        });
+        a.take(values);
+      }
+    });
+  } else {
+    // Boost's BFS from one source at a time; l and S summed along the BFS tree path, right
+    // when rho exceeds half the cell. The graph for Boost: CSR over the same edge rows
+    // (edge_index = graph row).
+    const std::size_t E = g.edges();
+    std::vector<std::pair<std::size_t, std::size_t>> pairs_list(E);
+    std::vector<V> branch(E);
+    std::vector<IV> shift(E);
+    for (std::size_t e = 0; e < E; ++e) {
+      pairs_list[e] = {static_cast<std::size_t>(g.src(e)), static_cast<std::size_t>(g.dst(e))};
+      branch[e] = g.branch<D>(static_cast<std::int64_t>(e), x, frame.cell);
+      shift[e] = g.shift<D>(static_cast<std::int64_t>(e));
+    }
+    const Csr csr(boost::edges_are_sorted, pairs_list.begin(), pairs_list.end(), n);
+    const auto edge_index = get(boost::edge_index, csr);
+    run_threads([&](std::atomic<std::size_t>& next, int thread) {
+      auto& q = quantiles[static_cast<std::size_t>(thread)];
+      PairValues values(rho_max_);
+      std::vector<std::uint32_t> stamp(n, 0);
+      std::vector<boost::default_color_type> color(n);
+      std::vector<std::int32_t> depth(n, 0);
+      std::vector<V> lsum(n);
+      std::vector<IV> ssum(n);
+      DepthLimitedQueue queue{{}, 0, &depth, rho_max_};
+      for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
+        Accumulator& a = acc[c];
+        for (std::size_t si = c * per_chunk; si < std::min(sources.size(), (c + 1) * per_chunk);
+             ++si) {
+          const std::size_t s = sources[si];
+          const StampedColors colors{&stamp, &color, static_cast<std::uint32_t>(si + 1)};
+          depth[s] = 0;
+          lsum[s].setZero();
+          ssum[s].setZero();
+          auto tree = [&](Csr::edge_descriptor e) {
+            const std::size_t u = source(e, csr), t = target(e, csr);
+            const std::size_t ei = get(edge_index, e);
+            depth[t] = depth[u] + 1;
+            lsum[t] = lsum[u] + branch[ei];
+            ssum[t] = ssum[u] + shift[ei];
+            if (exact && t < s) return;  // each unordered pair once, from its smaller row
+            add_pair(a, values, q, si, s, t, depth[t], lsum[t], ssum[t]);
+          };
+          queue.clear();
+          boost::breadth_first_visit(csr, s, queue, TreeEdgeVisitor<decltype(tree)>(tree), colors);
+        }
+        a.take(values);
+      }
+    });
   }
   Accumulator total(rho_max_, bins);
   for (const auto& a : acc) total.merge(a);
@@ -463,19 +622,19 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   FrameRow row(D);
   row.add("sources", static_cast<double>(sources.size()))
       .add("sample_fraction", frac)
-      .add("L22", L(1, 1));
+      .add("L22", L(1, 1))
+      .add("batched", batched ? 1.0 : 0.0);
   for (int r = 1; r <= rho_max_; ++r) {
-    const auto& h = total.het[r];
     const auto& qr = quantiles[0][static_cast<std::size_t>(r)];
     const double v[] = {
         static_cast<double>(total.pairs[r]) * pair_scale,
-        h.par.mean(),
-        h.par.std(),
-        h.perp.mean(),
-        h.perp.std(),
-        h.align.mean(),
-        h.align.std(),
-        h.neg_frac(),
+        total.par[r].mean(),
+        total.par[r].std(),
+        total.perp[r].mean(),
+        total.perp[r].std(),
+        total.align[r].mean(),
+        total.align[r].std(),
+        total.neg_frac(r),
         total.length[r].mean(),
         qr.par.median(),
         qr.par.iqr(),

@@ -24,6 +24,7 @@ class DiscreteMetric final : public Measure {
   double sample_;
   bool by_magnitudes_;  // normalisation: magnitudes (|L-bar| |l|) instead of |L-bar l|
   std::uint64_t seed_;
+  bool tree_only_;  // bfs: tree (one Boost BFS per source, l summed along its path)
   stats::BootstrapSettings bootstrap_;
   std::vector<stats::RunningStats> source_stats_;  ///< the bootstrap's per-source sums
   /// Per thread and rho, the medians' samples: kept from frame to frame so that their

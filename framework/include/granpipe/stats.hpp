@@ -80,6 +80,40 @@ double alignment(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& abar
   return std::clamp(c, -1.0, 1.0);
 }
 
+/// The three measures of one value at once.
+struct Heterogeneity {
+  double par, perp, align;
+};
+
+namespace detail {
+/// heterogeneity()'s rare path, kept out of line so that its common one inlines.
+template <class A, class B>
+[[gnu::noinline]] Heterogeneity heterogeneity_apart(const Eigen::MatrixBase<A>& a,
+                                                    const Eigen::MatrixBase<B>& abar) {
+  return {participation(a, abar), nonconformity(a, abar), alignment(a, abar)};
+}
+}  // namespace detail
+
+/// participation, nonconformity and alignment of a against abar from one set of dot
+/// products: three divisions and two square roots where the three functions above take
+/// about twenty. Equal to them to a few ulps (tests/sdk_stats_test.cpp); outside the range
+/// where the products cannot overflow or underflow (|components| within 2^±250), and for
+/// non-finite values, it is them.
+template <class A, class B>
+inline Heterogeneity heterogeneity(const Eigen::MatrixBase<A>& a,
+                                   const Eigen::MatrixBase<B>& abar) {
+  constexpr double lo = 0x1p-250, hi = 0x1p250;
+  const double s = detail::max_abs(a), t = detail::max_abs(abar);
+  if (!(t >= lo && t <= hi) || !(s <= hi) || (s != 0.0 && s < lo)) [[unlikely]]
+    return detail::heterogeneity_apart(a, abar);
+  const double bb = inner(abar, abar), ab = inner(a, abar), aa = inner(a, a);
+  const double inv_bb = 1.0 / bb;
+  const double par = ab * inv_bb;
+  const double r2 = ((a.derived().array() - par * abar.derived().array()).square()).sum();
+  const double align = s > 0.0 ? std::clamp(ab / std::sqrt(aa * bb), -1.0, 1.0) : kNaN;
+  return {par, std::sqrt(r2 * inv_bb), align};
+}
+
 /// Scalar forms: a/abar, 0, sgn(a abar).
 inline double participation(double a, double abar) {
   return abar != 0.0 ? a / abar : kNaN;
@@ -106,6 +140,33 @@ class RunningStats {
     const double delta = x - mean_;
     mean_ += delta / static_cast<double>(n_);
     m2_ += delta * (x - mean_);
+  }
+  /// The moments of a batch of values in two passes (the sum, then the squares about the
+  /// mean): no division per value, and at least as accurate as adding them one at a time;
+  /// equal to that to rounding. NaN is counted apart, as add() does.
+  static RunningStats of(std::span<const double> values) {
+    RunningStats r;
+    // Summed about the first value, so that an offset far above the spread (positions 1e9
+    // from the origin) costs no digits of the mean.
+    double shift = 0.0, sum = 0.0;
+    for (const double x : values)
+      if (std::isfinite(x)) {
+        shift = x;
+        break;
+      }
+    for (const double x : values) {
+      if (std::isnan(x)) continue;
+      ++r.n_;
+      sum += x - shift;
+    }
+    r.nan_count_ = static_cast<std::int64_t>(values.size()) - r.n_;
+    if (r.n_ == 0) return r;
+    r.mean_ = shift + sum / static_cast<double>(r.n_);
+    double m2 = 0.0;
+    for (const double x : values)
+      if (!std::isnan(x)) m2 += (x - r.mean_) * (x - r.mean_);
+    r.m2_ = m2;
+    return r;
   }
   void merge(const RunningStats& o) {
     nan_count_ += o.nan_count_;

@@ -2,10 +2,14 @@
 // cells, beyond half the cell), BFS distances against all-pairs shortest paths, theta bins,
 // sampling, threads and the extremes. Each case runs through the real loader.
 #include <gtest/gtest.h>
+#include <granpipe/graph.hpp>
 #include <granpipe/testing.hpp>
 
+#include <bit>
 #include <cmath>
 #include <random>
+
+#include "../batched_bfs.hpp"
 
 using namespace granpipe;
 using namespace granpipe::testing;
@@ -29,10 +33,12 @@ void affine(SyntheticFrame& f, const Eigen::Matrix2d& L) {
 
 OutputTables run_dm(const SyntheticFrame& f, std::int64_t rho_max = 10, double sample = 1.0,
                     std::int64_t threads = 1, std::int64_t min_contacts = 0,
-                    const std::string& normalisation = "mean_field") {
+                    const std::string& normalisation = "mean_field",
+                    const std::string& bfs = "auto") {
   const OutputTables coord = coordination(f, min_contacts);
   ParamValues p;
   p.set("normalisation", normalisation);
+  p.set("bfs", bfs);
   p.set("rho_max", rho_max);
   p.set("sample_sources", sample);
   p.set("threads", threads);
@@ -68,7 +74,128 @@ std::vector<std::vector<int>> all_pairs(std::size_t n, const Table& contacts) {
   return d;
 }
 
+/// n disks of radii 0.45-0.65 at uniform random places in an L x L periodic cell (its
+/// contacts those within 0.1 of touching), velocities L-bar x plus noise: a disordered graph.
+SyntheticFrame random_disks(int n, double side, std::uint64_t seed, const Eigen::Vector2d& offset,
+                            double tilt = 0.0) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
+  h(0, 0) = h(1, 1) = side;
+  h(0, 1) = tilt * side;
+  const Cell cell(2, h, Eigen::Vector3d(offset[0], offset[1], 0), {true, true, false});
+  Eigen::MatrixXd x(2, n);
+  std::vector<double> r(n);
+  for (int k = 0; k < n; ++k) {
+    const double f0 = u(rng), f1 = u(rng);
+    x(0, k) = offset[0] + side * (f0 + tilt * f1);
+    x(1, k) = offset[1] + side * f1;
+    r[k] = 0.45 + 0.2 * u(rng);
+  }
+  SyntheticFrame f = make_frame(cell, x, r);
+  set_contacts(f, touching_pairs(f, 0.1));
+  affine(f, shear_rate());
+  std::normal_distribution<double> g(0, 0.01);
+  for (auto& c : f.particles.column("velocity").values<double>()) c += g(rng);
+  return f;
+}
+
+/// Every column of every output table of a and b equal within tol relative to the larger.
+void expect_close(const OutputTables& a, const OutputTables& b, double tol) {
+  for (const char* port : {"rho", "theta"}) {
+    const Table &ta = *a.find(port), &tb = *b.find(port);
+    ASSERT_EQ(ta.rows(), tb.rows()) << port;
+    for (const Column& ca : ta.columns()) {
+      const std::string& name = ca.name();
+      if (ca.dtype() != DType::kFloat64) continue;
+      const auto va = ca.values<double>(), vb = tb.column(name).values<double>();
+      for (std::size_t k = 0; k < va.size(); ++k) {
+        if (std::isnan(va[k])) {
+          EXPECT_TRUE(std::isnan(vb[k])) << port << "." << name << " row " << k;
+          continue;
+        }
+        EXPECT_NEAR(va[k], vb[k], tol * std::max({1.0, std::abs(va[k]), std::abs(vb[k])}))
+            << port << "." << name << " row " << k;
+      }
+    }
+  }
+}
+
 }  // namespace
+
+// The batched BFS on the quotient graph of a tiny cell (multi-edges through images): each
+// (source, vertex) at distance 1..rho_max reported once, at its all-pairs shortest distance.
+TEST(DiscreteMetricTest, BatchedBfsReachesWhatShortestPathsReach) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  const int n = 150, rho_max = 9;
+  Eigen::MatrixXd x(2, n);
+  std::vector<double> r(n);
+  for (int k = 0; k < n; ++k) {
+    x.col(k) << 10 * u(rng), 10 * u(rng);
+    r[k] = 0.45 + 0.2 * u(rng);
+  }
+  SyntheticFrame f =
+      make_frame(Cell::orthogonal(2, {0, 0, 0}, {10, 10, 1}, {true, true, false}), x, r);
+  set_contacts(f, touching_pairs(f, 0.1));
+  const OutputTables coord = coordination(f, 1);  // 1: every contact is on the graph
+  const GraphView g(*coord.find("graph"), n);
+  const auto d = all_pairs(n, f.contacts);
+  plugins::BatchedBfs bfs(g);
+  std::vector<std::size_t> sources(n);
+  for (int k = 0; k < n; ++k) sources[k] = static_cast<std::size_t>(n - 1 - k);  // any order
+  std::vector<std::vector<int>> got(n, std::vector<int>(n, 0));
+  for (int first = 0; first < n; first += 64) {
+    const int count = std::min(64, n - first);
+    int last_depth = 0;
+    bfs.run(sources.data() + first, count, rho_max,
+            [&](int depth, std::size_t t, std::uint64_t bits) {
+              EXPECT_GE(depth, last_depth);  // level by level
+              last_depth = depth;
+              ASSERT_NE(bits, 0u);
+              for (; bits; bits &= bits - 1) {
+                const std::size_t s = sources[first + std::countr_zero(bits)];
+                EXPECT_EQ(d[s][t], depth) << s << " -> " << t;
+                ++got[s][t];
+              }
+            });
+  }
+  int reached = 0;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b) {
+      const bool within = a != b && d[a][b] <= rho_max;
+      EXPECT_EQ(got[a][b], within ? 1 : 0) << a << " -> " << b;
+      reached += within;
+    }
+  EXPECT_GT(reached, n * 20);
+}
+
+// Where no path can wrap, bfs: auto takes the batched BFS (64 sources at once, l by minimum
+// image) and differs from the tree's path sums by rounding only: pair counts exactly, every
+// statistic to 1e-12, in an orthogonal and a sheared cell far from the origin; where a path can
+// wrap (a tiny cell), auto is the tree, bit for bit.
+TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
+  for (const double tilt : {0.0, 0.4}) {
+    const SyntheticFrame f = random_disks(2000, 40.0, 3, {1e6, -2e6}, tilt);
+    const OutputTables a = run_dm(f, 8, 1.0, 1, 1, "mean_field", "auto");
+    const OutputTables t = run_dm(f, 8, 1.0, 1, 1, "mean_field", "tree");
+    EXPECT_EQ(scalar(a, "batched"), 1.0);
+    EXPECT_EQ(scalar(t, "batched"), 0.0);
+    for (int rho = 1; rho <= 8; ++rho) EXPECT_EQ(at(a, "pairs", rho), at(t, "pairs", rho));
+    EXPECT_GT(at(a, "pairs", 8), 10000.0);
+    expect_close(a, t, 1e-12);
+    // Two threads: the same bits.
+    const OutputTables a2 = run_dm(f, 8, 1.0, 2, 1, "mean_field", "auto");
+    for (int rho = 1; rho <= 8; ++rho)
+      for (const char* c : {"par_mean", "par_std", "perp_mean", "align_mean", "par_median"})
+        EXPECT_EQ(at(a, c, rho), at(a2, c, rho)) << c << rho;
+  }
+  const SyntheticFrame tiny = random_disks(150, 10.0, 5, {0, 0});
+  const OutputTables a = run_dm(tiny, 8, 1.0, 1, 1, "mean_field", "auto");
+  const OutputTables t = run_dm(tiny, 8, 1.0, 1, 1, "mean_field", "tree");
+  EXPECT_EQ(scalar(a, "batched"), 0.0);
+  expect_close(a, t, 0.0);
+}
 
 TEST(DiscreteMetricTest, AffineMotionIsConformingAtEveryRho) {
   // A 6 x 6 hexagonal lattice on the torus: at rho = 10 the pairs span more than the cell,
