@@ -1,6 +1,7 @@
 // Heterogeneity statistics against values derived from the definitions.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <random>
@@ -378,6 +379,74 @@ TEST(QuantileSketchTest, TheSampleIsTheLowestHashesWhateverIsAskedOnTheWay) {
   other.add(1.0, 1);
   none.merge(other);
   EXPECT_TRUE(std::isnan(none.median()));
+}
+
+// Three variables in one sample: each one's quantiles are those of its non-NaN values among the
+// capacity lowest-hash keys (exact below capacity, NaN apart per variable, all-NaN keys not
+// counted), the same however the keys are split and merged.
+TEST(QuantileSketchTest, AJointSampleKeepsTheLowestKeysForEveryVariable) {
+  auto splitmix = [](std::uint64_t x) {
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  };
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const std::size_t n = 60000, cap = 2000;
+  stats::BasicQuantileSketch<3> whole(cap), a(cap), b(cap);
+  std::vector<std::pair<std::uint64_t, std::array<double, 3>>> all;
+  for (std::size_t k = 0; k < n; ++k) {
+    std::array<double, 3> v = {u(rng), u(rng) + 5, u(rng) - 5};
+    if (k % 7 == 0) v[2] = stats::kNaN;                             // one variable undefined
+    if (k % 101 == 0) v = {stats::kNaN, stats::kNaN, stats::kNaN};  // all: not a key
+    whole.add(v, k);
+    (k % 2 ? a : b).add(v, k);
+    if (!std::isnan(v[0])) all.push_back({splitmix(k), v});
+  }
+  a.merge(b);
+  EXPECT_EQ(whole.count(), static_cast<std::int64_t>(all.size()));
+  std::nth_element(all.begin(), all.begin() + cap, all.end());
+  for (int var = 0; var < 3; ++var) {
+    std::vector<double> kept;
+    for (std::size_t k = 0; k < cap; ++k)
+      if (!std::isnan(all[k].second[var])) kept.push_back(all[k].second[var]);
+    for (double q : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+      EXPECT_EQ(whole.quantile(q, var), stats::quantile(kept, q)) << var << " " << q;
+      EXPECT_EQ(a.quantile(q, var), whole.quantile(q, var)) << var << " " << q;
+    }
+  }
+  stats::BasicQuantileSketch<3> small;
+  small.add({1.0, stats::kNaN, 3.0}, 1);
+  small.add({2.0, stats::kNaN, stats::kNaN}, 2);
+  EXPECT_EQ(small.median(0), 1.5);
+  EXPECT_TRUE(std::isnan(small.median(1)));
+  EXPECT_EQ(small.median(2), 3.0);
+  EXPECT_TRUE(small.exact());
+}
+
+// quartiles() gives exactly quantile(0.25), quantile(0.5), quantile(0.75), at every size (the
+// small sets by the plain path, from 8 on by selections within the median's sides), with ties.
+TEST(QuantileSketchTest, QuartilesAtOnceAreTheThreeQuantiles) {
+  std::mt19937_64 rng(13);
+  std::uniform_int_distribution<int> u(0, 20);
+  for (std::size_t n = 0; n < 200; ++n)
+    for (int trial = 0; trial < 3; ++trial) {
+      stats::QuantileSketch s;
+      std::vector<double> v;
+      for (std::size_t k = 0; k < n; ++k) {
+        v.push_back(trial == 2 ? u(rng) : std::ldexp(u(rng) + 0.5, u(rng) - 10));  // ties in 2
+        s.add(v.back(), k);
+      }
+      const auto q = s.quartiles();
+      for (int i = 0; i < 3; ++i) {
+        const double want = stats::quantile(v, 0.25 * (i + 1));
+        if (std::isnan(want))
+          EXPECT_TRUE(std::isnan(q[i])) << n;
+        else
+          EXPECT_EQ(q[i], want) << n << " " << i;
+      }
+    }
 }
 
 // HeterogeneityStats reports medians and interquartile ranges beside the means.

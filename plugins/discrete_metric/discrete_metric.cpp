@@ -9,6 +9,7 @@
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
+#include <array>
 #include <atomic>
 #include <bit>
 #include <boost/graph/breadth_first_search.hpp>
@@ -203,21 +204,20 @@ bool ball_can_wrap(const GraphView& g, std::span<const double> x, const Cell& ce
   return false;
 }
 
-/// Cell::min_image with the rounding inlined (x86-64's baseline has no round instruction, and
-/// nearbyint is a library call per component per pair): adding and taking away 1.5 * 2^52
-/// rounds to nearest even, as nearbyint does, for |s| < 2^51; beyond, nearbyint itself.
+/// The image shift n that brings a separation with fractional coordinates f to the minimum
+/// image (Cell::min_image's n), with the rounding inlined: x86-64's baseline has no round
+/// instruction, and nearbyint is a library call per component per pair. Adding and taking
+/// away 1.5 * 2^52 rounds to nearest even, as nearbyint does, for |f| < 2^51 (without
+/// -ffast-math the compiler keeps (f + c) - c); beyond, nearbyint itself.
 template <int D>
-Eigen::Matrix<int, D, 1> min_image(const Cell& cell, Eigen::Matrix<double, D, 1>& dx) {
+Eigen::Matrix<int, D, 1> min_image_shift(const Cell& cell, const Eigen::Matrix<double, D, 1>& f) {
   constexpr double kMagic = 0x1.8p52;
-  const Eigen::Matrix<double, D, 1> s = cell.h_inverse().topLeftCorner<D, D>() * dx;
   Eigen::Matrix<int, D, 1> n = Eigen::Matrix<int, D, 1>::Zero();
   for (int a = 0; a < D; ++a) {
     if (!cell.periodic(a)) continue;
-    // Not folded away: without -ffast-math (s + c) - c is no identity to the compiler.
-    const double r = std::abs(s[a]) < 0x1p51 ? (s[a] + kMagic) - kMagic : std::nearbyint(s[a]);
+    const double r = std::abs(f[a]) < 0x1p51 ? (f[a] + kMagic) - kMagic : std::nearbyint(f[a]);
     n[a] = -static_cast<int>(r);
   }
-  dx += cell.h().topLeftCorner<D, D>() * n.template cast<double>();
   return n;
 }
 
@@ -519,21 +519,30 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
       auto& q = quantiles[static_cast<std::size_t>(thread)];
       PairValues values(rho_max_);
       BatchedBfs bfs(g);
+      std::array<V, BatchedBfs::kWidth> frac;
+      const M hinv = frame.cell.h_inverse().topLeftCorner<D, D>(),
+              h = frame.cell.h().topLeftCorner<D, D>();
       for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
         Accumulator& a = acc[c];
         const std::size_t first = c * per_chunk;
         const int count = static_cast<int>(std::min(per_chunk, sources.size() - first));
         const std::size_t* rows = sources.data() + first;
+        // Fractional coordinates of the batch's sources, once: a pair's image is then the
+        // rounding of a difference, not a matrix product per pair.
+        for (int b = 0; b < count; ++b)
+          frac[b] = hinv * Eigen::Map<const V>(x.data() + rows[b] * D);
         bfs.run(rows, count, rho_max_, [&](int r, std::size_t t, std::uint64_t bits) {
           if (exact) {  // each unordered pair once: only the sources whose rows are below t
             const auto below = std::lower_bound(rows, rows + count, t) - rows;
             bits &= below >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << below) - 1;
           }
+          const V xt = Eigen::Map<const V>(x.data() + t * D), ft = hinv * xt;
           for (; bits != 0; bits &= bits - 1) {
-            const std::size_t si = first + static_cast<std::size_t>(std::countr_zero(bits));
-            const std::size_t s = sources[si];
-            V l = Eigen::Map<const V>(x.data() + t * D) - Eigen::Map<const V>(x.data() + s * D);
-            const IV S = min_image(frame.cell, l);
+            const int b = std::countr_zero(bits);
+            const std::size_t si = first + static_cast<std::size_t>(b), s = rows[b];
+            const IV S = min_image_shift<D>(frame.cell, V(ft - frac[b]));
+            const V l =
+                (xt - Eigen::Map<const V>(x.data() + s * D)) + h * S.template cast<double>();
             add_pair(a, values, q, si, s, t, r, l, S);
           }
         });
@@ -626,6 +635,8 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
       .add("batched", batched ? 1.0 : 0.0);
   for (int r = 1; r <= rho_max_; ++r) {
     const auto& qr = quantiles[0][static_cast<std::size_t>(r)];
+    const auto qpar = qr.quartiles(qr.kPar), qperp = qr.quartiles(qr.kPerp),
+               qalign = qr.quartiles(qr.kAlign);
     const double v[] = {
         static_cast<double>(total.pairs[r]) * pair_scale,
         total.par[r].mean(),
@@ -636,12 +647,12 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
         total.align[r].std(),
         total.neg_frac(r),
         total.length[r].mean(),
-        qr.par.median(),
-        qr.par.iqr(),
-        qr.perp.median(),
-        qr.perp.iqr(),
-        qr.align.median(),
-        qr.align.iqr(),
+        qpar[1],
+        qpar[2] - qpar[0],
+        qperp[1],
+        qperp[2] - qperp[0],
+        qalign[1],
+        qalign[2] - qalign[0],
         total.pairs[r] > 0 ? static_cast<double>(total.ill[r]) / static_cast<double>(total.pairs[r])
                            : nan};
     o_rho[r - 1] = r;

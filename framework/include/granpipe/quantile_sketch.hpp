@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -25,40 +26,45 @@ inline double quantile_in_place(std::vector<double>& v, double q) {
   return *at + (h - static_cast<double>(lo)) * (next - *at);
 }
 
-/// Quantiles (Hyndman-Fan type 7, numpy's default) of the values added, NaN skipped.
+/// Quantiles (Hyndman-Fan type 7, numpy's default) of K variables measured together (a pair's
+/// participation, non-conformity and alignment), NaN skipped per variable.
 ///
-/// Exact while at most `capacity` values were added. Beyond, they are the quantiles of the
-/// `capacity` values whose keys hash lowest: a uniform sample chosen by key, so the result
+/// Exact while at most `capacity` keys were added. Beyond, they are the quantiles of the values
+/// of the `capacity` keys that hash lowest: a uniform sample chosen by key, so the result
 /// depends neither on the order of the values nor on how the set was split and merged (frames
 /// over threads give identical bits). A sample of k values puts a quantile within about
-/// 0.5/sqrt(k) of its rank (k = 16384: 0.4%). Keys must identify the values (a row, a pair);
-/// equal keys are kept both. Not thread-safe, not even for concurrent const calls (the
-/// sample's values are cached): one sketch per thread, then merge.
-class QuantileSketch {
+/// 0.5/sqrt(k) of its rank (k = 16384: 0.4%). The K variables share one sample (one hash
+/// test, one selection): a variable's quantiles are those of its non-NaN values among the
+/// sampled keys; a key whose K values are all NaN is not added. Keys must identify the values
+/// (a row, a pair); equal keys are kept both. Not thread-safe, not even for concurrent const
+/// calls (the samples are cached): one sketch per thread, then merge.
+template <int K>
+class BasicQuantileSketch {
  public:
   static constexpr std::size_t kUnbounded = std::numeric_limits<std::size_t>::max();
+  using Values = std::array<double, K>;
 
-  explicit QuantileSketch(std::size_t capacity = kUnbounded) : capacity_(capacity) {}
+  explicit BasicQuantileSketch(std::size_t capacity = kUnbounded) : capacity_(capacity) {}
 
-  void add(double v, std::uint64_t key) { add_hashed(v, hash(key)); }
+  void add(const Values& v, std::uint64_t key) { add_hashed(v, hash(key)); }
   /// The order a key takes in the sample (splitmix64): sketches of values with the same keys
   /// hash each key once and add with add_hashed.
   static std::uint64_t hash(std::uint64_t key) { return mix(key); }
-  void add_hashed(double v, std::uint64_t h) {
-    if (std::isnan(v) || capacity_ == 0) return;
+  void add_hashed(const Values& v, std::uint64_t h) {
+    if (capacity_ == 0 || all_nan(v)) return;
     ++seen_;
-    // Above the largest hash kept at the last prune, a value can no longer be among the
-    // capacity lowest (as many lower ones are kept already): most values stop here.
+    // Above the largest hash kept at the last prune, a key can no longer be among the
+    // capacity lowest (as many lower ones are kept already): most keys stop here.
     if (h > bound_) return;
-    items_.emplace_back(h, v);
-    sample_.clear();
+    items_.push_back({h, v});
+    stale_ = true;
     if (capacity_ != kUnbounded && items_.size() >= 2 * capacity_) prune();
   }
-  void merge(const QuantileSketch& o) {
+  void merge(const BasicQuantileSketch& o) {
     seen_ += o.seen_;
     for (const auto& item : o.items_)
-      if (item.first <= bound_) items_.push_back(item);
-    sample_.clear();
+      if (item.hash <= bound_) items_.push_back(item);
+    stale_ = true;
     if (capacity_ != kUnbounded && items_.size() >= 2 * capacity_) prune();
   }
   /// Empties the sketch and keeps its memory (a measure reuses its sketches frame after frame
@@ -67,23 +73,56 @@ class QuantileSketch {
     seen_ = 0;
     bound_ = std::numeric_limits<std::uint64_t>::max();
     items_.clear();
-    sample_.clear();
+    stale_ = true;
   }
-  /// Values added (NaN left out).
+  /// Keys added (all-NaN ones left out).
   std::int64_t count() const { return seen_; }
-  /// True while every value added is in the sample.
+  /// True while every key added is in the sample.
   bool exact() const {
     return capacity_ == kUnbounded || seen_ <= static_cast<std::int64_t>(capacity_);
   }
-  /// q in [0, 1]; NaN for an empty set. Each quantile selects its two neighbouring order
-  /// statistics from the sample (O(k), not a sort); the sample is gathered once until the
-  /// next add or merge.
-  double quantile(double q) const { return quantile_in_place(sample(), q); }
-  double median() const { return quantile(0.5); }
+  /// q in [0, 1] of variable `var`; NaN when it has no value. Each quantile selects its two
+  /// neighbouring order statistics from the sample (O(k), not a sort); the sample is gathered
+  /// once until the next add or merge.
+  double quantile(double q, int var = 0) const { return quantile_in_place(sample(var), q); }
+  double median(int var = 0) const { return quantile(0.5, var); }
   /// Interquartile range: quantile(0.75) - quantile(0.25).
-  double iqr() const { return quantile(0.75) - quantile(0.25); }
+  double iqr(int var = 0) const { return quantile(0.75, var) - quantile(0.25, var); }
+  /// quantile(0.25), quantile(0.5), quantile(0.75) at once, the same values: the quartiles
+  /// are selected within the two sides the median's selection leaves (two selections' work,
+  /// not three).
+  std::array<double, 3> quartiles(int var = 0) const {
+    std::vector<double>& v = sample(var);
+    if (v.size() < 8)  // the sides are too short to hold a quartile's two order statistics
+      return {quantile_in_place(v, 0.25), quantile_in_place(v, 0.5), quantile_in_place(v, 0.75)};
+    // Type 7 from order statistics lo and lo + 1, both within [first, last): the elements
+    // before first are all below them and those from last on all above.
+    const auto between = [&v](std::size_t first, std::size_t last, double q) {
+      const double h = q * static_cast<double>(v.size() - 1);
+      const auto lo = static_cast<std::size_t>(std::floor(h));
+      const auto at = v.begin() + static_cast<std::ptrdiff_t>(lo);
+      const auto end = v.begin() + static_cast<std::ptrdiff_t>(last);
+      std::nth_element(v.begin() + static_cast<std::ptrdiff_t>(first), at, end);
+      return *at + (h - static_cast<double>(lo)) * (*std::min_element(at + 1, end) - *at);
+    };
+    const std::size_t n = v.size(),
+                      mid = static_cast<std::size_t>(0.5 * static_cast<double>(n - 1));
+    const double q50 = between(0, n, 0.5);
+    // Now [0, mid) <= v[mid] <= (mid, n). From 8 values on, the lower quartile's order
+    // statistics lie below mid and the upper's above it.
+    return {between(0, mid, 0.25), q50, between(mid + 1, n, 0.75)};
+  }
 
  private:
+  struct Item {
+    std::uint64_t hash;
+    Values values;
+  };
+  static bool all_nan(const Values& v) {
+    for (const double x : v)
+      if (!std::isnan(x)) return false;
+    return true;
+  }
   /// splitmix64: sequential keys (rows 0, 1, 2, ...) hash to a uniform order.
   static std::uint64_t mix(std::uint64_t x) {
     x += 0x9e3779b97f4a7c15ULL;
@@ -91,33 +130,72 @@ class QuantileSketch {
     x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
     return x ^ (x >> 31);
   }
-  /// Keeps the capacity lowest (hash, value) pairs: the same set whatever the arrival order.
-  void prune() {
-    std::nth_element(items_.begin(), items_.begin() + static_cast<std::ptrdiff_t>(capacity_),
-                     items_.end());
-    items_.resize(capacity_);
-    if (!items_.empty()) bound_ = std::max_element(items_.begin(), items_.end())->first;
+  /// The capacity-th lowest hash of the items: selected among the hashes alone (8 bytes an
+  /// item, not 8 + 8 K).
+  std::uint64_t threshold() const {
+    hashes_.resize(items_.size());
+    for (std::size_t k = 0; k < items_.size(); ++k) hashes_[k] = items_[k].hash;
+    const auto nth = hashes_.begin() + static_cast<std::ptrdiff_t>(capacity_ - 1);
+    std::nth_element(hashes_.begin(), nth, hashes_.end());
+    return *nth;
   }
-  /// The sample's values, in no particular order (quantile() reorders them): those of the
-  /// capacity lowest hashes.
-  std::vector<double>& sample() const {
-    if (!sample_.empty() || items_.empty()) return sample_;
-    std::vector<std::pair<std::uint64_t, double>> s = items_;
-    if (capacity_ != kUnbounded && s.size() > capacity_) {
-      std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(capacity_), s.end());
-      s.resize(capacity_);
+  /// Keeps the capacity lowest-hash items: the same set whatever the arrival order (among
+  /// equal hashes at the threshold, the first ones).
+  void prune() {
+    if (capacity_ == 0) {  // keeps nothing
+      items_.clear();
+      return;
     }
-    sample_.resize(s.size());
-    for (std::size_t k = 0; k < s.size(); ++k) sample_[k] = s[k].second;
-    return sample_;
+    const std::uint64_t t = threshold();
+    std::size_t below = 0;
+    for (const auto& item : items_) below += item.hash < t;
+    std::size_t ties = capacity_ - below, kept = 0;
+    for (const auto& item : items_)
+      if (item.hash < t || (item.hash == t && ties > 0 && ties--)) items_[kept++] = item;
+    items_.resize(kept);
+    bound_ = t;
+  }
+  /// Variable var's non-NaN values among the sample's keys, in no particular order
+  /// (quantile() reorders them).
+  std::vector<double>& sample(int var) const {
+    if (stale_) {
+      std::size_t n = items_.size();
+      std::uint64_t t = std::numeric_limits<std::uint64_t>::max();
+      if (capacity_ != kUnbounded && n > capacity_) {
+        t = threshold();
+        n = capacity_;
+      }
+      std::size_t ties = n;  // n items with hash <= t: among those at t, the first ones
+      for (const auto& item : items_) ties -= item.hash < t;
+      for (auto& s : samples_) s.clear();
+      for (const auto& item : items_) {
+        if (!(item.hash < t || (item.hash == t && ties > 0 && ties--))) continue;
+        for (int k = 0; k < K; ++k)
+          if (!std::isnan(item.values[k])) samples_[k].push_back(item.values[k]);
+      }
+      stale_ = false;
+    }
+    return samples_[static_cast<std::size_t>(var)];
   }
 
   std::size_t capacity_;
   std::int64_t seen_ = 0;
   /// Hashes above it are not kept: the largest hash kept at the last prune.
   std::uint64_t bound_ = std::numeric_limits<std::uint64_t>::max();
-  std::vector<std::pair<std::uint64_t, double>> items_;  // (hashed key, value)
-  mutable std::vector<double> sample_;                   // cache of sample(); empty: stale
+  std::vector<Item> items_;
+  mutable std::vector<std::uint64_t> hashes_;           // threshold()'s scratch
+  mutable std::array<std::vector<double>, K> samples_;  // cache of sample(); stale_: to redo
+  mutable bool stale_ = true;
+};
+
+/// One variable: quantiles of the values added, NaN skipped.
+class QuantileSketch : public BasicQuantileSketch<1> {
+ public:
+  using BasicQuantileSketch<1>::BasicQuantileSketch;
+  using BasicQuantileSketch<1>::add;
+  using BasicQuantileSketch<1>::add_hashed;
+  void add(double v, std::uint64_t key) { add_hashed(Values{v}, hash(key)); }
+  void add_hashed(double v, std::uint64_t h) { add_hashed(Values{v}, h); }
 };
 
 }  // namespace granpipe::stats

@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -237,35 +238,29 @@ class BlockedMoments {
 /// Median and interquartile range of the three heterogeneity measures (robust beside Mean and
 /// Std: a few pairs with a near-zero |abar| do not move them).
 struct HeterogeneityQuantiles {
-  QuantileSketch par, perp, align;
+  /// The variables of the joint sample.
+  enum Var { kPar = 0, kPerp = 1, kAlign = 2 };
+  /// One sample for the three (a value's three measures share its key): one hash test and
+  /// one selection a value, not three.
+  BasicQuantileSketch<3> sample;
   explicit HeterogeneityQuantiles(std::size_t capacity = QuantileSketch::kUnbounded)
-      : par(capacity), perp(capacity), align(capacity) {}
-  void add(double p, double n, double a, std::uint64_t key) {
-    const std::uint64_t h = QuantileSketch::hash(key);
-    par.add_hashed(p, h);
-    perp.add_hashed(n, h);
-    align.add_hashed(a, h);
-  }
-  void merge(const HeterogeneityQuantiles& o) {
-    par.merge(o.par);
-    perp.merge(o.perp);
-    align.merge(o.align);
-  }
-  void clear() {
-    par.clear();
-    perp.clear();
-    align.clear();
-  }
+      : sample(capacity) {}
+  void add(double p, double n, double a, std::uint64_t key) { sample.add({p, n, a}, key); }
+  void merge(const HeterogeneityQuantiles& o) { sample.merge(o.sample); }
+  void clear() { sample.clear(); }
+  double median(Var v) const { return sample.median(v); }
+  double iqr(Var v) const { return sample.iqr(v); }
+  /// The 25%, 50% and 75% quantiles of v together (cheaper than median() and iqr()).
+  std::array<double, 3> quartiles(Var v) const { return sample.quartiles(v); }
   /// Appends `<prefix>par_median`, `par_iqr`, `perp_median`, `perp_iqr`, `align_median`,
   /// `align_iqr`.
   template <class List>
   void report(List& out, const std::string& prefix) const {
-    out.push_back({prefix + "par_median", par.median()});
-    out.push_back({prefix + "par_iqr", par.iqr()});
-    out.push_back({prefix + "perp_median", perp.median()});
-    out.push_back({prefix + "perp_iqr", perp.iqr()});
-    out.push_back({prefix + "align_median", align.median()});
-    out.push_back({prefix + "align_iqr", align.iqr()});
+    for (const auto& [name, var] : {std::pair{"par", kPar}, {"perp", kPerp}, {"align", kAlign}}) {
+      const auto q = quartiles(var);
+      out.push_back({prefix + name + "_median", q[1]});
+      out.push_back({prefix + name + "_iqr", q[2] - q[0]});
+    }
   }
   static std::vector<std::string> names(const std::string& prefix) {
     return {prefix + "par_median", prefix + "par_iqr",      prefix + "perp_median",
