@@ -193,9 +193,11 @@ class ThetaBins {
 template <int D>
 bool ball_can_wrap(const GraphView& g, std::span<const double> x, const Cell& cell, int rho_max) {
   double longest = 0.0;
-  for (std::size_t e = 0; e < g.edges(); ++e)
-    longest = std::max(longest, g.branch<D>(static_cast<std::int64_t>(e), x, cell).norm());
-  if (!std::isfinite(longest)) return true;
+  for (std::size_t e = 0; e < g.edges(); ++e) {
+    const double len = g.branch<D>(static_cast<std::int64_t>(e), x, cell).norm();
+    if (!std::isfinite(len)) return true;  // a position that is not a number: the tree's sums
+    longest = std::max(longest, len);
+  }
   for (int a = 0; a < D; ++a) {
     if (!cell.periodic(a)) continue;
     const double width = 1.0 / cell.h_inverse().row(a).head(D).norm();

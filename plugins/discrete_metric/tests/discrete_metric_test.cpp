@@ -173,7 +173,7 @@ TEST(DiscreteMetricTest, BatchedBfsReachesWhatShortestPathsReach) {
 // Where no path can wrap, bfs: auto takes the batched BFS (64 sources at once, l by minimum
 // image) and differs from the tree's path sums by rounding only: pair counts exactly, every
 // statistic to 1e-12, in an orthogonal and a sheared cell far from the origin; where a path can
-// wrap (a tiny cell), auto is the tree, bit for bit.
+// wrap (a tiny cell), auto is the tree, bit for bit. And in 3D.
 TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
   for (const double tilt : {0.0, 0.4}) {
     const SyntheticFrame f = random_disks(2000, 40.0, 3, {1e6, -2e6}, tilt);
@@ -189,6 +189,38 @@ TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
     for (int rho = 1; rho <= 8; ++rho)
       for (const char* c : {"par_mean", "par_std", "perp_mean", "align_mean", "par_median"})
         EXPECT_EQ(at(a, c, rho), at(a2, c, rho)) << c << rho;
+  }
+  // 3D: random spheres in a periodic cube, v = L x + noise.
+  {
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::normal_distribution<double> noise(0, 0.01);
+    const int n = 1800;
+    const double side = 13.0;
+    Eigen::MatrixXd x(3, n);
+    std::vector<double> r(n);
+    for (int k = 0; k < n; ++k) {
+      x.col(k) << side * u(rng), side * u(rng), side * u(rng);
+      r[k] = 0.5 + 0.2 * u(rng);
+    }
+    SyntheticFrame f3 =
+        make_frame(Cell::orthogonal(3, {0, 0, 0}, {side, side, side}, {true, true, true}), x, r);
+    set_contacts(f3, touching_pairs(f3, 0.15));
+    Eigen::Matrix3d L;
+    L << 0.01, 0.02, 0.0, -0.004, -0.01, 0.003, 0.001, 0.0, 0.005;
+    auto v = f3.particles.add_values<double>("velocity", Shape::kVector);
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Vector3d vk = L * x.col(k);
+      for (int q = 0; q < 3; ++q) v[3 * k + q] = vk[q] + noise(rng);
+    }
+    f3.info.mean_velocity_gradient = L;
+    f3.info.mean_field = MeanFieldSource::kCell;
+    const OutputTables a3 = run_dm(f3, 4, 1.0, 1, 1, "mean_field", "auto");
+    const OutputTables t3 = run_dm(f3, 4, 1.0, 1, 1, "mean_field", "tree");
+    EXPECT_EQ(scalar(a3, "batched"), 1.0);
+    EXPECT_GT(at(a3, "pairs", 4), 2000.0);
+    for (int rho = 1; rho <= 4; ++rho) EXPECT_EQ(at(a3, "pairs", rho), at(t3, "pairs", rho));
+    expect_close(a3, t3, 1e-12);
   }
   const SyntheticFrame tiny = random_disks(150, 10.0, 5, {0, 0});
   const OutputTables a = run_dm(tiny, 8, 1.0, 1, 1, "mean_field", "auto");
