@@ -130,12 +130,20 @@ class BasicQuantileSketch {
     x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
     return x ^ (x >> 31);
   }
-  /// The capacity-th lowest hash of the items: selected among the hashes alone (8 bytes an
-  /// item, not 8 + 8 K).
+  /// The capacity-th lowest hash of the items. Hashes are uniform, so a histogram of their
+  /// top 12 bits finds the bucket that holds it in one pass; the selection then runs on
+  /// that bucket's few hashes alone (an nth_element over all of them took three passes
+  /// with a mispredicted branch per element). Any distribution gives the same answer.
   std::uint64_t threshold() const {
-    hashes_.resize(items_.size());
-    for (std::size_t k = 0; k < items_.size(); ++k) hashes_[k] = items_[k].hash;
-    const auto nth = hashes_.begin() + static_cast<std::ptrdiff_t>(capacity_ - 1);
+    constexpr int kShift = 52;  // 4096 buckets
+    std::array<std::uint32_t, (std::size_t{1} << (64 - kShift))> count{};
+    for (const auto& item : items_) ++count[item.hash >> kShift];
+    std::size_t below = 0, bucket = 0;
+    while (below + count[bucket] < capacity_) below += count[bucket++];
+    hashes_.clear();
+    for (const auto& item : items_)
+      if ((item.hash >> kShift) == bucket) hashes_.push_back(item.hash);
+    const auto nth = hashes_.begin() + static_cast<std::ptrdiff_t>(capacity_ - 1 - below);
     std::nth_element(hashes_.begin(), nth, hashes_.end());
     return *nth;
   }
