@@ -375,6 +375,17 @@ TEST(QuantileSketchTest, TheSampleIsTheLowestHashesWhateverIsAskedOnTheWay) {
     EXPECT_EQ(s.iqr(), stats::quantile(kept, 0.75) - stats::quantile(kept, 0.25));
     EXPECT_EQ(s.count(), static_cast<std::int64_t>(n));
   }
+  // Hashes that are not uniform (add_hashed takes any): all in the histogram's first bucket,
+  // the sample is still the capacity lowest.
+  stats::QuantileSketch clustered(cap);
+  std::vector<double> lowest;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint64_t hk = (k * 7919) % n;  // a permutation of 0 .. n-1
+    clustered.add_hashed(static_cast<double>(hk), hk);
+    if (hk < cap) lowest.push_back(static_cast<double>(hk));
+  }
+  EXPECT_EQ(clustered.median(), stats::quantile(lowest, 0.5));
+  EXPECT_EQ(clustered.iqr(), stats::quantile(lowest, 0.75) - stats::quantile(lowest, 0.25));
   stats::QuantileSketch none(0), other(0);
   other.add(1.0, 1);
   none.merge(other);
