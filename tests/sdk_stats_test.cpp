@@ -12,6 +12,16 @@ using namespace granpipe;
 using namespace granpipe::stats;
 using V2 = Eigen::Vector2d;
 
+namespace {
+/// splitmix64, written out: the order QuantileSketch's samples must follow.
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+}  // namespace
+
 TEST(StatsTest, ParticipationNonconformityAlignmentOfAVector) {
   const V2 abar(2, 0), a(3, 4);
   EXPECT_DOUBLE_EQ(participation(a, abar), 6.0 / 4.0);  // (a.abar)/|abar|^2
@@ -347,12 +357,6 @@ TEST(QuantileSketchTest, ExactSmallSetsAndOrderFreeSamples) {
 // whatever was asked in between (the cached sample goes stale on add and merge), and a
 // cleared sketch is a new one; a sketch of capacity 0 keeps nothing, merged or not.
 TEST(QuantileSketchTest, TheSampleIsTheLowestHashesWhateverIsAskedOnTheWay) {
-  auto splitmix = [](std::uint64_t x) {
-    x += 0x9e3779b97f4a7c15ULL;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-    return x ^ (x >> 31);
-  };
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1, 1);
   const std::size_t n = 50000, cap = 1000;
@@ -396,12 +400,6 @@ TEST(QuantileSketchTest, TheSampleIsTheLowestHashesWhateverIsAskedOnTheWay) {
 // capacity lowest-hash keys (exact below capacity, NaN apart per variable, all-NaN keys not
 // counted), the same however the keys are split and merged.
 TEST(QuantileSketchTest, AJointSampleKeepsTheLowestKeysForEveryVariable) {
-  auto splitmix = [](std::uint64_t x) {
-    x += 0x9e3779b97f4a7c15ULL;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-    return x ^ (x >> 31);
-  };
   std::mt19937_64 rng(12);
   std::uniform_real_distribution<double> u(-1, 1);
   const std::size_t n = 60000, cap = 2000;

@@ -126,18 +126,8 @@ void expect_close(const OutputTables& a, const OutputTables& b, double tol) {
 // The batched BFS on the quotient graph of a tiny cell (multi-edges through images): each
 // (source, vertex) at distance 1..rho_max reported once, at its all-pairs shortest distance.
 TEST(DiscreteMetricTest, BatchedBfsReachesWhatShortestPathsReach) {
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> u(0, 1);
   const int n = 150, rho_max = 9;
-  Eigen::MatrixXd x(2, n);
-  std::vector<double> r(n);
-  for (int k = 0; k < n; ++k) {
-    x.col(k) << 10 * u(rng), 10 * u(rng);
-    r[k] = 0.45 + 0.2 * u(rng);
-  }
-  SyntheticFrame f =
-      make_frame(Cell::orthogonal(2, {0, 0, 0}, {10, 10, 1}, {true, true, false}), x, r);
-  set_contacts(f, touching_pairs(f, 0.1));
+  const SyntheticFrame f = random_disks(n, 10.0, 11, {0, 0});
   const OutputTables coord = coordination(f, 1);  // 1: every contact is on the graph
   const GraphView g(*coord.find("graph"), n);
   const auto d = all_pairs(n, f.contacts);
