@@ -244,13 +244,15 @@ MeasureSpec DiscreteMetric::spec() {
   s.author = "granpipe";
   s.summary = "Relative motion of particle pairs at graph distance rho against the mean field";
   s.doc =
-      "BFS (Boost.Graph) on the attached particle graph from every attached particle up to "
-      "rho_max. For each unordered pair at exactly rho: the branch vector l summed along the "
-      "BFS shortest path (right even when rho exceeds half the cell) and v-hat = v2 + L-bar h "
-      "S - v1 (S the image shifts summed along the path: periodic images carry the mean "
-      "field), against L-bar l: participation, non-conformity, alignment, the share against "
-      "the mean field, and by pair angle (2D) the normal and tangential motion over l^rho "
-      "L-bar22 beside the mean field's.";
+      "BFS on the attached particle graph from every attached particle up to rho_max: 64 "
+      "sources at once (bit-parallel) where no path of rho_max contacts reaches half across "
+      "the cell, l the pair's minimum-image separation; elsewhere Boost.Graph's BFS from each "
+      "source with l summed along its tree path (right when rho exceeds half the cell). For "
+      "each unordered pair at exactly rho, v-hat = v2 + L-bar h S - v1 (S the image of the "
+      "second particle that l reaches: periodic images carry the mean field), against L-bar "
+      "l: participation, non-conformity, alignment, the share against the mean field, and by "
+      "pair angle (2D) the normal and tangential motion over l^rho L-bar22 beside the mean "
+      "field's.";
   s.params = {
       {"rho_max",
        ParamType::kInt,
