@@ -166,17 +166,18 @@ TEST(DiscreteMetricTest, BatchedBfsReachesWhatShortestPathsReach) {
 // wrap (a tiny cell), auto is the tree, bit for bit. And in 3D.
 TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
   for (const double tilt : {0.0, 0.4}) {
-    const SyntheticFrame f = random_disks(2000, 40.0, 3, {1e6, -2e6}, tilt);
-    const OutputTables a = run_dm(f, 8, 1.0, 1, 1, "mean_field", "auto");
-    const OutputTables t = run_dm(f, 8, 1.0, 1, 1, "mean_field", "tree");
+    // Sizes kept small enough for the sanitizer build (touching_pairs is O(n^2)).
+    const SyntheticFrame f = random_disks(1200, 31.0, 3, {1e6, -2e6}, tilt);
+    const OutputTables a = run_dm(f, 7, 1.0, 1, 1, "mean_field", "auto");
+    const OutputTables t = run_dm(f, 7, 1.0, 1, 1, "mean_field", "tree");
     EXPECT_EQ(scalar(a, "batched"), 1.0);
     EXPECT_EQ(scalar(t, "batched"), 0.0);
-    for (int rho = 1; rho <= 8; ++rho) EXPECT_EQ(at(a, "pairs", rho), at(t, "pairs", rho));
-    EXPECT_GT(at(a, "pairs", 8), 10000.0);
+    for (int rho = 1; rho <= 7; ++rho) EXPECT_EQ(at(a, "pairs", rho), at(t, "pairs", rho));
+    EXPECT_GT(at(a, "pairs", 7), 3000.0);
     expect_close(a, t, 1e-12);
     // Two threads: the same bits.
-    const OutputTables a2 = run_dm(f, 8, 1.0, 2, 1, "mean_field", "auto");
-    for (int rho = 1; rho <= 8; ++rho)
+    const OutputTables a2 = run_dm(f, 7, 1.0, 2, 1, "mean_field", "auto");
+    for (int rho = 1; rho <= 7; ++rho)
       for (const char* c : {"par_mean", "par_std", "perp_mean", "align_mean", "par_median"})
         EXPECT_EQ(at(a, c, rho), at(a2, c, rho)) << c << rho;
   }
@@ -185,8 +186,8 @@ TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
     std::mt19937_64 rng(9);
     std::uniform_real_distribution<double> u(0, 1);
     std::normal_distribution<double> noise(0, 0.01);
-    const int n = 1800;
-    const double side = 13.0;
+    const int n = 1000;
+    const double side = 10.7;
     Eigen::MatrixXd x(3, n);
     std::vector<double> r(n);
     for (int k = 0; k < n; ++k) {
@@ -205,11 +206,11 @@ TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
     }
     f3.info.mean_velocity_gradient = L;
     f3.info.mean_field = MeanFieldSource::kCell;
-    const OutputTables a3 = run_dm(f3, 4, 1.0, 1, 1, "mean_field", "auto");
-    const OutputTables t3 = run_dm(f3, 4, 1.0, 1, 1, "mean_field", "tree");
+    const OutputTables a3 = run_dm(f3, 3, 1.0, 1, 1, "mean_field", "auto");
+    const OutputTables t3 = run_dm(f3, 3, 1.0, 1, 1, "mean_field", "tree");
     EXPECT_EQ(scalar(a3, "batched"), 1.0);
-    EXPECT_GT(at(a3, "pairs", 4), 2000.0);
-    for (int rho = 1; rho <= 4; ++rho) EXPECT_EQ(at(a3, "pairs", rho), at(t3, "pairs", rho));
+    EXPECT_GT(at(a3, "pairs", 3), 1000.0);
+    for (int rho = 1; rho <= 3; ++rho) EXPECT_EQ(at(a3, "pairs", rho), at(t3, "pairs", rho));
     expect_close(a3, t3, 1e-12);
   }
   const SyntheticFrame tiny = random_disks(150, 10.0, 5, {0, 0});
