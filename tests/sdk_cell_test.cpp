@@ -1,6 +1,13 @@
 #include <gtest/gtest.h>
 
 #include "granpipe/cell.hpp"
+#include "granpipe/morton_order.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <vector>
 
 using namespace granpipe;
 using V2 = Eigen::Vector2d;
@@ -100,4 +107,56 @@ TEST(CellTest, AFlippedTiltIsTheSameLatticeInAnotherBasis) {
   // A non-periodic axis is never recombined.
   const Cell open_y(2, flipped, V3::Zero(), {true, false, false});
   EXPECT_EQ(open_y.basis_change_towards(before), Eigen::Matrix3i::Identity());
+}
+
+// morton_order: a permutation of the rows given, a function of the positions alone (images and
+// input order do not matter), and compact: on a 64 x 64 square lattice in a sheared periodic
+// cell, every run of 64 consecutive rows spans at most 8 x 8 sites, as the Z curve's aligned
+// blocks do; a walled axis and a NaN coordinate are taken without failing.
+TEST(MortonOrderTest, APermutationOfTheRowsInCompactRuns) {
+  const int side = 64;
+  Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
+  h(0, 0) = h(1, 1) = side;
+  h(0, 1) = 0.25 * side;  // sheared: the lattice follows the cell's axes
+  const Cell cell(2, h, V3(-5, 7, 0), {true, true, false});
+  std::vector<double> x;
+  std::vector<std::size_t> rows;
+  std::mt19937_64 rng(3);
+  std::vector<int> order(side * side);
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);  // rows in random order
+  for (const int site : order) {
+    const V2 f((site % side + 0.5) / side, (site / side + 0.5) / side);
+    const V2 p = h.topLeftCorner<2, 2>() * f + V2(-5, 7);
+    x.push_back(p[0] + ((site % 7) == 0 ? 3 * side : 0));  // some rows an image away
+    x.push_back(p[1]);
+    rows.push_back(rows.size());
+  }
+  std::vector<std::size_t> shuffled = rows;
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  const auto got = morton_order<2>(x, cell, rows);
+  EXPECT_EQ(morton_order<2>(x, cell, shuffled), got);  // input order does not matter
+  std::vector<std::size_t> sorted = got;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(sorted, rows);
+  for (std::size_t first = 0; first < got.size(); first += 64) {
+    int lo[2] = {side, side}, hi[2] = {-1, -1};
+    for (std::size_t k = first; k < first + 64; ++k) {
+      const int site = order[got[k]];
+      const int c[2] = {site % side, site / side};
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = std::min(lo[a], c[a]);
+        hi[a] = std::max(hi[a], c[a]);
+      }
+    }
+    EXPECT_EQ(hi[0] - lo[0], 7) << first;
+    EXPECT_EQ(hi[1] - lo[1], 7) << first;
+  }
+  // A walled axis (scaled to the rows' extent) and a coordinate that is not a number.
+  const Cell walled(2, h, V3(-5, 7, 0), {true, false, false});
+  x[1] = std::nan("");
+  const auto w = morton_order<2>(x, walled, rows);
+  std::vector<std::size_t> ws = w;
+  std::sort(ws.begin(), ws.end());
+  EXPECT_EQ(ws, rows);
 }
