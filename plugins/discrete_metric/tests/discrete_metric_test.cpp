@@ -7,9 +7,11 @@
 
 #include <bit>
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "../batched_bfs.hpp"
+#include "../theta_bins.hpp"
 
 using namespace granpipe;
 using namespace granpipe::testing;
@@ -122,6 +124,35 @@ void expect_close(const OutputTables& a, const OutputTables& b, double tol) {
 }
 
 }  // namespace
+
+// ThetaBins (comparisons with tan(edge)) gives atan2's bin for every pair: random directions
+// over all magnitudes, directions exactly at each edge, the axes, and the zero vector.
+TEST(DiscreteMetricTest, ThetaBinsAreAtan2sBins) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1), e(-100, 100);
+  for (const int bins : {1, 2, 9, 90, 900}) {
+    const plugins::ThetaBins tb(bins);
+    auto want = [bins](double lx, double ly) {
+      const double theta = std::atan2(std::abs(ly), std::abs(lx)) * 180.0 / std::numbers::pi;
+      return std::min(bins - 1, static_cast<int>(theta / 90.0 * bins));
+    };
+    for (int k = 0; k < 100000; ++k) {
+      const double s = std::pow(10.0, e(rng)), lx = u(rng) * s, ly = u(rng) * s;
+      ASSERT_EQ(tb.bin(lx, ly), want(lx, ly)) << bins << " " << lx << " " << ly;
+    }
+    for (int b = 0; b <= bins; ++b) {
+      const double a = std::numbers::pi / 2 * b / bins;
+      for (const double s : {1e-300, 1.0, 1e300}) {
+        const double lx = std::cos(a) * s, ly = std::sin(a) * s;
+        EXPECT_EQ(tb.bin(lx, ly), want(lx, ly)) << bins << " edge " << b;
+        EXPECT_EQ(tb.bin(-lx, ly), want(-lx, ly)) << bins << " edge " << b;
+      }
+    }
+    EXPECT_EQ(tb.bin(0.0, 0.0), want(0.0, 0.0));
+    EXPECT_EQ(tb.bin(3.0, 0.0), 0);
+    EXPECT_EQ(tb.bin(0.0, -3.0), bins - 1);
+  }
+}
 
 // The batched BFS on the quotient graph of a tiny cell (multi-edges through images): each
 // (source, vertex) at distance 1..rho_max reported once, at its all-pairs shortest distance.
