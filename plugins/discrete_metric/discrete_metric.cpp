@@ -165,7 +165,9 @@ struct Accumulator {
 
 /// True when a path of rho_max contacts could reach half across the cell along a periodic
 /// axis (its displacement then depends on the path's winding): only there must the branch
-/// vector be summed along the BFS tree. The margin covers the rounding of the widths.
+/// vector be summed along the BFS tree. Elsewhere a pair's image is the rounding of a
+/// difference of fractional coordinates, so the margin also covers their rounding, which
+/// grows with the positions' distance from the origin (unwrapped coordinates far out).
 template <int D>
 bool ball_can_wrap(const GraphView& g, std::span<const double> x, const Cell& cell, int rho_max) {
   double longest = 0.0;
@@ -174,10 +176,14 @@ bool ball_can_wrap(const GraphView& g, std::span<const double> x, const Cell& ce
     if (!std::isfinite(len)) return true;  // a position that is not a number: the tree's sums
     longest = std::max(longest, len);
   }
+  double far = 0.0;  // largest |coordinate - origin|
+  for (std::size_t k = 0; k < x.size(); ++k)
+    far = std::max(far, std::abs(x[k] - cell.origin()[static_cast<int>(k % D)]));
   for (int a = 0; a < D; ++a) {
     if (!cell.periodic(a)) continue;
     const double width = 1.0 / cell.h_inverse().row(a).head(D).norm();
-    if (!(static_cast<double>(rho_max) * longest < 0.5 * width * (1.0 - 1e-9))) return true;
+    const double slack = 1e-9 + 8.0 * D * std::numeric_limits<double>::epsilon() * far / width;
+    if (!(static_cast<double>(rho_max) * longest < width * (0.5 - slack))) return true;
   }
   return false;
 }
@@ -502,6 +508,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
       std::array<V, BatchedBfs::kWidth> frac;
       const M hinv = frame.cell.h_inverse().topLeftCorner<D, D>(),
               h = frame.cell.h().topLeftCorner<D, D>();
+      const V o = frame.cell.origin().template head<D>();  // ball_can_wrap's margin is from it
       for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
         Accumulator& a = acc[c];
         const std::size_t first = c * per_chunk;
@@ -510,13 +517,13 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
         // Fractional coordinates of the batch's sources, once: a pair's image is then the
         // rounding of a difference, not a matrix product per pair.
         for (int b = 0; b < count; ++b)
-          frac[b] = hinv * Eigen::Map<const V>(x.data() + rows[b] * D);
+          frac[b] = hinv * (Eigen::Map<const V>(x.data() + rows[b] * D) - o);
         bfs.run(rows, count, rho_max_, [&](int r, std::size_t t, std::uint64_t bits) {
           if (exact) {  // each unordered pair once: only the sources whose rows are below t
             const auto below = std::lower_bound(rows, rows + count, t) - rows;
             bits &= below >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << below) - 1;
           }
-          const V xt = Eigen::Map<const V>(x.data() + t * D), ft = hinv * xt;
+          const V xt = Eigen::Map<const V>(x.data() + t * D), ft = hinv * (xt - o);
           for (; bits != 0; bits &= bits - 1) {
             const int b = std::countr_zero(bits);
             const std::size_t si = first + static_cast<std::size_t>(b), s = rows[b];

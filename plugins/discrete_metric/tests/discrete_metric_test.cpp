@@ -244,6 +244,16 @@ TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
     for (int rho = 1; rho <= 3; ++rho) EXPECT_EQ(at(a3, "pairs", rho), at(t3, "pairs", rho));
     expect_close(a3, t3, 1e-12);
   }
+  // Every position unwrapped 8e13 cell widths out (as a long run's xu can be): the branch
+  // vectors keep a few digits, but fractional coordinates there have too few left to be sure
+  // of the image, so auto takes the tree.
+  {
+    SyntheticFrame far = random_disks(400, 20.0, 6, {0, 0});
+    EXPECT_EQ(scalar(run_dm(far, 3, 1.0, 1, 1, "mean_field", "auto"), "batched"), 1.0);
+    auto x = far.particles.column("position").values<double>();
+    for (std::size_t k = 0; k < x.size(); k += 2) x[k] += 20.0 * 8e13;
+    EXPECT_EQ(scalar(run_dm(far, 3, 1.0, 1, 1, "mean_field", "auto"), "batched"), 0.0);
+  }
   const SyntheticFrame tiny = random_disks(150, 10.0, 5, {0, 0});
   const OutputTables a = run_dm(tiny, 8, 1.0, 1, 1, "mean_field", "auto");
   const OutputTables t = run_dm(tiny, 8, 1.0, 1, 1, "mean_field", "tree");
