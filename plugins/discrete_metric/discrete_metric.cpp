@@ -10,7 +10,6 @@
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
-#include <array>
 #include <atomic>
 #include <bit>
 #include <boost/graph/breadth_first_search.hpp>
@@ -186,23 +185,6 @@ bool ball_can_wrap(const GraphView& g, std::span<const double> x, const Cell& ce
     if (!(static_cast<double>(rho_max) * longest < width * (0.5 - slack))) return true;
   }
   return false;
-}
-
-/// The image shift n that brings a separation with fractional coordinates f to the minimum
-/// image (Cell::min_image's n), with the rounding inlined: x86-64's baseline has no round
-/// instruction, and nearbyint is a library call per component per pair. Adding and taking
-/// away 1.5 * 2^52 rounds to nearest even, as nearbyint does, for |f| < 2^51 (without
-/// -ffast-math the compiler keeps (f + c) - c); beyond, nearbyint itself.
-template <int D>
-Eigen::Matrix<int, D, 1> min_image_shift(const Cell& cell, const Eigen::Matrix<double, D, 1>& f) {
-  constexpr double kMagic = 0x1.8p52;
-  Eigen::Matrix<int, D, 1> n = Eigen::Matrix<int, D, 1>::Zero();
-  for (int a = 0; a < D; ++a) {
-    if (!cell.periodic(a)) continue;
-    const double r = std::abs(f[a]) < 0x1p51 ? (f[a] + kMagic) - kMagic : std::nearbyint(f[a]);
-    n[a] = -static_cast<int>(r);
-  }
-  return n;
 }
 
 constexpr std::size_t kChunk = 256;      // sources per chunk (BFS one source at a time)
@@ -505,31 +487,22 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
       auto& q = quantiles[static_cast<std::size_t>(thread)];
       PairValues values(rho_max_);
       BatchedBfs bfs(g);
-      std::array<V, BatchedBfs::kWidth> frac;
-      const M hinv = frame.cell.h_inverse().topLeftCorner<D, D>(),
-              h = frame.cell.h().topLeftCorner<D, D>();
-      const V o = frame.cell.origin().template head<D>();  // ball_can_wrap's margin is from it
       for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
         Accumulator& a = acc[c];
         const std::size_t first = c * per_chunk;
         const int count = static_cast<int>(std::min(per_chunk, sources.size() - first));
         const std::size_t* rows = sources.data() + first;
-        // Fractional coordinates of the batch's sources, once: a pair's image is then the
-        // rounding of a difference, not a matrix product per pair.
-        for (int b = 0; b < count; ++b)
-          frac[b] = hinv * (Eigen::Map<const V>(x.data() + rows[b] * D) - o);
         bfs.run(rows, count, rho_max_, [&](int r, std::size_t t, std::uint64_t bits) {
           if (exact) {  // each unordered pair once: only the sources whose rows are below t
             const auto below = std::lower_bound(rows, rows + count, t) - rows;
             bits &= below >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << below) - 1;
           }
-          const V xt = Eigen::Map<const V>(x.data() + t * D), ft = hinv * (xt - o);
+          const V xt = Eigen::Map<const V>(x.data() + t * D);
           for (; bits != 0; bits &= bits - 1) {
             const int b = std::countr_zero(bits);
             const std::size_t si = first + static_cast<std::size_t>(b), s = rows[b];
-            const IV S = min_image_shift<D>(frame.cell, V(ft - frac[b]));
-            const V l =
-                (xt - Eigen::Map<const V>(x.data() + s * D)) + h * S.template cast<double>();
+            V l = xt - Eigen::Map<const V>(x.data() + s * D);
+            const IV S = frame.cell.min_image<D>(l);
             add_pair(a, values, q, si, s, t, r, l, S);
           }
         });
