@@ -253,6 +253,14 @@ TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
     auto x = far.particles.column("position").values<double>();
     for (std::size_t k = 0; k < x.size(); k += 2) x[k] += 20.0 * 8e13;
     EXPECT_EQ(scalar(run_dm(far, 3, 1.0, 1, 1, "mean_field", "auto"), "batched"), 0.0);
+    // A position that is not a number (after the contacts were found): the tree, and its
+    // pairs' statistics NaN, never inf.
+    SyntheticFrame bad = random_disks(400, 20.0, 6, {0, 0});
+    bad.particles.column("position").values<double>()[0] = std::nan("");
+    const OutputTables b = run_dm(bad, 3, 1.0, 1, 1, "mean_field", "auto");
+    EXPECT_EQ(scalar(b, "batched"), 0.0);
+    EXPECT_GT(at(b, "pairs", 1), 0.0);
+    EXPECT_FALSE(std::isinf(at(b, "par_mean", 1)));
   }
   const SyntheticFrame tiny = random_disks(150, 10.0, 5, {0, 0});
   const OutputTables a = run_dm(tiny, 8, 1.0, 1, 1, "mean_field", "auto");
