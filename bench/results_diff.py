@@ -3,7 +3,7 @@
 nodes/ present in both results.h5 (optionally one node's), the largest difference relative to
 max(1, |a|, |b|), and whether NaNs sit in the same places. For a change that is meant to move
 results by rounding only (bench/README.md states each one's tolerance). Exits 1 when shapes or
-NaN places differ or a difference exceeds --tolerance.
+NaN places differ or a difference exceeds --tolerance, 2 when a file lacks the group asked.
 Usage: results_diff.py A B [--node NAME] [--tolerance T]"""
 import argparse
 import sys
@@ -30,6 +30,10 @@ def main():
     bad = False
     worst = (0.0, "")
     with h5py.File(f"{args.a}/results.h5", "r") as fa, h5py.File(f"{args.b}/results.h5", "r") as fb:
+        for path, f in ((args.a, fa), (args.b, fb)):
+            if root not in f:
+                print(f"{path}/results.h5 has no group {root}", file=sys.stderr)
+                return 2
         da, db = datasets(fa, root), datasets(fb, root)
         for name in sorted(set(da) | set(db)):
             if name not in da or name not in db:

@@ -10,13 +10,13 @@
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <bit>
 #include <boost/graph/breadth_first_search.hpp>
 #include <boost/graph/compressed_sparse_row_graph.hpp>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <string>
 #include <thread>
 #include <utility>

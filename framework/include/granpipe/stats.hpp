@@ -248,9 +248,8 @@ struct HeterogeneityQuantiles {
   void add(double p, double n, double a, std::uint64_t key) { sample.add({p, n, a}, key); }
   void merge(const HeterogeneityQuantiles& o) { sample.merge(o.sample); }
   void clear() { sample.clear(); }
-  double median(Var v) const { return sample.median(v); }
-  double iqr(Var v) const { return sample.iqr(v); }
-  /// The 25%, 50% and 75% quantiles of v together (cheaper than median() and iqr()).
+  /// The 25%, 50% and 75% quantiles of v together (median q[1], interquartile range
+  /// q[2] - q[0]).
   std::array<double, 3> quartiles(Var v) const { return sample.quartiles(v); }
   /// Appends `<prefix>par_median`, `par_iqr`, `perp_median`, `perp_iqr`, `align_median`,
   /// `align_iqr`.
