@@ -4,10 +4,12 @@
 // data file), contact law, time step and skin; with the neighbour-list builds of both. Also
 // the scaling with N and peak memory.
 // Usage: bench_dem [--packing FILE.h5[:FRAME]] [--sizes 1000,10816,100000] [--steps 2000]
-//                  [--threads 1,2] [--procs 1,2] [--no-lammps]
+//                  [--threads 1,2] [--procs 1,2] [--no-lammps] [--insertion-order]
 // --packing: a dense packing to shear (the paper's: frame 0 of `granpipe simulate
 // examples/paper/biaxial.yaml`, the state at the end of its compaction); without it, relaxed
 // jittered lattices of --sizes (sparser: about 1.7 contacts per particle).
+// --insertion-order: granpipe keeps the particles in the order they were added, instead of
+// re-sorting them in space at list builds as `granpipe simulate` does (the order's effect).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -123,7 +125,8 @@ Material material() {
 
 /// granpipe's DEM in a child process: (seconds for `steps` shear steps, peak RSS MiB,
 /// contacts at the end, neighbour builds during the timed steps).
-std::vector<double> granpipe_run(const Packing& p, int steps, double dt, double skin, int threads) {
+std::vector<double> granpipe_run(const Packing& p, int steps, double dt, double skin, int threads,
+                                 bool spatial_order) {
   int fds[2];
   if (pipe(fds) != 0) return {-1, -1, -1};
   const pid_t pid = fork();
@@ -133,6 +136,7 @@ std::vector<double> granpipe_run(const Packing& p, int steps, double dt, double 
     for (std::size_t k = 0; k < p.x.size(); ++k)
       s.add(static_cast<std::int64_t>(k + 1), p.x[k], 0.5 * p.d[k]);
     s.set_threads(threads);
+    s.set_spatial_order(spatial_order);
     s.L(1, 1) = -1e-3;  // compression along y (biaxial shear at a fixed x)
     s.compute_forces();
     for (int k = 0; k < 100; ++k) s.step(dt);  // warm up: lists, caches
@@ -229,7 +233,7 @@ LammpsRun lammps_run(const Packing& p, int steps, double dt, double skin, int pr
 int main(int argc, char** argv) {
   std::vector<int> sizes = {1000, 10816, 100000};
   int steps = 2000;
-  bool lammps = true;
+  bool lammps = true, spatial_order = true;
   std::string packing_file;
   std::vector<int> thread_counts = {1, 2}, procs = {1, 2};
   auto list = [](const char* text) {
@@ -250,6 +254,8 @@ int main(int argc, char** argv) {
       procs = list(argv[++k]);
     } else if (a == "--packing" && k + 1 < argc) {
       packing_file = argv[++k];
+    } else if (a == "--insertion-order") {
+      spatial_order = false;
     } else if (a == "--no-lammps") {
       lammps = false;
     } else {
@@ -280,7 +286,7 @@ int main(int argc, char** argv) {
     double contacts = -1;
     std::vector<std::pair<int, double>> ours;
     for (int threads : thread_counts) {
-      const auto g = granpipe_run(p, steps, dt, 0.1, threads);
+      const auto g = granpipe_run(p, steps, dt, 0.1, threads, spatial_order);
       contacts = g[2];
       const double ps = static_cast<double>(n) * steps / g[0] / threads;
       ours.push_back({threads, ps});

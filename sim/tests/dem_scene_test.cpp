@@ -179,6 +179,28 @@ TEST(Scene, CompactionThenBiaxialLoadingIn2D) {
   EXPECT_GT(f.contacts->rows(), 100u);
   ASSERT_TRUE(f.info.cell_velocity_gradient);
   EXPECT_LT((*f.info.cell_velocity_gradient)(1, 1), 0);
+  // The system re-sorts its particles in space; every frame still lists them by increasing
+  // id, and each contact names the rows of two touching particles (its image shift and its
+  // force, i pushing j away, with them).
+  for (const Frame& fr : a.frames) {
+    const auto id = fr.particles.column("id").values<std::int64_t>();
+    for (std::size_t k = 1; k < id.size(); ++k) ASSERT_LT(id[k - 1], id[k]);
+    const auto x = fr.particles.column("position").values<double>();
+    const auto rad = fr.particles.column("radius").values<double>();
+    const auto ci = fr.contacts->column("i").values<std::int64_t>();
+    const auto cj = fr.contacts->column("j").values<std::int64_t>();
+    const auto sh = fr.contacts->column("shift").values<std::int32_t>();
+    const auto cf = fr.contacts->column("force").values<double>();
+    const Eigen::Matrix2d h = fr.info.cell.h().topLeftCorner<2, 2>();
+    for (std::size_t q = 0; q < ci.size(); ++q) {
+      const auto i = static_cast<std::size_t>(ci[q]), j = static_cast<std::size_t>(cj[q]);
+      const Eigen::Vector2d l = Eigen::Vector2d(x[2 * j], x[2 * j + 1]) +
+                                h * Eigen::Vector2d(sh[2 * q], sh[2 * q + 1]) -
+                                Eigen::Vector2d(x[2 * i], x[2 * i + 1]);
+      ASSERT_LT(l.norm(), rad[i] + rad[j]) << "frame " << fr.info.index << " contact " << q;
+      ASSERT_GT(l.dot(Eigen::Vector2d(cf[2 * q], cf[2 * q + 1])), 0) << q;
+    }
+  }
   // Deterministic for a seed.
   const SceneRun b = run(kScene2D);
   EXPECT_EQ(a.thermo, b.thermo);

@@ -6,7 +6,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <random>
+#include <tuple>
 
 #include "granpipe/error.hpp"
 #include "granpipe_sim/dem/system.hpp"
@@ -264,6 +266,62 @@ TEST(DemSystem, ThreadsAreReproducibleAndAgreeToRounding) {
   EXPECT_LT(worst, 1e-9);
   EXPECT_TRUE(a.stress().isApprox(c.stress(), 1e-9));
   EXPECT_THROW(run(1).set_threads(0), granpipe::InputError);
+}
+
+// Particles re-sorted in space carry their contacts along: the sheared packing, sorted after
+// 150 steps (its pairs then have tangential histories), steps as the unsorted one does, to
+// rounding. A pair whose ends swapped order is turned round, its history with it: by the
+// particles' ids, each history equals the unsorted run's, or its negative where the pair
+// is listed the other way round.
+TEST(DemSystem, SpatialOrderCarriesEveryParticleAndContactHistory) {
+  auto run = [](bool sort_midway, int steps) {
+    System<2> s = sheared_square_packing(24, 5);
+    const double dt = 0.2 * s.critical_time_step();
+    s.compute_forces();
+    for (int k = 0; k < 150; ++k) s.step(dt);
+    s.set_spatial_order(sort_midway);
+    for (int k = 0; k < steps; ++k) s.step(dt);
+    return s;
+  };
+  for (int steps : {1, 150}) {
+    const System<2> a = run(true, steps), b = run(false, steps);
+    ASSERT_EQ(a.x.size(), b.x.size());
+    std::vector<std::size_t> row(a.x.size());  // b's index (= id - 1) -> a's
+    std::size_t moved = 0;
+    for (std::size_t k = 0; k < a.x.size(); ++k) {
+      row[static_cast<std::size_t>(a.id[k] - 1)] = k;
+      moved += a.id[k] != b.id[k];
+    }
+    EXPECT_GT(moved, a.x.size() / 2) << "the order changed";
+    double worst = 0;
+    for (std::size_t k = 0; k < b.x.size(); ++k) {
+      EXPECT_EQ(a.r[row[k]], b.r[k]);
+      worst = std::max(worst, (a.x[row[k]] - b.x[k]).norm());
+    }
+    EXPECT_LT(worst, 1e-9) << steps;
+    EXPECT_TRUE(a.stress().isApprox(b.stress(), 1e-9)) << steps;
+    EXPECT_EQ(a.contacts(), b.contacts()) << steps;
+    // Histories, pair by pair.
+    std::map<std::tuple<std::int64_t, std::int64_t, int, int>, Vec<2>> hist;
+    for (const auto& p : b.pairs()) hist[{b.id[p.i], b.id[p.j], p.n[0], p.n[1]}] = p.xi;
+    std::size_t turned = 0, sliding = 0;
+    double largest = 0, off = 0;
+    for (const auto& p : a.pairs()) {
+      const std::int64_t ii = a.id[p.i], jj = a.id[p.j];
+      const bool turn = ii > jj;
+      const auto it =
+          turn ? hist.find({jj, ii, -p.n[0], -p.n[1]}) : hist.find({ii, jj, p.n[0], p.n[1]});
+      ASSERT_NE(it, hist.end()) << ii << " " << jj;
+      const Vec<2> expect = turn ? Vec<2>(-it->second) : it->second;
+      turned += turn && it->second.norm() > 0;
+      sliding += p.xi.norm() > 0;
+      largest = std::max(largest, expect.norm());
+      off = std::max(off, (p.xi - expect).norm());
+    }
+    EXPECT_GT(turned, 20u) << "pairs with a history were turned round";
+    EXPECT_GT(sliding, 300u);
+    EXPECT_LT(off, 1e-6 * largest) << steps;
+  }
 }
 
 // A saved state loaded into a fresh system steps exactly as the original: the sheared dense

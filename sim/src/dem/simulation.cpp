@@ -1,5 +1,6 @@
 #include "granpipe_sim/dem/simulation.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -154,6 +155,15 @@ Frame frame_of(const System<D>& s, std::int64_t index) {
   f.info.cell = Cell(D, h, o, {true, true, true});
   f.info.cell_velocity_gradient = L;
   const std::size_t n = s.x.size();
+  // Rows in increasing id, whatever order the system keeps its particles in (it re-sorts
+  // them in space): a trajectory's frames then list the same particles in the same rows, as
+  // readers that pair frames (finite differences) need.
+  std::vector<std::size_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = k;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return s.id[a] < s.id[b]; });
+  std::vector<std::int64_t> row_of(n);
+  for (std::size_t q = 0; q < n; ++q) row_of[order[q]] = static_cast<std::int64_t>(q);
   Table& t = f.particles;
   t = Table(RowKind::kParticle, n, D);
   auto id = t.add_values<std::int64_t>(particle_col::kId);
@@ -163,16 +173,17 @@ Frame frame_of(const System<D>& s, std::int64_t index) {
   auto w = t.add_values<double>(particle_col::kAngularVelocity, Shape::kAxial);
   auto fc = t.add_values<double>(particle_col::kForce, Shape::kVector);
   const int wc = D == 2 ? 1 : 3;
-  for (std::size_t k = 0; k < n; ++k) {
-    id[k] = s.id[k];
-    r[k] = s.r[k];
+  for (std::size_t q = 0; q < n; ++q) {
+    const std::size_t k = order[q];
+    id[q] = s.id[k];
+    r[q] = s.r[k];
     const Vec<D> total = s.u[k] + s.L * (s.x[k] - s.origin);  // total velocity
     for (int a = 0; a < D; ++a) {
-      x[k * D + a] = s.x[k][a];
-      v[k * D + a] = total[a];
-      fc[k * D + a] = s.f[k][a];
+      x[q * D + a] = s.x[k][a];
+      v[q * D + a] = total[a];
+      fc[q * D + a] = s.f[k][a];
     }
-    for (int a = 0; a < wc; ++a) w[k * wc + a] = s.w[k][a];
+    for (int a = 0; a < wc; ++a) w[q * wc + a] = s.w[k][a];
   }
   std::size_t m = 0;
   for (const auto& p : s.pairs()) m += p.overlap > 0;
@@ -185,8 +196,8 @@ Frame frame_of(const System<D>& s, std::int64_t index) {
   std::size_t q = 0;
   for (const auto& p : s.pairs()) {
     if (p.overlap <= 0) continue;
-    ci[q] = p.i;
-    cj[q] = p.j;
+    ci[q] = row_of[static_cast<std::size_t>(p.i)];
+    cj[q] = row_of[static_cast<std::size_t>(p.j)];
     for (int a = 0; a < D; ++a) {
       cs[q * D + a] = p.n[a];
       cf[q * D + a] = p.force[a];
@@ -230,6 +241,7 @@ class Run {
 
   SimulationReport operator()() {
     if (ck_.resume) {
+      s_.set_spatial_order(true);  // before the load: a loaded list is not re-sorted
       load_checkpoint();
     } else {
       if (scene_.initial && !initial_)
@@ -237,6 +249,8 @@ class Run {
                             " but no packing was given");
       s_ = initial_ ? packing_from<D>(*initial_, scene_) : sparse_packing<D>(scene_);
       write_thermo_header();
+      // The pair loop runs from cache when particles near in space are near in memory.
+      s_.set_spatial_order(true);
       s_.compute_forces();
     }
     s_.set_threads(scene_.threads);

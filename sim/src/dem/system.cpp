@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "granpipe/cell.hpp"
 #include "granpipe/error.hpp"
+#include "granpipe/morton_order.hpp"
 
 namespace granpipe::sim::dem {
 
@@ -21,6 +23,14 @@ bool pair_less(const Pair<D>& a, const Pair<D>& b) {
   for (int q = 0; q < D; ++q)
     if (a.n[q] != b.n[q]) return a.n[q] < b.n[q];
   return false;
+}
+
+template <class T>
+void permute(std::vector<T>& v, const std::vector<std::size_t>& order) {
+  std::vector<T> out;
+  out.reserve(v.size());
+  for (const std::size_t k : order) out.push_back(v[k]);
+  v = std::move(out);
 }
 
 }  // namespace
@@ -69,7 +79,45 @@ double System<D>::critical_time_step() const {
 }
 
 template <int D>
+void System<D>::sort_spatially() {
+  const std::size_t N = x.size();
+  Eigen::Matrix3d h3 = Eigen::Matrix3d::Identity();
+  h3.topLeftCorner<D, D>() = h;
+  Eigen::Vector3d o3 = Eigen::Vector3d::Zero();
+  o3.head<D>() = origin;
+  const Cell cell(D, h3, o3, {true, true, true});
+  std::vector<std::size_t> order(N);
+  for (std::size_t k = 0; k < N; ++k) order[k] = k;
+  order = morton_order<D>(std::span<const double>(x.data()->data(), N * D), cell, order);
+  bool identity = true;
+  for (std::size_t k = 0; k < N && identity; ++k) identity = order[k] == k;
+  if (identity) return;
+  for (auto* v : {&x, &u, &f}) permute(*v, order);
+  for (auto* v : {&w, &torque}) permute(*v, order);
+  for (auto* v : {&r, &m, &inertia}) permute(*v, order);
+  permute(id, order);
+  std::vector<std::int32_t> index_of(N);
+  for (std::size_t k = 0; k < N; ++k) index_of[order[k]] = static_cast<std::int32_t>(k);
+  // The pairs follow their particles; a pair listed as (i, j) is kept with i <= j, so a pair
+  // whose ends swapped order is turned round: j's image is then i's, at -n, and the history
+  // and the force (both of j relative to i) change sign.
+  for (Pair<D>& p : pairs_) {
+    p.i = index_of[static_cast<std::size_t>(p.i)];
+    p.j = index_of[static_cast<std::size_t>(p.j)];
+    if (p.i > p.j) {
+      std::swap(p.i, p.j);
+      p.n = -p.n;
+      p.xi = -p.xi;
+      p.force = -p.force;
+    }
+  }
+  std::sort(pairs_.begin(), pairs_.end(), pair_less<D>);
+}
+
+template <int D>
 void System<D>::build_pairs() {
+  if (spatial_order_) sort_spatially();
+  resort_ = false;
   const std::size_t N = x.size();
   double rmax = 0;
   for (double v : r) rmax = std::max(rmax, v);
@@ -194,7 +242,7 @@ void System<D>::build_pairs() {
 
 template <int D>
 bool System<D>::needs_rebuild() const {
-  if (!built_ || x_at_build_.size() != x.size()) return true;
+  if (!built_ || resort_ || x_at_build_.size() != x.size()) return true;
   // Distances change by the motion off the affine map since the build, plus what the cell's
   // deformation does to a pair at the cutoff.
   const Mat<D> F = h * h_at_build_.inverse();
@@ -219,43 +267,50 @@ void System<D>::set_threads(int threads) {
 template <int D>
 void System<D>::pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spin<D>>& to,
                            ContactSums& sums) const {
+  // The hot loop of a run. Most listed pairs of a dense packing touch; those that do not are
+  // told apart by the squared distance, before any square root.
   const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
   ContactKinematics<D> ck;
   ck.branch = x[j] + h * pr.n.template cast<double>() - x[i];
   ck.ri = r[i];
   ck.rj = r[j];
-  const double dist = ck.branch.norm();
-  if (dist >= r[i] + r[j] || dist == 0) {
+  const double reach = ck.ri + ck.rj;
+  const double d2 = ck.branch.squaredNorm();
+  if (d2 >= reach * reach || d2 == 0) {
     pr.xi.setZero();
     pr.force.setZero();
     pr.overlap = 0;
     return;
   }
+  const double dist = std::sqrt(d2);
   ck.dist = dist;
   const Vec<D> nrm = ck.branch * (1.0 / dist);
   // Contact points' velocities; the image of j carries the cell's field L (h n).
-  ck.v_rel = (u[j] + spin_cross(w[j], Vec<D>(-r[j] * nrm))) -
-             (u[i] + spin_cross(w[i], Vec<D>(r[i] * nrm))) + L * ck.branch;
-  ck.m_eff = m[i] * m[j] / (m[i] + m[j]);
+  ck.v_rel = (u[j] + spin_cross(w[j], Vec<D>(-ck.rj * nrm))) -
+             (u[i] + spin_cross(w[i], Vec<D>(ck.ri * nrm))) + L * ck.branch;
+  // The reduced mass enters only the dashpots (a division saved per contact without them).
+  ck.m_eff = material.gn > 0 || material.gt > 0 ? m[i] * m[j] / (m[i] + m[j]) : 0.0;
   const ContactForce<D> cf = contact_force(ck, pr.xi, last_dt_, material);
   pr.force = cf.on_j;
   pr.overlap = cf.overlap;
   if (cf.overlap > 0) {
     ++sums.contacts;
     sums.stress += cf.on_j * ck.branch.transpose();
-    sums.stiffness += material.kn * ck.branch.squaredNorm();
-    sums.force += cf.on_j.norm();
+    sums.stiffness += material.kn * d2;
     sums.elastic += 0.5 * material.kn * cf.overlap * cf.overlap;
   }
   fo[j] += cf.on_j;
   fo[i] -= cf.on_j;
-  to[i] += torque_of(Vec<D>(r[i] * nrm), Vec<D>(-cf.on_j));
-  to[j] += torque_of(Vec<D>(-r[j] * nrm), cf.on_j);
+  // Both torques are a radius times n x on_j, one cross product for the two.
+  const Spin<D> c = torque_of(nrm, cf.on_j);
+  to[i] -= ck.ri * c;
+  to[j] -= ck.rj * c;
 }
 
 template <int D>
 void System<D>::compute_forces() {
   if (needs_rebuild()) build_pairs();
+  force_sum_valid_ = false;
   const int T = threads();
   if (T == 1) {
     for (auto& v : f) v.setZero();
@@ -296,7 +351,6 @@ void System<D>::compute_forces() {
   for (const auto& s : sums_part_) {
     sums_.stress += s.stress;
     sums_.stiffness += s.stiffness;
-    sums_.force += s.force;
     sums_.elastic += s.elastic;
     sums_.contacts += s.contacts;
   }
@@ -321,9 +375,9 @@ void System<D>::step(double dt) {
     const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
     double largest = 0;  // NaN-sticky: a non-finite speed must not compare away
     for (std::size_t p = lo; p < hi; ++p) {
-      for (int a = 0; a < D; ++a) u[p][a] += damped(f[p][a], u[p][a]) / m[p] * dt;
-      for (int a = 0; a < w[p].size(); ++a)
-        w[p][a] += damped(torque[p][a], w[p][a]) / inertia[p] * dt;
+      const double dt_m = dt / m[p], dt_i = dt / inertia[p];  // a division per body, not per axis
+      for (int a = 0; a < D; ++a) u[p][a] += damped(f[p][a], u[p][a]) * dt_m;
+      for (int a = 0; a < w[p].size(); ++a) w[p][a] += damped(torque[p][a], w[p][a]) * dt_i;
       x[p] = origin + M * (x[p] - origin) + u[p] * dt;
       const double m2 = u[p].squaredNorm();
       if (!(m2 <= largest)) largest = std::isnan(largest) ? largest : m2;
@@ -360,7 +414,19 @@ double System<D>::unbalanced_force_ratio() const {
   double fsum = 0;
   for (const auto& v : f) fsum += v.norm();
   return (fsum / static_cast<double>(f.size())) /
-         (sums_.force / static_cast<double>(sums_.contacts));
+         (contact_force_sum() / static_cast<double>(sums_.contacts));
+}
+
+template <int D>
+double System<D>::contact_force_sum() const {
+  if (!force_sum_valid_) {
+    double sum = 0;
+    for (const Pair<D>& p : pairs_)
+      if (p.overlap > 0) sum += p.force.norm();
+    force_sum_ = sum;
+    force_sum_valid_ = true;
+  }
+  return force_sum_;
 }
 
 template <int D>
@@ -403,7 +469,7 @@ void System<D>::state_fields(Self& s, Visit&& visit) {
   visit(s.steps);
   visit(s.sums_.stress);
   visit(s.sums_.stiffness);
-  visit(s.sums_.force);
+  visit(s.force_sum_);  // save_state computes it first
   visit(s.sums_.elastic);
   visit(s.sums_.contacts);
   visit(s.forces_valid_);
@@ -427,6 +493,7 @@ void System<D>::pair_fields(P& p, Visit&& visit) {
 
 template <int D>
 void System<D>::save_state(ArchiveWriter& a) const {
+  contact_force_sum();  // the cache the state's fields hold
   const auto put = [&](const auto& v) { a.put(v); };
   a.section();  // "system"
   a.put(static_cast<std::int32_t>(D));
@@ -452,6 +519,8 @@ void System<D>::load_state(ArchiveReader& a) {
     if (k != n) a.fail("per-particle arrays of different lengths");
   if (built_ && x_at_build_.size() != n)
     a.fail("the neighbour list's reference has other particles");
+  resort_ = false;
+  force_sum_valid_ = true;  // as saved: the sum of the saved pairs' forces
   a.section("pairs");
   pairs_.resize(a.count());
   for (Pair<D>& p : pairs_) {

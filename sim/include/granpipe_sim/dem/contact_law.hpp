@@ -30,8 +30,9 @@ struct ContactForce {
 /// @param xi  the tangential spring displacement (history), updated in place; reset to 0 when
 ///            the pair does not touch
 template <int D>
-ContactForce<D> contact_force(const ContactKinematics<D>& k, Vec<D>& xi, double dt,
-                              const Material& m) {
+[[gnu::always_inline]] inline ContactForce<D> contact_force(const ContactKinematics<D>& k,
+                                                            Vec<D>& xi, double dt,
+                                                            const Material& m) {
   // The hot loop of a run: square roots and divisions are kept to those the law needs (a
   // frictionless or non-sliding contact takes no norm of its tangential force).
   ContactForce<D> out;

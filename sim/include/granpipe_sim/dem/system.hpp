@@ -53,6 +53,20 @@ class System {
   void set_threads(int threads);
   int threads() const { return pool_ ? pool_->threads() : 1; }
 
+  /// Keeps the particles sorted along a Morton (Z-order) curve of their wrapped positions,
+  /// re-sorted at every neighbour-list build, so that a pair's two particles, and the pairs
+  /// that follow it, lie near in memory (the pair loop then runs from cache instead of
+  /// fetching each particle's state from far away). Off by default, and then an index stays
+  /// the one add() returned; on, indices change at builds and `id` names each particle. The
+  /// order is a function of the positions alone, so runs stay reproducible bit for bit.
+  /// Turned on over a built list, it re-sorts (and rebuilds) at the next force computation;
+  /// load_state does not re-sort (the loaded system steps exactly as the saved one).
+  void set_spatial_order(bool on) {
+    resort_ = on && !spatial_order_ && built_;
+    spatial_order_ = on;
+  }
+  bool spatial_order() const { return spatial_order_; }
+
   /// One step of length dt (leapfrog: kick with the current forces, then drift).
   void step(double dt);
   /// Computes forces for the current positions (step() does this; call it once before
@@ -105,6 +119,8 @@ class System {
 
  private:
   void build_pairs();
+  /// Permutes every particle array (and the pairs' indices) into Morton order.
+  void sort_spatially();
   bool needs_rebuild() const;
   /// The state a checkpoint holds, field by field, for save_state and load_state alike.
   template <class Self, class Visit>
@@ -117,9 +133,14 @@ class System {
   // anyway): what stress(), stiffness(), contacts() and the energies read.
   struct ContactSums {
     Mat<D> stress = Mat<D>::Zero();
-    double stiffness = 0, force = 0, elastic = 0;
+    double stiffness = 0, elastic = 0;
     std::size_t contacts = 0;
   } sums_;
+  // The sum of the contact forces' magnitudes, which only the unbalanced-force ratio reads:
+  // taken from the pairs when asked (a square root per contact saved on every other step).
+  double contact_force_sum() const;
+  mutable double force_sum_ = 0;
+  mutable bool force_sum_valid_ = false;
   /// The force of one pair, added to f / torque and to the sums (one thread's share).
   void pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spin<D>>& to,
                   ContactSums& sums) const;
@@ -135,6 +156,8 @@ class System {
   std::vector<Vec<D>> x_at_build_;
   Mat<D> h_at_build_;
   bool built_ = false;
+  bool spatial_order_ = false;
+  bool resort_ = false;  // spatial order turned on over a built list: rebuild at once
   StepCounters counters_;
 };
 
