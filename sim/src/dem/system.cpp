@@ -362,12 +362,11 @@ void System<D>::step(double dt) {
   last_dt_ = dt;
   if (!forces_valid_) compute_forces();
   const double alpha = material.local_damping;
-  // Each component reduced by alpha |f| against the motion (sign(0) = 0: a body at rest is not
-  // damped). Whole vectors, not components: see below.
-  auto damped = [alpha](const auto& force, const auto& vel) {
-    using V = std::decay_t<decltype(force)>;
-    return alpha > 0 ? V(force.array() - alpha * force.array().abs() * vel.array().sign())
-                     : V(force);
+  // Each component reduced by alpha |f| against the motion; a body at rest is not damped. The
+  // sign by copysign, not a branch: velocities' signs are random, and the branches were
+  // mispredicted half the time.
+  auto damped = [alpha](double force, double vel) {
+    return alpha > 0 && vel != 0 ? force - alpha * std::copysign(std::abs(force), vel) : force;
   };
   // Kick, then drift: the affine map of the step, then the relative motion. Per particle,
   // so any split over threads gives the same numbers.
@@ -380,13 +379,18 @@ void System<D>::step(double dt) {
     double largest = 0;  // NaN-sticky: a non-finite speed must not compare away
     for (std::size_t p = lo; p < hi; ++p) {
       const double dt_m = dt / m[p], dt_i = dt / inertia[p];  // a division per body, not per axis
-      // The updated velocity stays in registers: stored component by component and read back
-      // whole, it stalled each particle on a failed store-to-load forward (half of this loop).
-      const Vec<D> up = u[p] + damped(f[p], u[p]) * dt_m;
-      w[p] += damped(torque[p], w[p]) * dt_i;
-      u[p] = up;
-      x[p] = origin + M * (x[p] - origin) + up * dt;
-      const double m2 = up.squaredNorm();
+      // Component by component, each new velocity in a register: a vector assembled from
+      // components goes through memory, and reading it back whole at once stalled every
+      // particle on a failed store-to-load forward (half of this loop's time, in 2D).
+      const Vec<D> d = x[p] - origin;
+      double m2 = 0;
+      for (int a = 0; a < D; ++a) {
+        const double ua = u[p][a] + damped(f[p][a], u[p][a]) * dt_m;
+        u[p][a] = ua;
+        x[p][a] = origin[a] + M.row(a).dot(d) + ua * dt;
+        m2 += ua * ua;
+      }
+      for (int a = 0; a < w[p].size(); ++a) w[p][a] += damped(torque[p][a], w[p][a]) * dt_i;
       if (!(m2 <= largest)) largest = std::isnan(largest) ? largest : m2;
     }
     move_part_[static_cast<std::size_t>(t)] = largest;
