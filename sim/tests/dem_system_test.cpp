@@ -268,6 +268,46 @@ TEST(DemSystem, ThreadsAreReproducibleAndAgreeToRounding) {
   EXPECT_THROW(run(1).set_threads(0), granpipe::InputError);
 }
 
+// Local damping, by hand: each force component is reduced by alpha |f| against the
+// component's motion. Two frictionless head-on contacts along x: in one the disks approach
+// (the contact force opposes the motion, so it acts as (1 + alpha) f), in the other they
+// separate (with the motion: (1 - alpha) f); y moves with no force and keeps its speed.
+TEST(DemSystem, LocalDampingActsAgainstEachComponentsMotion) {
+  Material m;
+  m.kn = 1e4;
+  m.mu = 0.0;
+  m.local_damping = 0.3;
+  System<2> s(cube<2>(20), Vec<2>::Zero(), m, 0.1);
+  s.add(1, Vec<2>(5, 5), 0.5);
+  s.add(2, Vec<2>(5.9, 5), 0.5);
+  s.add(3, Vec<2>(12, 12), 0.5);
+  s.add(4, Vec<2>(12.9, 12), 0.5);
+  s.u[0] = Vec<2>(0.1, 0.05);  // approaching, and drifting along y
+  s.u[1] = Vec<2>(-0.1, -0.05);
+  s.u[2] = Vec<2>(-0.1, 0);  // separating
+  s.u[3] = Vec<2>(0.1, 0);
+  s.compute_forces();
+  const auto f = s.f;
+  const auto u = s.u;
+  const auto x = s.x;
+  ASSERT_LT(f[0][0], 0);
+  ASSERT_EQ(f[0][1], 0);
+  const double dt = 0.1 * s.critical_time_step();
+  s.step(dt);
+  for (int p : {0, 1}) {
+    EXPECT_NEAR(s.u[p][0], u[p][0] + 1.3 * f[p][0] * dt / s.m[p], 1e-14) << p;
+    EXPECT_EQ(s.u[p][1], u[p][1]) << p;
+  }
+  for (int p : {2, 3}) {
+    EXPECT_NEAR(s.u[p][0], u[p][0] + 0.7 * f[p][0] * dt / s.m[p], 1e-14) << p;
+    EXPECT_EQ(s.u[p][1], 0.0) << p;
+  }
+  for (int p = 0; p < 4; ++p) {
+    EXPECT_NEAR((s.x[p] - x[p] - s.u[p] * dt).norm(), 0, 1e-15) << p;
+    EXPECT_EQ(s.w[p][0], 0.0);
+  }
+}
+
 // Particles re-sorted in space carry their contacts along: the sheared packing, sorted after
 // 150 steps (its pairs then have tangential histories), steps as the unsorted one does, to
 // rounding. A pair whose ends swapped order is turned round, its history with it: by the
