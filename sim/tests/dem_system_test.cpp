@@ -364,6 +364,31 @@ TEST(DemSystem, SpatialOrderCarriesEveryParticleAndContactHistory) {
   }
 }
 
+// The extremes of the spatial order: no particle, and one particle touching its own images
+// in a cell narrower than three cutoffs (the pairs through every image), sorted and stepped.
+TEST(DemSystem, SpatialOrderOfAnEmptyAndAOneParticleCell) {
+  Material m;
+  m.kn = 1e4;
+  m.mu = 0.5;
+  System<2> empty(cube<2>(5), Vec<2>::Zero(), m, 0.1);
+  empty.set_spatial_order(true);
+  empty.compute_forces();
+  empty.step(1e-3);
+  EXPECT_EQ(empty.contacts(), 0u);
+  Mat<2> h;
+  h << 0.95, 0, 0, 3;
+  System<2> one(h, Vec<2>::Zero(), m, 0.05);
+  one.set_spatial_order(true);
+  one.add(7, Vec<2>(0.5, 1.5), 0.5);
+  one.L(0, 1) = 1e-3;
+  one.compute_forces();
+  ASSERT_EQ(one.contacts(), 1u);  // with its image at +x (and the same pair once)
+  for (int k = 0; k < 100; ++k) one.step(0.05 * one.critical_time_step());
+  EXPECT_EQ(one.id[0], 7);
+  EXPECT_NEAR(one.f[0].norm(), 0, 1e-9);  // its two contacts with its images cancel
+  EXPECT_TRUE(one.x[0].allFinite());
+}
+
 // A saved state loaded into a fresh system steps exactly as the original: the sheared dense
 // packing below, saved after 150 steps, matches 150 further steps of the unbroken run bit for
 // bit (positions, velocities, spins, contact forces and histories, neighbour builds). A

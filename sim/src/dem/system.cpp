@@ -81,6 +81,7 @@ double System<D>::critical_time_step() const {
 template <int D>
 void System<D>::sort_spatially() {
   const std::size_t N = x.size();
+  if (N < 2) return;  // nothing to order (and an empty x has no data() to read)
   Eigen::Matrix3d h3 = Eigen::Matrix3d::Identity();
   h3.topLeftCorner<D, D>() = h;
   Eigen::Vector3d o3 = Eigen::Vector3d::Zero();
