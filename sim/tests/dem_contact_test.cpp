@@ -70,3 +70,39 @@ TEST(ContactLaw, HistoryIsRotatedIntoTheCurrentTangentPlane) {
   EXPECT_NEAR(xi.dot(k.branch.normalized()), 0.0, 1e-15);
   EXPECT_NEAR(xi.norm(), 0.05, 1e-15);
 }
+
+// The same at the small turns of a real step (1e-8 to 0.05 rad), in 2D and 3D: the history
+// is tangent and keeps its length to rounding, and equals the projection-and-rescaling
+// computed here to a few ulps.
+TEST(ContactLaw, SmallTurnsKeepTheHistorysLengthToRounding) {
+  Material m;
+  m.kt = 1;
+  m.mu = 1e9;
+  for (double angle : {1e-8, 1e-5, 1e-3, 0.0099, 0.01, 0.0101, 0.05}) {
+    {
+      Vec<2> xi(0, 0.05);
+      ContactKinematics<2> k{
+          Vec<2>(1.9 * std::cos(angle), 1.9 * std::sin(angle)), 1.0, 1.0, {0, 0}, 1.0};
+      const Vec<2> n = k.branch.normalized();
+      Vec<2> ref = xi - xi.dot(n) * n;
+      ref *= std::sqrt(xi.squaredNorm() / ref.squaredNorm());
+      contact_force(k, xi, 0.0, m);  // dt = 0: the rotation alone
+      EXPECT_NEAR(xi.dot(n), 0.0, 1e-17) << angle;
+      EXPECT_NEAR(xi.norm(), 0.05, 2e-17) << angle;
+      EXPECT_NEAR((xi - ref).norm(), 0.0, 4e-17) << angle;
+    }
+    {
+      Vec<3> xi(0, 0.03, 0.04);  // length 0.05, tangential for a contact along x
+      const Vec<3> axis = Vec<3>(0, 1, -1).normalized();
+      const Vec<3> b = 1.9 * (Eigen::AngleAxisd(angle, axis) * Vec<3>(1, 0, 0));
+      ContactKinematics<3> k{b, 1.0, 1.0, Vec<3>::Zero(), 1.0};
+      const Vec<3> n = b.normalized();
+      Vec<3> ref = xi - xi.dot(n) * n;
+      ref *= std::sqrt(xi.squaredNorm() / ref.squaredNorm());
+      contact_force(k, xi, 0.0, m);
+      EXPECT_NEAR(xi.dot(n), 0.0, 1e-17) << angle;
+      EXPECT_NEAR(xi.norm(), 0.05, 2e-17) << angle;
+      EXPECT_NEAR((xi - ref).norm(), 0.0, 4e-17) << angle;
+    }
+  }
+}
