@@ -389,6 +389,33 @@ TEST(DemSystem, SpatialOrderOfAnEmptyAndAOneParticleCell) {
   EXPECT_TRUE(one.x[0].allFinite());
 }
 
+// The rebuild check (done during the drift, by every thread over its particles) neither
+// misses a contact nor lags: with a skin of 0.005 the sheared packing rebuilds often, no
+// build is dangerous (a touching pair the previous list lacked), and 1 and 2 threads rebuild
+// at the same steps.
+TEST(DemSystem, FrequentRebuildsMissNoContact) {
+  auto run = [](int threads) {
+    System<2> s = sheared_square_packing(24, 8);
+    s.set_threads(threads);
+    const double dt = 0.2 * s.critical_time_step();
+    s.compute_forces();
+    for (int k = 0; k < 300; ++k) s.step(dt);  // the lattice's overlaps relax first
+    const auto before = s.counters().dangerous_builds;
+    s.skin = 0.005;
+    s.L(0, 1) = 1e-2;
+    std::vector<std::int64_t> builds;
+    for (int k = 0; k < 400; ++k) {
+      s.step(dt);
+      builds.push_back(s.counters().builds);
+    }
+    EXPECT_EQ(s.counters().dangerous_builds, before) << threads;
+    return builds;
+  };
+  const auto one = run(1), two = run(2);
+  EXPECT_GT(one.back(), 20);
+  EXPECT_EQ(one, two);
+}
+
 // A saved state loaded into a fresh system steps exactly as the original: the sheared dense
 // packing below, saved after 150 steps, matches 150 further steps of the unbroken run bit for
 // bit (positions, velocities, spins, contact forces and histories, neighbour builds). A

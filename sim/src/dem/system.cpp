@@ -244,14 +244,21 @@ void System<D>::build_pairs() {
 template <int D>
 bool System<D>::needs_rebuild() const {
   if (!built_ || resort_ || x_at_build_.size() != x.size()) return true;
-  // Distances change by the motion off the affine map since the build, plus what the cell's
-  // deformation does to a pair at the cutoff.
+  if (rebuild_due_ >= 0) return rebuild_due_ == 1;  // step() has checked already
   const Mat<D> F = h * h_at_build_.inverse();
   double worst = 0;
   for (std::size_t p = 0; p < x.size(); ++p)
     worst = std::max(worst, (x[p] - origin - F * (x_at_build_[p] - origin)).squaredNorm());
   double rmax = 0;
   for (double v : r) rmax = std::max(rmax, v);
+  return rebuild_criterion(worst, F, rmax);
+}
+
+template <int D>
+bool System<D>::rebuild_criterion(double worst, const Mat<D>& F, double rmax) const {
+  // Distances change by the motion off the affine map since the build (twice the largest
+  // squared displacement's root, both ends of a pair), plus what the cell's deformation F
+  // does to a pair at the cutoff.
   return 2 * std::sqrt(worst) + (F - Mat<D>::Identity()).norm() * (2 * rmax + skin) >= skin;
 }
 
@@ -310,7 +317,9 @@ void System<D>::pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spi
 
 template <int D>
 void System<D>::compute_forces() {
-  if (needs_rebuild()) build_pairs();
+  const bool rebuild = needs_rebuild();
+  rebuild_due_ = -1;  // what step() found holds for this call only
+  if (rebuild) build_pairs();
   force_sum_valid_ = false;
   const int T = threads();
   if (T == 1) {
@@ -375,26 +384,40 @@ void System<D>::step(double dt) {
   const std::size_t n = x.size();
   const int T = threads();
   move_part_.assign(static_cast<std::size_t>(T), 0.0);
+  // The rebuild check rides the drift, in parallel: each particle's squared displacement off
+  // the affine map since the build (needs_rebuild's serial pass otherwise), and the largest
+  // radius.
+  const bool track = built_ && !resort_ && x_at_build_.size() == n;
+  const Mat<D> F = track ? Mat<D>(Mat<D>(M * h) * h_at_build_.inverse()) : Mat<D>::Identity();
+  drift_part_.assign(static_cast<std::size_t>(T), {0.0, 0.0});
   auto integrate = [&](int t) {
     const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
     double largest = 0;  // NaN-sticky: a non-finite speed must not compare away
+    double worst = 0, rmax = 0;
     for (std::size_t p = lo; p < hi; ++p) {
       const double dt_m = dt / m[p], dt_i = dt / inertia[p];  // a division per body, not per axis
       // Component by component, each new velocity in a register: a vector assembled from
       // components goes through memory, and reading it back whole at once stalled every
       // particle on a failed store-to-load forward (half of this loop's time, in 2D).
       const Vec<D> d = x[p] - origin;
-      double m2 = 0;
+      const Vec<D> d0 = track ? Vec<D>(x_at_build_[p] - origin) : Vec<D>::Zero();
+      double m2 = 0, off2 = 0;
       for (int a = 0; a < D; ++a) {
         const double ua = u[p][a] + damped(f[p][a], u[p][a]) * dt_m;
         u[p][a] = ua;
-        x[p][a] = origin[a] + M.row(a).dot(d) + ua * dt;
+        const double xa = origin[a] + M.row(a).dot(d) + ua * dt;
+        x[p][a] = xa;
         m2 += ua * ua;
+        const double off = xa - origin[a] - F.row(a).dot(d0);
+        off2 += off * off;
       }
       for (int a = 0; a < w[p].size(); ++a) w[p][a] += damped(torque[p][a], w[p][a]) * dt_i;
       if (!(m2 <= largest)) largest = std::isnan(largest) ? largest : m2;
+      worst = std::max(worst, off2);
+      rmax = std::max(rmax, r[p]);
     }
     move_part_[static_cast<std::size_t>(t)] = largest;
+    drift_part_[static_cast<std::size_t>(t)] = {worst, rmax};
   };
   if (pool_)
     pool_->run(integrate);
@@ -407,6 +430,14 @@ void System<D>::step(double dt) {
   h = M * h;
   time += dt;
   ++steps;
+  if (track) {
+    double worst = 0, rmax = 0;
+    for (const auto& [w2, rm] : drift_part_) {
+      worst = std::max(worst, w2);
+      rmax = std::max(rmax, rm);
+    }
+    rebuild_due_ = rebuild_criterion(worst, F, rmax) ? 1 : 0;
+  }
   compute_forces();
 }
 
@@ -532,6 +563,7 @@ void System<D>::load_state(ArchiveReader& a) {
   if (built_ && x_at_build_.size() != n)
     a.fail("the neighbour list's reference has other particles");
   resort_ = false;
+  rebuild_due_ = -1;
   force_sum_valid_ = true;  // as saved: the sum of the saved pairs' forces
   a.section("pairs");
   pairs_.resize(a.count());

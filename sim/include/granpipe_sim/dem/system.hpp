@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "granpipe_sim/dem/contact_law.hpp"
@@ -122,6 +123,7 @@ class System {
   /// Permutes every particle array (and the pairs' indices) into Morton order.
   void sort_spatially();
   bool needs_rebuild() const;
+  bool rebuild_criterion(double worst_squared_move, const Mat<D>& F, double rmax) const;
   /// The state a checkpoint holds, field by field, for save_state and load_state alike.
   template <class Self, class Visit>
   static void state_fields(Self& s, Visit&& visit);
@@ -150,6 +152,11 @@ class System {
   std::vector<std::vector<Spin<D>>> t_part_;
   std::vector<ContactSums> sums_part_;
   std::vector<double> move_part_;  // each thread's largest squared move of the last step
+  // Each thread's largest squared displacement off the affine map since the build, and
+  // largest radius; and what step() concluded from them for the compute_forces() it ends
+  // with (-1: not known, needs_rebuild() computes it).
+  std::vector<std::pair<double, double>> drift_part_;
+  int rebuild_due_ = -1;
   double largest_move_ = 0.0;
   bool forces_valid_ = false;
   double last_dt_ = 0.0;  // the step the tangential history integrates over
