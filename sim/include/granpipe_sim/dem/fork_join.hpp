@@ -57,9 +57,12 @@ class ForkJoin {
   }
 
  private:
-  /// About 50 us of spinning (a pause is 10-40 ns): longer than a step's gap between phases,
-  /// short enough that a pool left idle soon sleeps.
-  static constexpr int kSpin = 4000;
+  /// About 200 us of spinning (a pause is 10-40 ns): longer than a step's gap between
+  /// phases, also in a FIRE compaction, whose serial mixing and convergence test come between
+  /// them (a quarter as much let the worker park there, and each wake-up cost the step a
+  /// futex: 12.8 s against 12.2 s for 20,000 steps of the paper's packing); short enough that a
+  /// pool left idle soon sleeps.
+  static constexpr int kSpin = 16000;
   static void pause() {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
