@@ -416,6 +416,30 @@ TEST(DemSystem, FrequentRebuildsMissNoContact) {
   EXPECT_EQ(one, two);
 }
 
+// The unbalanced-force ratio gathered with the forces (as a compaction asks for it) is the
+// ratio taken in a pass of its own, bit for bit, on 1 and 2 threads, and tracking it changes
+// nothing else.
+TEST(DemSystem, TrackedUnbalanceIsTheUntrackedOneBitForBit) {
+  for (int threads : {1, 2}) {
+    System<2> a = sheared_square_packing(24, 9), b = sheared_square_packing(24, 9);
+    a.set_threads(threads);
+    b.set_threads(threads);
+    a.set_track_unbalance(true);
+    const double dt = 0.2 * a.critical_time_step();
+    a.compute_forces();
+    b.compute_forces();
+    for (int k = 0; k < 200; ++k) {
+      a.step(dt);
+      b.step(dt);
+      if (k % 20 == 0) {
+        ASSERT_EQ(a.unbalanced_force_ratio(), b.unbalanced_force_ratio()) << threads << " " << k;
+        ASSERT_GT(a.unbalanced_force_ratio(), 0);
+      }
+    }
+    for (std::size_t p = 0; p < a.x.size(); ++p) ASSERT_EQ(a.x[p], b.x[p]) << threads;
+  }
+}
+
 // A saved state loaded into a fresh system steps exactly as the original: the sheared dense
 // packing below, saved after 150 steps, matches 150 further steps of the unbroken run bit for
 // bit (positions, velocities, spins, contact forces and histories, neighbour builds). A

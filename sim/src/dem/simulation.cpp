@@ -415,6 +415,9 @@ class Run {
 
   /// Returns whether the targets were met before the step limit.
   bool compact(const Stage& g) {
+    // The convergence test reads the unbalanced-force ratio after nearly every step: its sums
+    // come with the forces' own passes (the same numbers as a pass of their own).
+    s_.set_track_unbalance(true);
     const double target = g.mean_stress * scene_.material.kn;
     const std::int64_t limit = g.steps > 0 ? g.steps : 10000000;
     bool converged = false;
@@ -447,6 +450,7 @@ class Run {
       maybe_checkpoint(done_ + 1);
     }
     s_.L = Mat<D>::Zero();
+    s_.set_track_unbalance(false);
     thermo_row(g);
     frame_with_pair();
     return converged;

@@ -270,9 +270,12 @@ void System<D>::set_threads(int threads) {
   f_part_.assign(static_cast<std::size_t>(threads), {});
   t_part_.assign(static_cast<std::size_t>(threads), {});
   sums_part_.assign(static_cast<std::size_t>(threads), {});
+  particle_force_part_.assign(static_cast<std::size_t>(threads), 0.0);
+  unbalance_.valid = false;  // its ranges are the threads'
 }
 
 template <int D>
+template <bool kTrack>
 void System<D>::pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spin<D>>& to,
                            ContactSums& sums) const {
   // The hot loop of a run. Most listed pairs of a dense packing touch; those that do not are
@@ -306,6 +309,7 @@ void System<D>::pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spi
     sums.stress += cf.on_j * ck.branch.transpose();
     sums.stiffness += material.kn * d2;
     sums.elastic += 0.5 * material.kn * cf.overlap * cf.overlap;
+    if constexpr (kTrack) sums.force += cf.on_j.norm();
   }
   fo[j] += cf.on_j;
   fo[i] -= cf.on_j;
@@ -320,13 +324,21 @@ void System<D>::compute_forces() {
   const bool rebuild = needs_rebuild();
   rebuild_due_ = -1;  // what step() found holds for this call only
   if (rebuild) build_pairs();
-  force_sum_valid_ = false;
+  unbalance_.valid = false;
+  const bool track = track_unbalance_;
   const int T = threads();
   if (T == 1) {
     for (auto& v : f) v.setZero();
     for (auto& v : torque) v.setZero();
     sums_ = ContactSums{};  // the contact sums of these positions, gathered with the forces
-    for (auto& pr : pairs_) pair_force(pr, f, torque, sums_);
+    if (track) {
+      for (auto& pr : pairs_) pair_force<true>(pr, f, torque, sums_);
+      double particle = 0;
+      for (const auto& v : f) particle += v.norm();
+      unbalance_ = {sums_.force, particle, true};
+    } else {
+      for (auto& pr : pairs_) pair_force<false>(pr, f, torque, sums_);
+    }
     forces_valid_ = true;
     return;
   }
@@ -342,12 +354,16 @@ void System<D>::compute_forces() {
     // (false sharing: 0.77x on the paper's packing).
     ContactSums sums;
     const std::size_t lo = np * t / T, hi = np * (t + 1) / T;
-    for (std::size_t k = lo; k < hi; ++k) pair_force(pairs_[k], fo, to, sums);
+    if (track)
+      for (std::size_t k = lo; k < hi; ++k) pair_force<true>(pairs_[k], fo, to, sums);
+    else
+      for (std::size_t k = lo; k < hi; ++k) pair_force<false>(pairs_[k], fo, to, sums);
     sums_part_[t] = sums;
   });
   pool_->run([&](int t) {
     // The particles' totals, threads' parts added in thread order.
     const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
+    double particle = 0;
     for (std::size_t p = lo; p < hi; ++p) {
       f[p] = f_part_[0][p];
       torque[p] = t_part_[0][p];
@@ -355,14 +371,22 @@ void System<D>::compute_forces() {
         f[p] += f_part_[q][p];
         torque[p] += t_part_[q][p];
       }
+      if (track) particle += f[p].norm();
     }
+    particle_force_part_[static_cast<std::size_t>(t)] = particle;
   });
   sums_ = ContactSums{};
   for (const auto& s : sums_part_) {
+    sums_.force += s.force;
     sums_.stress += s.stress;
     sums_.stiffness += s.stiffness;
     sums_.elastic += s.elastic;
     sums_.contacts += s.contacts;
+  }
+  if (track) {
+    double particle = 0;
+    for (const double v : particle_force_part_) particle += v;
+    unbalance_ = {sums_.force, particle, true};
   }
   forces_valid_ = true;
 }
@@ -454,22 +478,29 @@ double System<D>::stiffness() const {
 template <int D>
 double System<D>::unbalanced_force_ratio() const {
   if (sums_.contacts == 0 || f.empty()) return 0.0;
-  double fsum = 0;
-  for (const auto& v : f) fsum += v.norm();
-  return (fsum / static_cast<double>(f.size())) /
-         (contact_force_sum() / static_cast<double>(sums_.contacts));
+  const UnbalanceSums& u = unbalance_sums();
+  return (u.particle / static_cast<double>(f.size())) /
+         (u.contact / static_cast<double>(sums_.contacts));
 }
 
 template <int D>
-double System<D>::contact_force_sum() const {
-  if (!force_sum_valid_) {
-    double sum = 0;
-    for (const Pair<D>& p : pairs_)
-      if (p.overlap > 0) sum += p.force.norm();
-    force_sum_ = sum;
-    force_sum_valid_ = true;
+const typename System<D>::UnbalanceSums& System<D>::unbalance_sums() const {
+  if (!unbalance_.valid) {
+    // The ranges and the order compute_forces() gathers them in when tracking.
+    const std::size_t T = static_cast<std::size_t>(threads()), np = pairs_.size(), n = f.size();
+    UnbalanceSums u;
+    for (std::size_t t = 0; t < T; ++t) {
+      double contact = 0, particle = 0;
+      for (std::size_t k = np * t / T; k < np * (t + 1) / T; ++k)
+        if (pairs_[k].overlap > 0) contact += pairs_[k].force.norm();
+      for (std::size_t p = n * t / T; p < n * (t + 1) / T; ++p) particle += f[p].norm();
+      u.contact += contact;
+      u.particle += particle;
+    }
+    u.valid = true;
+    unbalance_ = u;
   }
-  return force_sum_;
+  return unbalance_;
 }
 
 template <int D>
@@ -512,7 +543,7 @@ void System<D>::state_fields(Self& s, Visit&& visit) {
   visit(s.steps);
   visit(s.sums_.stress);
   visit(s.sums_.stiffness);
-  visit(s.force_sum_);  // save_state computes it first
+  visit(s.unbalance_.contact);  // save_state computes it first (load_state recomputes it)
   visit(s.sums_.elastic);
   visit(s.sums_.contacts);
   visit(s.forces_valid_);
@@ -536,7 +567,7 @@ void System<D>::pair_fields(P& p, Visit&& visit) {
 
 template <int D>
 void System<D>::save_state(ArchiveWriter& a) const {
-  contact_force_sum();  // the cache the state's fields hold
+  unbalance_sums();  // the cache one of the state's fields holds
   const auto put = [&](const auto& v) { a.put(v); };
   a.section();  // "system"
   a.put(static_cast<std::int32_t>(D));
@@ -564,7 +595,7 @@ void System<D>::load_state(ArchiveReader& a) {
     a.fail("the neighbour list's reference has other particles");
   resort_ = false;
   rebuild_due_ = -1;
-  force_sum_valid_ = true;  // as saved: the sum of the saved pairs' forces
+  unbalance_.valid = false;  // recomputed from the loaded pairs and forces when asked
   a.section("pairs");
   pairs_.resize(a.count());
   for (Pair<D>& p : pairs_) {

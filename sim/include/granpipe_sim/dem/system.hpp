@@ -68,6 +68,12 @@ class System {
   }
   bool spatial_order() const { return spatial_order_; }
 
+  /// Gathers what unbalanced_force_ratio() reads (every contact force's and every particle's
+  /// net force's magnitude) in the force computation's own passes, for a caller that asks
+  /// for the ratio after every step (a compaction's convergence test). Off, the ratio takes
+  /// its own pass when asked. The ratio is the same bit for bit either way.
+  void set_track_unbalance(bool on) { track_unbalance_ = on; }
+
   /// One step of length dt (leapfrog: kick with the current forces, then drift).
   void step(double dt);
   /// Computes forces for the current positions (step() does this; call it once before
@@ -136,14 +142,24 @@ class System {
   struct ContactSums {
     Mat<D> stress = Mat<D>::Zero();
     double stiffness = 0, elastic = 0;
+    double force = 0;  // contact forces' magnitudes, when tracked
     std::size_t contacts = 0;
   } sums_;
-  // The sum of the contact forces' magnitudes, which only the unbalanced-force ratio reads:
-  // taken from the pairs when asked (a square root per contact saved on every other step).
-  double contact_force_sum() const;
-  mutable double force_sum_ = 0;
-  mutable bool force_sum_valid_ = false;
+  // The sums of the contact forces' and of the particles' net forces' magnitudes, which only
+  // the unbalanced-force ratio reads: gathered with the forces when tracked, else taken when
+  // asked (square roots saved on the steps that do not ask). Either way each is summed over
+  // the threads' ranges (of pairs, of particles), the ranges in thread order, so the two
+  // ways agree bit for bit.
+  struct UnbalanceSums {
+    double contact = 0, particle = 0;
+    bool valid = false;
+  };
+  const UnbalanceSums& unbalance_sums() const;
+  mutable UnbalanceSums unbalance_;
+  bool track_unbalance_ = false;
+  std::vector<double> particle_force_part_;  // each thread's share of unbalance_.particle
   /// The force of one pair, added to f / torque and to the sums (one thread's share).
+  template <bool kTrack>
   void pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spin<D>>& to,
                   ContactSums& sums) const;
   std::unique_ptr<ForkJoin> pool_;
