@@ -267,17 +267,16 @@ void System<D>::set_threads(int threads) {
   if (threads < 1)
     throw InputError("dem: threads must be >= 1 (got " + std::to_string(threads) + ")");
   pool_ = threads > 1 ? std::make_unique<ForkJoin>(threads) : nullptr;
-  f_part_.assign(static_cast<std::size_t>(threads), {});
-  t_part_.assign(static_cast<std::size_t>(threads), {});
+  later_part_.assign(static_cast<std::size_t>(threads), {});
   sums_part_.assign(static_cast<std::size_t>(threads), {});
   particle_force_part_.assign(static_cast<std::size_t>(threads), 0.0);
   unbalance_.valid = false;  // its ranges are the threads'
 }
 
 template <int D>
-template <bool kTrack>
-void System<D>::pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spin<D>>& to,
-                           ContactSums& sums) const {
+template <bool kTrack, class ToJ>
+void System<D>::pair_force(Pair<D>& pr, Vec<D>* fo, Spin<D>* to, ContactSums& sums,
+                           ToJ&& to_j) const {
   // The hot loop of a run. Most listed pairs of a dense packing touch; those that do not are
   // told apart by the squared distance, before any square root.
   const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
@@ -311,12 +310,27 @@ void System<D>::pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spi
     sums.elastic += 0.5 * material.kn * cf.overlap * cf.overlap;
     if constexpr (kTrack) sums.force += cf.on_j.norm();
   }
-  fo[j] += cf.on_j;
   fo[i] -= cf.on_j;
   // Both torques are a radius times n x on_j, one cross product for the two.
   const Spin<D> c = torque_of(nrm, cf.on_j);
   to[i] -= ck.ri * c;
-  to[j] -= ck.rj * c;
+  to_j(j, cf.on_j, Spin<D>(-ck.rj * c));
+}
+
+template <int D>
+std::pair<std::size_t, std::size_t> System<D>::pair_range(int t, int T) const {
+  // Thread t owns the particles [n t / T, n (t + 1) / T) and the pairs whose i it owns (the
+  // pairs are sorted by i).
+  const std::size_t n = x.size();
+  auto first_of = [&](int q) {
+    const auto owner_start =
+        static_cast<std::int32_t>(n * static_cast<std::size_t>(q) / static_cast<std::size_t>(T));
+    return static_cast<std::size_t>(
+        std::lower_bound(pairs_.begin(), pairs_.end(), owner_start,
+                         [](const Pair<D>& p, std::int32_t i) { return p.i < i; }) -
+        pairs_.begin());
+  };
+  return {first_of(t), t + 1 == T ? pairs_.size() : first_of(t + 1)};
 }
 
 template <int D>
@@ -327,54 +341,71 @@ void System<D>::compute_forces() {
   unbalance_.valid = false;
   const bool track = track_unbalance_;
   const int T = threads();
+  auto direct = [&](std::size_t j, const Vec<D>& fj, const Spin<D>& tj) {
+    f[j] += fj;
+    torque[j] += tj;
+  };
   if (T == 1) {
     for (auto& v : f) v.setZero();
     for (auto& v : torque) v.setZero();
     sums_ = ContactSums{};  // the contact sums of these positions, gathered with the forces
     if (track) {
-      for (auto& pr : pairs_) pair_force<true>(pr, f, torque, sums_);
+      for (auto& pr : pairs_) pair_force<true>(pr, f.data(), torque.data(), sums_, direct);
       double particle = 0;
       for (const auto& v : f) particle += v.norm();
       unbalance_ = {sums_.force, particle, true};
     } else {
-      for (auto& pr : pairs_) pair_force<false>(pr, f, torque, sums_);
+      for (auto& pr : pairs_) pair_force<false>(pr, f.data(), torque.data(), sums_, direct);
     }
     forces_valid_ = true;
     return;
   }
-  const std::size_t n = x.size(), np = pairs_.size();
+  // Each thread writes the forces of the particles it owns, straight into f and torque; what
+  // a pair gives a particle of a later thread's (a few hundred pairs along the range's edge,
+  // with particles in space order) goes to that thread's list, added after all threads are
+  // done, thread by thread in order. (Full-size buffers per thread, summed per particle, cost
+  // a pass that read the other core's writes: 14% of a compaction step.)
+  const std::size_t n = x.size();
   pool_->run([&](int t) {
-    // This thread's contiguous range of pairs, into its own buffers.
-    auto& fo = f_part_[t];
-    auto& to = t_part_[t];
-    fo.assign(n, Vec<D>::Zero());
-    to.assign(n, Spin<D>::Zero());
+    const std::size_t own_end = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
+    for (std::size_t p = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T); p < own_end;
+         ++p) {
+      f[p].setZero();
+      torque[p].setZero();
+    }
+    auto& later = later_part_[static_cast<std::size_t>(t)];
+    later.clear();
+    auto to_j = [&](std::size_t j, const Vec<D>& fj, const Spin<D>& tj) {
+      if (j < own_end) {
+        f[j] += fj;
+        torque[j] += tj;
+      } else {
+        later.push_back({j, fj, tj});
+      }
+    };
     // The sums on this thread's stack, stored once at the end: the threads' entries of
     // sums_part_ share cache lines, and updating them per pair made 2 threads slower than 1
     // (false sharing: 0.77x on the paper's packing).
     ContactSums sums;
-    const std::size_t lo = np * t / T, hi = np * (t + 1) / T;
+    const auto [lo, hi] = pair_range(t, T);
     if (track)
-      for (std::size_t k = lo; k < hi; ++k) pair_force<true>(pairs_[k], fo, to, sums);
+      for (std::size_t k = lo; k < hi; ++k)
+        pair_force<true>(pairs_[k], f.data(), torque.data(), sums, to_j);
     else
-      for (std::size_t k = lo; k < hi; ++k) pair_force<false>(pairs_[k], fo, to, sums);
-    sums_part_[t] = sums;
+      for (std::size_t k = lo; k < hi; ++k)
+        pair_force<false>(pairs_[k], f.data(), torque.data(), sums, to_j);
+    sums_part_[static_cast<std::size_t>(t)] = sums;
   });
-  pool_->run([&](int t) {
-    // The particles' totals, threads' parts added in thread order.
-    const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
-    double particle = 0;
-    for (std::size_t p = lo; p < hi; ++p) {
-      f[p] = f_part_[0][p];
-      torque[p] = t_part_[0][p];
-      for (int q = 1; q < T; ++q) {
-        f[p] += f_part_[q][p];
-        torque[p] += t_part_[q][p];
-      }
-      if (track) particle += f[p].norm();
-    }
-    particle_force_part_[static_cast<std::size_t>(t)] = particle;
-  });
+  for (const auto& later : later_part_)
+    for (const LaterForce& e : later) direct(e.j, e.force, e.torque);
+  if (track)
+    pool_->run([&](int t) {
+      double particle = 0;
+      for (std::size_t p = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
+           p < n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T); ++p)
+        particle += f[p].norm();
+      particle_force_part_[static_cast<std::size_t>(t)] = particle;
+    });
   sums_ = ContactSums{};
   for (const auto& s : sums_part_) {
     sums_.force += s.force;
@@ -487,11 +518,13 @@ template <int D>
 const typename System<D>::UnbalanceSums& System<D>::unbalance_sums() const {
   if (!unbalance_.valid) {
     // The ranges and the order compute_forces() gathers them in when tracking.
-    const std::size_t T = static_cast<std::size_t>(threads()), np = pairs_.size(), n = f.size();
+    const std::size_t T = static_cast<std::size_t>(threads()), n = f.size();
     UnbalanceSums u;
     for (std::size_t t = 0; t < T; ++t) {
       double contact = 0, particle = 0;
-      for (std::size_t k = np * t / T; k < np * (t + 1) / T; ++k)
+      const auto [lo, hi] = T == 1 ? std::pair<std::size_t, std::size_t>{0, pairs_.size()}
+                                   : pair_range(static_cast<int>(t), static_cast<int>(T));
+      for (std::size_t k = lo; k < hi; ++k)
         if (pairs_[k].overlap > 0) contact += pairs_[k].force.norm();
       for (std::size_t p = n * t / T; p < n * (t + 1) / T; ++p) particle += f[p].norm();
       u.contact += contact;

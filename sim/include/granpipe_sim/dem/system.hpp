@@ -159,13 +159,21 @@ class System {
   bool track_unbalance_ = false;
   std::vector<double> particle_force_part_;  // each thread's share of unbalance_.particle
   /// The force of one pair, added to f / torque and to the sums (one thread's share).
-  template <bool kTrack>
-  void pair_force(Pair<D>& pr, std::vector<Vec<D>>& fo, std::vector<Spin<D>>& to,
-                  ContactSums& sums) const;
+  /// The force of one pair: i's share into fo / to (the caller's arrays), j's handed to
+  /// to_j(j, force, torque), the pair's contact sums into sums (one thread's).
+  template <bool kTrack, class ToJ>
+  void pair_force(Pair<D>& pr, Vec<D>* fo, Spin<D>* to, ContactSums& sums, ToJ&& to_j) const;
+  /// Thread t of T's pairs: those whose i it owns.
+  std::pair<std::size_t, std::size_t> pair_range(int t, int T) const;
   std::unique_ptr<ForkJoin> pool_;
-  // Threads > 1: each thread's partial forces, torques and sums, added in thread order.
-  std::vector<std::vector<Vec<D>>> f_part_;
-  std::vector<std::vector<Spin<D>>> t_part_;
+  // Threads > 1: each thread's contact sums, added in thread order.
+  // Threads > 1: what each thread's pairs give particles a later thread owns.
+  struct LaterForce {
+    std::size_t j;
+    Vec<D> force;
+    Spin<D> torque;
+  };
+  std::vector<std::vector<LaterForce>> later_part_;
   std::vector<ContactSums> sums_part_;
   std::vector<double> move_part_;  // each thread's largest squared move of the last step
   // Each thread's largest squared displacement off the affine map since the build, and
