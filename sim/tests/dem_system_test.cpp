@@ -245,27 +245,36 @@ TEST(DemSystem, RefusesImpossibleInput) {
 // Threads split the pair loop and add the parts in thread order: two runs with the same
 // count are identical bit for bit, and a different count differs only by rounding (here,
 // over a short run of a dense sheared packing before chaos amplifies it).
+// In insertion order (rows of the lattice) and in space order (as simulate runs), where each
+// thread's pairs hand the particles of the next thread's range over a list.
 TEST(DemSystem, ThreadsAreReproducibleAndAgreeToRounding) {
-  auto run = [](int threads) {
-    System<2> s = sheared_square_packing(24, 5);
-    s.set_threads(threads);
-    const double dt = 0.2 * s.critical_time_step();
-    s.compute_forces();
-    for (int k = 0; k < 300; ++k) s.step(dt);
-    return s;
-  };
-  const System<2> a = run(2), b = run(2), c = run(1);
-  EXPECT_EQ(a.threads(), 2);
-  ASSERT_GT(a.contacts(), 500u);
-  double worst = 0;
-  for (std::size_t k = 0; k < a.x.size(); ++k) {
-    ASSERT_EQ(a.x[k], b.x[k]) << k;  // bitwise
-    ASSERT_EQ(a.u[k], b.u[k]) << k;
-    worst = std::max(worst, (a.x[k] - c.x[k]).norm());
+  for (const bool sorted : {false, true}) {
+    auto run = [sorted](int threads) {
+      System<2> s = sheared_square_packing(24, 5);
+      s.set_threads(threads);
+      s.set_spatial_order(sorted);
+      const double dt = 0.2 * s.critical_time_step();
+      s.compute_forces();
+      for (int k = 0; k < 300; ++k) s.step(dt);
+      return s;
+    };
+    const System<2> a = run(2), b = run(2), c = run(1), d = run(3);
+    EXPECT_EQ(a.threads(), 2);
+    ASSERT_GT(a.contacts(), 500u);
+    ASSERT_EQ(a.id, c.id);  // the same order: it depends on the positions alone
+    double worst = 0;
+    for (std::size_t k = 0; k < a.x.size(); ++k) {
+      ASSERT_EQ(a.x[k], b.x[k]) << k;  // bitwise
+      ASSERT_EQ(a.u[k], b.u[k]) << k;
+      worst = std::max(worst, (a.x[k] - c.x[k]).norm());
+      worst = std::max(worst, (d.x[k] - c.x[k]).norm());
+    }
+    EXPECT_LT(worst, 1e-9) << sorted;
+    EXPECT_TRUE(a.stress().isApprox(c.stress(), 1e-9)) << sorted;
+    EXPECT_NEAR(a.unbalanced_force_ratio(), c.unbalanced_force_ratio(),
+                1e-9 * c.unbalanced_force_ratio());
   }
-  EXPECT_LT(worst, 1e-9);
-  EXPECT_TRUE(a.stress().isApprox(c.stress(), 1e-9));
-  EXPECT_THROW(run(1).set_threads(0), granpipe::InputError);
+  EXPECT_THROW(sheared_square_packing(4, 1).set_threads(0), granpipe::InputError);
 }
 
 // Local damping, by hand: each force component is reduced by alpha |f| against the
