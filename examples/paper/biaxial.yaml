@@ -7,7 +7,7 @@
 # unbalanced-force ratio of 1e-4: 120,155 steps in 58 s here, where local damping 0.1 took
 # 284,220 steps and 135 s to the same ratio, and 270,557 steps to 1e-3.
 # Checkpoints every 20,000 steps: --resume continues a stopped run.
-# Run: ./examples/paper/run.sh (README.md there): simulate with -j 2 (2 min 39 s here), then
+# Run: ./examples/paper/run.sh (README.md there): simulate with -j 2 (about 2 min here), then
 # every measure, the figures and report.html with every statistic's interval (16 s).
 particles: {count: 10816, dimension: 2, diameter: {min: 0.56, max: 1.7}, seed: 1, solid_fraction: 0.4}
 material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
