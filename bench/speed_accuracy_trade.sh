@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# The speed/accuracy trade at the paper's size: the biaxial shear of 10,816 disks (the paper
+# example's, sim/README.md) from one compacted packing, run
+#   - at the paper's time step (0.2 of critical) in 25k, 50k, 100k, 200k and 400k steps to
+#     eps_yy = -0.01 (the loading rate), and
+#   - at 0.05, 0.1, 0.2 and 0.4 of the critical step, at the paper's physical loading rate
+#     (800k, 400k, 200k and 100k steps: the time step),
+# each with 21 frames (every delta eps_yy = -0.0005) and their rate pairs over the same strain
+# increment (steps / 2000, the paper's 100 steps of 200k). Every run is analysed by
+# coordination and discrete_metric (rho = 1), and compared with the slowest run of its table
+# at the same strains: q = (sigma_yy - sigma_xx) / 2 (largest gap over max q_ref), n_eff,
+# Mean(v.L l) at rho = 1 and the share of contacts moving against the mean field (largest
+# gaps over the frames, "gap"); with the shear stage's wall time and the unbalanced-force
+# ratio (mean and max over the thermo rows).
+# Usage: bench/speed_accuracy_trade.sh PACKING.h5 [WORKDIR] [THREADS]
+#   PACKING.h5: frame 0 is the start (results/paper/biaxial.h5 of examples/paper/run.sh: the
+#   compacted state); WORKDIR default /tmp/granpipe_trade; THREADS default 2.
+# About 15 minutes on this machine with 2 threads. A finished run is not repeated.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+bin="${GRANPIPE_BUILD:-$root/build}/granpipe"
+packing="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"
+work="${2:-/tmp/granpipe_trade}"
+threads="${3:-2}"
+mkdir -p "$work"
+run() {  # NAME TIME_STEP STEPS
+  local d="$work/$1" frac="$2" steps="$3"
+  mkdir -p "$d"
+  cat > "$d/scene.yaml" <<SCENE
+initial: {from: $packing, frame: 0}
+particles: {dimension: 2}
+material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0}
+time_step: $frac
+skin: 0.1
+stages:
+  - {name: biaxial, strain: {yy: -0.01}, stress: {xx: initial}, steps: $steps}
+output: {trajectory: t.h5, thermo: t.csv, thermo_every: $((steps / 100)), frames_every: $((steps / 20)), rate_interval: $((steps / 2000)), checkpoint_every: 0}
+SCENE
+  if [ ! -f "$d/t.h5" ]; then
+    "$bin" simulate "$d/scene.yaml" --out "$d" -j "$threads" > "$d/log.txt" 2>&1
+  fi
+  cat > "$d/p.yaml" <<PIPE
+source: {format: h5md, path: t.h5, rates: finite_difference, rate_interval: $((steps / 2000))}
+nodes:
+  coordination: {plugin: coordination, params: {min_contacts: 2}}
+  motion: {plugin: discrete_metric, inputs: {graph: coordination}, params: {rho_max: 1}}
+output: {dir: $d/out, want: [coordination, motion]}
+PIPE
+  [ -f "$d/out/series/motion.csv" ] || "$bin" run -q -j "$threads" "$d/p.yaml" > /dev/null
+}
+for steps in 400000 200000 100000 50000 25000; do run "rate_$steps" 0.2 "$steps"; done
+run dt_0.05 0.05 800000
+run dt_0.1 0.1 400000
+run dt_0.4 0.4 100000
+/usr/bin/python3 - "$work" <<'PY'
+import csv, re, sys
+work = sys.argv[1]
+def load(name):
+    d = f"{work}/{name}"
+    rows = [r for r in csv.DictReader(open(f"{d}/t.csv")) if r["stage"] == "biaxial"]
+    coord = list(csv.DictReader(open(f"{d}/out/series/coordination.csv")))
+    motion = list(csv.DictReader(open(f"{d}/out/series/motion.csv")))
+    secs = float("nan")
+    for line in open(f"{d}/log.txt"):
+        m = re.search(r"stage biaxial: \d+ steps in ([0-9.]+) s", line)
+        if m:
+            secs = float(m.group(1))
+    return rows, coord, motion, secs
+def interp(xs, ys, x):
+    pts = sorted(zip(xs, ys))
+    for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+        if x0 <= x <= x1:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0) if x1 > x0 else y0
+    return float("nan")
+grid = [-0.001 * k for k in range(1, 11)]
+def curve(rows):
+    e = [float(r["strain_yy"]) for r in rows]
+    q = [(float(r["stress_yy"]) - float(r["stress_xx"])) / 2 for r in rows]
+    u = [float(r["unbalanced_force_ratio"]) for r in rows]
+    return e, q, u
+def col(table, name):
+    return [float(r[name]) for r in table]
+def gap(a, b):
+    return max(abs(x - y) for x, y in zip(a, b)) if len(a) == len(b) else float("nan")
+def table(title, names, labels):
+    ref = load(names[0])
+    re_, rq, _ = curve(ref[0])
+    qmax = max(abs(v) for v in rq)
+    print(f"\n{title} (reference: {labels[0]})\n")
+    print("| run | shear wall time | gap in q / max q_ref | gap in n_eff | "
+          "gap in Mean(v.Ll), rho 1 | gap in the share against the mean, rho 1 | "
+          "unbalanced-force ratio, mean / max | n_eff, end | Mean(v.Ll) rho 1, end |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for name, label in zip(names, labels):
+        rows, coord, motion, secs = load(name)
+        e, q, u = curve(rows)
+        dq = max(abs(interp(e, q, x) - interp(re_, rq, x)) for x in grid) / qmax
+        dn = gap(col(coord, "n_eff_mean"), col(ref[1], "n_eff_mean"))
+        dp = gap(col(motion, "par_mean_rho1"), col(ref[2], "par_mean_rho1"))
+        dneg = gap(col(motion, "neg_frac_rho1"), col(ref[2], "neg_frac_rho1"))
+        print(f"| {label} | {secs:.1f} s | {dq:.3f} | {dn:.3f} | {dp:.3f} | {100 * dneg:.1f} pp | "
+              f"{sum(u) / len(u):.2e} / {max(u):.2e} | {col(coord, 'n_eff_mean')[-1]:.3f} | "
+              f"{col(motion, 'par_mean_rho1')[-1]:.3f} |")
+table("Loading rate, 0.2 of the critical step",
+      [f"rate_{s}" for s in (400000, 200000, 100000, 50000, 25000)],
+      [f"{s:,} steps" for s in (400000, 200000, 100000, 50000, 25000)])
+table("Time step, the paper's loading rate",
+      ["dt_0.05", "dt_0.1", "rate_200000", "dt_0.4"],
+      ["0.05 (800,000 steps)", "0.1 (400,000)", "0.2 (200,000)", "0.4 (100,000)"])
+PY
