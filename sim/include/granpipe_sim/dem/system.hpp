@@ -48,9 +48,11 @@ class System {
   /// (disks in 2D: per unit thickness). Returns its index.
   std::size_t add(std::int64_t id, const Vec<D>& x, double radius);
 
-  /// Threads for the force and integration loops. The result depends on the thread count
-  /// (the force sums are split by pair ranges, then added in thread order) but, for a given
-  /// count, not on scheduling: runs are reproducible bit for bit.
+  /// Threads for the force and integration loops. Thread t owns a contiguous range of
+  /// particles and the pairs whose i it owns; what those pairs give a later thread's
+  /// particle is added after, in thread order. The result depends on the thread count (the
+  /// grouping of the sums) but, for a given count, not on scheduling: runs are reproducible
+  /// bit for bit.
   void set_threads(int threads);
   int threads() const { return pool_ ? pool_->threads() : 1; }
 
