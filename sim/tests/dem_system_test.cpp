@@ -449,6 +449,47 @@ TEST(DemSystem, TrackedUnbalanceIsTheUntrackedOneBitForBit) {
   }
 }
 
+// The neighbour list is built on every thread, each over its own range of particles, and
+// is the same list, bit for bit, whatever the thread count: from one saved state (a sheared
+// packing with tangential histories), re-sorted in space and rebuilt on 1, 2 and 3 threads.
+TEST(DemSystem, TheListBuiltOnThreadsIsTheSerialOne) {
+  System<2> s = sheared_square_packing(24, 4);
+  const double dt = 0.2 * s.critical_time_step();
+  s.compute_forces();
+  for (int k = 0; k < 150; ++k) s.step(dt);
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("granpipe_list_" + std::to_string(::getpid()) + ".bin");
+  {
+    ArchiveWriter w(file);
+    s.save_state(w);
+    w.close();
+  }
+  std::vector<std::vector<Pair<2>>> lists;
+  for (int threads : {1, 2, 3}) {
+    System<2> t(cube<2>(1), Vec<2>::Zero(), Material{}, 1.0);
+    ArchiveReader r(file);
+    t.load_state(r);
+    r.finish();
+    t.set_threads(threads);
+    const auto builds = t.counters().builds;
+    t.set_spatial_order(true);  // re-sorts and rebuilds at once
+    t.compute_forces();
+    ASSERT_EQ(t.counters().builds, builds + 1);
+    lists.push_back(t.pairs());
+  }
+  std::filesystem::remove(file);
+  std::size_t with_history = 0;
+  for (const auto& p : lists[0]) with_history += p.xi.norm() > 0;
+  EXPECT_GT(with_history, 300u);
+  for (std::size_t q = 1; q < lists.size(); ++q) {
+    ASSERT_EQ(lists[q].size(), lists[0].size());
+    for (std::size_t k = 0; k < lists[0].size(); ++k) {
+      const Pair<2>&a = lists[0][k], &b = lists[q][k];
+      ASSERT_TRUE(a.i == b.i && a.j == b.j && a.n == b.n && a.xi == b.xi) << q << " " << k;
+    }
+  }
+}
+
 // A saved state loaded into a fresh system steps exactly as the original: the sheared dense
 // packing below, saved after 150 steps, matches 150 further steps of the unbroken run bit for
 // bit (positions, velocities, spins, contact forces and histories, neighbour builds). A

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "granpipe/cell.hpp"
 #include "granpipe/error.hpp"
@@ -135,10 +136,13 @@ void System<D>::build_pairs() {
       sw[p][a] = s[a] - fl;
     }
   }
-  std::vector<Pair<D>> next;
-  next.reserve(pairs_.size() + N);
-  std::int64_t dangerous = 0;
-  auto consider = [&](std::size_t i, std::size_t j, const IVec<D>& wrap) {
+  // Each thread finds, sorts and merges the pairs of its own range of i (the ranges are
+  // ordered, so their lists joined in thread order are the one sorted list, whatever the
+  // thread count).
+  const int T = threads();
+  std::vector<std::vector<Pair<D>>> found(static_cast<std::size_t>(T));
+  auto consider = [&](std::vector<Pair<D>>& next, std::size_t i, std::size_t j,
+                      const IVec<D>& wrap) {
     const IVec<D> n = wrap + k[i] - k[j];
     const Vec<D> l = x[j] + h * n.template cast<double>() - x[i];
     const double reach = r[i] + r[j] + skin;
@@ -149,6 +153,12 @@ void System<D>::build_pairs() {
     pr.n = n;
     pr.overlap = r[i] + r[j] - l.norm();  // provisional: marks pairs touching at the build
     next.push_back(pr);
+  };
+  auto on_threads = [&](const std::function<void(int)>& job) {
+    if (pool_)
+      pool_->run(job);
+    else
+      job(0);
   };
   // Bins of at least the cutoff across every axis: a cell's width along axis a is
   // 1 / |row a of h^-1|.
@@ -179,20 +189,26 @@ void System<D>::build_pairs() {
     std::vector<std::size_t> fill(start.begin(), start.end() - 1);
     for (std::size_t p = 0; p < N; ++p) members[fill[bin_of(b[p])]++] = p;
     const int offsets = D == 2 ? 9 : 27;
-    for (std::size_t i = 0; i < N; ++i)
-      for (int o = 0; o < offsets; ++o) {
-        IVec<D> c, wrap;
-        int code = o;
-        for (int a = 0; a < D; ++a) {
-          c[a] = b[i][a] + (code % 3) - 1;
-          code /= 3;
-          wrap[a] = c[a] < 0 ? -1 : c[a] >= nb[a] ? 1 : 0;
-          c[a] -= wrap[a] * nb[a];
+    on_threads([&](int t) {
+      auto& next = found[static_cast<std::size_t>(t)];
+      const std::size_t lo = N * static_cast<std::size_t>(t) / static_cast<std::size_t>(T),
+                        hi = N * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
+      next.reserve((pairs_.size() + N) / static_cast<std::size_t>(T));
+      for (std::size_t i = lo; i < hi; ++i)
+        for (int o = 0; o < offsets; ++o) {
+          IVec<D> c, wrap;
+          int code = o;
+          for (int a = 0; a < D; ++a) {
+            c[a] = b[i][a] + (code % 3) - 1;
+            code /= 3;
+            wrap[a] = c[a] < 0 ? -1 : c[a] >= nb[a] ? 1 : 0;
+            c[a] -= wrap[a] * nb[a];
+          }
+          const std::size_t cb = bin_of(c);
+          for (std::size_t q = start[cb]; q < start[cb + 1]; ++q)
+            if (members[q] > i) consider(next, i, members[q], wrap);
         }
-        const std::size_t cb = bin_of(c);
-        for (std::size_t q = start[cb]; q < start[cb + 1]; ++q)
-          if (members[q] > i) consider(i, members[q], wrap);
-      }
+    });
   } else {
     // A cell narrower than three cutoffs: every pair and every image that can reach, including
     // a particle's own images (each such pair once: the image with its first non-zero
@@ -217,26 +233,40 @@ void System<D>::build_pairs() {
             for (int a = 0; a < D && first == 0; ++a) first = wrap[a];
             if (first <= 0) continue;
           }
-          consider(i, j, wrap);
+          consider(found[0], i, j, wrap);  // all in the first range: a tiny cell
         }
   }
   // One order for every list (bin order is not index order): the sums are deterministic and
-  // the old list's histories carry over by a merge of the two sorted lists.
-  std::sort(next.begin(), next.end(), pair_less<D>);
-  auto old = pairs_.begin();
-  for (auto& pr : next) {
-    while (old != pairs_.end() && pair_less<D>(*old, pr)) ++old;
-    if (old != pairs_.end() && !pair_less<D>(pr, *old)) {
-      pr.xi = old->xi;
-    } else if (built_ && pr.overlap > 0) {
-      ++dangerous;  // touching now, yet not listed last time: the skin was crossed unseen
+  // the old list's histories carry over by a merge of the two sorted lists, range by range.
+  std::vector<std::int64_t> dangerous(static_cast<std::size_t>(T), 0);
+  on_threads([&](int t) {
+    auto& next = found[static_cast<std::size_t>(t)];
+    std::sort(next.begin(), next.end(), pair_less<D>);
+    if (next.empty()) return;
+    auto old = std::lower_bound(pairs_.begin(), pairs_.end(), next.front().i,
+                                [](const Pair<D>& p, std::int32_t i) { return p.i < i; });
+    for (auto& pr : next) {
+      while (old != pairs_.end() && pair_less<D>(*old, pr)) ++old;
+      if (old != pairs_.end() && !pair_less<D>(pr, *old)) {
+        pr.xi = old->xi;
+      } else if (built_ && pr.overlap > 0) {
+        // touching now, yet not listed last time: the skin was crossed unseen
+        ++dangerous[static_cast<std::size_t>(t)];
+      }
+      pr.overlap = 0;
     }
-    pr.overlap = 0;
-  }
+  });
+  std::size_t total = 0;
+  for (const auto& v : found) total += v.size();
+  std::vector<Pair<D>> next;
+  next.reserve(total);
+  for (const auto& v : found) next.insert(next.end(), v.begin(), v.end());
   pairs_ = std::move(next);
   x_at_build_ = x;
   h_at_build_ = h;
-  if (built_) counters_.dangerous_builds += dangerous > 0;
+  std::int64_t any = 0;
+  for (const auto d : dangerous) any += d;
+  if (built_) counters_.dangerous_builds += any > 0;
   built_ = true;
   ++counters_.builds;
 }
