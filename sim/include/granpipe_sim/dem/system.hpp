@@ -68,7 +68,6 @@ class System {
     resort_ = on && !spatial_order_ && built_;
     spatial_order_ = on;
   }
-  bool spatial_order() const { return spatial_order_; }
 
   /// Gathers what unbalanced_force_ratio() reads (every contact force's and every particle's
   /// net force's magnitude) in the force computation's own passes, for a caller that asks
