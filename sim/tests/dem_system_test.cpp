@@ -43,6 +43,20 @@ System<2> sheared_square_packing(int n, std::uint64_t seed) {
   return s;
 }
 
+/// s's complete state in `file`, and a fresh system loaded from it.
+void save_state_to(const System<2>& s, const std::filesystem::path& file) {
+  ArchiveWriter w(file);
+  s.save_state(w);
+  w.close();
+}
+System<2> loaded_from(const std::filesystem::path& file) {
+  System<2> t(cube<2>(1), Vec<2>::Zero(), Material{}, 1.0);
+  ArchiveReader r(file);
+  t.load_state(r);
+  r.finish();
+  return t;
+}
+
 /// Two particles approaching head-on along x at relative speed v0; returns (contact
 /// duration, rebound speed / v0).
 template <int D>
@@ -459,17 +473,10 @@ TEST(DemSystem, TheListBuiltOnThreadsIsTheSerialOne) {
   for (int k = 0; k < 150; ++k) s.step(dt);
   const auto file = std::filesystem::temp_directory_path() /
                     ("granpipe_list_" + std::to_string(::getpid()) + ".bin");
-  {
-    ArchiveWriter w(file);
-    s.save_state(w);
-    w.close();
-  }
+  save_state_to(s, file);
   std::vector<std::vector<Pair<2>>> lists;
   for (int threads : {1, 2, 3}) {
-    System<2> t(cube<2>(1), Vec<2>::Zero(), Material{}, 1.0);
-    ArchiveReader r(file);
-    t.load_state(r);
-    r.finish();
+    System<2> t = loaded_from(file);
     t.set_threads(threads);
     const auto builds = t.counters().builds;
     t.set_spatial_order(true);  // re-sorts and rebuilds at once
@@ -501,17 +508,8 @@ TEST(DemSystem, ASavedStateContinuesBitForBit) {
   for (int k = 0; k < 150; ++k) s.step(dt);
   const auto file = std::filesystem::temp_directory_path() /
                     ("granpipe_state_" + std::to_string(::getpid()) + ".bin");
-  {
-    ArchiveWriter w(file);
-    s.save_state(w);
-    w.close();
-  }
-  System<2> t(cube<2>(1), Vec<2>::Zero(), Material{}, 1.0);
-  {
-    ArchiveReader r(file);
-    t.load_state(r);
-    r.finish();
-  }
+  save_state_to(s, file);
+  System<2> t = loaded_from(file);
   for (int k = 0; k < 150; ++k) {
     s.step(dt);
     t.step(dt);

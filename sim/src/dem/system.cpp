@@ -552,8 +552,7 @@ const typename System<D>::UnbalanceSums& System<D>::unbalance_sums() const {
     UnbalanceSums u;
     for (std::size_t t = 0; t < T; ++t) {
       double contact = 0, particle = 0;
-      const auto [lo, hi] = T == 1 ? std::pair<std::size_t, std::size_t>{0, pairs_.size()}
-                                   : pair_range(static_cast<int>(t), static_cast<int>(T));
+      const auto [lo, hi] = pair_range(static_cast<int>(t), static_cast<int>(T));
       for (std::size_t k = lo; k < hi; ++k)
         if (pairs_[k].overlap > 0) contact += pairs_[k].force.norm();
       for (std::size_t p = n * t / T; p < n * (t + 1) / T; ++p) particle += f[p].norm();
