@@ -12,7 +12,8 @@ granpipe_warnings(granpipe-pack)
 install(TARGETS granpipe-pack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(GRANPIPE_BUILD_TESTS)
-  add_executable(dem_test tests/dem_contact_test.cpp tests/dem_system_test.cpp tests/dem_scene_test.cpp)
+  add_executable(dem_test tests/dem_contact_test.cpp tests/dem_hertz_test.cpp tests/dem_system_test.cpp
+                          tests/dem_scene_test.cpp)
   target_link_libraries(dem_test PRIVATE granpipe_sim GTest::gtest_main)
   granpipe_warnings(dem_test)
   gtest_discover_tests(dem_test)

@@ -183,6 +183,11 @@ target_compile_definitions(liggghts_real_test PRIVATE ${TEST_DEFS} LIGGGHTS_SCEN
 target_include_directories(liggghts_real_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 granpipe_warnings(liggghts_real_test)
 gtest_discover_tests(liggghts_real_test PROPERTIES FIXTURES_REQUIRED liggghts_scenes)
+add_executable(hertz_liggghts_test hertz_liggghts_test.cpp)
+target_link_libraries(hertz_liggghts_test PRIVATE granpipe_io granpipe_sim GTest::gtest_main)
+target_compile_definitions(hertz_liggghts_test PRIVATE LIGGGHTS_SCENES_DIR="${LIGGGHTS_SCENES_DIR}")
+granpipe_warnings(hertz_liggghts_test)
+gtest_discover_tests(hertz_liggghts_test PROPERTIES FIXTURES_REQUIRED liggghts_scenes)
 
 # The static measures on real LAMMPS and LIGGGHTS output, through the loader.
 add_executable(statics_real_test statics_real_test.cpp)

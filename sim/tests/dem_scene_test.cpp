@@ -226,6 +226,49 @@ output: {thermo_every: 100, frames_every: 1000, rate_interval: 50}
   EXPECT_EQ(a.frames.back().particles.column("angular_velocity").components(), 3);
 }
 
+// A Hertz-Mindlin scene (LIGGGHTS's law; time_step a fraction of the Rayleigh time): the
+// stresses are in units of E, and the compaction reaches its 1e-4 E with the servo's gain
+// from Hertz's tangent stiffness.
+TEST(Scene, HertzSceneCompactsToItsStressInUnitsOfE) {
+  const SceneRun a = run(R"(
+particles: {count: 80, dimension: 3, seed: 11, solid_fraction: 0.3}
+material: {model: hertz, youngs_modulus: 1.0e5, poisson_ratio: 0.3, restitution: 0.5, friction: 0.3, local_damping: 0.3}
+time_step: 0.2
+stages:
+  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 1.0e-4, tolerance: 0.03, unbalanced: 5.0e-3, steps: 300000}
+  - {name: shear, strain: {zz: -0.01}, stress: {xx: initial, yy: initial}, steps: 3000}
+output: {thermo_every: 100, frames_every: 1000, rate_interval: 50}
+)");
+  EXPECT_TRUE(a.report.stages[0].converged);
+  EXPECT_NEAR(a.report.stages[0].mean_stress, 10.0, 0.03 * 10.0);
+  EXPECT_GT(a.report.stages[0].solid_fraction, 0.5);
+  EXPECT_NEAR(thermo_column(a.thermo, "strain_zz", "shear").back(), -0.01, 1e-6);
+}
+
+// The Hertz model's keys are its own: a key of the other model is refused, not ignored.
+TEST(Scene, HertzKeysAreCheckedAndNotMixedWithTheLinearModels) {
+  const std::string stage = "stages: [{type: compaction}]\n";
+  for (const auto& [text, said] : std::vector<std::pair<std::string, std::string>>{
+           {"material: {model: herz}\n" + stage,
+            "scene.yaml:1:19: material.model must be linear or hertz (got 'herz')"},
+           {"material: {model: hertz}\n" + stage,
+            "scene.yaml:1:11: material: the Hertz model needs youngs_modulus (E)"},
+           {"material: {model: hertz, youngs_modulus: 1e5, kn: 10}\n" + stage,
+            "scene.yaml:1:51: material.kn belongs to the linear model (material.model: linear)"},
+           {"material: {youngs_modulus: 1e5}\n" + stage,
+            "scene.yaml:1:28: material.youngs_modulus belongs to the Hertz model"},
+           {"material: {model: hertz, youngs_modulus: 1e5, poisson_ratio: 0.6}\n" + stage,
+            "material.poisson_ratio must be a finite number in (-1, 0.5] (got 0.6)"},
+           {"material: {model: hertz, youngs_modulus: 1e5, restitution: 0}\n" + stage,
+            "material.restitution must be a finite number in (0, 1] (got 0)"},
+           {"material: {model: hertz, youngs_modulus: 1e5, tangential_damping: 0.2}\n" + stage,
+            "material.tangential_damping (Hertz) must be true or false"},
+       }) {
+    const std::string e = error_of(text);
+    EXPECT_NE(e.find(said), std::string::npos) << text << "\n-> " << e;
+  }
+}
+
 TEST(Scene, FireCompactionReachesTheTargetsInFewerStepsThanDamping) {
   // The same frictionless compaction of the quickstart's 1,000 disks to an unbalanced-force
   // ratio of 1e-3: with FIRE (no local damping) and with local damping 0.1, the examples'

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs Debian's LIGGGHTS on the test scene in OUTDIR: the contact compute with all keywords
-# in the documented order, the same reversed, and one with a few keywords (about 3 s in all).
+# Runs Debian's LIGGGHTS on the test scenes in OUTDIR: the contact compute with all keywords
+# in the documented order, the same reversed, and one with a few keywords; and an oblique
+# Hertz collision, elastic and damped (about 4 s in all).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 out=$1
@@ -20,3 +21,8 @@ run() {
 run all "pos vel id force force_normal force_tangential torque history contactArea contactPoint delta"
 run reversed "delta contactPoint contactArea history torque force_tangential force_normal force id vel pos"
 run some "force id delta"
+# An oblique collision of two Hertz spheres, elastic and damped (tests/hertz_liggghts_test.cpp).
+for e in 1.0 0.5; do
+  liggghts -in "$here/hertz_pair.in" -log "hertz_pair_$e.log" -screen none \
+    -var restitution "$e" -var out "hertz_pair_$e"
+done

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "granpipe/error.hpp"
 #include "granpipe_sim/dem/scene.hpp"
@@ -95,6 +96,53 @@ double local_damping(const Ctx& c, const YAML::Node& n, const std::string& where
 }  // namespace
 
 namespace {
+/// The material: the linear model's keys, or Hertz-Mindlin's (`model: hertz`); a key of the
+/// other model is refused rather than ignored.
+void parse_material(const Ctx& c, const YAML::Node& m, Material& mat) {
+  c.keys(m, "material",
+         {"model", "kn", "kt", "friction", "normal_damping", "tangential_damping", "local_damping",
+          "density", "youngs_modulus", "poisson_ratio", "restitution"});
+  if (m["model"]) {
+    const auto model = c.get<std::string>(m["model"], "material.model", "linear or hertz");
+    if (model == "hertz")
+      mat.model = ContactModel::kHertz;
+    else if (model != "linear")
+      c.fail(m["model"], "material.model must be linear or hertz (got '" + model + "')");
+  }
+  const bool hertz = mat.model == ContactModel::kHertz;
+  for (const char* k :
+       hertz ? std::vector<const char*>{"kn", "kt", "normal_damping"}
+             : std::vector<const char*>{"youngs_modulus", "poisson_ratio", "restitution"})
+    if (m[k])
+      c.fail(m[k], std::string("material.") + k + " belongs to the " +
+                       (hertz ? "linear model (material.model: linear)"
+                              : "Hertz model (material.model: hertz)"));
+  if (m["friction"]) mat.mu = c.number(m["friction"], "material.friction", 0, kMaxFriction);
+  if (m["local_damping"]) mat.local_damping = local_damping(c, m["local_damping"], "material");
+  if (m["density"]) mat.density = c.positive(m["density"], "material.density", 1e30);
+  if (hertz) {
+    if (!m["youngs_modulus"]) c.fail(m, "material: the Hertz model needs youngs_modulus (E)");
+    mat.youngs_modulus = c.positive(m["youngs_modulus"], "material.youngs_modulus", kMaxStiffness);
+    if (m["poisson_ratio"])
+      mat.poisson_ratio = c.number(m["poisson_ratio"], "material.poisson_ratio", -1, 0.5, true);
+    if (m["restitution"])
+      mat.restitution = c.number(m["restitution"], "material.restitution", 0, 1, true);
+    if (m["tangential_damping"])
+      mat.hertz_tangential_damping =
+          c.get<bool>(m["tangential_damping"], "material.tangential_damping (Hertz)",
+                      "true or false (the tangential dashpot of the restitution, as LIGGGHTS's)");
+    return;
+  }
+  mat.kn = 1e4;
+  mat.kt = 1e4;
+  if (m["kn"]) mat.kn = mat.kt = c.positive(m["kn"], "material.kn", kMaxStiffness);
+  if (m["kt"]) mat.kt = c.number(m["kt"], "material.kt", 0, kMaxStiffness);
+  if (m["normal_damping"])
+    mat.gn = c.number(m["normal_damping"], "material.normal_damping", 0, kMaxDampingRatio);
+  if (m["tangential_damping"])
+    mat.gt = c.number(m["tangential_damping"], "material.tangential_damping", 0, kMaxDampingRatio);
+}
+
 Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& file) {
   Ctx c{file};
   Scene s;
@@ -169,26 +217,10 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
       s.solid_fraction = c.positive(p["solid_fraction"], "particles.solid_fraction", 0.5);
     }
   }
-  if (const auto m = root["material"]) {
-    c.keys(m, "material",
-           {"kn", "kt", "friction", "normal_damping", "tangential_damping", "local_damping",
-            "density"});
-    auto& mat = s.material;
-    mat.kn = 1e4;
-    mat.kt = 1e4;
-    if (m["kn"]) mat.kn = mat.kt = c.positive(m["kn"], "material.kn", kMaxStiffness);
-    if (m["kt"]) mat.kt = c.number(m["kt"], "material.kt", 0, kMaxStiffness);
-    if (m["friction"]) mat.mu = c.number(m["friction"], "material.friction", 0, kMaxFriction);
-    if (m["normal_damping"])
-      mat.gn = c.number(m["normal_damping"], "material.normal_damping", 0, kMaxDampingRatio);
-    if (m["tangential_damping"])
-      mat.gt =
-          c.number(m["tangential_damping"], "material.tangential_damping", 0, kMaxDampingRatio);
-    if (m["local_damping"]) mat.local_damping = local_damping(c, m["local_damping"], "material");
-    if (m["density"]) mat.density = c.positive(m["density"], "material.density", 1e30);
-  } else {
+  if (const auto m = root["material"])
+    parse_material(c, m, s.material);
+  else
     s.material.kn = s.material.kt = 1e4;
-  }
   if (root["time_step"]) {
     // A fraction of the critical step: above it the integration blows up.
     s.time_step = c.positive(root["time_step"], "time_step (a fraction of the critical step)", 1);

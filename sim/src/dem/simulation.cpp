@@ -358,7 +358,8 @@ class Run {
       target_.clear();
       if (g.kind == Stage::Kind::kLoading) {
         const Mat<D> sig0 = s_.stress();
-        for (const auto& [a, v] : g.stress) target_[a] = v ? *v * scene_.material.kn : sig0(a, a);
+        for (const auto& [a, v] : g.stress)
+          target_[a] = v ? *v * scene_.material.stress_unit() : sig0(a, a);
         for (const auto& [a, t] : target_)
           if (!(t > 0))
             throw InputError(scene_.file.string() + ": stage '" + g.name +
@@ -418,7 +419,7 @@ class Run {
     // The convergence test reads the unbalanced-force ratio after nearly every step: its sums
     // come with the forces' own passes (the same numbers as a pass of their own).
     s_.set_track_unbalance(true);
-    const double target = g.mean_stress * scene_.material.kn;
+    const double target = g.mean_stress * scene_.material.stress_unit();
     const std::int64_t limit = g.steps > 0 ? g.steps : 10000000;
     bool converged = false;
     for (; done_ < limit; ++done_) {

@@ -68,6 +68,12 @@ std::size_t System<D>::add(std::int64_t pid, const Vec<D>& pos, double radius) {
 template <int D>
 double System<D>::critical_time_step() const {
   double dt = INFINITY;
+  if (material.model == ContactModel::kHertz) {
+    for (const double radius : r)
+      dt = std::min(dt, rayleigh_time_step(radius, material.density, material.youngs_modulus,
+                                           material.poisson_ratio));
+    return dt;
+  }
   for (std::size_t k = 0; k < m.size(); ++k) {
     // Sliding with rolling: the tangential spring acts on m and on I through r.
     const double k_eff =
@@ -325,26 +331,30 @@ void System<D>::pair_force(Pair<D>& pr, Vec<D>* fo, Spin<D>* to, ContactSums& su
   const double dist = std::sqrt(d2);
   ck.dist = dist;
   const Vec<D> nrm = ck.branch * (1.0 / dist);
+  // The lever arms from the centres to the contact point: the radii (LAMMPS's
+  // gran/hooke/history), or for Hertz the radii less half the overlap (LIGGGHTS's).
+  const double inset = material.model == ContactModel::kHertz ? 0.5 * (reach - dist) : 0.0;
+  const double arm_i = ck.ri - inset, arm_j = ck.rj - inset;
   // Contact points' velocities; the image of j carries the cell's field L (h n).
-  ck.v_rel = (u[j] + spin_cross(w[j], Vec<D>(-ck.rj * nrm))) -
-             (u[i] + spin_cross(w[i], Vec<D>(ck.ri * nrm))) + L * ck.branch;
+  ck.v_rel = (u[j] + spin_cross(w[j], Vec<D>(-arm_j * nrm))) -
+             (u[i] + spin_cross(w[i], Vec<D>(arm_i * nrm))) + L * ck.branch;
   // The reduced mass enters only the dashpots (a division saved per contact without them).
-  ck.m_eff = material.gn > 0 || material.gt > 0 ? m[i] * m[j] / (m[i] + m[j]) : 0.0;
-  const ContactForce<D> cf = contact_force(ck, pr.xi, last_dt_, material);
+  ck.m_eff = material.has_dashpots() ? m[i] * m[j] / (m[i] + m[j]) : 0.0;
+  const ContactForce<D> cf = contact_force(ck, pr.xi, last_dt_, material, hertz_);
   pr.force = cf.on_j;
   pr.overlap = cf.overlap;
   if (cf.overlap > 0) {
     ++sums.contacts;
     sums.stress += cf.on_j * ck.branch.transpose();
-    sums.stiffness += material.kn * d2;
-    sums.elastic += 0.5 * material.kn * cf.overlap * cf.overlap;
+    sums.stiffness += cf.stiffness * d2;
+    sums.elastic += cf.energy;
     if constexpr (kTrack) sums.force += cf.on_j.norm();
   }
   fo[i] -= cf.on_j;
   // Both torques are a radius times n x on_j, one cross product for the two.
   const Spin<D> c = torque_of(nrm, cf.on_j);
-  to[i] -= ck.ri * c;
-  to_j(j, cf.on_j, Spin<D>(-ck.rj * c));
+  to[i] -= arm_i * c;
+  to_j(j, cf.on_j, Spin<D>(-arm_j * c));
 }
 
 template <int D>
@@ -369,6 +379,7 @@ void System<D>::compute_forces() {
   rebuild_due_ = -1;  // what step() found holds for this call only
   if (rebuild) build_pairs();
   unbalance_.valid = false;
+  hertz_ = material.model == ContactModel::kHertz ? hertz_constants(material) : HertzConstants{};
   const bool track = track_unbalance_;
   const int T = threads();
   auto direct = [&](std::size_t j, const Vec<D>& fj, const Spin<D>& tj) {

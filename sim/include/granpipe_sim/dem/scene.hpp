@@ -21,12 +21,13 @@ struct Stage {
   enum class Kind { kCompaction, kLoading } kind = Kind::kLoading;
   std::optional<double> friction;       ///< overrides the material's mu in this stage
   std::optional<double> local_damping;  ///< overrides the material's in this stage
-  double mean_stress = 5e-4;            ///< compaction target, x kn
+  double mean_stress = 5e-4;            ///< compaction target, x kn (x E for Hertz)
   double tolerance = 0.01;              ///< compaction: relative stress error to stop at
   double unbalanced = 1e-3;             ///< compaction: unbalanced-force ratio to stop at
   std::int64_t steps = 0;               ///< loading: length; compaction: the most it may take
   std::map<int, double> strain;         ///< axis -> engineering strain reached at the end
-  std::map<int, std::optional<double>> stress;  ///< axis -> target x kn (nullopt: as it starts)
+  std::map<int, std::optional<double>>
+      stress;             ///< axis -> target x kn (E for Hertz; nullopt: as it starts)
   double max_rate = 0.0;  ///< servo's largest strain rate per time (0: from the time step)
   /// Compaction: how the packing comes to rest between servo moves. kDamping: the stage's
   /// local damping at its fixed step; kFire: FIRE (fire.hpp) with no local damping, its step

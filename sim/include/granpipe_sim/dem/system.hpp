@@ -103,11 +103,12 @@ class System {
   /// Mean |sum of forces| on a particle over the mean contact force magnitude (0 when there
   /// are no contacts).
   double unbalanced_force_ratio() const;
-  /// sum over contacts of kn |l|^2 / (D V): about how much a small homogeneous strain e
-  /// changes the stress (by K e); the stress servo's gain.
+  /// sum over contacts of k |l|^2 / (D V), k the normal tangent stiffness: about how much a small
+  /// homogeneous strain e changes the stress (by K e); the stress servo's gain.
   double stiffness() const;
   double kinetic_energy() const;  ///< of the motion relative to the cell's field, with rotation
-  double elastic_energy() const;  ///< normal springs only: sum kn delta^2 / 2
+  /// normal springs only: sum kn delta^2 / 2 (Hertz: 8/15 Y* sqrt(R*) delta^5/2)
+  double elastic_energy() const;
   std::size_t contacts() const;
   const std::vector<Pair<D>>& pairs() const { return pairs_; }
   const StepCounters& counters() const { return counters_; }
@@ -115,7 +116,8 @@ class System {
   /// (|u| dt; NaN when a velocity is not finite). Beyond the skin, contacts go unseen.
   double last_step_largest_move() const { return largest_move_; }
   /// The smallest critical time step of the current particles and material (without
-  /// friction the tangential spring carries no force, and only kn counts).
+  /// friction the tangential spring carries no force, and only kn counts). For Hertz, whose
+  /// stiffness has no scale of its own, the smallest particle's Rayleigh time.
   double critical_time_step() const;
 
   /// The complete state, bit for bit (particles, cell, contact histories, the neighbour
@@ -185,6 +187,7 @@ class System {
   double largest_move_ = 0.0;
   bool forces_valid_ = false;
   double last_dt_ = 0.0;  // the step the tangential history integrates over
+  HertzConstants hertz_;  // of `material`, set by each force pass (Hertz model only)
   std::vector<Vec<D>> x_at_build_;
   Mat<D> h_at_build_;
   bool built_ = false;
