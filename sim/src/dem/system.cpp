@@ -200,7 +200,8 @@ void System<D>::build_pairs() {
       const std::size_t lo = N * static_cast<std::size_t>(t) / static_cast<std::size_t>(T),
                         hi = N * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
       next.reserve((pairs_.size() + N) / static_cast<std::size_t>(T));
-      for (std::size_t i = lo; i < hi; ++i)
+      for (std::size_t i = lo; i < hi; ++i) {
+        const std::size_t first = next.size();
         for (int o = 0; o < offsets; ++o) {
           IVec<D> c, wrap;
           int code = o;
@@ -214,6 +215,10 @@ void System<D>::build_pairs() {
           for (std::size_t q = start[cb]; q < start[cb + 1]; ++q)
             if (members[q] > i) consider(next, i, members[q], wrap);
         }
+        // i's pairs come together, in bin order: sorted here, a few at a time, the range's list
+        // is sorted (one sort of the whole range cost 5% of a 3D step).
+        std::sort(next.begin() + static_cast<std::ptrdiff_t>(first), next.end(), pair_less<D>);
+      }
     });
   } else {
     // A cell narrower than three cutoffs: every pair and every image that can reach, including
@@ -241,13 +246,14 @@ void System<D>::build_pairs() {
           }
           consider(found[0], i, j, wrap);  // all in the first range: a tiny cell
         }
+    std::sort(found[0].begin(), found[0].end(), pair_less<D>);
   }
-  // One order for every list (bin order is not index order): the sums are deterministic and
-  // the old list's histories carry over by a merge of the two sorted lists, range by range.
+  // One order for every list (sorted by pair_less above, whatever the bins' order): the sums
+  // are deterministic and the old list's histories carry over by a merge of the two sorted
+  // lists, range by range.
   std::vector<std::int64_t> dangerous(static_cast<std::size_t>(T), 0);
   on_threads([&](int t) {
     auto& next = found[static_cast<std::size_t>(t)];
-    std::sort(next.begin(), next.end(), pair_less<D>);
     if (next.empty()) return;
     auto old = std::lower_bound(pairs_.begin(), pairs_.end(), next.front().i,
                                 [](const Pair<D>& p, std::int32_t i) { return p.i < i; });

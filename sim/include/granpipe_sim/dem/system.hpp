@@ -165,7 +165,8 @@ class System {
   /// The force of one pair: i's share into fo / to (the caller's arrays), j's handed to
   /// to_j(j, force, torque), the pair's contact sums into sums (one thread's).
   template <bool kTrack, class ToJ>
-  void pair_force(Pair<D>& pr, Vec<D>* fo, Spin<D>* to, ContactSums& sums, ToJ&& to_j) const;
+  [[gnu::flatten]] void pair_force(Pair<D>& pr, Vec<D>* fo, Spin<D>* to, ContactSums& sums,
+                                   ToJ&& to_j) const;
   /// Thread t of T's pairs: those whose i it owns.
   std::pair<std::size_t, std::size_t> pair_range(int t, int T) const;
   std::unique_ptr<ForkJoin> pool_;
