@@ -77,16 +77,17 @@ std::pair<Eigen::Matrix<double, D, 1>, double> orthosphere(
 }
 
 /// Each corner's share of a positively oriented simplex in the corners' Laguerre (power)
-/// cells. The simplex is cut into flag pieces (x_i, m_ij, c_T) in 2D and
-/// (x_i, m_ij, c_ijk, c_T) in 3D, with m_ij the radical point on edge ij, c_ijk the face's and
-/// c_T the simplex's orthocentre; signed by the flag's orientation, so pieces whose
+/// cells, given its orthocentre cT. The simplex is cut into flag pieces (x_i, m_ij, c_T) in
+/// 2D and (x_i, m_ij, c_ijk, c_T) in 3D, with m_ij the radical point on edge ij, c_ijk the
+/// face's and c_T the simplex's orthocentre; signed by the flag's orientation, so pieces whose
 /// orthocentres fall outside the simplex cancel. Summed over a tessellation they give every
 /// particle's power-cell area (volume) exactly; the shares of one simplex sum to its size.
 template <int D>
 std::array<double, D + 1> laguerre_shares(const std::array<Eigen::Matrix<double, D, 1>, D + 1>& x,
-                                          const std::array<double, D + 1>& w) {
+                                          const std::array<double, D + 1>& w,
+                                          const Eigen::Matrix<double, D, 1>& cT) {
   using V = Eigen::Matrix<double, D, 1>;
-  const V cT = orthosphere<D>(x, w).first;
+  // The radical point of edge ij: where the power distances to i and j are equal.
   auto radical = [&](int i, int j) {
     const V l = x[j] - x[i];
     return V(x[i] + (0.5 + (w[i] - w[j]) / (2.0 * l.squaredNorm())) * l);
@@ -100,14 +101,25 @@ std::array<double, D + 1> laguerre_shares(const std::array<Eigen::Matrix<double,
       share[i] = 0.5 * (cross(radical(i, j) - x[i], c) + cross(c, radical(i, k) - x[i]));
     }
   } else {
+    // The 24 flags share 6 radical points and 4 face centres: each is computed once. A face's
+    // orthocentre is x_i + a u + b v in its plane (u, v two edges from x_i), from the 2x2
+    // Gram system, solved in closed form (its determinant is |u x v|^2 > 0 for a face of a
+    // tetrahedron of positive volume).
     auto face_centre = [&](int i, int j, int k) {
       const V u = x[j] - x[i], v = x[k] - x[i];
-      Eigen::Matrix2d g;
-      g << u.dot(u), u.dot(v), u.dot(v), v.dot(v);
-      const Eigen::Vector2d rhs(0.5 * (u.dot(u) + w[i] - w[j]), 0.5 * (v.dot(v) + w[i] - w[k]));
-      const Eigen::Vector2d ab = g.fullPivLu().solve(rhs);
-      return V(x[i] + ab[0] * u + ab[1] * v);
+      const double uu = u.dot(u), uv = u.dot(v), vv = v.dot(v);
+      const double ru = 0.5 * (uu + w[i] - w[j]), rv = 0.5 * (vv + w[i] - w[k]);
+      const double det = uu * vv - uv * uv;
+      return V(x[i] + ((vv * ru - uv * rv) / det) * u + ((uu * rv - uv * ru) / det) * v);
     };
+    std::array<std::array<V, 4>, 4> m;  // m[i][j] = m[j][i]: the radical point of edge ij
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) m[i][j] = m[j][i] = radical(i, j);
+    std::array<V, 4> c;  // c[l]: the centre of the face opposite corner l
+    for (int l = 0; l < 4; ++l) {
+      const int i = l == 0 ? 1 : 0, j = l <= 1 ? 2 : 1, k = l <= 2 ? 3 : 2;
+      c[l] = face_centre(i, j, k);
+    }
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j)
         for (int k = 0; k < 4; ++k) {
@@ -117,11 +129,11 @@ std::array<double, D + 1> laguerre_shares(const std::array<Eigen::Matrix<double,
           int inversions = 0;
           for (int a = 0; a < 4; ++a)
             for (int b = a + 1; b < 4; ++b) inversions += perm[a] > perm[b];
-          Eigen::Matrix3d m;
-          m.col(0) = radical(i, j) - x[i];
-          m.col(1) = face_centre(i, j, k) - x[i];
-          m.col(2) = cT - x[i];
-          share[i] += (inversions % 2 ? -1.0 : 1.0) * m.determinant() / 6.0;
+          Eigen::Matrix3d e;
+          e.col(0) = m[i][j] - x[i];
+          e.col(1) = c[l] - x[i];  // the face ijk is the one opposite l
+          e.col(2) = cT - x[i];
+          share[i] += (inversions % 2 ? -1.0 : 1.0) * e.determinant() / 6.0;
         }
   }
   return share;
@@ -139,8 +151,9 @@ MeasureSpec DelaunayCells::spec() {
       "The regular (weighted, w = r^2) Delaunay triangulation of the particles (the attached "
       "ones when coordination is wired), by CGAL with exact predicates, in 2D and 3D. Periodic "
       "axes are handled with image copies within a margin that is checked for every kept "
-      "simplex (its orthosphere must lie inside the copied region; otherwise the margin is "
-      "doubled), so triclinic and non-cubic cells work. Each periodic simplex is kept once. "
+      "simplex (its orthosphere must lie inside the copied region; otherwise the margin "
+      "widens and the new copies are inserted), so triclinic and non-cubic cells work. Each "
+      "periodic simplex is kept once. "
       "Same cell schema as void_cells (valence d+1, area = area or volume).";
   s.params = {{"weighted",
                ParamType::kBool,
@@ -260,37 +273,57 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   const double rmean = rows.empty() ? 0.0 : rsum / static_cast<double>(rows.size());
 
   // Copies within the margin mu (fractional, per periodic axis), triangulated; every kept
-  // simplex's orthosphere must clear the copied region, else the margin doubles.
+  // simplex's orthosphere must clear the copied region, else the margin widens.
+  // The first margin: in 3D 2 mean radii plus a diameter of the largest, which holds a dense
+  // packing's orthospheres (a random jammed sphere packing needs 1.7 mean diameters), since
+  // there the copies cost most (the margin's volume, about 6 mu of the cell's, and mu is
+  // larger for the same count); in 2D, where they cost little, 6 mean radii, which also
+  // holds a lattice with vacancies. When the check fails, the copies of the wider margin its
+  // simplices asked for are inserted into the same triangulation: the regular triangulation
+  // of a point set is unique (CGAL's symbolic perturbation does not depend on the order of
+  // insertion), so this is the triangulation a fresh start would make, without a second one.
   V mu = V::Zero();
   for (int q = 0; q < D; ++q)
-    if (cell.periodic(q)) mu[q] = std::min(1.0, (6.0 * rmean + 2.0 * rmax) / height[q]);
+    if (cell.periodic(q))
+      mu[q] = std::min(1.0, ((D == 2 ? 6.0 : 2.0) * rmean + 2.0 * rmax) / height[q]);
   struct Copy {
     std::size_t a;  // index into rows
     IV m;           // replication image of the wrapped position
   };
   std::vector<Copy> copies;
+  std::vector<std::array<int, D + 1>> key;  // each copy's (row, image): picks representatives
   std::vector<std::array<std::size_t, D + 1>> kept;
+  std::vector<V> centres;  // the kept simplices' orthocentres
+  typename R::Tri tri;
+  V copied = V::Zero();  // the margin already copied (none before the first pass)
   bool valid = false;
   // Margins beyond 4 cells (9^d images) would mean a packing too sparse to tessellate.
-  while (!valid && mu.maxCoeff() <= 4.0) {
-    copies.clear();
+  for (bool first = true; !valid && mu.maxCoeff() <= 4.0; first = false) {
     kept.clear();
+    centres.clear();
     IV lim;
     for (int q = 0; q < D; ++q) lim[q] = cell.periodic(q) ? static_cast<int>(std::ceil(mu[q])) : 0;
+    auto within = [&](const V& s, const IV& m, const V& margin) {
+      bool inside = true;
+      for (int q = 0; q < D; ++q)  // open axes keep every particle, wherever it is
+        inside = inside && (!cell.periodic(q) ||
+                            (s[q] + m[q] >= -margin[q] && s[q] + m[q] < 1.0 + margin[q]));
+      return inside;
+    };
     std::vector<std::pair<typename R::WP, std::size_t>> pts;
     for (std::size_t a = 0; a < rows.size(); ++a) {
       const V s = hinv * (xw[a] - cell.origin().head<D>());
       IV m = -lim;
       while (true) {
-        bool inside = true;
-        for (int q = 0; q < D; ++q)  // open axes keep every particle, wherever it is
-          inside =
-              inside && (!cell.periodic(q) || (s[q] + m[q] >= -mu[q] && s[q] + m[q] < 1.0 + mu[q]));
-        if (inside) {
+        if (within(s, m, mu) && (first || !within(s, m, copied))) {
           const V p = xw[a] + h * m.template cast<double>();
           const double w = weighted_ ? rad[rows[a]] * rad[rows[a]] : 0.0;
           pts.emplace_back(R::point(p, w), copies.size());
           copies.push_back({a, m});
+          std::array<int, D + 1> k;
+          k[0] = static_cast<int>(a);
+          for (int q = 0; q < D; ++q) k[q + 1] = m[q];
+          key.push_back(k);
         }
         int q = 0;  // the next image, odometer-style
         for (; q < D; ++q) {
@@ -300,20 +333,16 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
         if (q == D) break;
       }
     }
-    typename R::Tri tri(pts.begin(), pts.end());
+    tri.insert(pts.begin(), pts.end());
+    copied = mu;
     valid = true;
+    double needed = 0;  // the largest margin a kept simplex asks for, as a fraction
     R::for_each_simplex(tri, [&](const std::array<std::size_t, D + 1>& v) {
       // One representative per periodic class: the simplex whose lexicographically smallest
       // corner (row, image) is an original (image 0). Translations keep that order.
       std::size_t anchor = v[0];
-      auto key = [&](std::size_t c) {
-        std::array<int, D + 1> k{};
-        k[0] = static_cast<int>(copies[c].a);
-        for (int q = 0; q < D; ++q) k[q + 1] = copies[c].m[q];
-        return k;
-      };
       for (std::size_t c : v)
-        if (key(c) < key(anchor)) anchor = c;
+        if (key[c] < key[anchor]) anchor = c;
       if (!copies[anchor].m.isZero()) return;
       std::array<V, D + 1> p;
       std::array<double, D + 1> w;
@@ -327,13 +356,25 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
       const double reach = std::sqrt(std::max(0.0, r2) + rmax * rmax) * 1.05;
       const V s = hinv * (centre - cell.origin().head<D>());
       for (int q = 0; q < D; ++q)
-        if (cell.periodic(q) && (std::min(s[q] + mu[q], 1.0 + mu[q] - s[q]) * height[q] < reach ||
-                                 !std::isfinite(s[q])))
-          valid = false;
+        if (cell.periodic(q)) {
+          if (std::min(s[q] + mu[q], 1.0 + mu[q] - s[q]) * height[q] < reach ||
+              !std::isfinite(s[q]))
+            valid = false;
+          needed = std::max(needed, reach / height[q] - std::min(s[q], 1.0 - s[q]));
+        }
       kept.push_back(v);
+      centres.push_back(centre);
     });
-    if (!valid) mu *= 2.0;  // only periodic axes can fail the check
+    // Only periodic axes can fail the check. The next margin grows by half at least, so the
+    // loop ends, and to what the simplices asked for, so that one retry usually does.
+    if (!valid)
+      for (int q = 0; q < D; ++q)
+        if (cell.periodic(q))
+          mu[q] = std::max(1.5 * mu[q], std::isfinite(needed) ? 1.25 * needed : 4 * mu[q]);
   }
+  // Freed before the outputs are made, which then reuse its memory instead of faulting in
+  // fresh pages (25 ms of 140 on 10^4 spheres).
+  tri.clear();
   if (!valid)
     throw ComputeError(
         "delaunay_cells: the periodic triangulation did not settle with image "
@@ -376,7 +417,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
       const double rk = rad[rows[copies[v[k]].a]];
       wk[k] = weighted_ ? rk * rk : 0.0;
     }
-    const auto share = laguerre_shares<D>(p, wk);
+    const auto share = laguerre_shares<D>(p, wk, centres[i]);
     for (int k = 0; k <= D; ++k) laguerre[copies[v[k]].a] += share[k];
     V c = V::Zero();
     for (int k = 0; k <= D; ++k) c += p[k] - p[0];

@@ -192,6 +192,67 @@ TEST(DelaunayCellsTest, RandomPolydisperseTriclinicPackingsTileTheCell) {
   }
 }
 
+// A sparse 3D packing in a triclinic cell: its orthospheres are larger than the first
+// margin (2 mean radii and a diameter of the largest) holds, so the margin widens and the
+// new copies go into the same triangulation. Checked independently of CGAL: the cells tile
+// the cell, and each is a regular (weighted Delaunay) simplex, no image of any particle
+// within power distance of its orthosphere (brute force over every particle and the 5^3
+// images nearest).
+TEST(DelaunayCellsTest, AWidenedMarginStillGivesTheRegularTriangulation) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  const int n = 40;
+  Eigen::Matrix3d h = Eigen::Matrix3d::Identity() * 10.0;
+  h(0, 1) = 2.5;
+  h(1, 2) = -1.5;
+  const Cell cell(3, h, Eigen::Vector3d(1, 2, 3), {true, true, true});
+  Eigen::MatrixXd x(3, n);
+  std::vector<double> r(n);
+  for (int k = 0; k < n; ++k) {
+    x.col(k) = cell.origin() + h * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    r[k] = 0.3 + 0.4 * u(rng);
+  }
+  const SyntheticFrame f = make_frame(cell, x, r);
+  const OutputTables out = run_dc(f);
+  double rsum = 0, rmax = 0;
+  for (const double v : r) rsum += v / n, rmax = std::max(rmax, v);
+  EXPECT_GT(scalar(out, "margin"), (2 * rsum + 2 * rmax) / 10.0 * 1.4) << "the margin widened";
+  EXPECT_NEAR(scalar(out, "area_fraction"), 1.0, 1e-10);
+  const auto first = out.find("cells")->column("first").values<std::int64_t>();
+  const auto part = out.find("vertices")->column("particle").values<std::int64_t>();
+  const auto img = out.find("vertices")->column("image").values<std::int32_t>();
+  std::size_t checked = 0;
+  for (std::size_t c = 0; c < first.size(); ++c) {
+    Eigen::Vector3d p[4];
+    double w[4];
+    for (int k = 0; k < 4; ++k) {
+      const std::int64_t row = first[c] + k;
+      const Eigen::Vector3i s(img[row * 3], img[row * 3 + 1], img[row * 3 + 2]);
+      p[k] = x.col(part[row]) + h * s.cast<double>();
+      w[k] = r[part[row]] * r[part[row]];
+    }
+    Eigen::Matrix3d A;
+    Eigen::Vector3d b;
+    for (int k = 0; k < 3; ++k) {
+      A.row(k) = 2 * (p[k + 1] - p[0]).transpose();
+      b[k] = (p[k + 1] - p[0]).squaredNorm() - w[k + 1] + w[0];
+    }
+    const Eigen::Vector3d centre = p[0] + A.fullPivLu().solve(b);
+    const double r2 = (centre - p[0]).squaredNorm() - w[0];
+    for (int q = 0; q < n; ++q)
+      for (int i = -2; i <= 2; ++i)
+        for (int j = -2; j <= 2; ++j)
+          for (int k = -2; k <= 2; ++k) {
+            const Eigen::Vector3d y = x.col(q) + h * Eigen::Vector3d(i, j, k);
+            const double power = (y - centre).squaredNorm() - r[q] * r[q] - r2;
+            ASSERT_GT(power, -1e-9 * (r2 + 1))
+                << "cell " << c << " has particle " << q << " inside its orthosphere";
+            ++checked;
+          }
+  }
+  EXPECT_GT(checked, 0u);
+}
+
 TEST(DelaunayCellsTest, AttachedParticlesOnlyAndTheEmptyFrame) {
   SyntheticFrame f = hexagonal_lattice(6, 6);
   f.particles.column("radius").values<double>()[14] = 0.3;  // a rattler
