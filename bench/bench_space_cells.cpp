@@ -5,7 +5,7 @@
 // granpipe's DEM until they rest, O'Hern's protocol), and for comparison on bench_statics'
 // jittered cubic lattice, which is near-degenerate (cospherical groups of eight) and so the
 // worst case of CGAL's exact predicates. Figures, not pass/fail.
-// Usage: bench_space_cells [--sizes 10000,100000] [--reps 3]
+// Usage: bench_space_cells [--sizes 10000,100000] [--reps 3] [--lattice-only]
 #include <spdlog/spdlog.h>
 
 #include <sstream>
@@ -96,12 +96,15 @@ void measure(Bench& b, const Frame& f, int reps) {
 int main(int argc, char** argv) {
   std::vector<int> sizes = {10000, 100000};
   int reps = 3;
+  bool random = true;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--sizes" && k + 1 < argc) {
       sizes.clear();
       std::stringstream ss(argv[++k]);
       for (std::string t; std::getline(ss, t, ',');) sizes.push_back(std::stoi(t));
+    } else if (a == "--lattice-only") {
+      random = false;
     } else if (a == "--reps" && k + 1 < argc) {
       reps = std::stoi(argv[++k]);
     } else {
@@ -112,7 +115,7 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
   Bench b;
   for (const int n : sizes) {
-    measure(b, random_packing(n, 1), reps);
+    if (random) measure(b, random_packing(n, 1), reps);
     // The lattice of about as many sites (10% vacancies).
     const int side = static_cast<int>(std::round(std::cbrt(n / 0.9)));
     std::printf("jittered cubic lattice, %d^3 sites:\n", side);

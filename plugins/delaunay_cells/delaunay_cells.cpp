@@ -9,6 +9,8 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -372,9 +374,12 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
         if (cell.periodic(q))
           mu[q] = std::max(1.5 * mu[q], std::isfinite(needed) ? 1.25 * needed : 4 * mu[q]);
   }
-  // Freed before the outputs are made, which then reuse its memory instead of faulting in
-  // fresh pages (25 ms of 140 on 10^4 spheres).
+  // Freed, and given back to the system, before the outputs are made: their large tables are
+  // mapped afresh rather than taken from the freed heap, and would otherwise add to the peak
+  // (at 10^5 spheres 146 MiB with the trim, 242 without; the outputs' page faults cost
+  // about 30 ms at 10^4).
   tri.clear();
+  malloc_trim(0);
   if (!valid)
     throw ComputeError(
         "delaunay_cells: the periodic triangulation did not settle with image "
