@@ -374,12 +374,13 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
         if (cell.periodic(q))
           mu[q] = std::max(1.5 * mu[q], std::isfinite(needed) ? 1.25 * needed : 4 * mu[q]);
   }
-  // Freed, and given back to the system, before the outputs are made: their large tables are
-  // mapped afresh rather than taken from the freed heap, and would otherwise add to the peak
-  // (at 10^5 spheres 146 MiB with the trim, 242 without; the outputs' page faults cost
-  // about 30 ms at 10^4).
+  // Freed before the outputs are made. In 3D its memory is given back to the system too: the
+  // outputs' large tables are mapped afresh rather than taken from the freed heap, and would
+  // otherwise add to the peak (at 10^5 spheres 146 MiB with the trim, 242 without; the
+  // outputs' page faults cost about 30 ms at 10^4). In 2D the triangulation is a third the
+  // size per point and the trim cost 25% of a frame (20 -> 25 ms at 10^4 disks): kept.
   tri.clear();
-  malloc_trim(0);
+  if constexpr (D == 3) malloc_trim(0);
   if (!valid)
     throw ComputeError(
         "delaunay_cells: the periodic triangulation did not settle with image "
