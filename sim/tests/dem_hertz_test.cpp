@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "energy_record.hpp"
 #include "granpipe_sim/dem/contact_law.hpp"
 #include "granpipe_sim/dem/system.hpp"
 
@@ -187,29 +188,11 @@ TEST(HertzCollision, EnergyIsConservedWithoutDampingOrFriction) {
             s.add(++id, Vec<3>(2.0 * a + 1, 2.0 * b + 1, 2.0 * c + 1), 0.9 + 0.05 * (u(rng) + 1));
         s.u[k] = Vec<3>(u(rng), u(rng), u(rng));
       }
-  const double dt = 0.02 * s.critical_time_step();
-  auto energy = [&] {
-    double en = s.elastic_energy();
-    for (std::size_t k = 0; k < s.x.size(); ++k)
-      en += 0.5 * s.m[k] * (s.u[k] + s.f[k] * dt / (2 * s.m[k])).squaredNorm();
-    return en;
-  };
-  s.compute_forces();
-  const double e0 = energy();
-  double worst = 0, early = 0, late = 0, most_elastic = 0;
-  const int steps = 20000;
-  for (int k = 0; k < steps; ++k) {
-    s.step(dt);
-    const double en = energy();
-    most_elastic = std::max(most_elastic, s.elastic_energy() / e0);
-    worst = std::max(worst, std::abs(en - e0) / e0);
-    if (k < steps / 10) early += en / (steps / 10);
-    if (k >= steps - steps / 10) late += en / (steps / 10);
-  }
-  EXPECT_GT(most_elastic, 0.01) << "the springs held a share of the energy";
+  const test::EnergyRecord e = test::energy_record(s, 0.02 * s.critical_time_step(), 20000);
+  EXPECT_GT(e.most_elastic, 0.01) << "the springs held a share of the energy";
   EXPECT_EQ(s.counters().dangerous_builds, 0);
-  EXPECT_LT(worst, 1e-3);
-  EXPECT_LT(std::abs(late - early) / e0, 1e-3) << "no drift";
+  EXPECT_LT(e.worst, 1e-3);
+  EXPECT_LT(e.drift, 1e-3) << "no drift";
 }
 
 // The time scale: the smallest particle's Rayleigh time pi r sqrt(rho / G) / (0.1631 nu +

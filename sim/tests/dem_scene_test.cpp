@@ -209,15 +209,29 @@ TEST(Scene, CompactionThenBiaxialLoadingIn2D) {
   EXPECT_TRUE(std::equal(xa.begin(), xa.end(), xb.begin(), xb.end()));
 }
 
-TEST(Scene, ThreeDimensionalScene) {
-  const SceneRun a = run(R"(
+namespace {
+
+/// 80 spheres compacted frictionless to `mean_stress` (x kn, or x E for Hertz) and then
+/// compressed along z at constant lateral stresses.
+SceneRun three_dimensional_scene(const std::string& material, const std::string& time_step,
+                                 double mean_stress) {
+  return run(R"(
 particles: {count: 80, dimension: 3, seed: 11, solid_fraction: 0.3}
-material: {kn: 1.0e4, friction: 0.3, local_damping: 0.7}
+material: )" +
+             material + "\n" + time_step + R"(
 stages:
-  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 5.0e-4, tolerance: 0.03, unbalanced: 5.0e-3, steps: 300000}
+  - {name: compaction, type: compaction, friction: 0.0, mean_stress: )" +
+             std::to_string(mean_stress) + R"(, tolerance: 0.03, unbalanced: 5.0e-3, steps: 300000}
   - {name: shear, strain: {zz: -0.01}, stress: {xx: initial, yy: initial}, steps: 3000}
 output: {thermo_every: 100, frames_every: 1000, rate_interval: 50}
 )");
+}
+
+}  // namespace
+
+TEST(Scene, ThreeDimensionalScene) {
+  const SceneRun a =
+      three_dimensional_scene("{kn: 1.0e4, friction: 0.3, local_damping: 0.7}", "", 5.0e-4);
   EXPECT_TRUE(a.report.stages[0].converged);
   EXPECT_NEAR(a.report.stages[0].mean_stress, 5.0, 0.03 * 5.0);
   EXPECT_GT(a.report.stages[0].solid_fraction, 0.5);
@@ -230,15 +244,10 @@ output: {thermo_every: 100, frames_every: 1000, rate_interval: 50}
 // stresses are in units of E, and the compaction reaches its 1e-4 E with the servo's gain
 // from Hertz's tangent stiffness.
 TEST(Scene, HertzSceneCompactsToItsStressInUnitsOfE) {
-  const SceneRun a = run(R"(
-particles: {count: 80, dimension: 3, seed: 11, solid_fraction: 0.3}
-material: {model: hertz, youngs_modulus: 1.0e5, poisson_ratio: 0.3, restitution: 0.5, friction: 0.3, local_damping: 0.3}
-time_step: 0.2
-stages:
-  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 1.0e-4, tolerance: 0.03, unbalanced: 5.0e-3, steps: 300000}
-  - {name: shear, strain: {zz: -0.01}, stress: {xx: initial, yy: initial}, steps: 3000}
-output: {thermo_every: 100, frames_every: 1000, rate_interval: 50}
-)");
+  const SceneRun a = three_dimensional_scene(
+      "{model: hertz, youngs_modulus: 1.0e5, poisson_ratio: 0.3, restitution: 0.5, "
+      "friction: 0.3, local_damping: 0.3}",
+      "time_step: 0.2", 1.0e-4);
   EXPECT_TRUE(a.report.stages[0].converged);
   EXPECT_NEAR(a.report.stages[0].mean_stress, 10.0, 0.03 * 10.0);
   EXPECT_GT(a.report.stages[0].solid_fraction, 0.5);

@@ -10,6 +10,7 @@
 #include <random>
 #include <tuple>
 
+#include "energy_record.hpp"
 #include "granpipe/error.hpp"
 #include "granpipe_sim/dem/system.hpp"
 
@@ -154,30 +155,11 @@ TEST(DemSystem, EnergyIsConservedWithoutDampingOrFriction) {
       const auto k = s.add(++id, Vec<2>(2.0 * a + 1, 2.0 * b + 1), 0.9 + 0.1 * (u(rng) + 1) / 2);
       s.u[k] = Vec<2>(u(rng), u(rng));
     }
-  const double dt = 0.02 * s.critical_time_step();
-  // Leapfrog's velocities are half a step off the positions: the energy at step n uses
-  // u(n + 1) = u(n + 1/2) + f(n + 1) dt / 2m.
-  auto energy = [&] {
-    double e = s.elastic_energy();
-    for (std::size_t k = 0; k < s.x.size(); ++k)
-      e += 0.5 * s.m[k] * (s.u[k] + s.f[k] * dt / (2 * s.m[k])).squaredNorm();
-    return e;
-  };
-  s.compute_forces();
-  const double e0 = energy();
-  double worst = 0, early = 0, late = 0;
-  const int steps = 40000;
-  for (int k = 0; k < steps; ++k) {
-    s.step(dt);
-    const double e = energy();
-    worst = std::max(worst, std::abs(e - e0) / e0);
-    if (k < steps / 10) early += e / (steps / 10);
-    if (k >= steps - steps / 10) late += e / (steps / 10);
-  }
+  const test::EnergyRecord e = test::energy_record(s, 0.02 * s.critical_time_step(), 40000);
   EXPECT_GT(s.counters().builds, 10);
   EXPECT_EQ(s.counters().dangerous_builds, 0);
-  EXPECT_LT(worst, 1e-3) << "bounded: O(dt^2), 1.7e-4 here";
-  EXPECT_LT(std::abs(late - early) / e0, 1e-3) << "no drift";
+  EXPECT_LT(e.worst, 1e-3) << "bounded: O(dt^2), 1.7e-4 here";
+  EXPECT_LT(e.drift, 1e-3) << "no drift";
 }
 
 // A contact-free gas at rest in the cell's field deforms affinely and exactly: every
