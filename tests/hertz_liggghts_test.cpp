@@ -4,8 +4,10 @@
 // to rounding.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <string>
 
+#include "granpipe_io/lammps_source.hpp"
 #include "granpipe_io/open_source.hpp"
 #include "granpipe_sim/dem/system.hpp"
 
@@ -90,4 +92,74 @@ TEST(HertzLiggghts, AnObliqueCollisionMatchesLiggghts) {
     std::printf("restitution %.1f: worst velocity %.2e, spin %.2e, position %.2e\n", e, w.velocity,
                 w.spin, w.position);
   }
+}
+
+// A dense packing: granpipe's system built on the last frame of LIGGGHTS's 1,000-sphere scene
+// (tests/liggghts/gran3d.in: Hertz, E 5e6, nu 0.45, restitution 1, so a contact's normal force
+// is its geometry's alone) finds every contact LIGGGHTS lists, with LIGGGHTS's normal force
+// (its contact force along the normal; the tangential part carries a history granpipe's
+// fresh system has not got) to the 6 digits its contact dump prints. Contacts across the
+// periodic boundary carry the cell's 6-digit bounds as well: their overlaps, about 1e-5 of
+// the cell, are known to 2e-6 of it, hence their looser bound.
+TEST(HertzLiggghts, ADensePackingsNormalForcesAreLiggghts) {
+  io::LammpsSourceOptions o;
+  o.format = "liggghts";
+  o.base_dir = LIGGGHTS_SCENES_DIR;
+  o.atoms = {"all.atoms.dump"};
+  o.contacts = {"all.contacts.dump"};
+  o.contact_keywords = {
+      "pos",    "vel",     "id",          "force",        "force_normal", "force_tangential",
+      "torque", "history", "contactArea", "contactPoint", "delta"};
+  o.timestep = 1e-6;
+  auto src = io::open_lammps(o);
+  const Frame f = src->read(src->info().frames - 1, io::ColumnRequest{});
+  Material m;
+  m.model = ContactModel::kHertz;
+  m.youngs_modulus = 5e6;
+  m.poisson_ratio = 0.45;
+  m.restitution = 1.0;
+  m.mu = 0.5;
+  m.density = 2500;
+  const Mat<3> h = f.info.cell.h();
+  System<3> s(h, f.info.cell.origin(), m, 0.0002);
+  const auto x = f.particles.column("position").values<double>();
+  const auto r = f.particles.column("radius").values<double>();
+  for (std::size_t k = 0; k < f.particles.rows(); ++k)
+    s.add(static_cast<std::int64_t>(k), Vec<3>(x[3 * k], x[3 * k + 1], x[3 * k + 2]), r[k]);
+  s.compute_forces();  // no step yet: no tangential history, no tangential force
+  struct Ours {
+    Vec<3> force;  // along the normal only
+    bool across;   // through a periodic image
+  };
+  std::map<std::pair<std::int64_t, std::int64_t>, Ours> ours;
+  for (const Pair<3>& p : s.pairs())
+    if (p.overlap > 0)
+      ours[{std::min(s.id[p.i], s.id[p.j]), std::max(s.id[p.i], s.id[p.j])}] = {p.force,
+                                                                                !p.n.isZero()};
+  const auto ci = f.contacts->column("i").values<std::int64_t>();
+  const auto cj = f.contacts->column("j").values<std::int64_t>();
+  const auto force = f.contacts->column("force").values<double>();
+  ASSERT_GT(ci.size(), 500u);
+  double worst_inside = 0, worst_across = 0;
+  std::size_t across = 0;
+  for (std::size_t c = 0; c < ci.size(); ++c) {
+    const auto it = ours.find({std::min(ci[c], cj[c]), std::max(ci[c], cj[c])});
+    ASSERT_NE(it, ours.end()) << "LIGGGHTS's contact " << ci[c] << "-" << cj[c] << " is missed";
+    const Vec<3> normal = it->second.force.normalized();
+    const double theirs =
+        std::abs(Eigen::Map<const Eigen::Vector3d>(force.data() + 3 * c).dot(normal));
+    const double rel = std::abs(it->second.force.norm() - theirs) / theirs;
+    if (it->second.across) {
+      worst_across = std::max(worst_across, rel);
+      ++across;
+    } else {
+      worst_inside = std::max(worst_inside, rel);
+    }
+  }
+  EXPECT_EQ(ours.size(), ci.size()) << "no contact LIGGGHTS lacks";
+  EXPECT_GT(across, 10u);
+  EXPECT_LT(worst_inside, 1e-5) << "6 printed digits";
+  EXPECT_LT(worst_across, 0.1);
+  std::printf("%zu contacts (%zu across the boundary): normal forces within %.1e (%.1e across)\n",
+              ci.size(), across, worst_inside, worst_across);
 }
