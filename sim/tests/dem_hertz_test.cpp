@@ -107,9 +107,12 @@ namespace {
 
 /// Two spheres of radii r1, r2 meeting head-on at v0 (Hertz, no friction); returns (contact
 /// duration, rebound speed / v0, the largest overlap).
-std::tuple<double, double, double> hertz_collision(double r1, double r2, double v0, double e) {
+std::tuple<double, double, double> hertz_collision(double r1, double r2, double v0, double e,
+                                                   double youngs_modulus = 1e5) {
   Material m = hertz(e);
   m.mu = 0;
+  m.youngs_modulus = youngs_modulus;
+  const double y_eff = kYeff * youngs_modulus / 1e5;
   System<3> s(Mat<3>::Identity() * 100 * (r1 + r2), Vec<3>::Zero(), m, 0.1 * std::min(r1, r2));
   Vec<3> a = Vec<3>::Constant(50 * (r1 + r2)), b = a;
   b[0] += r1 + r2 + 1e-4 * std::min(r1, r2);
@@ -120,7 +123,7 @@ std::tuple<double, double, double> hertz_collision(double r1, double r2, double 
   s.compute_forces();
   // The step: a thousandth of the undamped duration.
   const double meff = s.m[0] * s.m[1] / (s.m[0] + s.m[1]), reff = r1 * r2 / (r1 + r2);
-  const double dm = std::pow(15 * meff * v0 * v0 / (16 * kYeff * std::sqrt(reff)), 0.4);
+  const double dm = std::pow(15 * meff * v0 * v0 / (16 * y_eff * std::sqrt(reff)), 0.4);
   const double dt = 3e-3 * dm / v0;
   double t_in = -1, t_out = -1, worst = 0;
   for (int k = 0; k < 100000 && t_out < 0; ++k) {
@@ -153,6 +156,25 @@ TEST(HertzCollision, ElasticCollisionIsHertzs) {
       EXPECT_NEAR(duration, 2 * dm / v0 * integral, 5e-3 * duration) << ratio << " " << v0;
       EXPECT_NEAR(e, 1.0, 1e-4) << ratio << " " << v0;
     }
+}
+
+// The same with a modulus 1e3 times softer and 1e7 times stiffer, at 0.01 (largest overlaps of
+// 8e-3 and 8e-7 of the radius): the time step follows, and the solution still holds.
+TEST(HertzCollision, VerySoftAndVeryStiffSpheresCollideAsHertzsSolution) {
+  const double integral = 0.4 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);
+  for (const double youngs : {1e2, 1e12}) {
+    const double r = 0.5, m1 = 4.0 / 3 * kPi * std::pow(r, 3), meff = m1 / 2, v0 = 0.01;
+    const double y_eff = kYeff * youngs / 1e5;
+    const double dm = std::pow(15 * meff * v0 * v0 / (16 * y_eff * std::sqrt(r / 2)), 0.4);
+    const auto [duration, e, worst] = hertz_collision(r, r, v0, 1.0, youngs);
+    EXPECT_NEAR(worst, dm, 1e-3 * dm) << youngs;
+    EXPECT_NEAR(duration, 2 * dm / v0 * integral, 5e-3 * duration) << youngs;
+    EXPECT_NEAR(e, 1.0, 1e-4) << youngs;
+    // And damped: the restitution of every modulus is the same number.
+    EXPECT_NEAR(std::get<1>(hertz_collision(r, r, v0, 0.5, youngs)),
+                std::get<1>(hertz_collision(r, r, v0, 0.5)), 1e-3)
+        << youngs;
+  }
 }
 
 // With damping ~ delta^1/4 the equation of the overlap scales: the restitution is the same
