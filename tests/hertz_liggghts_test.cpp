@@ -10,6 +10,7 @@
 #include "granpipe_io/lammps_source.hpp"
 #include "granpipe_io/open_source.hpp"
 #include "granpipe_sim/dem/system.hpp"
+#include "liggghts_scene.hpp"
 
 using namespace granpipe;
 using namespace granpipe::sim::dem;
@@ -102,16 +103,7 @@ TEST(HertzLiggghts, AnObliqueCollisionMatchesLiggghts) {
 // periodic boundary carry the cell's 6-digit bounds as well: their overlaps, about 1e-5 of
 // the cell, are known to 2e-6 of it, hence their looser bound.
 TEST(HertzLiggghts, ADensePackingsNormalForcesAreLiggghts) {
-  io::LammpsSourceOptions o;
-  o.format = "liggghts";
-  o.base_dir = LIGGGHTS_SCENES_DIR;
-  o.atoms = {"all.atoms.dump"};
-  o.contacts = {"all.contacts.dump"};
-  o.contact_keywords = {
-      "pos",    "vel",     "id",          "force",        "force_normal", "force_tangential",
-      "torque", "history", "contactArea", "contactPoint", "delta"};
-  o.timestep = 1e-6;
-  auto src = io::open_lammps(o);
+  auto src = test::open_liggghts_scene("all");
   const Frame f = src->read(src->info().frames - 1, io::ColumnRequest{});
   Material m;
   m.model = ContactModel::kHertz;

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "granpipe_io/lammps_source.hpp"
+#include "liggghts_scene.hpp"
 
 using namespace granpipe;
 using namespace granpipe::testing;
@@ -169,16 +170,7 @@ TEST(StaticsReal, VoidCellsTileTheLammpsCell) {
 }
 
 TEST(StaticsReal, LiggghtsThreeDimensionalFrames) {
-  io::LammpsSourceOptions o;
-  o.format = "liggghts";
-  o.base_dir = LIGGGHTS_SCENES_DIR;
-  o.atoms = {"all.atoms.dump"};
-  o.contacts = {"all.contacts.dump"};
-  o.contact_keywords = {
-      "pos",    "vel",     "id",          "force",        "force_normal", "force_tangential",
-      "torque", "history", "contactArea", "contactPoint", "delta"};
-  o.timestep = 1e-6;
-  auto src = io::open_lammps(o);
+  auto src = test::open_liggghts_scene("all");
   ASSERT_GT(src->info().frames, 2);
   for (std::int64_t k = 1; k < src->info().frames; ++k) {
     const Frame f = src->read(k, {});
