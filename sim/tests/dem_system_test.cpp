@@ -236,6 +236,22 @@ TEST(DemSystem, RefusesImpossibleInput) {
   EXPECT_THROW(System<2>(cube<2>(1), Vec<2>::Zero(), m, 0.0), granpipe::InputError);
   System<2> s(cube<2>(1), Vec<2>::Zero(), m, 0.1);
   EXPECT_THROW(s.add(1, Vec<2>::Zero(), 0.0), granpipe::InputError);
+  // Hertz's constants out of range (E = 0 is the default: a material made for the linear
+  // model and switched to Hertz without a modulus).
+  m.model = ContactModel::kHertz;
+  EXPECT_THROW(System<3>(cube<3>(1), Vec<3>::Zero(), m, 0.1), granpipe::InputError);
+  m.youngs_modulus = 1e5;
+  EXPECT_NO_THROW(System<3>(cube<3>(1), Vec<3>::Zero(), m, 0.1));
+  for (const double nu : {-1.0, 0.6, std::nan("")}) {
+    Material bad = m;
+    bad.poisson_ratio = nu;
+    EXPECT_THROW(System<3>(cube<3>(1), Vec<3>::Zero(), bad, 0.1), granpipe::InputError) << nu;
+  }
+  for (const double e : {0.0, 1.5, std::nan("")}) {
+    Material bad = m;
+    bad.restitution = e;
+    EXPECT_THROW(System<3>(cube<3>(1), Vec<3>::Zero(), bad, 0.1), granpipe::InputError) << e;
+  }
 }
 
 // Threads split the pair loop and add the parts in thread order: two runs with the same

@@ -42,6 +42,19 @@ System<D>::System(const Mat<D>& h0, const Vec<D>& o, const Material& mat, double
   if (!(std::abs(h.determinant()) > 0))
     throw InputError("dem: the cell matrix is singular (zero volume)");
   if (!(skin > 0)) throw InputError("dem: the Verlet skin must be > 0");
+  // Hertz's constants divide by 1 - nu^2 and take the logarithm of e: outside these ranges
+  // they are infinite or NaN, and so would every force be.
+  if (material.model == ContactModel::kHertz) {
+    if (!(material.youngs_modulus > 0 && std::isfinite(material.youngs_modulus)))
+      throw InputError("dem: Hertz contacts need a finite Young's modulus > 0 (got " +
+                       std::to_string(material.youngs_modulus) + ")");
+    if (!(material.poisson_ratio > -1 && material.poisson_ratio <= 0.5))
+      throw InputError("dem: Hertz contacts need a Poisson ratio in (-1, 0.5] (got " +
+                       std::to_string(material.poisson_ratio) + ")");
+    if (!(material.restitution > 0 && material.restitution <= 1))
+      throw InputError("dem: Hertz contacts need a restitution in (0, 1] (got " +
+                       std::to_string(material.restitution) + ")");
+  }
 }
 
 template <int D>
