@@ -83,6 +83,10 @@ TEST(Scene, ErrorsNameTheLineColumnAndWhatWasExpected) {
   EXPECT_NE(
       error_of("stages: [{steps: 10, strain: {zz: -0.01}}]\n").find("unknown axis 'zz' (xx or yy)"),
       std::string::npos);
+  // A 3D packing from a file in a scene that did not say it is 3D: the way out is named.
+  EXPECT_NE(error_of("initial: {from: p.dump}\nstages: [{steps: 10, strain: {zz: -0.01}}]\n")
+                .find("a 3D scene says particles: {dimension: 3}"),
+            std::string::npos);
   EXPECT_NE(error_of("stages: [{strain: {yy: -0.01}}]\n").find("a loading stage needs steps"),
             std::string::npos);
   EXPECT_NE(error_of("stages: [{steps: 50, strain: {yy: -0.1}, stress: {yy: 0.01}}]\n")

@@ -73,7 +73,11 @@ struct Ctx {
     static const std::map<std::string, int> axes = {{"xx", 0}, {"yy", 1}, {"zz", 2}};
     auto it = axes.find(a);
     if (it == axes.end() || it->second >= dim)
-      fail(n, "unknown axis '" + a + "' (" + (dim == 2 ? "xx or yy" : "xx, yy or zz") + ")");
+      fail(n, "unknown axis '" + a + "' (" + (dim == 2 ? "xx or yy" : "xx, yy or zz") + ")" +
+                  (dim == 2 && a == "zz"
+                       ? "; the scene is 2D (particles.dimension, 2 unless given, also for a "
+                         "packing from a file): a 3D scene says particles: {dimension: 3}"
+                       : ""));
     return it->second;
   }
 };
