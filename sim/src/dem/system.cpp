@@ -229,7 +229,8 @@ void System<D>::build_pairs() {
             if (members[q] > i) consider(next, i, members[q], wrap);
         }
         // i's pairs come together, in bin order: sorted here, a few at a time, the range's list
-        // is sorted (one sort of the whole range cost 5% of a 3D step).
+        // is sorted (one sort of the whole range after was slower: 1,757 against 1,729-1,745
+        // us a step of 10^4 spheres).
         std::sort(next.begin() + static_cast<std::ptrdiff_t>(first), next.end(), pair_less<D>);
       }
     });
