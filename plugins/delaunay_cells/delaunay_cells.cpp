@@ -295,7 +295,9 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   std::vector<Copy> copies;
   std::vector<std::array<int, D + 1>> key;  // each copy's (row, image): picks representatives
   std::vector<std::array<std::size_t, D + 1>> kept;
-  std::vector<V> centres;  // the kept simplices' orthocentres
+  // The kept simplices' orthocentres, for the Laguerre shares: kept in 3D, where solving for
+  // them again costs; in 2D recomputed there (16 bytes a triangle: 32 MiB at 10^6 disks).
+  std::vector<V> centres;
   typename R::Tri tri;
   V copied = V::Zero();  // the margin already copied (none before the first pass)
   bool valid = false;
@@ -365,7 +367,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
           needed = std::max(needed, reach / height[q] - std::min(s[q], 1.0 - s[q]));
         }
       kept.push_back(v);
-      centres.push_back(centre);
+      if constexpr (D == 3) centres.push_back(centre);
     });
     // Only periodic axes can fail the check. The next margin grows by half at least, so the
     // loop ends, and to what the simplices asked for, so that one retry usually does.
@@ -423,7 +425,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
       const double rk = rad[rows[copies[v[k]].a]];
       wk[k] = weighted_ ? rk * rk : 0.0;
     }
-    const auto share = laguerre_shares<D>(p, wk, centres[i]);
+    const auto share = laguerre_shares<D>(p, wk, D == 3 ? centres[i] : orthosphere<D>(p, wk).first);
     for (int k = 0; k <= D; ++k) laguerre[copies[v[k]].a] += share[k];
     V c = V::Zero();
     for (int k = 0; k <= D; ++k) c += p[k] - p[0];
