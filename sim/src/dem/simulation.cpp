@@ -402,8 +402,9 @@ class Run {
   }
 
   // Compression positive: above target -> expand (L > 0). The rate corrects a fraction (gain)
-  // of the error per step through the packing's current stiffness K = (1 / D V) sum kn |l|^2
-  // (a strain e changes the stress by about K e), so that the servo neither lags on a soft
+  // of the error per step through the packing's current stiffness K = (1 / D V) sum k |l|^2,
+  // k each contact's normal tangent stiffness (kn, or Hertz's 2 Y* sqrt(R* delta)) (a strain
+  // e changes the stress by about K e), so that the servo neither lags on a soft
   // packing nor overshoots on a stiff one.
   // `dt`: the step the rate will act over (a FIRE compaction's varies).
   double servo(const Stage& g, double sigma, double target, double dt) const {
