@@ -219,6 +219,17 @@ int cmd_simulate(const SimulateOptions& o) {
           st.name, st.steps, st.converged ? "" : " (did not converge)", st.seconds, st.dt,
           scene.time_step, st.critical_dt, st.mean_stress, st.unbalanced, st.coordination,
           st.solid_fraction);
+      if (st.relaxations > 0)
+        spdlog::info(
+            "stage {}: {} relaxations in {} steps beside the loading's, at rest at an unbalanced "
+            "force ratio of {:.3g} on average, {:.3g} at most",
+            st.name, st.relaxations, st.relax_steps, st.relaxed_unbalanced_mean,
+            st.relaxed_unbalanced_max);
+      if (st.unrelaxed > 0)
+        spdlog::warn(
+            "stage {}: {} of {} relaxations stopped at relax_limit before coming to rest: raise "
+            "relax_limit or loosen unbalanced",
+            st.name, st.unrelaxed, st.relaxations);
     }
     std::cout << traj.string() << "\n" << thermo_path.string() << "\n";
     return kExitOk;

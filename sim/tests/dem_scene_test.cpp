@@ -3,7 +3,9 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
+#include <span>
 #include <sstream>
 
 #include "granpipe/error.hpp"
@@ -309,9 +311,10 @@ TEST(Scene, FireCompactionReachesTheTargetsInFewerStepsThanDamping) {
   EXPECT_EQ(run(scene("relaxation: fire,")).thermo, fire.thermo);
 }
 
-TEST(Scene, FireIsACompactionsAndExcludesLocalDamping) {
+TEST(Scene, FireIsACompactionsOrAQuasiStaticLoadingsAndExcludesLocalDamping) {
   EXPECT_NE(error_of("stages: [{steps: 10, relaxation: fire}]\n")
-                .find("scene.yaml:1:34: stage.relaxation is a compaction's"),
+                .find("scene.yaml:1:34: stage.relaxation is a compaction's, or a quasi-static "
+                      "loading's (with relax_every)"),
             std::string::npos)
       << error_of("stages: [{steps: 10, relaxation: fire}]\n");
   EXPECT_NE(error_of("stages: [{type: compaction, relaxation: fast}]\n")
@@ -361,4 +364,198 @@ TEST(Scene, AFireCompactionResumedFromItsCheckpointIsBitForBit) {
   const auto xa = whole.back().particles.column("position").values<double>();
   const auto xb = resumed.back().particles.column("position").values<double>();
   EXPECT_TRUE(std::equal(xa.begin(), xa.end(), xb.begin(), xb.end()));
+}
+
+namespace {
+
+// The unbalanced-force ratio of a frame, from its tables: the mean net force on a particle
+// over the mean contact force (System::unbalanced_force_ratio's definition).
+double frame_unbalance(const Frame& f) {
+  const auto net = f.particles.column("force").values<double>();
+  const auto fc = f.contacts->column("force").values<double>();
+  const int D = f.info.dim;
+  auto mean_norm = [D](std::span<const double> v) {
+    double sum = 0;
+    for (std::size_t k = 0; k < v.size(); k += static_cast<std::size_t>(D)) {
+      double q = 0;
+      for (int a = 0; a < D; ++a)
+        q += v[k + static_cast<std::size_t>(a)] * v[k + static_cast<std::size_t>(a)];
+      sum += std::sqrt(q);
+    }
+    return sum / static_cast<double>(v.size() / static_cast<std::size_t>(D));
+  };
+  return mean_norm(net) / mean_norm(fc);
+}
+
+// 120 disks compacted by FIRE, then sheared quasi-statically: `loading` is the shear stage's
+// extra keys.
+std::string quasi_static_scene(const std::string& loading, const std::string& output = "") {
+  return "particles: {count: 120, dimension: 2, seed: 7, solid_fraction: 0.4}\n"
+         "material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7}\n"
+         "stages:\n"
+         "  - {name: compaction, type: compaction, friction: 0.0, relaxation: fire, mean_stress: "
+         "5.0e-4, tolerance: 0.02, unbalanced: 1.0e-4, steps: 300000}\n"
+         "  - {name: shear, strain: {yy: -0.01}, stress: {xx: initial}, steps: 2000, " +
+         loading +
+         "}\n"
+         "output: {thermo_every: 7, frames_every: 500, rate_interval: 50" +
+         output + "}\n";
+}
+
+}  // namespace
+
+TEST(Scene, AQuasiStaticLoadingTakesEveryFrameAndPairAtRest) {
+  for (const std::string relaxation : {"damping", "fire"}) {
+    SCOPED_TRACE(relaxation);
+    const SceneRun r =
+        run(quasi_static_scene("relax_every: 50, unbalanced: 1.0e-4, tolerance: "
+                               "0.01, relaxation: " +
+                               relaxation));
+    const StageReport& g = r.report.stages.at(1);
+    // Every increment of 50 loading steps ended in a relaxation, and every one came to rest.
+    EXPECT_EQ(g.steps, 2000);
+    EXPECT_EQ(g.relaxations, 2000 / 50);
+    EXPECT_EQ(g.unrelaxed, 0);
+    EXPECT_GT(g.relax_steps, 0);
+    EXPECT_LT(g.relaxed_unbalanced_max, 1e-4);
+    EXPECT_LE(g.relaxed_unbalanced_mean, g.relaxed_unbalanced_max);
+    // The compaction's frame and pair (where the shear starts, so not repeated as its first
+    // frame), then the shear's frames at 500, ..., 2000 loading steps, each with its pair 50
+    // loading steps later (the first frame's too); all at rest, to the stage's ratio.
+    ASSERT_EQ(r.frames.size(), 2u + 1 + 4 * 2);
+    const Frame& start = r.frames[1];  // the compaction's pair: where the shear starts
+    for (std::size_t k = 2; k < r.frames.size(); ++k) {
+      SCOPED_TRACE(k);
+      EXPECT_LT(frame_unbalance(r.frames[k]), 1e-4 * (1 + 1e-9));
+    }
+    // The strain is the loading's whatever the relaxations (and FIRE's varying step): the
+    // last frame (before its pair) is at exactly eps_yy = -0.01, each frame at its share.
+    const Frame& last = r.frames[9];
+    const double h0 = start.info.cell.h()(1, 1);
+    EXPECT_NEAR(last.info.cell.h()(1, 1) / h0 - 1, -0.01, 1e-12);
+    const double mid = r.frames[5].info.cell.h()(1, 1) / h0 - 1;  // after 1000 loading steps
+    EXPECT_NEAR(std::log1p(mid), 0.5 * std::log1p(-0.01), 1e-12);
+    // Each pair is one increment (50 loading steps) after its frame.
+    const double pair = r.frames[6].info.cell.h()(1, 1) / r.frames[5].info.cell.h()(1, 1);
+    EXPECT_NEAR(std::log(pair), std::log1p(-0.01) * 50 / 2000, 1e-12);
+  }
+}
+
+TEST(Scene, AQuasiStaticLoadingIsQuieterThanTheDynamicOneAtTheSameLoadingSteps) {
+  // The same shear, 2,000 loading steps, dynamic (local damping 0.7) and quasi-static (FIRE,
+  // at rest every 50): the frames of the quasi-static one are at least ten times nearer
+  // equilibrium.
+  const SceneRun dynamic = run(quasi_static_scene(""));
+  const SceneRun still =
+      run(quasi_static_scene("relax_every: 50, unbalanced: 1.0e-4, relaxation: fire"));
+  ASSERT_EQ(dynamic.frames.size(), still.frames.size());
+  double worst_still = 0, mean_dynamic = 0;
+  for (std::size_t k = 2; k < still.frames.size(); ++k) {
+    worst_still = std::max(worst_still, frame_unbalance(still.frames[k]));
+    mean_dynamic +=
+        frame_unbalance(dynamic.frames[k]) / static_cast<double>(still.frames.size() - 2);
+  }
+  EXPECT_LT(10 * worst_still, mean_dynamic) << worst_still << " " << mean_dynamic;
+}
+
+TEST(Scene, QuasiStaticKeysAreALoadingsAndItsIncrementsDivideTheOutputsIntervals) {
+  const std::string bad_rest = error_of("stages: [{type: compaction, relax_every: 10}]\n");
+  EXPECT_NE(bad_rest.find("scene.yaml:1:42: stage.relax_every is a loading stage's"),
+            std::string::npos)
+      << bad_rest;
+  for (const char* key : {"unbalanced: 1.0e-4", "tolerance: 0.01", "relax_limit: 100"}) {
+    const std::string e = error_of(std::string("stages: [{steps: 10, ") + key + "}]\n");
+    EXPECT_NE(e.find("is a compaction's, or a quasi-static loading's (with relax_every)"),
+              std::string::npos)
+        << e;
+  }
+  const std::string e = error_of(quasi_static_scene("relax_every: 30"));
+  EXPECT_NE(e.find("stage.relax_every 30 must divide the stage's steps (2000), "
+                   "output.frames_every (500) and output.rate_interval (50)"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("scene.yaml:5:"), std::string::npos) << e;
+  EXPECT_NE(error_of(quasi_static_scene("relax_every: 0")).find("must be an integer in [1,"),
+            std::string::npos);
+  EXPECT_EQ(error_of(quasi_static_scene("relax_every: 25, relax_limit: 10")), "");
+}
+
+TEST(Scene, AQuasiStaticLoadingHittingItsRelaxLimitSaysSo) {
+  // Relaxations capped at 3 steps cannot reach 1e-6: each stops at the cap and is counted.
+  const SceneRun r = run(
+      quasi_static_scene("relax_every: 50, unbalanced: 1.0e-6, relax_limit: 3, relaxation: fire"));
+  const StageReport& g = r.report.stages.at(1);
+  EXPECT_EQ(g.relaxations, 40);
+  EXPECT_EQ(g.unrelaxed, 40);
+  EXPECT_EQ(g.relax_steps, 40 * 3);
+  EXPECT_GT(g.relaxed_unbalanced_max, 1e-6);
+}
+
+TEST(Scene, AQuasiStaticLoadingKilledInARelaxationResumesBitForBit) {
+  // Checkpoints every 7 steps; the run is stopped right after one that falls inside a
+  // relaxation (two thermo rows 7 steps apart at one strain: no loading step between them),
+  // and resumed from it: its frames after the checkpoint, and its report, are the whole run's.
+  const std::string text = quasi_static_scene(
+      "relax_every: 50, unbalanced: 1.0e-4, relaxation: fire", ", checkpoint_every: 7");
+  const Scene scene = parse_scene_text(text, "scene.yaml");
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("granpipe_quasi_static_checkpoint_" + std::to_string(::getpid()));
+  CheckpointOptions ck;
+  ck.file = file;
+  ck.every = 7;
+  ck.scene_key = "quasi-static";
+  std::vector<Frame> whole;
+  std::string thermo;
+  SimulationSinks sinks;
+  sinks.frame = [&](const Frame& f) { whole.push_back(f); };
+  sinks.thermo = [&](const std::string& s) { thermo += s; };
+  const SimulationReport a = run_scene(scene, sinks, ck);
+  const auto strain = thermo_column(thermo, "strain_yy", "shear");
+  const auto steps = thermo_column(thermo, "step", "shear");
+  std::int64_t kill = -1;
+  for (std::size_t k = 1; k + 1 < strain.size() && kill < 0; ++k)
+    if (strain[k] == strain[k - 1] && strain[k] < -0.003 &&
+        static_cast<std::int64_t>(steps[k]) - static_cast<std::int64_t>(steps[k - 1]) == 7)
+      kill = static_cast<std::int64_t>(steps[k]);
+  ASSERT_GT(kill, 0) << "no checkpoint inside a relaxation";
+  // Killed: the checkpoint sink throws just before the checkpoint after `kill` (the thermo
+  // row of a step comes before its checkpoint).
+  std::vector<Frame> before;
+  sinks.frame = [&](const Frame& f) { before.push_back(f); };
+  std::int64_t row_step = 0;
+  sinks.thermo = [&](const std::string& s) {
+    if (std::isdigit(static_cast<unsigned char>(s[0]))) row_step = std::stoll(s);
+  };
+  sinks.checkpoint = [&]() -> std::uint64_t {
+    if (row_step > kill) throw std::runtime_error("killed");
+    return 0;
+  };
+  EXPECT_THROW(run_scene(scene, sinks, ck), std::runtime_error);
+  sinks.checkpoint = nullptr;
+  std::vector<Frame> after;
+  std::int64_t frames_kept = -1;
+  sinks.frame = [&](const Frame& f) { after.push_back(f); };
+  sinks.resumed = [&](const ResumePoint& p) {
+    EXPECT_EQ(p.step, kill);
+    frames_kept = p.frames;
+  };
+  ck.resume = true;
+  const SimulationReport b = run_scene(scene, sinks, ck);
+  std::filesystem::remove(file);
+  EXPECT_EQ(b.resumed_from, kill);
+  EXPECT_EQ(a.steps, b.steps);
+  ASSERT_GE(frames_kept, 0);
+  ASSERT_EQ(static_cast<std::size_t>(frames_kept) + after.size(), whole.size());
+  for (std::size_t k = 0; k < after.size(); ++k) {
+    const auto xa = whole[static_cast<std::size_t>(frames_kept) + k]
+                        .particles.column("position")
+                        .values<double>();
+    const auto xb = after[k].particles.column("position").values<double>();
+    EXPECT_TRUE(std::equal(xa.begin(), xa.end(), xb.begin(), xb.end())) << k;
+  }
+  const StageReport &ga = a.stages.at(1), &gb = b.stages.at(1);
+  EXPECT_EQ(ga.relaxations, gb.relaxations);
+  EXPECT_EQ(ga.relax_steps, gb.relax_steps);
+  EXPECT_EQ(ga.relaxed_unbalanced_mean, gb.relaxed_unbalanced_mean);
+  EXPECT_EQ(ga.relaxed_unbalanced_max, gb.relaxed_unbalanced_max);
 }

@@ -234,13 +234,16 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
     s.threads = static_cast<int>(c.integer(root["threads"], "threads", 1, 256));
     s.threads_given = true;
   }
+  // Each quasi-static stage's relax_every, checked against the output's intervals at the end.
+  std::vector<std::pair<std::size_t, YAML::Node>> relax_nodes;
   const auto st = root["stages"];
   if (!st || !st.IsSequence() || st.size() == 0)
     c.fail(st ? st : root, "stages: a list of at least one stage is needed");
   for (const auto& n : st) {
     c.keys(n, "stage",
            {"name", "type", "friction", "local_damping", "mean_stress", "tolerance", "unbalanced",
-            "steps", "strain", "stress", "max_rate", "relaxation", "fire_max_step"});
+            "steps", "strain", "stress", "max_rate", "relaxation", "fire_max_step", "relax_every",
+            "relax_limit"});
     Stage g;
     g.name = n["name"] ? c.get<std::string>(n["name"], "stage.name", "a string")
                        : "stage" + std::to_string(s.stages.size());
@@ -264,8 +267,6 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
         g.relaxation = Stage::Relaxation::kFire;
       else if (r != "damping")
         c.fail(n["relaxation"], "stage.relaxation must be damping or fire (got '" + r + "')");
-      if (g.kind != Stage::Kind::kCompaction)
-        c.fail(n["relaxation"], "stage.relaxation is a compaction's (a loading stage is dynamics)");
       if (g.relaxation == Stage::Relaxation::kFire && n["local_damping"])
         c.fail(n["local_damping"], "stage.local_damping: FIRE relaxes without local damping");
     }
@@ -277,6 +278,24 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
         c.fail(n["fire_max_step"], "stage.fire_max_step needs relaxation: fire");
     }
     if (n["steps"]) g.steps = c.integer(n["steps"], "stage.steps", 1, kMaxSteps);
+    if (n["relax_every"]) {
+      if (g.kind != Stage::Kind::kLoading)
+        c.fail(n["relax_every"],
+               "stage.relax_every is a loading stage's (a compaction relaxes "
+               "until its targets are met)");
+      g.relax_every =
+          c.integer(n["relax_every"], "stage.relax_every (loading steps)", 1, kMaxSteps);
+      relax_nodes.push_back({s.stages.size(), n["relax_every"]});
+    }
+    if (n["relax_limit"])
+      g.relax_limit = c.integer(n["relax_limit"], "stage.relax_limit (steps)", 1, kMaxSteps);
+    // A dynamic loading never comes to rest: the keys of resting are a compaction's or a
+    // quasi-static loading's.
+    if (g.kind == Stage::Kind::kLoading && g.relax_every == 0)
+      for (const char* k : {"relaxation", "unbalanced", "tolerance", "relax_limit"})
+        if (n[k])
+          c.fail(n[k], std::string("stage.") + k +
+                           " is a compaction's, or a quasi-static loading's (with relax_every)");
     if (g.kind == Stage::Kind::kLoading) {
       if (!n["steps"]) c.fail(n, "stage '" + g.name + "': a loading stage needs steps");
       if (const auto e = n["strain"]) {
@@ -330,6 +349,17 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
     if (o["checkpoint_every"])
       s.checkpoint_every =
           c.integer(o["checkpoint_every"], "output.checkpoint_every (0: none)", 0, kMaxSteps);
+  }
+  // A quasi-static loading takes its frames and their pairs at rest: at the ends of increments.
+  for (const auto& [k, node] : relax_nodes) {
+    const Stage& g = s.stages[k];
+    const std::int64_t r = g.relax_every;
+    if (g.steps % r != 0 || s.frames_every % r != 0 || s.rate_interval % r != 0)
+      c.fail(node, "stage.relax_every " + std::to_string(r) + " must divide the stage's steps (" +
+                       std::to_string(g.steps) + "), output.frames_every (" +
+                       std::to_string(s.frames_every) + ") and output.rate_interval (" +
+                       std::to_string(s.rate_interval) +
+                       "): frames and rate pairs are taken at rest, at the ends of increments");
   }
   return s;
 }

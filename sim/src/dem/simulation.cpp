@@ -221,10 +221,16 @@ void stage_report_fields(Report& r, Visit&& visit) {
   visit(r.seconds);
   visit(r.dt);
   visit(r.critical_dt);
+  visit(r.relaxations);
+  visit(r.relax_steps);
+  visit(r.unrelaxed);
+  visit(r.relaxed_unbalanced_mean);
+  visit(r.relaxed_unbalanced_max);
 }
 
 constexpr const char* kCheckpointMagic = "granpipe-dem-checkpoint";
-constexpr std::uint32_t kCheckpointVersion = 3;  // 2: checksummed sections; 3: FIRE's state
+// 2: checksummed sections; 3: FIRE's state; 4: a quasi-static loading's relaxation state
+constexpr std::uint32_t kCheckpointVersion = 4;
 
 /// One run of a scene: the system and the protocol's own state (stage, steps done in it,
 /// frames emitted, the rate pair due, the stress targets), all of which a checkpoint holds.
@@ -311,7 +317,11 @@ class Run {
   }
   void frame_with_pair() {
     emit();
-    pair_due_ = scene_.rate_interval > 0 ? s_.steps + scene_.rate_interval : -1;
+    // A quasi-static loading's pair is rate_interval loading steps later, once relaxed.
+    if (relaxed_)
+      pair_due_loading_ = scene_.rate_interval > 0 ? done_ + scene_.rate_interval : -1;
+    else
+      pair_due_ = scene_.rate_interval > 0 ? s_.steps + scene_.rate_interval : -1;
   }
   void advance() { advance(dt_); }
   void advance(double dt) {
@@ -340,11 +350,15 @@ class Run {
 
   void run_stage(const Stage& g) {
     const auto started = std::chrono::steady_clock::now();
+    relaxed_ = g.kind == Stage::Kind::kLoading && g.relax_every > 0;
     if (!resuming_) {
       // The stage's set-up; a resumed stage has it from the checkpoint.
       h_stage_ = s_.h;
       done_ = 0;
       elapsed_before_ = 0;
+      relax_done_ = -1;
+      pair_due_loading_ = -1;
+      tally_ = RelaxTally{};
       s_.material.mu = g.friction ? *g.friction : scene_.material.mu;
       s_.material.local_damping =
           g.local_damping ? *g.local_damping : scene_.material.local_damping;
@@ -376,6 +390,8 @@ class Run {
     sr.critical_dt = critical_dt_;
     if (g.kind == Stage::Kind::kCompaction)
       sr.converged = compact(g);
+    else if (relaxed_)
+      load_quasi_static(g);
     else
       load(g);
     // The state of the stage's last frame (before its rate pair).
@@ -384,8 +400,18 @@ class Run {
     sr.unbalanced = s_.unbalanced_force_ratio();
     sr.coordination = 2.0 * static_cast<double>(s_.contacts()) / static_cast<double>(particles());
     sr.solid_fraction = solid_fraction();
+    if (relaxed_) {
+      sr.relaxations = tally_.count;
+      sr.relax_steps = tally_.steps;
+      sr.unrelaxed = tally_.unrelaxed;
+      sr.relaxed_unbalanced_mean = tally_.count > 0 ? tally_.sum / tally_.count : 0.0;
+      sr.relaxed_unbalanced_max = tally_.max;
+    }
     // The last frame's rate pair.
     while (pair_due_ >= 0) advance();
+    if (pair_due_loading_ >= 0) quasi_static_steps(g, pair_due_loading_, false);
+    s_.set_track_unbalance(false);
+    relaxed_ = false;
     s_.material.mu = scene_.material.mu;
     s_.material.local_damping = scene_.material.local_damping;
     sr.seconds = elapsed_before_ + seconds_since(started);
@@ -481,6 +507,91 @@ class Run {
     frame_with_pair();
   }
 
+  // A quasi-static loading's rates: each strain-controlled axis stretches by the same factor
+  // (1 + e)^(1 / steps) every loading step, whatever the step's length (a FIRE step's varies),
+  // so that the stage ends at its strain to rounding (the cell moves by I + L dt a step); the
+  // servoed axes follow their targets.
+  void set_loading_rates(const Stage& g, double dt, bool loading) {
+    const Mat<D> sig = s_.stress();
+    s_.L = Mat<D>::Zero();
+    for (int a = 0; a < D; ++a) {
+      if (auto e = g.strain.find(a); e != g.strain.end()) {
+        if (loading)
+          s_.L(a, a) = std::expm1(std::log1p(e->second) / static_cast<double>(g.steps)) / dt;
+      } else if (auto t = target_.find(a); t != target_.end()) {
+        s_.L(a, a) = servo(g, sig(a, a), t->second, dt);
+      }
+    }
+  }
+
+  // At rest: the unbalanced-force ratio below the stage's and each held stress within its
+  // tolerance.
+  bool at_rest(const Stage& g) const {
+    if (!(s_.unbalanced_force_ratio() < g.unbalanced)) return false;
+    const Mat<D> sig = s_.stress();
+    for (const auto& [a, t] : target_)
+      if (std::abs(sig(a, a) - t) >= g.tolerance * t) return false;
+    return true;
+  }
+
+  /// The quasi-static loading: relax_every loading steps, then a relaxation with the
+  /// strain-controlled axes still; frames and their pairs are taken at rest.
+  void load_quasi_static(const Stage& g) {
+    s_.set_track_unbalance(true);
+    quasi_static_steps(g, g.steps, true);
+    thermo_row(g);
+    frame_with_pair();
+  }
+
+  /// Steps the quasi-static loading until `end` loading steps are done and relaxed: a
+  /// checkpoint (when `checkpoints`) may fall on any step, in a relaxation or not.
+  void quasi_static_steps(const Stage& g, std::int64_t end, bool checkpoints) {
+    const bool fire = g.relaxation == Stage::Relaxation::kFire;
+    while (done_ < end || relax_done_ >= 0) {
+      const bool loading = relax_done_ < 0;
+      if (!loading && (at_rest(g) || relax_done_ >= g.relax_limit)) {
+        end_relaxation(g);
+        continue;
+      }
+      const double dt = fire ? fire_mix(s_, fire_, g.fire_max_step * critical_dt_) : dt_;
+      set_loading_rates(g, dt, loading);
+      advance(dt);
+      if (loading) {
+        ++done_;
+        if (done_ % g.relax_every == 0) relax_done_ = 0;
+      } else {
+        ++relax_done_;
+      }
+      if (s_.steps % scene_.thermo_every == 0) {
+        thermo_row(g);
+        if (sinks_.progress) {
+          std::ostringstream st;
+          st.precision(3);
+          st << "relaxations " << tally_.count << ", at rest at an unbalanced force ratio of "
+             << (tally_.count > 0 ? tally_.sum / tally_.count : 0.0) << " on average";
+          sinks_.progress(g.name, done_, g.steps, st.str());
+        }
+      }
+      if (checkpoints) maybe_checkpoint(done_);
+    }
+  }
+
+  // A relaxation ends: its tally, then the frame or rate pair due at this increment.
+  void end_relaxation(const Stage& g) {
+    const double u = s_.unbalanced_force_ratio();
+    ++tally_.count;
+    tally_.steps += relax_done_;
+    tally_.unrelaxed += at_rest(g) ? 0 : 1;
+    tally_.sum += u;
+    tally_.max = std::max(tally_.max, u);
+    relax_done_ = -1;
+    if (done_ == pair_due_loading_) {
+      emit();
+      pair_due_loading_ = -1;
+    }
+    if (done_ % scene_.frames_every == 0 && done_ < g.steps) frame_with_pair();
+  }
+
   /// At the end of a step of a stage's main loop (`done` steps of the stage done with it),
   /// a checkpoint when one is due.
   void maybe_checkpoint(std::int64_t done) {
@@ -512,6 +623,13 @@ class Run {
     a.put(fire_.dt);
     a.put(fire_.alpha);
     a.put(fire_.positive);
+    a.put(relax_done_);
+    a.put(pair_due_loading_);
+    a.put(tally_.count);
+    a.put(tally_.steps);
+    a.put(tally_.unrelaxed);
+    a.put(tally_.sum);
+    a.put(tally_.max);
     a.put(static_cast<std::uint64_t>(target_.size()));
     for (const auto& [axis, t] : target_) {
       a.put(static_cast<std::int32_t>(axis));
@@ -561,6 +679,13 @@ class Run {
     a.get(fire_.dt);
     a.get(fire_.alpha);
     a.get(fire_.positive);
+    a.get(relax_done_);
+    a.get(pair_due_loading_);
+    a.get(tally_.count);
+    a.get(tally_.steps);
+    a.get(tally_.unrelaxed);
+    a.get(tally_.sum);
+    a.get(tally_.max);
     target_.clear();
     for (std::size_t k = a.count(); k > 0; --k) {
       std::int32_t axis = 0;
@@ -595,7 +720,18 @@ class Run {
   std::int64_t pair_due_ = -1;      // step at which the last frame's rate pair is written
   std::int64_t last_written_ = -1;  // step of the last frame written
   std::map<int, double> target_;    // loading: the stress held on each servoed axis
-  FireState fire_;                  // a FIRE compaction's step, mixing and count
+  FireState fire_;                  // a FIRE relaxation's step, mixing and count
+  // A quasi-static loading (Stage::relax_every): whether this stage is one, the steps of the
+  // relaxation under way (-1: loading), the loading step its frame's pair is due at (-1:
+  // none), and the tally of its relaxations so far.
+  struct RelaxTally {
+    std::int64_t count = 0, steps = 0, unrelaxed = 0;
+    double sum = 0, max = 0;
+  };
+  bool relaxed_ = false;
+  std::int64_t relax_done_ = -1;
+  std::int64_t pair_due_loading_ = -1;
+  RelaxTally tally_;
 };
 
 }  // namespace

@@ -29,11 +29,17 @@ struct Stage {
   std::map<int, std::optional<double>>
       stress;             ///< axis -> target x kn (E for Hertz; nullopt: as it starts)
   double max_rate = 0.0;  ///< servo's largest strain rate per time (0: from the time step)
-  /// Compaction: how the packing comes to rest between servo moves. kDamping: the stage's
-  /// local damping at its fixed step; kFire: FIRE (fire.hpp) with no local damping, its step
-  /// up to `fire_max_step` x the critical step.
+  /// How the packing comes to rest (a compaction between servo moves, a quasi-static loading
+  /// at each increment). kDamping: the stage's local damping at its fixed step; kFire: FIRE
+  /// (fire.hpp) with no local damping, its step up to `fire_max_step` x the critical step.
   enum class Relaxation { kDamping, kFire } relaxation = Relaxation::kDamping;
   double fire_max_step = 0.5;
+  /// Loading, quasi-static: after every `relax_every` loading steps the strain-controlled axes
+  /// stop and the packing relaxes (stress-controlled axes still servoed) until the
+  /// unbalanced-force ratio is below `unbalanced` and each held stress within `tolerance`, or
+  /// for at most `relax_limit` steps. 0: plain dynamic loading.
+  std::int64_t relax_every = 0;
+  std::int64_t relax_limit = 100000;
 };
 
 /// A start from an existing packing instead of the random sparse one (`initial:` in a scene):

@@ -49,6 +49,11 @@ struct StageReport {
   double mean_stress = 0, unbalanced = 0, coordination = 0, solid_fraction = 0;
   double seconds = 0;              ///< wall time of the stage (its frames and thermo included)
   double dt = 0, critical_dt = 0;  ///< the stage's time step (its friction sets the critical one)
+  /// A quasi-static loading (relax_every): its relaxations, the steps they took (beside the
+  /// stage's `steps` of loading), those that hit relax_limit, and the unbalanced-force ratio
+  /// each ended at (mean and largest). The loading steps' own ratio is in the thermo rows.
+  std::int64_t relaxations = 0, relax_steps = 0, unrelaxed = 0;
+  double relaxed_unbalanced_mean = 0, relaxed_unbalanced_max = 0;
 };
 
 struct SimulationReport {
