@@ -287,28 +287,36 @@ TEST(Scene, HertzKeysAreCheckedAndNotMixedWithTheLinearModels) {
 TEST(Scene, FireCompactionReachesTheTargetsInFewerStepsThanDamping) {
   // The same frictionless compaction of the quickstart's 1,000 disks to an unbalanced-force
   // ratio of 1e-3: with FIRE (no local damping) and with local damping 0.1, the examples'
-  // setting (27,648 against 67,515 steps when written; at 400 disks the gain is a fifth).
-  auto scene = [](const std::string& relaxation) {
-    return "particles: {count: 1000, dimension: 2, seed: 1, solid_fraction: 0.4}\n"
+  // setting, from three random starts (one start's count moves by 2x between realisations
+  // of the same protocol; when written, FIRE 40,178 / 66,502 / 42,280 steps against 84,806 /
+  // 187,066 / 46,964: 0.47 of damping's in all).
+  auto scene = [](const std::string& relaxation, int seed) {
+    return "particles: {count: 1000, dimension: 2, seed: " + std::to_string(seed) +
+           ", solid_fraction: 0.4}\n"
            "material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7}\n"
            "stages:\n  - {name: c, type: compaction, friction: 0.0, " +
            relaxation +
            " mean_stress: 5.0e-4, tolerance: 0.02, unbalanced: 1.0e-3, steps: 400000}\n"
            "output: {thermo_every: 1000, rate_interval: 0}\n";
   };
-  const SceneRun fire = run(scene("relaxation: fire,"));
-  const SceneRun damped = run(scene("local_damping: 0.1,"));
-  for (const SceneRun* r : {&fire, &damped}) {
-    const StageReport& c = r->report.stages.at(0);
-    EXPECT_TRUE(c.converged);
-    EXPECT_LT(c.unbalanced, 1e-3);
-    EXPECT_NEAR(c.mean_stress, 5.0, 0.02 * 5.0);
-    EXPECT_GT(c.solid_fraction, 0.8);
+  std::int64_t fire_steps = 0, damped_steps = 0;
+  for (int seed = 1; seed <= 3; ++seed) {
+    const SceneRun fire = run(scene("relaxation: fire,", seed));
+    const SceneRun damped = run(scene("local_damping: 0.1,", seed));
+    for (const SceneRun* r : {&fire, &damped}) {
+      const StageReport& c = r->report.stages.at(0);
+      EXPECT_TRUE(c.converged);
+      EXPECT_LT(c.unbalanced, 1e-3);
+      EXPECT_NEAR(c.mean_stress, 5.0, 0.02 * 5.0);
+      EXPECT_GT(c.solid_fraction, 0.8);
+    }
+    fire_steps += fire.report.stages[0].steps;
+    damped_steps += damped.report.stages[0].steps;
+    // Deterministic, as every stage.
+    if (seed == 1) EXPECT_EQ(run(scene("relaxation: fire,", seed)).thermo, fire.thermo);
   }
-  EXPECT_LT(fire.report.stages[0].steps, damped.report.stages[0].steps / 2)
-      << "FIRE " << fire.report.stages[0].steps << ", damping " << damped.report.stages[0].steps;
-  // Deterministic, as every stage.
-  EXPECT_EQ(run(scene("relaxation: fire,")).thermo, fire.thermo);
+  EXPECT_LT(fire_steps, damped_steps * 6 / 10)
+      << "FIRE " << fire_steps << ", damping " << damped_steps;
 }
 
 TEST(Scene, FireIsACompactionsOrAQuasiStaticLoadingsAndExcludesLocalDamping) {
@@ -435,6 +443,17 @@ TEST(Scene, AQuasiStaticLoadingTakesEveryFrameAndPairAtRest) {
     EXPECT_NEAR(last.info.cell.h()(1, 1) / h0 - 1, -0.01, 1e-12);
     const double mid = r.frames[5].info.cell.h()(1, 1) / h0 - 1;  // after 1000 loading steps
     EXPECT_NEAR(std::log1p(mid), 0.5 * std::log1p(-0.01), 1e-12);
+    // The trajectory's clock counts loading only: each pair 50 steps and 50 nominal steps'
+    // time after its frame, the last frame 2,000 after the shear's start, so a pipeline pairs
+    // the frames by rate_interval and its rates are per loading time.
+    const double dt = g.dt;
+    for (std::size_t k = 1; k + 1 < r.frames.size(); k += 2) {
+      EXPECT_EQ(r.frames[k + 1].info.step - r.frames[k].info.step, 50) << k;
+      EXPECT_NEAR(r.frames[k + 1].info.time - r.frames[k].info.time, 50 * dt, 1e-7 * 50 * dt) << k;
+    }
+    EXPECT_EQ(last.info.step - start.info.step, 2000);
+    EXPECT_NEAR(last.info.time - start.info.time, 2000 * dt, 1e-8 * 2000 * dt);
+    EXPECT_GT(r.report.steps, r.frames.back().info.step + g.relax_steps - 1);
     // Each pair is one increment (50 loading steps) after its frame.
     const double pair = r.frames[6].info.cell.h()(1, 1) / r.frames[5].info.cell.h()(1, 1);
     EXPECT_NEAR(std::log(pair), std::log1p(-0.01) * 50 / 2000, 1e-12);

@@ -311,7 +311,12 @@ class Run {
 
   void emit() {
     if (s_.steps == last_written_) return;  // a stage starts where the last one's pair ended
-    if (sinks_.frame) sinks_.frame(frame_of(s_, frame_index_));
+    if (sinks_.frame) {
+      Frame f = frame_of(s_, frame_index_);
+      f.info.step -= clock_.steps;
+      f.info.time -= clock_.time;
+      sinks_.frame(f);
+    }
     ++frame_index_;
     last_written_ = s_.steps;
   }
@@ -458,7 +463,8 @@ class Run {
       }
       // Within tolerance the cell is held still so that the packing can come to rest (a
       // servo that keeps moving the walls keeps the forces out of balance); outside it the
-      // servo drives the mean stress back.
+      // servo drives the mean stress back. (A servo that drove on to a quarter of the
+      // tolerance, not to its edge, was no faster: sim/README.md, "Compaction".)
       const bool fire = g.relaxation == Stage::Relaxation::kFire;
       const double dt = fire ? fire_mix(s_, fire_, g.fire_max_step * critical_dt_) : dt_;
       s_.L = Mat<D>::Zero();
@@ -556,6 +562,9 @@ class Run {
       const double dt = fire ? fire_mix(s_, fire_, g.fire_max_step * critical_dt_) : dt_;
       set_loading_rates(g, dt, loading);
       advance(dt);
+      // The trajectory's clock: a loading step is one nominal step, a relaxation none.
+      clock_.steps += loading ? 0 : 1;
+      clock_.time += loading ? dt - dt_ : dt;
       if (loading) {
         ++done_;
         if (done_ % g.relax_every == 0) relax_done_ = 0;
@@ -623,6 +632,8 @@ class Run {
     a.put(fire_.dt);
     a.put(fire_.alpha);
     a.put(fire_.positive);
+    a.put(clock_.steps);
+    a.put(clock_.time);
     a.put(relax_done_);
     a.put(pair_due_loading_);
     a.put(tally_.count);
@@ -679,6 +690,8 @@ class Run {
     a.get(fire_.dt);
     a.get(fire_.alpha);
     a.get(fire_.positive);
+    a.get(clock_.steps);
+    a.get(clock_.time);
     a.get(relax_done_);
     a.get(pair_due_loading_);
     a.get(tally_.count);
@@ -728,6 +741,14 @@ class Run {
     std::int64_t count = 0, steps = 0, unrelaxed = 0;
     double sum = 0, max = 0;
   };
+  // What the trajectory's clock (its frames' steps and times) leaves out: the steps and time
+  // of quasi-static relaxations, and FIRE's departures from the nominal step in their loading
+  // steps. So a frame pair is rate_interval steps apart in any stage, and its rates are per
+  // loading time.
+  struct Clock {
+    std::int64_t steps = 0;
+    double time = 0;
+  } clock_;
   bool relaxed_ = false;
   std::int64_t relax_done_ = -1;
   std::int64_t pair_due_loading_ = -1;
