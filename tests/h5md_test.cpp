@@ -10,6 +10,7 @@
 #include "granpipe_io/finite_difference_source.hpp"
 #include "granpipe_io/h5md_reader.hpp"
 #include "granpipe_io/h5md_writer.hpp"
+#include "granpipe_io/kinematics.hpp"
 
 using namespace granpipe;
 using namespace granpipe::io;
@@ -394,6 +395,126 @@ TEST(H5mdTest, FiniteDifferenceRatesOverFramePairs) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(
                   "no frame has such a partner; the file's steps: 0 100 1000 1100 1150"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Accumulated rotations (granpipe simulate's `rotation` column): a frame's angular velocity
+// under rates: finite_difference is their change over the pair / dt, in 2D (one component)
+// and 3D (three), whatever the frame's own angular_velocity (a quasi-static run's frames at
+// rest have next to none); a request for positions alone reads no rotation; a rotation
+// column of the wrong width is refused, naming the steps.
+TEST(H5mdTest, FiniteDifferenceSpinsFromAccumulatedRotations) {
+  for (const int dim : {2, 3}) {
+    SCOPED_TRACE(dim);
+    const int c = dim == 2 ? 1 : 3;
+    const fs::path p = temp_path("spins" + std::to_string(dim) + ".h5");
+    // Particle k spins at omega_k(t) = a_k + b_k t: its rotation is a_k t + b_k t^2 / 2.
+    auto rotation = [&](double t, int k, int q) {
+      const double a = 0.3 * (k + 1) - 0.1 * q, b = -0.05 * (q + 1) + 0.02 * k;
+      return a * t + 0.5 * b * t * t + 1e3 * (k + 1);  // a large offset from earlier turns
+    };
+    auto frame = [&](std::int64_t step) {
+      const double t = 0.01 * static_cast<double>(step);
+      Frame f;
+      f.info.step = step;
+      f.info.time = t;
+      f.info.dim = dim;
+      f.info.cell = Cell(dim, Eigen::Matrix3d::Identity() * 10.0, Eigen::Vector3d::Zero(),
+                         {true, true, true});
+      f.particles = Table(RowKind::kParticle, 2, dim);
+      auto id = f.particles.add_values<std::int64_t>("id");
+      auto x = f.particles.add_values<double>("position", Shape::kVector);
+      auto w = f.particles.add_values<double>("angular_velocity", Shape::kAxial);
+      auto r = f.particles.add_values<double>("rotation", Shape::kAxial);
+      for (int k = 0; k < 2; ++k) {
+        id[k] = 5 + k;
+        for (int a = 0; a < dim; ++a) x[k * dim + a] = 1.0 + 3 * k + a;
+        for (int q = 0; q < c; ++q) {
+          w[k * c + q] = 0;  // at rest
+          r[k * c + q] = rotation(t, k, q);
+        }
+      }
+      return f;
+    };
+    {
+      H5mdWriter w(p.string(), dim);
+      for (std::int64_t step : {0, 100, 1000, 1100}) w.append(frame(step));
+    }
+    FiniteDifferenceSource src(std::make_unique<H5mdReader>(p.string()), 100);
+    EXPECT_NE(src.info().rates.find("positions and accumulated rotations over 100 steps"),
+              std::string::npos)
+        << src.info().rates;
+    for (std::int64_t k = 0; k < 2; ++k) {
+      const Frame f = src.read(k, {});
+      const double t0 = 0.01 * static_cast<double>(f.info.step), t1 = t0 + 1.0;
+      const Column& wc = f.particles.column("angular_velocity");
+      ASSERT_EQ(wc.components(), c);
+      const auto w = wc.values<double>();
+      for (int q = 0; q < 2; ++q)
+        for (int a = 0; a < c; ++a)
+          EXPECT_NEAR(w[q * c + a], (rotation(t1, q, a) - rotation(t0, q, a)) / (t1 - t0), 1e-9)
+              << "frame " << k << " particle " << q << " component " << a;
+    }
+    ColumnRequest positions;
+    positions.all = false;
+    positions.particle_columns = {"position"};
+    EXPECT_EQ(src.read(0, positions).particles.find("rotation"), nullptr);
+  }
+  // A 2D trajectory whose rotation has two components: refused.
+  const fs::path q = temp_path("spins_bad.h5");
+  {
+    H5mdWriter w(q.string(), 2);
+    for (std::int64_t step : {0, 100}) {
+      Frame f;
+      f.info.step = step;
+      f.info.time = 0.01 * static_cast<double>(step);
+      f.info.dim = 2;
+      f.info.cell =
+          Cell(2, Eigen::Matrix3d::Identity() * 10.0, Eigen::Vector3d::Zero(), {true, true, true});
+      f.particles = Table(RowKind::kParticle, 1, 2);
+      f.particles.add_values<std::int64_t>("id")[0] = 1;
+      f.particles.add_values<double>("position", Shape::kVector)[0] = 1;
+      f.particles.add_raw("rotation", DType::kFloat64, Shape::kVector, 2);
+      w.append(f);
+    }
+  }
+  try {
+    FiniteDifferenceSource bad(std::make_unique<H5mdReader>(q.string()), 100);
+    bad.read(0, {});
+    FAIL() << "a 2-component rotation in 2D was differenced";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("spins_bad.h5 (frame 0): element "
+                                         "'particles/all/rotation': rows have 2 components, "
+                                         "expected 1 (axial in 2D)"),
+              std::string::npos)
+        << e.what();
+  }
+  // From tables of another source: the width checked by the difference itself.
+  Table now(RowKind::kParticle, 1, 2), later(RowKind::kParticle, 1, 2);
+  now.add_values<std::int64_t>("id")[0] = 1;
+  later.add_values<std::int64_t>("id")[0] = 1;
+  now.add_values<double>("rotation", Shape::kAxial)[0] = 0.5;
+  later.add_raw("rotation", DType::kFloat64, Shape::kVector, 2);
+  try {
+    finite_difference_spin(now, later, 1.0, "pair");
+    FAIL() << "a 2-component rotation in 2D was differenced";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pair: the rotation column has 2 components, a 2D "
+                                         "spin 1"),
+              std::string::npos)
+        << e.what();
+  }
+  Table gone(RowKind::kParticle, 1, 2);
+  gone.add_values<std::int64_t>("id")[0] = 2;
+  gone.add_values<double>("rotation", Shape::kAxial)[0] = 0.5;
+  try {
+    finite_difference_spin(now, gone, 1.0, "pair");
+    FAIL() << "a particle missing from the pair got a spin";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pair: particle 1 is missing from the paired state, so "
+                                         "it has no finite-difference spin"),
               std::string::npos)
         << e.what();
   }

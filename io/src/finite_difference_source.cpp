@@ -42,13 +42,20 @@ FiniteDifferenceSource::FiniteDifferenceSource(std::unique_ptr<TrajectorySource>
                      steps);
   }
   info_.frames = static_cast<std::int64_t>(frame_.size());
-  info_.rates =
-      "finite differences of positions over " + std::to_string(interval_) + " steps (frame pairs)";
+  for (const auto& c : info_.particle_columns) spins_ |= c.name == particle_col::kRotation;
+  info_.rates = "finite differences of positions" +
+                std::string(spins_ ? " and accumulated rotations" : "") + " over " +
+                std::to_string(interval_) + " steps (frame pairs)";
   if (info_.has_cell_velocity_gradient) info_.mean_field = "cell: its change over each frame pair";
   bool has_velocity = false;
   for (const auto& c : info_.particle_columns) has_velocity |= c.name == particle_col::kVelocity;
   if (!has_velocity)
     info_.particle_columns.push_back({particle_col::kVelocity, DType::kFloat64, Shape::kVector});
+  bool has_spin = false;
+  for (const auto& c : info_.particle_columns) has_spin |= c.name == particle_col::kAngularVelocity;
+  if (spins_ && !has_spin)
+    info_.particle_columns.push_back(
+        {particle_col::kAngularVelocity, DType::kFloat64, Shape::kAxial});
 }
 
 FrameInfo FiniteDifferenceSource::read_info(std::int64_t index) {
@@ -61,19 +68,32 @@ Frame FiniteDifferenceSource::read(std::int64_t index, const ColumnRequest& requ
   const std::size_t k = static_cast<std::size_t>(index);
   ColumnRequest req = request;
   const bool rates = req.all || req.particle_columns.count(particle_col::kVelocity);
+  // Spins by the same pair when the trajectory has accumulated rotations (a quasi-static
+  // run's frames at rest have next to none of their own).
+  const bool spins =
+      spins_ && (req.all || req.particle_columns.count(particle_col::kAngularVelocity));
   if (rates) req.particle_columns.insert(particle_col::kPosition);
+  if (spins) req.particle_columns.insert(particle_col::kRotation);
   Frame f = inner_->read(frame_.at(k), req);
   f.info.index = index;
-  if (!rates) return f;
+  if (!rates && !spins) return f;
   ColumnRequest positions;
   positions.all = false;
-  positions.particle_columns = {particle_col::kPosition};
+  if (rates) positions.particle_columns.insert(particle_col::kPosition);
+  if (spins) positions.particle_columns.insert(particle_col::kRotation);
   const Frame later = inner_->read(partner_[k], positions);
   const std::string what = info_.path + " (steps " + std::to_string(f.info.step) + " and " +
                            std::to_string(later.info.step) + ")";
   if (!sorted_by_id(f.particles) || !sorted_by_id(later.particles))
     throw InputError(what + ": finite differences need the particles in increasing id order");
   const double dt = later.info.time - f.info.time;
+  if (spins) {
+    if (!(dt > 0))
+      throw InputError(what +
+                       ": the paired state is not later in time (dt = " + std::to_string(dt) + ")");
+    finite_difference_spin(f.particles, later.particles, dt, what);
+  }
+  if (!rates) return f;
   const Cell first = f.info.cell;
   Cell middle;
   finite_difference_velocity(f.particles, f.info.cell, later.particles, later.info.cell, dt, false,

@@ -25,7 +25,7 @@ namespace {
 const char* standard_shape_name(const std::string& n) {
   if (n == particle_col::kPosition || n == particle_col::kVelocity || n == particle_col::kForce)
     return "vector";
-  if (n == particle_col::kAngularVelocity) return "axial";
+  if (n == particle_col::kAngularVelocity || n == particle_col::kRotation) return "axial";
   return "";
 }
 }  // namespace

@@ -3,6 +3,7 @@
 #include "granpipe/velocity_fit.hpp"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 
 #include "fit_sums_avx512.hpp"
@@ -129,6 +130,30 @@ bool mid_geometry(const std::string& rate_geometry) {
   if (rate_geometry != "start" && rate_geometry != "mid")
     throw InputError("source: rate_geometry must be start or mid (got " + rate_geometry + ")");
   return rate_geometry == "mid";
+}
+
+void finite_difference_spin(Table& now, const Table& later, double dt, const std::string& what) {
+  // Added first: adding a column may move the others.
+  auto w = now.add(particle_col::kAngularVelocity, DType::kFloat64, Shape::kAxial).values<double>();
+  const std::size_t c = w.size() / std::max<std::size_t>(now.rows(), 1);
+  const Column& r1 = now.column(particle_col::kRotation);
+  const Column& r2 = later.column(particle_col::kRotation);
+  for (const Column* r : {&r1, &r2})
+    if (static_cast<std::size_t>(r->components()) != c)
+      throw InputError(what + ": the rotation column has " + std::to_string(r->components()) +
+                       " components, a " + std::to_string(now.dim()) + "D spin " +
+                       std::to_string(c));
+  const auto a = r1.values<double>(), b = r2.values<double>();
+  const auto ids = now.column(particle_col::kId).values<std::int64_t>();
+  const auto ids2 = later.column(particle_col::kId).values<std::int64_t>();
+  std::size_t k2 = 0;
+  for (std::size_t r = 0; r < ids.size(); ++r) {
+    while (k2 < ids2.size() && ids2[k2] < ids[r]) ++k2;
+    if (k2 == ids2.size() || ids2[k2] != ids[r])
+      throw InputError(what + ": particle " + std::to_string(ids[r]) +
+                       " is missing from the paired state, so it has no finite-difference spin");
+    for (std::size_t q = 0; q < c; ++q) w[r * c + q] = (b[k2 * c + q] - a[r * c + q]) / dt;
+  }
 }
 
 void finite_difference_velocity(Table& now, const Cell& cell_now, const Table& later,

@@ -12,6 +12,7 @@
 
 #include "energy_record.hpp"
 #include "granpipe/error.hpp"
+#include "granpipe_sim/dem/fire.hpp"
 #include "granpipe_sim/dem/system.hpp"
 
 using namespace granpipe::sim::dem;
@@ -458,6 +459,110 @@ TEST(DemSystem, TrackedUnbalanceIsTheUntrackedOneBitForBit) {
       }
     }
     for (std::size_t p = 0; p < a.x.size(); ++p) ASSERT_EQ(a.x[p], b.x[p]) << threads;
+  }
+}
+
+// FIRE's mixing done in the step's own pass, its sums from the force pass, is the serial
+// mixing it replaced (sums in particle order, velocities mixed, then a plain step) bit for bit
+// on one thread; on two, the tracked sums are the untracked ones bit for bit. A sheared
+// frictional packing, 300 steps, with FIRE's stops among them (the mixing's both branches).
+TEST(DemSystem, FireMixedInTheStepIsTheSerialMixBitForBit) {
+  auto undamped = [] {
+    System<2> s = sheared_square_packing(20, 3);
+    s.material.local_damping = 0;
+    return s;
+  };
+  System<2> fused = undamped(), serial = undamped();
+  fused.set_track_power(true);
+  const double dt_max = 0.5 * fused.critical_time_step();
+  FireState fire_fused, fire_serial;
+  int stops = 0;
+  fused.compute_forces();
+  serial.compute_forces();
+  for (int k = 0; k < 300; ++k) {
+    const FireStep next = fire_step(fused, fire_fused, dt_max);
+    stops += next.mix.kind == VelocityMix::Kind::kStop;
+    fused.step(next.dt, next.mix);
+    // The reference: FIRE as it was, a pass of its own before a plain step.
+    if (!(fire_serial.dt > 0)) fire_serial = {dt_max / 10, 0.1, 0};
+    double power = 0, vv = 0, ff = 0;
+    for (std::size_t p = 0; p < serial.x.size(); ++p) {
+      power += serial.f[p].dot(serial.u[p]) + serial.torque[p].dot(serial.w[p]);
+      vv += serial.u[p].squaredNorm();
+      ff += serial.f[p].squaredNorm();
+    }
+    if (power > 0) {
+      const double scale = ff > 0 ? fire_serial.alpha * std::sqrt(vv / ff) : 0.0;
+      for (std::size_t p = 0; p < serial.x.size(); ++p)
+        serial.u[p] = (1 - fire_serial.alpha) * serial.u[p] + scale * serial.f[p];
+      if (++fire_serial.positive > 5) {
+        fire_serial.dt = std::min(fire_serial.dt * 1.1, dt_max);
+        fire_serial.alpha *= 0.99;
+      }
+    } else {
+      fire_serial.positive = 0;
+      fire_serial.dt *= 0.5;
+      fire_serial.alpha = 0.1;
+      for (auto& u : serial.u) u.setZero();
+      for (auto& w : serial.w) w.setZero();
+    }
+    ASSERT_EQ(next.dt, fire_serial.dt) << k;
+    serial.step(fire_serial.dt);
+  }
+  EXPECT_GT(stops, 0);
+  for (std::size_t p = 0; p < fused.x.size(); ++p) {
+    ASSERT_EQ(fused.x[p], serial.x[p]) << p;
+    ASSERT_EQ(fused.u[p], serial.u[p]) << p;
+  }
+  System<2> a = undamped(), b = undamped();
+  a.set_threads(2);
+  b.set_threads(2);
+  a.set_track_power(true);
+  a.compute_forces();
+  b.compute_forces();
+  FireState fa, fb;
+  for (int k = 0; k < 100; ++k) {
+    const PowerSums pa = a.power_sums(), pb = b.power_sums();
+    ASSERT_EQ(pa.power, pb.power) << k;
+    ASSERT_EQ(pa.vv, pb.vv) << k;
+    ASSERT_EQ(pa.ff, pb.ff) << k;
+    const FireStep na = fire_step(a, fa, dt_max), nb = fire_step(b, fb, dt_max);
+    a.step(na.dt, na.mix);
+    b.step(nb.dt, nb.mix);
+  }
+}
+
+// Each particle's accumulated rotation is the sum of its spin times the step, exactly, through
+// steps of varying length, a re-sort in space and a saved and loaded state.
+TEST(DemSystem, TheAccumulatedRotationIsTheSumOfSpinTimesStep) {
+  Material m;
+  m.kn = 1e4;
+  m.local_damping = 0.7;  // acts on torques only: a free spin keeps its rate
+  System<2> s(cube<2>(20), Vec<2>::Zero(), m, 0.1);
+  std::map<std::int64_t, double> spin, want;
+  for (int k = 0; k < 30; ++k) {
+    s.add(100 - k, Vec<2>(1.0 + (k % 6) * 3.1, 1.0 + (k / 6) * 3.3), 0.5);
+    s.w.back()[0] = spin[100 - k] = 0.1 * (k - 15);
+    want[100 - k] = 0;
+  }
+  s.set_spatial_order(true);
+  s.compute_forces();
+  double t = 0;
+  for (int k = 0; k < 50; ++k) {
+    const double dt = 1e-3 * (1 + k % 7);
+    s.step(dt);
+    t += dt;
+    for (auto& [id, v] : want) v += spin[id] * dt;
+  }
+  const auto file =
+      std::filesystem::temp_directory_path() / ("granpipe_rotation_" + std::to_string(::getpid()));
+  save_state_to(s, file);
+  System<2> r = loaded_from(file);
+  std::filesystem::remove(file);
+  ASSERT_EQ(r.id.size(), 30u);
+  for (std::size_t p = 0; p < r.id.size(); ++p) {
+    EXPECT_EQ(r.rotation[p][0], want[r.id[p]]) << r.id[p];
+    EXPECT_NEAR(r.rotation[p][0], spin[r.id[p]] * t, 1e-12) << r.id[p];
   }
 }
 

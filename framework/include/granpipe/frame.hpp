@@ -17,6 +17,9 @@ namespace granpipe {
 ///   velocity         vector  length/time, total (affine part included)
 ///   angular_velocity axial   1/time, counter-clockwise positive in 2D
 ///   force            vector  the total force on the particle
+///   rotation         axial   the accumulated rotation (the sum of angular_velocity dt since
+///                            some start), when the producer integrates it (granpipe's DEM):
+///                            finite-difference rates take angular velocities from its change
 namespace particle_col {
 inline constexpr const char* kId = "id";
 inline constexpr const char* kRadius = "radius";
@@ -24,6 +27,7 @@ inline constexpr const char* kPosition = "position";
 inline constexpr const char* kVelocity = "velocity";
 inline constexpr const char* kAngularVelocity = "angular_velocity";
 inline constexpr const char* kForce = "force";
+inline constexpr const char* kRotation = "rotation";
 }  // namespace particle_col
 
 /// Names of the frame's standard contact columns.

@@ -33,6 +33,14 @@ void finite_difference_velocity(Table& now, const Cell& cell_now, const Table& l
                                 const Cell& cell_later, double dt, bool wrapped,
                                 const std::string& what, Cell* mid = nullptr);
 
+/// Replaces (or adds) the angular_velocity column of `now` with (rotation(later) -
+/// rotation(now)) / dt, particle by particle matched by id (both tables sorted by id, every
+/// particle of `now` in `later`, as finite_difference_velocity has checked): the pair's mean
+/// spin, from the accumulated rotations a producer wrote (particle_col::kRotation).
+/// @throws InputError naming the id when a particle of `now` is missing from `later`, or when
+/// the two rotation columns differ in components.
+void finite_difference_spin(Table& now, const Table& later, double dt, const std::string& what);
+
 /// The cell velocity gradient over a frame pair, (h2 - h1)/dt h_at^-1 with h2 taken in h1's
 /// basis (a tilt flip between them is no jump), evaluated at the cell `at` (h1's own for the
 /// start geometry, the middle cell for the mid one).

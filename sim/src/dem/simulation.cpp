@@ -91,7 +91,8 @@ System<D> sparse_packing(const Scene& s) {
 
 /// The system of an existing packing (a scene's `initial:`): the frame's cell and particles,
 /// their velocities (the frame's total velocity: the cell is at rest as the run starts) and
-/// spins where it has them; contact histories start at zero. The skin is the scene's times
+/// spins (and accumulated rotations, a granpipe trajectory's) where it has them; contact
+/// histories start at zero. The skin is the scene's times
 /// the packing's mean diameter, as the random start's lengths are in mean diameters.
 template <int D>
 System<D> packing_from(const Frame& f, const Scene& s) {
@@ -116,6 +117,7 @@ System<D> packing_from(const Frame& f, const Scene& s) {
   const auto x = t.column(particle_col::kPosition).values<double>();
   const Column* vc = t.find(particle_col::kVelocity);
   const Column* wc = t.find(particle_col::kAngularVelocity);
+  const Column* rc_rot = t.find(particle_col::kRotation);  // a granpipe trajectory's: carried on
   double mean_d = 0;
   for (std::size_t k = 0; k < t.rows(); ++k) {
     if (!(rad[k] > 0) || !std::isfinite(rad[k]))
@@ -134,8 +136,13 @@ System<D> packing_from(const Frame& f, const Scene& s) {
     if (vc) sys.u[k] = Eigen::Map<const Vec<D>>(vc->values<double>().data() + k * D);
     if (wc && wc->components() == Spin<D>::RowsAtCompileTime)
       sys.w[k] = Eigen::Map<const Spin<D>>(wc->values<double>().data() + k * wc->components());
+    if (rc_rot && rc_rot->components() == Spin<D>::RowsAtCompileTime)
+      sys.rotation[k] =
+          Eigen::Map<const Spin<D>>(rc_rot->values<double>().data() + k * rc_rot->components());
     if (!sys.u[k].allFinite() || !sys.w[k].allFinite())
       fail("particle id " + std::to_string(id[k]) + " has a velocity that is not finite");
+    if (!sys.rotation[k].allFinite())
+      fail("particle id " + std::to_string(id[k]) + " has a rotation that is not finite");
   }
   return sys;
 }
@@ -171,6 +178,7 @@ Frame frame_of(const System<D>& s, std::int64_t index) {
   auto x = t.add_values<double>(particle_col::kPosition, Shape::kVector);
   auto v = t.add_values<double>(particle_col::kVelocity, Shape::kVector);
   auto w = t.add_values<double>(particle_col::kAngularVelocity, Shape::kAxial);
+  auto rot = t.add_values<double>(particle_col::kRotation, Shape::kAxial);
   auto fc = t.add_values<double>(particle_col::kForce, Shape::kVector);
   const int wc = D == 2 ? 1 : 3;
   for (std::size_t q = 0; q < n; ++q) {
@@ -183,7 +191,10 @@ Frame frame_of(const System<D>& s, std::int64_t index) {
       v[q * D + a] = total[a];
       fc[q * D + a] = s.f[k][a];
     }
-    for (int a = 0; a < wc; ++a) w[q * wc + a] = s.w[k][a];
+    for (int a = 0; a < wc; ++a) {
+      w[q * wc + a] = s.w[k][a];
+      rot[q * wc + a] = s.rotation[k][a];
+    }
   }
   std::size_t m = 0;
   for (const auto& p : s.pairs()) m += p.overlap > 0;
@@ -329,8 +340,8 @@ class Run {
       pair_due_ = scene_.rate_interval > 0 ? s_.steps + scene_.rate_interval : -1;
   }
   void advance() { advance(dt_); }
-  void advance(double dt) {
-    s_.step(dt);
+  void advance(double dt, const VelocityMix& mix = {}) {
+    s_.step(dt, mix);
     check_motion();
     if (s_.steps == pair_due_) {
       emit();
@@ -388,6 +399,9 @@ class Run {
       }
     }
     resuming_ = false;
+    // FIRE reads its sums before every step: gathered in the force pass (set here too after
+    // a resume; the sums are the same bit for bit either way).
+    s_.set_track_power(g.relaxation == Stage::Relaxation::kFire);
     started_ = started;
     StageReport sr;
     sr.name = g.name;
@@ -416,6 +430,7 @@ class Run {
     while (pair_due_ >= 0) advance();
     if (pair_due_loading_ >= 0) quasi_static_steps(g, pair_due_loading_, false);
     s_.set_track_unbalance(false);
+    s_.set_track_power(false);
     relaxed_ = false;
     s_.material.mu = scene_.material.mu;
     s_.material.local_damping = scene_.material.local_damping;
@@ -465,12 +480,11 @@ class Run {
       // servo that keeps moving the walls keeps the forces out of balance); outside it the
       // servo drives the mean stress back. (A servo that drove on to a quarter of the
       // tolerance, not to its edge, was no faster: sim/README.md, "Compaction".)
-      const bool fire = g.relaxation == Stage::Relaxation::kFire;
-      const double dt = fire ? fire_mix(s_, fire_, g.fire_max_step * critical_dt_) : dt_;
+      const FireStep next = fire_or_fixed(g);
       s_.L = Mat<D>::Zero();
       if (std::abs(p - target) >= g.tolerance * target)
-        for (int a = 0; a < D; ++a) s_.L(a, a) = servo(g, p, target, dt);  // isotropic
-      advance(dt);
+        for (int a = 0; a < D; ++a) s_.L(a, a) = servo(g, p, target, next.dt);  // isotropic
+      advance(next.dt, next.mix);
       if (s_.steps % scene_.thermo_every == 0) {
         thermo_row(g);
         if (sinks_.progress) {
@@ -513,6 +527,13 @@ class Run {
     frame_with_pair();
   }
 
+  // The next step of a stage that relaxes by FIRE (its length and velocity mixing), else the
+  // stage's fixed step.
+  FireStep fire_or_fixed(const Stage& g) {
+    if (g.relaxation != Stage::Relaxation::kFire) return {dt_, {}};
+    return fire_step(s_, fire_, g.fire_max_step * critical_dt_);
+  }
+
   // A quasi-static loading's rates: each strain-controlled axis stretches by the same factor
   // (1 + e)^(1 / steps) every loading step, whatever the step's length (a FIRE step's varies),
   // so that the stage ends at its strain to rounding (the cell moves by I + L dt a step); the
@@ -552,19 +573,18 @@ class Run {
   /// Steps the quasi-static loading until `end` loading steps are done and relaxed: a
   /// checkpoint (when `checkpoints`) may fall on any step, in a relaxation or not.
   void quasi_static_steps(const Stage& g, std::int64_t end, bool checkpoints) {
-    const bool fire = g.relaxation == Stage::Relaxation::kFire;
     while (done_ < end || relax_done_ >= 0) {
       const bool loading = relax_done_ < 0;
       if (!loading && (at_rest(g) || relax_done_ >= g.relax_limit)) {
         end_relaxation(g);
         continue;
       }
-      const double dt = fire ? fire_mix(s_, fire_, g.fire_max_step * critical_dt_) : dt_;
-      set_loading_rates(g, dt, loading);
-      advance(dt);
+      const FireStep next = fire_or_fixed(g);
+      set_loading_rates(g, next.dt, loading);
+      advance(next.dt, next.mix);
       // The trajectory's clock: a loading step is one nominal step, a relaxation none.
       clock_.steps += loading ? 0 : 1;
-      clock_.time += loading ? dt - dt_ : dt;
+      clock_.time += loading ? next.dt - dt_ : next.dt;
       if (loading) {
         ++done_;
         if (done_ % g.relax_every == 0) relax_done_ = 0;

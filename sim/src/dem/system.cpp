@@ -70,6 +70,7 @@ std::size_t System<D>::add(std::int64_t pid, const Vec<D>& pos, double radius) {
   f.push_back(Vec<D>::Zero());
   w.push_back(Spin<D>::Zero());
   torque.push_back(Spin<D>::Zero());
+  rotation.push_back(Spin<D>::Zero());
   r.push_back(radius);
   m.push_back(mass);
   inertia.push_back((D == 2 ? 0.5 : 0.4) * mass * radius * radius);
@@ -114,7 +115,7 @@ void System<D>::sort_spatially() {
   for (std::size_t k = 0; k < N && identity; ++k) identity = order[k] == k;
   if (identity) return;
   for (auto* v : {&x, &u, &f}) permute(*v, order);
-  for (auto* v : {&w, &torque}) permute(*v, order);
+  for (auto* v : {&w, &torque, &rotation}) permute(*v, order);
   for (auto* v : {&r, &m, &inertia}) permute(*v, order);
   permute(id, order);
   std::vector<std::int32_t> index_of(N);
@@ -326,7 +327,9 @@ void System<D>::set_threads(int threads) {
   later_part_.assign(static_cast<std::size_t>(threads), {});
   sums_part_.assign(static_cast<std::size_t>(threads), {});
   particle_force_part_.assign(static_cast<std::size_t>(threads), 0.0);
+  power_parts_.assign(static_cast<std::size_t>(threads), {});
   unbalance_.valid = false;  // its ranges are the threads'
+  power_valid_ = false;
 }
 
 template <int D>
@@ -399,6 +402,7 @@ void System<D>::compute_forces() {
   rebuild_due_ = -1;  // what step() found holds for this call only
   if (rebuild) build_pairs();
   unbalance_.valid = false;
+  power_valid_ = false;
   hertz_ = material.model == ContactModel::kHertz ? hertz_constants(material) : HertzConstants{};
   const bool track = track_unbalance_;
   const int T = threads();
@@ -417,6 +421,10 @@ void System<D>::compute_forces() {
       unbalance_ = {sums_.force, particle, true};
     } else {
       for (auto& pr : pairs_) pair_force<false>(pr, f.data(), torque.data(), sums_, direct);
+    }
+    if (track_power_) {
+      power_ = power_part(0, x.size());
+      power_valid_ = true;
     }
     forces_valid_ = true;
     return;
@@ -459,14 +467,27 @@ void System<D>::compute_forces() {
   });
   for (const auto& later : later_part_)
     for (const LaterForce& e : later) direct(e.j, e.force, e.torque);
-  if (track)
+  const bool power = track_power_;
+  if (track || power)
     pool_->run([&](int t) {
-      double particle = 0;
-      for (std::size_t p = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
-           p < n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T); ++p)
-        particle += f[p].norm();
-      particle_force_part_[static_cast<std::size_t>(t)] = particle;
+      const std::size_t lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T),
+                        hi = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
+      if (track) {
+        double particle = 0;
+        for (std::size_t p = lo; p < hi; ++p) particle += f[p].norm();
+        particle_force_part_[static_cast<std::size_t>(t)] = particle;
+      }
+      if (power) power_parts_[static_cast<std::size_t>(t)] = power_part(lo, hi);
     });
+  if (power) {
+    power_ = PowerSums{};
+    for (const PowerSums& q : power_parts_) {
+      power_.power += q.power;
+      power_.vv += q.vv;
+      power_.ff += q.ff;
+    }
+    power_valid_ = true;
+  }
   sums_ = ContactSums{};
   for (const auto& s : sums_part_) {
     sums_.force += s.force;
@@ -484,9 +505,38 @@ void System<D>::compute_forces() {
 }
 
 template <int D>
-void System<D>::step(double dt) {
+PowerSums System<D>::power_part(std::size_t lo, std::size_t hi) const {
+  PowerSums q;
+  for (std::size_t k = lo; k < hi; ++k) {
+    q.power += f[k].dot(u[k]) + torque[k].dot(w[k]);
+    q.vv += u[k].squaredNorm();
+    q.ff += f[k].squaredNorm();
+  }
+  return q;
+}
+
+template <int D>
+PowerSums System<D>::power_sums() const {
+  if (!power_valid_) {
+    const std::size_t T = static_cast<std::size_t>(threads()), n = x.size();
+    PowerSums sum;
+    for (std::size_t t = 0; t < T; ++t) {
+      const PowerSums q = power_part(n * t / T, n * (t + 1) / T);
+      sum.power += q.power;
+      sum.vv += q.vv;
+      sum.ff += q.ff;
+    }
+    power_ = sum;
+    power_valid_ = true;
+  }
+  return power_;
+}
+
+template <int D>
+void System<D>::step(double dt, const VelocityMix& mix) {
   last_dt_ = dt;
   if (!forces_valid_) compute_forces();
+  power_valid_ = false;  // the velocities change
   const double alpha = material.local_damping;
   // Each component reduced by alpha |f| against the motion; a body at rest is not damped. The
   // sign by copysign, not a branch: velocities' signs are random, and the branches were
@@ -512,6 +562,12 @@ void System<D>::step(double dt) {
     double worst = 0, rmax = 0;
     for (std::size_t p = lo; p < hi; ++p) {
       const double dt_m = dt / m[p], dt_i = dt / inertia[p];  // a division per body, not per axis
+      if (mix.kind == VelocityMix::Kind::kStop) {
+        u[p].setZero();
+        w[p].setZero();
+      } else if (mix.kind == VelocityMix::Kind::kMix) {
+        for (int a = 0; a < D; ++a) u[p][a] = mix.keep * u[p][a] + mix.scale * f[p][a];
+      }
       // Component by component, each new velocity in a register: a vector assembled from
       // components goes through memory, and reading it back whole at once stalled every
       // particle on a failed store-to-load forward (half of this loop's time, in 2D).
@@ -527,7 +583,10 @@ void System<D>::step(double dt) {
         const double off = xa - origin[a] - F.row(a).dot(d0);
         off2 += off * off;
       }
-      for (int a = 0; a < w[p].size(); ++a) w[p][a] += damped(torque[p][a], w[p][a]) * dt_i;
+      for (int a = 0; a < w[p].size(); ++a) {
+        w[p][a] += damped(torque[p][a], w[p][a]) * dt_i;
+        rotation[p][a] += w[p][a] * dt;
+      }
       if (!(m2 <= largest)) largest = std::isnan(largest) ? largest : m2;
       worst = std::max(worst, off2);
       rmax = std::max(rmax, r[p]);
@@ -624,6 +683,7 @@ void System<D>::state_fields(Self& s, Visit&& visit) {
   visit(s.f);
   visit(s.w);
   visit(s.torque);
+  visit(s.rotation);
   visit(s.r);
   visit(s.m);
   visit(s.inertia);
@@ -681,14 +741,15 @@ void System<D>::load_state(ArchiveReader& a) {
   a.section("particles, cell, material, contact sums, neighbour list");
   state_fields(*this, get);
   const std::size_t n = id.size();
-  for (std::size_t k :
-       {x.size(), u.size(), f.size(), w.size(), torque.size(), r.size(), m.size(), inertia.size()})
+  for (std::size_t k : {x.size(), u.size(), f.size(), w.size(), torque.size(), rotation.size(),
+                        r.size(), m.size(), inertia.size()})
     if (k != n) a.fail("per-particle arrays of different lengths");
   if (built_ && x_at_build_.size() != n)
     a.fail("the neighbour list's reference has other particles");
   resort_ = false;
   rebuild_due_ = -1;
   unbalance_.valid = false;  // recomputed from the loaded pairs and forces when asked
+  power_valid_ = false;
   a.section("pairs");
   pairs_.resize(a.count());
   for (Pair<D>& p : pairs_) {

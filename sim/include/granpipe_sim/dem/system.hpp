@@ -32,6 +32,20 @@ struct Pair {
   double overlap = 0.0;
 };
 
+/// A change of the velocities that step() makes before its kick (FIRE's, fire.hpp):
+/// kMix turns them towards the forces, u <- keep u + scale f; kStop zeroes every velocity
+/// and spin. In the step's own pass, so it costs no pass of its own.
+struct VelocityMix {
+  enum class Kind { kNone, kMix, kStop } kind = Kind::kNone;
+  double keep = 1, scale = 0;
+};
+
+/// What FIRE decides by, at the current forces and velocities: P = sum f.u + torque.w,
+/// sum |u|^2 and sum |f|^2.
+struct PowerSums {
+  double power = 0, vv = 0, ff = 0;
+};
+
 struct StepCounters {
   std::int64_t builds = 0;            ///< neighbour-list rebuilds
   std::int64_t dangerous_builds = 0;  ///< rebuilds that found a contact the old list lacked
@@ -74,9 +88,19 @@ class System {
   /// for the ratio after every step (a compaction's convergence test). Off, the ratio takes
   /// its own pass when asked. The ratio is the same bit for bit either way.
   void set_track_unbalance(bool on) { track_unbalance_ = on; }
+  /// Likewise for power_sums(), which a FIRE relaxation asks for before every step.
+  void set_track_power(bool on) { track_power_ = on; }
+  /// FIRE's sums for the current forces and velocities: from the last force computation's
+  /// pass when tracked, else taken when asked; either way each thread's range of particles
+  /// in turn, so the two agree bit for bit (and equal a plain sum in particle order on one
+  /// thread). Velocities changed outside step() after the last compute_forces() are not seen
+  /// by the tracked sums.
+  PowerSums power_sums() const;
 
-  /// One step of length dt (leapfrog: kick with the current forces, then drift).
-  void step(double dt);
+  /// One step of length dt (leapfrog: kick with the current forces, then drift), the
+  /// velocities first changed by `mix`.
+  void step(double dt, const VelocityMix& mix);
+  void step(double dt) { step(dt, VelocityMix{}); }
   /// Computes forces for the current positions (step() does this; call it once before
   /// reading forces of a fresh state).
   void compute_forces();
@@ -85,6 +109,10 @@ class System {
   std::vector<std::int64_t> id;
   std::vector<Vec<D>> x, u, f;
   std::vector<Spin<D>> w, torque;
+  /// Each particle's accumulated rotation, the sum of w dt over its steps (axial, as w): its
+  /// change over a frame pair is the pair's mean spin, which a quasi-static loading's frames
+  /// at rest (w near 0) need for their rates.
+  std::vector<Spin<D>> rotation;
   std::vector<double> r, m, inertia;
   Mat<D> h;
   Vec<D> origin;
@@ -161,6 +189,12 @@ class System {
   mutable UnbalanceSums unbalance_;
   bool track_unbalance_ = false;
   std::vector<double> particle_force_part_;  // each thread's share of unbalance_.particle
+  /// One range of particles' share of the power sums.
+  PowerSums power_part(std::size_t lo, std::size_t hi) const;
+  mutable PowerSums power_;
+  mutable bool power_valid_ = false;
+  bool track_power_ = false;
+  std::vector<PowerSums> power_parts_;  // each thread's share of power_
   /// The force of one pair, added to f / torque and to the sums (one thread's share).
   /// The force of one pair: i's share into fo / to (the caller's arrays), j's handed to
   /// to_j(j, force, torque), the pair's contact sums into sums (one thread's).
