@@ -367,6 +367,16 @@ TEST(H5mdTest, FiniteDifferenceRatesOverFramePairs) {
     const Eigen::Matrix2d want_L = L * (Eigen::Matrix2d::Identity() + L * t0).inverse();
     ASSERT_TRUE(f.info.mean_velocity_gradient);
     EXPECT_TRUE(f.info.mean_velocity_gradient->topLeftCorner(2, 2).isApprox(want_L, 1e-12));
+    // Whatever columns are asked for: a measure that reads no velocity (rotation's spins
+    // over |L|) still compares with the pair's change, not the frame's own instant (a
+    // quasi-static run's frame at rest has next to no cell motion of its own).
+    ColumnRequest positions;
+    positions.all = false;
+    positions.particle_columns = {"position"};
+    const Frame g = src.read(k, positions);
+    EXPECT_EQ(g.particles.find("velocity"), nullptr);
+    ASSERT_TRUE(g.info.mean_velocity_gradient);
+    EXPECT_TRUE(g.info.mean_velocity_gradient->topLeftCorner(2, 2).isApprox(want_L, 1e-12));
   }
   // Particles out of id order cannot be paired row by row: refused, naming the steps.
   const fs::path q = temp_path("pairs_unsorted.h5");

@@ -76,31 +76,37 @@ Frame FiniteDifferenceSource::read(std::int64_t index, const ColumnRequest& requ
   if (spins) req.particle_columns.insert(particle_col::kRotation);
   Frame f = inner_->read(frame_.at(k), req);
   f.info.index = index;
-  if (!rates && !spins) return f;
-  ColumnRequest positions;
-  positions.all = false;
-  if (rates) positions.particle_columns.insert(particle_col::kPosition);
-  if (spins) positions.particle_columns.insert(particle_col::kRotation);
-  const Frame later = inner_->read(partner_[k], positions);
+  // The partner's cell and time always: the mean field is the pair's whatever columns were
+  // asked for (a frame at rest has no cell motion of its own); its positions and rotations
+  // for the rates asked for.
+  Frame later;
+  if (rates || spins) {
+    ColumnRequest columns;
+    columns.all = false;
+    if (rates) columns.particle_columns.insert(particle_col::kPosition);
+    if (spins) columns.particle_columns.insert(particle_col::kRotation);
+    later = inner_->read(partner_[k], columns);
+  } else {
+    later.info = inner_->read_info(partner_[k]);
+  }
   const std::string what = info_.path + " (steps " + std::to_string(f.info.step) + " and " +
                            std::to_string(later.info.step) + ")";
-  if (!sorted_by_id(f.particles) || !sorted_by_id(later.particles))
-    throw InputError(what + ": finite differences need the particles in increasing id order");
   const double dt = later.info.time - f.info.time;
-  if (spins) {
-    if (!(dt > 0))
-      throw InputError(what +
-                       ": the paired state is not later in time (dt = " + std::to_string(dt) + ")");
-    finite_difference_spin(f.particles, later.particles, dt, what);
-  }
-  if (!rates) return f;
+  if (!(dt > 0))
+    throw InputError(what + ": the paired state is not later in time (dt = " + std::to_string(dt) +
+                     ")");
+  if ((rates || spins) && (!sorted_by_id(f.particles) || !sorted_by_id(later.particles)))
+    throw InputError(what + ": finite differences need the particles in increasing id order");
+  if (spins) finite_difference_spin(f.particles, later.particles, dt, what);
   const Cell first = f.info.cell;
-  Cell middle;
-  finite_difference_velocity(f.particles, f.info.cell, later.particles, later.info.cell, dt, false,
-                             what, mid_ ? &middle : nullptr);
-  f.info.rates = RateSource::kFiniteDifference;
-  f.info.rate_steps = later.info.step - f.info.step;
-  if (mid_) f.info.cell = middle;
+  if (rates) {
+    Cell middle;
+    finite_difference_velocity(f.particles, f.info.cell, later.particles, later.info.cell, dt,
+                               false, what, mid_ ? &middle : nullptr);
+    f.info.rates = RateSource::kFiniteDifference;
+    f.info.rate_steps = later.info.step - f.info.step;
+    if (mid_) f.info.cell = middle;
+  }
   if (f.info.cell_velocity_gradient)
     f.info.cell_velocity_gradient = cell_rate(first, later.info.cell, dt, f.info.cell);
   set_mean_field(f);
