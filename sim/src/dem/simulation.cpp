@@ -621,6 +621,28 @@ class Run {
     if (done_ % scene_.frames_every == 0 && done_ < g.steps) frame_with_pair();
   }
 
+  /// The protocol's state a checkpoint holds after its header fields, in its order (one
+  /// list for writing and reading).
+  template <class Self, class Visit>
+  static void protocol_fields(Self& r, Visit&& visit) {
+    visit(r.h_stage_);
+    visit(r.frame_index_);
+    visit(r.pair_due_);
+    visit(r.last_written_);
+    visit(r.fire_.dt);
+    visit(r.fire_.alpha);
+    visit(r.fire_.positive);
+    visit(r.clock_.steps);
+    visit(r.clock_.time);
+    visit(r.relax_done_);
+    visit(r.pair_due_loading_);
+    visit(r.tally_.count);
+    visit(r.tally_.steps);
+    visit(r.tally_.unrelaxed);
+    visit(r.tally_.sum);
+    visit(r.tally_.max);
+  }
+
   /// At the end of a step of a stage's main loop (`done` steps of the stage done with it),
   /// a checkpoint when one is due.
   void maybe_checkpoint(std::int64_t done) {
@@ -645,22 +667,7 @@ class Run {
     a.put(dt_);
     a.put(critical_dt_);
     a.put(elapsed_before_ + seconds_since(started_));
-    a.put(h_stage_);
-    a.put(frame_index_);
-    a.put(pair_due_);
-    a.put(last_written_);
-    a.put(fire_.dt);
-    a.put(fire_.alpha);
-    a.put(fire_.positive);
-    a.put(clock_.steps);
-    a.put(clock_.time);
-    a.put(relax_done_);
-    a.put(pair_due_loading_);
-    a.put(tally_.count);
-    a.put(tally_.steps);
-    a.put(tally_.unrelaxed);
-    a.put(tally_.sum);
-    a.put(tally_.max);
+    protocol_fields(*this, [&](const auto& v) { a.put(v); });
     a.put(static_cast<std::uint64_t>(target_.size()));
     for (const auto& [axis, t] : target_) {
       a.put(static_cast<std::int32_t>(axis));
@@ -703,22 +710,7 @@ class Run {
     a.get(dt_);
     a.get(critical_dt_);
     a.get(elapsed_before_);
-    a.get(h_stage_);
-    a.get(frame_index_);
-    a.get(pair_due_);
-    a.get(last_written_);
-    a.get(fire_.dt);
-    a.get(fire_.alpha);
-    a.get(fire_.positive);
-    a.get(clock_.steps);
-    a.get(clock_.time);
-    a.get(relax_done_);
-    a.get(pair_due_loading_);
-    a.get(tally_.count);
-    a.get(tally_.steps);
-    a.get(tally_.unrelaxed);
-    a.get(tally_.sum);
-    a.get(tally_.max);
+    protocol_fields(*this, [&](auto& v) { a.get(v); });
     target_.clear();
     for (std::size_t k = a.count(); k > 0; --k) {
       std::int32_t axis = 0;
