@@ -3,8 +3,12 @@
 # example's, sim/README.md) from one compacted packing, run
 #   - at the paper's time step (0.2 of critical) in 25k, 50k, 100k, 200k and 400k steps to
 #     eps_yy = -0.01 (the loading rate), and
-#   - at 0.05, 0.1, 0.2 and 0.4 of the critical step, at the paper's physical loading rate
-#     (800k, 400k, 200k and 100k steps: the time step),
+#   - at 0.05, 0.1, 0.2, 0.4 and 0.8 of the critical step, at the paper's physical loading
+#     rate (800k, 400k, 200k, 100k and 50k steps: the time step),
+#   - at 0.8 of critical in 200k and 600k steps (a quarter and a twelfth of the paper's rate),
+#   - quasi-static (relax_every, sim/README.md "Quasi-static loading"): FIRE brought to rest
+#     (unbalanced-force ratio 1e-4) after every increment of the rate pair's strain, in 200k
+#     to 50k loading steps, FIRE's longest step 0.5 or 0.8 of critical,
 # each with 21 frames (every delta eps_yy = -0.0005) and their rate pairs over the same strain
 # increment (steps / 2000, the paper's 100 steps of 200k). Every run is analysed by
 # coordination and discrete_metric (rho = 1), and compared with the slowest run of its table
@@ -15,7 +19,7 @@
 # Usage: bench/speed_accuracy_trade.sh PACKING.h5 [WORKDIR] [THREADS]
 #   PACKING.h5: frame 0 is the start (results/paper/biaxial.h5 of examples/paper/run.sh: the
 #   compacted state); WORKDIR default /tmp/granpipe_trade; THREADS default 2.
-# About 15 minutes on this machine with 2 threads. A finished run is not repeated.
+# About 45 minutes on this machine with 2 threads. A finished run is not repeated.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${GRANPIPE_BUILD:-$root/build}/granpipe"
@@ -23,8 +27,8 @@ packing="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"
 work="${2:-/tmp/granpipe_trade}"
 threads="${3:-2}"
 mkdir -p "$work"
-run() {  # NAME TIME_STEP STEPS
-  local d="$work/$1" frac="$2" steps="$3"
+run() {  # NAME TIME_STEP STEPS [STAGE_KEYS [RATE_INTERVAL]]
+  local d="$work/$1" frac="$2" steps="$3" keys="${4:-}" interval="${5:-$(($3 / 2000))}"
   mkdir -p "$d"
   cat > "$d/scene.yaml" <<SCENE
 initial: {from: $packing, frame: 0}
@@ -33,14 +37,14 @@ material: {kn: 1.0e4, kt: 1.0e4, friction: 0.5, local_damping: 0.7, density: 1.0
 time_step: $frac
 skin: 0.1
 stages:
-  - {name: biaxial, strain: {yy: -0.01}, stress: {xx: initial}, steps: $steps}
-output: {trajectory: t.h5, thermo: t.csv, thermo_every: $((steps / 100)), frames_every: $((steps / 20)), rate_interval: $((steps / 2000)), checkpoint_every: 0}
+  - {name: biaxial, strain: {yy: -0.01}, stress: {xx: initial}, steps: $steps$keys}
+output: {trajectory: t.h5, thermo: t.csv, thermo_every: $((steps / 100)), frames_every: $((steps / 20)), rate_interval: $interval, checkpoint_every: 0}
 SCENE
   if [ ! -f "$d/t.h5" ]; then
     "$bin" simulate "$d/scene.yaml" --out "$d" -j "$threads" > "$d/log.txt" 2>&1
   fi
   cat > "$d/p.yaml" <<PIPE
-source: {format: h5md, path: t.h5, rates: finite_difference, rate_interval: $((steps / 2000))}
+source: {format: h5md, path: t.h5, rates: finite_difference, rate_interval: $interval}
 nodes:
   coordination: {plugin: coordination, params: {min_contacts: 2}}
   motion: {plugin: discrete_metric, inputs: {graph: coordination}, params: {rho_max: 1}}
@@ -52,6 +56,18 @@ for steps in 400000 200000 100000 50000 25000; do run "rate_$steps" 0.2 "$steps"
 run dt_0.05 0.05 800000
 run dt_0.1 0.1 400000
 run dt_0.4 0.4 100000
+run dt_0.8 0.8 50000
+# Towards the paper's imbalance (1e-4 on average in 200,000 steps): 0.8 of critical, at a
+# quarter and a twelfth of the paper's rate.
+run slow_0.8_200000 0.8 200000
+run slow_0.8_600000 0.8 600000
+qs() {  # STEPS RELAX_EVERY FIRE_MAX_STEP
+  run "qs_$1_$3" 0.2 "$1" ", relax_every: $2, unbalanced: 1.0e-4, relaxation: fire, fire_max_step: $3" "$2"
+}
+qs 200000 100 0.5
+qs 200000 100 0.8
+qs 100000 50 0.8
+qs 50000 25 0.8
 /usr/bin/python3 - "$work" <<'PY'
 import csv, re, sys
 work = sys.argv[1]
@@ -61,11 +77,16 @@ def load(name):
     coord = list(csv.DictReader(open(f"{d}/out/series/coordination.csv")))
     motion = list(csv.DictReader(open(f"{d}/out/series/motion.csv")))
     secs = float("nan")
+    rest = None
     for line in open(f"{d}/log.txt"):
         m = re.search(r"stage biaxial: \d+ steps in ([0-9.]+) s", line)
         if m:
             secs = float(m.group(1))
-    return rows, coord, motion, secs
+        m = re.search(r"stage biaxial: (\d+) relaxations in (\d+) steps.* ratio of ([0-9.e+-]+) "
+                      r"on average, ([0-9.e+-]+) at most", line)
+        if m:
+            rest = (int(m.group(1)), int(m.group(2)), float(m.group(3)), float(m.group(4)))
+    return rows, coord, motion, secs, rest
 def interp(xs, ys, x):
     pts = sorted(zip(xs, ys))
     for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
@@ -89,22 +110,40 @@ def table(title, names, labels):
     print(f"\n{title} (reference: {labels[0]})\n")
     print("| run | shear wall time | gap in q / max q_ref | gap in n_eff | "
           "gap in Mean(v.Ll), rho 1 | gap in the share against the mean, rho 1 | "
-          "unbalanced-force ratio, mean / max | n_eff, end | Mean(v.Ll) rho 1, end |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "unbalanced-force ratio, mean / max | n_eff, end | Mean(v.Ll) rho 1, end | "
+          "share against, last 10 frames: median [min, max] |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, label in zip(names, labels):
-        rows, coord, motion, secs = load(name)
+        rows, coord, motion, secs, rest = load(name)
         e, q, u = curve(rows)
         dq = max(abs(interp(e, q, x) - interp(re_, rq, x)) for x in grid) / qmax
         dn = gap(col(coord, "n_eff_mean"), col(ref[1], "n_eff_mean"))
         dp = gap(col(motion, "par_mean_rho1"), col(ref[2], "par_mean_rho1"))
         dneg = gap(col(motion, "neg_frac_rho1"), col(ref[2], "neg_frac_rho1"))
+        ratio = f"{sum(u) / len(u):.2e} / {max(u):.2e}"
+        if rest:  # quasi-static: the relaxations, and the ratio at rest beside the thermo's
+            label += f" + {rest[1]:,} relaxing in {rest[0]:,}"
+            ratio = f"at rest {rest[2]:.2e} / {rest[3]:.2e}; all rows {ratio}"
+        late = sorted(col(motion, "neg_frac_rho1")[-10:])
         print(f"| {label} | {secs:.1f} s | {dq:.3f} | {dn:.3f} | {dp:.3f} | {100 * dneg:.1f} pp | "
-              f"{sum(u) / len(u):.2e} / {max(u):.2e} | {col(coord, 'n_eff_mean')[-1]:.3f} | "
-              f"{col(motion, 'par_mean_rho1')[-1]:.3f} |")
+              f"{ratio} | {col(coord, 'n_eff_mean')[-1]:.3f} | "
+              f"{col(motion, 'par_mean_rho1')[-1]:.3f} | "
+              f"{100 * (late[4] + late[5]) / 2:.0f}% [{100 * late[0]:.0f}, {100 * late[-1]:.0f}] |")
 table("Loading rate, 0.2 of the critical step",
       [f"rate_{s}" for s in (400000, 200000, 100000, 50000, 25000)],
       [f"{s:,} steps" for s in (400000, 200000, 100000, 50000, 25000)])
 table("Time step, the paper's loading rate",
-      ["dt_0.05", "dt_0.1", "rate_200000", "dt_0.4"],
-      ["0.05 (800,000 steps)", "0.1 (400,000)", "0.2 (200,000)", "0.4 (100,000)"])
+      ["dt_0.05", "dt_0.1", "rate_200000", "dt_0.4", "dt_0.8"],
+      ["0.05 (800,000 steps)", "0.1 (400,000)", "0.2 (200,000)", "0.4 (100,000)",
+       "0.8 (50,000)"])
+table("Quasi-static (FIRE to 1e-4 after every increment), and the dynamic runs against it",
+      ["qs_200000_0.8", "qs_200000_0.5", "qs_100000_0.8", "qs_50000_0.8",
+       "slow_0.8_600000", "rate_400000", "rate_200000"],
+      ["200,000 loading steps, FIRE 0.8", "200,000, FIRE 0.5", "100,000, FIRE 0.8",
+       "50,000, FIRE 0.8", "dynamic, 0.8 of critical, 600,000", "dynamic 400,000",
+       "dynamic 200,000 (the paper's)"])
+table("Dynamic, towards the paper's imbalance (0.8 of critical)",
+      ["slow_0.8_600000", "slow_0.8_200000", "dt_0.8", "rate_200000"],
+      ["600,000 steps (1/12 of the paper's rate)", "200,000 (1/4)", "50,000 (the paper's rate)",
+       "0.2 of critical, 200,000 (the paper's)"])
 PY
