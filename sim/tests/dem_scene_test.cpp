@@ -313,7 +313,9 @@ TEST(Scene, FireCompactionReachesTheTargetsInFewerStepsThanDamping) {
     fire_steps += fire.report.stages[0].steps;
     damped_steps += damped.report.stages[0].steps;
     // Deterministic, as every stage.
-    if (seed == 1) EXPECT_EQ(run(scene("relaxation: fire,", seed)).thermo, fire.thermo);
+    if (seed == 1) {
+      EXPECT_EQ(run(scene("relaxation: fire,", seed)).thermo, fire.thermo);
+    }
   }
   EXPECT_LT(fire_steps, damped_steps * 6 / 10)
       << "FIRE " << fire_steps << ", damping " << damped_steps;
