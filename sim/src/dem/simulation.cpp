@@ -423,7 +423,7 @@ class Run {
       sr.relaxations = tally_.count;
       sr.relax_steps = tally_.steps;
       sr.unrelaxed = tally_.unrelaxed;
-      sr.relaxed_unbalanced_mean = tally_.count > 0 ? tally_.sum / tally_.count : 0.0;
+      sr.relaxed_unbalanced_mean = tally_.mean();
       sr.relaxed_unbalanced_max = tally_.max;
     }
     // The last frame's rate pair.
@@ -597,7 +597,7 @@ class Run {
           std::ostringstream st;
           st.precision(3);
           st << "relaxations " << tally_.count << ", at rest at an unbalanced force ratio of "
-             << (tally_.count > 0 ? tally_.sum / tally_.count : 0.0) << " on average";
+             << tally_.mean() << " on average";
           sinks_.progress(g.name, done_, g.steps, st.str());
         }
       }
@@ -752,6 +752,7 @@ class Run {
   struct RelaxTally {
     std::int64_t count = 0, steps = 0, unrelaxed = 0;
     double sum = 0, max = 0;
+    double mean() const { return count > 0 ? sum / static_cast<double>(count) : 0.0; }
   };
   // What the trajectory's clock (its frames' steps and times) leaves out: the steps and time
   // of quasi-static relaxations, and FIRE's departures from the nominal step in their loading
