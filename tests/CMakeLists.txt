@@ -78,6 +78,7 @@ function(granpipe_test name)
 endfunction()
 
 granpipe_test(sdk_test SOURCES sdk_cell_test.cpp sdk_stats_test.cpp sdk_bootstrap_test.cpp sdk_table_test.cpp sha256_test.cpp
+  frame_record_test.cpp
   LIBS granpipe_core)
 granpipe_test(h5md_test SOURCES h5md_test.cpp LIBS granpipe_io granpipe_sim)
 granpipe_test(pipeline_test SOURCES pipeline_test.cpp LIBS granpipe_core)

@@ -1,9 +1,9 @@
 // The on-disk record of one finished frame in results/.partial/: its FrameInfo and, per node,
 // which plugin build computed it, whether it failed (and why), and its stored output tables
-// as raw column bytes. A private format (not HDF5) so that workers write it without the
-// process-wide HDF5 lock and without HDF5's per-file set-up cost; a checksum trailer rejects a
-// damaged record. results.h5 is built from these, and --resume decides from them, node by
-// node, what to recompute.
+// as raw column bytes, streamed to and from the columns' memory. A private format (not HDF5) so
+// that workers write it without the process-wide HDF5 lock and without HDF5's per-file set-up cost;
+// a checksum trailer rejects a damaged record. results.h5 is built from these, and --resume decides
+// from them, node by node, what to recompute.
 #pragma once
 
 #include <filesystem>
@@ -52,10 +52,13 @@ struct NodeRecordView {
   NodeCost cost;
 };
 
-std::string encode_frame_record(std::int64_t position, const FrameInfo& info,
-                                std::span<const std::int64_t> ids, double read_seconds,
-                                const std::vector<NodeRecordView>& nodes);
-/// @throws FileIOError naming the file when the bytes are not a complete record.
-FrameRecordData decode_frame_record(const std::string& bytes, const std::filesystem::path& file);
+/// Writes the record to `file` as it goes (the caller writes a temporary name and renames it).
+/// @throws FileIOError naming the file when it cannot be written whole.
+void write_frame_record(const std::filesystem::path& file, std::int64_t position,
+                        const FrameInfo& info, std::span<const std::int64_t> ids,
+                        double read_seconds, const std::vector<NodeRecordView>& nodes);
+/// @throws FileIOError naming the file when it is not a complete, undamaged record of this
+/// version.
+FrameRecordData read_frame_record(const std::filesystem::path& file);
 
 }  // namespace granpipe

@@ -159,31 +159,14 @@ void ResultsStore::write_frame(const FrameRecord& frame,
                                const std::vector<NodeRecordView>& nodes) const {
   const fs::path final_path = frame_file(frame.position);
   const fs::path tmp = final_path.string() + ".tmp";
-  const std::string bytes =
-      encode_frame_record(frame.position, frame.info, frame.ids, frame.read_seconds, nodes);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw FileIOError(tmp.string(), "cannot write frame record (disk full?)");
-  }
+  write_frame_record(tmp, frame.position, frame.info, frame.ids, frame.read_seconds, nodes);
   // No fsync: rename is atomic against a killed process, which is the contract; an fsync per
   // frame would buy power-loss durability for ~1 ms a frame. results.h5 is synced.
   fs::rename(tmp, final_path);
 }
 
 FrameRecordData ResultsStore::read_frame(std::int64_t position) const {
-  const fs::path p = frame_file(position);
-  // One read of the whole file: a stringstream fed from rdbuf() read 6.7 MB records at about
-  // 130 MB/s (52 ms), which made the assembly and a resume slower than the frames' I/O.
-  std::ifstream in(p, std::ios::binary | std::ios::ate);
-  if (!in) throw FileIOError(p.string(), "cannot read finished frame");
-  const std::streamoff size = in.tellg();
-  std::string bytes(static_cast<std::size_t>(std::max<std::streamoff>(size, 0)), '\0');
-  in.seekg(0);
-  if (size < 0 || !in.read(bytes.data(), size))
-    throw FileIOError(p.string(), "cannot read finished frame (short read)");
-  return decode_frame_record(bytes, p);
+  return read_frame_record(frame_file(position));
 }
 
 RunCosts ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Provenance& prov,

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -283,6 +284,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
 
   // Per-frame reductions, merged in frame order at the end.
   std::mutex mu;
+  std::vector<double> record_seconds;  // writing each computed frame's record (under mu)
   std::map<std::int64_t, std::vector<std::unique_ptr<ReductionHandle>>> reductions;
   // A finished frame's reductions fed from its record (a resumed frame, or on rank 0 one
   // another rank computed): every node that has a result there.
@@ -392,8 +394,13 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     std::span<const std::int64_t> ids;
     if (const Column* id = task.frame.particles.find("id"); id && id->dtype() == DType::kInt64)
       ids = id->values<std::int64_t>();
+    const auto write_start = std::chrono::steady_clock::now();
     store.write_frame({task.position, task.frame.info, ids, task.read_seconds}, views);
+    const double wrote =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
+    spdlog::debug("frame {}: record written in {}", task.frame.info.index, duration_text(wrote));
     std::lock_guard<std::mutex> lk(mu);
+    record_seconds.push_back(wrote);
     reductions[task.position] = std::move(reds);
     ++report.frames_computed;
     for (std::size_t k = 0; k < N; ++k) {
@@ -589,9 +596,18 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   const auto assembly_start = std::chrono::steady_clock::now();
   const RunCosts costs = store.assemble(layout, prov, run_failures, spec.output.csv);
   for (const std::string& line : run_cost_lines(costs)) spdlog::info("{}", line);
-  spdlog::debug(
-      "results.h5 assembled from {} frame record(s) in {:.3f} s", report.frames_total,
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - assembly_start).count());
+  // Outside the nodes: at 10⁶ particles a frame's outputs are about 900 MB, written once to
+  // its record and once more to results.h5.
+  std::string records;
+  if (!record_seconds.empty()) {
+    std::sort(record_seconds.begin(), record_seconds.end());
+    records = "frame records written in " +
+              duration_text(record_seconds[record_seconds.size() / 2]) + " (median), ";
+  }
+  spdlog::info(
+      "{}results.h5 assembled from {} frame record(s) in {}", records, report.frames_total,
+      duration_text(std::chrono::duration<double>(std::chrono::steady_clock::now() - assembly_start)
+                        .count()));
 
   if (read_error) {
     report.exit_code = kExitInput;
