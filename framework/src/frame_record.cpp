@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <optional>
 
@@ -252,10 +253,29 @@ const NodeRecord* FrameRecordData::find(const std::string& node) const {
   return nullptr;
 }
 
-void write_frame_record(const fs::path& file, std::int64_t position, const FrameInfo& info,
-                        std::span<const std::int64_t> ids, double read_seconds,
-                        const std::vector<NodeRecordView>& nodes) {
-  RecordWriter w(file);
+struct FrameRecordWriter::Impl {
+  RecordWriter w;
+  std::size_t nodes_left;
+  double seconds = 0;
+  Impl(const fs::path& file, std::size_t nodes) : w(file), nodes_left(nodes) {}
+};
+
+namespace {
+// Times what it wraps into `seconds` (the writer's own share of a frame).
+template <class F>
+void timed(double& seconds, F&& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+FrameRecordWriter::FrameRecordWriter(const fs::path& file, std::int64_t position,
+                                     const FrameInfo& info, std::span<const std::int64_t> ids,
+                                     double read_seconds, std::size_t nodes) {
+  const auto t0 = std::chrono::steady_clock::now();
+  impl_ = std::make_unique<Impl>(file, nodes);
+  RecordWriter& w = impl_->w;
   w.bytes(kMagic, 8);
   w.put(position);
   w.put(info.index);
@@ -274,8 +294,17 @@ void write_frame_record(const fs::path& file, std::int64_t position, const Frame
   w.put<std::uint64_t>(ids.size());
   w.bytes(ids.data(), ids.size_bytes());
   w.put(read_seconds);
-  w.put<std::uint32_t>(static_cast<std::uint32_t>(nodes.size()));
-  for (const NodeRecordView& n : nodes) {
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(nodes));
+  impl_->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+FrameRecordWriter::~FrameRecordWriter() = default;
+
+void FrameRecordWriter::node(const NodeRecordView& n) {
+  if (impl_->nodes_left == 0) throw InternalError("frame record: more nodes than announced");
+  --impl_->nodes_left;
+  timed(impl_->seconds, [&] {
+    RecordWriter& w = impl_->w;
     w.str(n.node);
     w.str(n.build);
     w.str(n.failure);
@@ -301,7 +330,25 @@ void write_frame_record(const fs::path& file, std::int64_t position, const Frame
         w.bytes(c.data(), c.size_bytes());
       }
     }
-  }
+  });
+}
+
+void FrameRecordWriter::finish() {
+  if (impl_->nodes_left != 0)
+    throw InternalError("frame record: " + std::to_string(impl_->nodes_left) +
+                        " announced node(s) not written");
+  timed(impl_->seconds, [&] { impl_->w.finish(); });
+}
+
+double FrameRecordWriter::seconds() const {
+  return impl_->seconds;
+}
+
+void write_frame_record(const fs::path& file, std::int64_t position, const FrameInfo& info,
+                        std::span<const std::int64_t> ids, double read_seconds,
+                        const std::vector<NodeRecordView>& nodes) {
+  FrameRecordWriter w(file, position, info, ids, read_seconds, nodes.size());
+  for (const NodeRecordView& n : nodes) w.node(n);
   w.finish();
 }
 

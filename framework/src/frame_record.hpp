@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <span>
 #include <string>
 #include <utility>
@@ -50,6 +51,29 @@ struct NodeRecordView {
   const OutputTables* tables = nullptr;  ///< null when the node failed
   std::vector<std::string> ports;        ///< which of `tables` to keep
   NodeCost cost;
+};
+
+/// A record written as its frame is computed: the frame's part when constructed, then each
+/// node's in DAG order as the node finishes (so its tables can be freed once written and no
+/// longer needed downstream: at 10⁶ particles a frame's outputs are about 900 MB), then
+/// finish(). Writes `file` itself, not atomically (the caller renames a temporary name).
+/// @throws FileIOError naming the file when it cannot be written.
+class FrameRecordWriter {
+ public:
+  FrameRecordWriter(const std::filesystem::path& file, std::int64_t position, const FrameInfo& info,
+                    std::span<const std::int64_t> ids, double read_seconds, std::size_t nodes);
+  FrameRecordWriter(const FrameRecordWriter&) = delete;
+  FrameRecordWriter& operator=(const FrameRecordWriter&) = delete;
+  ~FrameRecordWriter();
+  void node(const NodeRecordView& n);
+  /// The trailer; every announced node must have been written.
+  void finish();
+  /// Wall time spent writing so far.
+  double seconds() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Writes the record to `file` as it goes (the caller writes a temporary name and renames it).

@@ -155,14 +155,19 @@ std::set<std::int64_t> ResultsStore::finished() const {
   return s;
 }
 
-void ResultsStore::write_frame(const FrameRecord& frame,
-                               const std::vector<NodeRecordView>& nodes) const {
-  const fs::path final_path = frame_file(frame.position);
-  const fs::path tmp = final_path.string() + ".tmp";
-  write_frame_record(tmp, frame.position, frame.info, frame.ids, frame.read_seconds, nodes);
+std::unique_ptr<FrameRecordWriter> ResultsStore::start_frame(const FrameRecord& frame,
+                                                             std::size_t nodes) const {
+  const fs::path tmp = frame_file(frame.position).string() + ".tmp";
+  return std::make_unique<FrameRecordWriter>(tmp, frame.position, frame.info, frame.ids,
+                                             frame.read_seconds, nodes);
+}
+
+void ResultsStore::finish_frame(std::int64_t position, FrameRecordWriter& record) const {
+  const fs::path final_path = frame_file(position);
+  record.finish();
   // No fsync: rename is atomic against a killed process, which is the contract; an fsync per
   // frame would buy power-loss durability for ~1 ms a frame. results.h5 is synced.
-  fs::rename(tmp, final_path);
+  fs::rename(final_path.string() + ".tmp", final_path);
 }
 
 FrameRecordData ResultsStore::read_frame(std::int64_t position) const {

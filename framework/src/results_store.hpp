@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 #include <span>
 #include <string>
@@ -87,8 +88,12 @@ class ResultsStore {
   /// products, figures, report and VTU, were made); only those are left to do.
   bool complete() const { return complete_; }
   std::set<std::int64_t> finished() const;
-  /// Writes one frame's record atomically. Thread-safe (distinct files, no shared state).
-  void write_frame(const FrameRecord& frame, const std::vector<NodeRecordView>& nodes) const;
+  /// Starts one frame's record under a temporary name (a kill leaves it unfinished, and it is
+  /// ignored); finish_frame() completes it. Thread-safe (distinct files, no shared state).
+  std::unique_ptr<FrameRecordWriter> start_frame(const FrameRecord& frame, std::size_t nodes) const;
+  /// The record's trailer written and the file renamed to its final name: the frame counts
+  /// as finished from here.
+  void finish_frame(std::int64_t position, FrameRecordWriter& record) const;
   /// Reads back a finished frame (for --resume and for assembly).
   /// @throws FileIOError when the record is damaged.
   FrameRecordData read_frame(std::int64_t position) const;

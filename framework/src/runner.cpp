@@ -166,15 +166,36 @@ struct FrameResult {
   std::vector<NodeCost> cost;
 };
 
+/// Called after each node k in order, run or not, with what the frame has so far; it may
+/// free the outputs of nodes no later node reads (last_reader below).
+using AfterNode = std::function<void(FrameResult&, std::size_t k)>;
+
+/// Per node, the nodes whose outputs nothing reads after it: its own when nothing downstream
+/// takes them, and each producer it is the last reader of.
+std::vector<std::vector<std::size_t>> freed_after(const Dag& dag) {
+  const std::size_t N = dag.nodes.size();
+  std::vector<std::size_t> last(N);
+  for (std::size_t k = 0; k < N; ++k) {
+    last[k] = k;
+    for (const auto& ri : dag.nodes[k].inputs)
+      if (ri.producer >= 0)
+        last[static_cast<std::size_t>(ri.producer)] =
+            std::max(last[static_cast<std::size_t>(ri.producer)], k);
+  }
+  std::vector<std::vector<std::size_t>> freed(N);
+  for (std::size_t u = 0; u < N; ++u) freed[last[u]].push_back(u);
+  return freed;
+}
+
 FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureInstance>>& inst,
                           const Frame& frame, const std::vector<bool>& run,
-                          const std::string& source_path, const FirstTime& first,
-                          bool probe_memory) {
+                          const std::string& source_path, const FirstTime& first, bool probe_memory,
+                          const AfterNode& after) {
   FrameResult r{std::vector<OutputTables>(dag.nodes.size()),
                 std::vector<std::string>(dag.nodes.size()),
                 std::vector<NodeCost>(dag.nodes.size())};
   std::optional<Table> mean_field;  // the frame's `mean_field` table, made when asked for
-  for (std::size_t k = 0; k < dag.nodes.size(); ++k) {
+  for (std::size_t k = 0; k < dag.nodes.size(); after(r, k), ++k) {
     if (!run.empty() && !run[k]) continue;
     const DagNode& node = dag.nodes[k];
     const std::string where = "node '" + node.name + "' (plugin '" + node.measure->spec.id +
@@ -358,58 +379,70 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     std::lock_guard<std::mutex> lk(mu);
     return said.insert(key).second;
   };
+  const std::vector<std::vector<std::size_t>> freed = freed_after(dag);
   auto process = [&](std::vector<std::unique_ptr<MeasureInstance>>& inst, Task& task) {
     std::optional<FrameRecordData> earlier;
     if (!task.redo.empty()) earlier = store.read_frame(task.position);
     const std::vector<bool> run = task.redo.empty() ? task.redo : nodes_to_run(dag, task.redo);
-    FrameResult r = compute_frame(dag, inst, task.frame, run, info.path, first_time, probe_memory);
-    std::vector<NodeRecordView> views;
-    std::vector<std::unique_ptr<ReductionHandle>> reds(N);
-    for (std::size_t k = 0; k < N; ++k) {
-      const NodeRecord* kept =
-          earlier && !task.redo[k] ? earlier->find(dag.nodes[k].name) : nullptr;
-      if (kept) {
-        std::vector<std::string> ports;
-        for (const auto& [port, t] : kept->tables.all()) ports.push_back(port);
-        views.push_back({kept->node, kept->build, kept->failure, &kept->tables, ports, kept->cost});
-        reds[k] = reduce(*inst[k], k, task.frame.info, kept->tables);
-        r.failure[k].clear();  // run again only to feed a node redone: its record stands
-        continue;
-      }
-      if (r.failure[k].empty()) {
-        try {
-          reds[k] = reduce(*inst[k], k, task.frame.info, r.outs[k]);
-        } catch (const std::exception& e) {
-          r.failure[k] = "node '" + dag.nodes[k].name + "' failed in its reduction on frame " +
-                         std::to_string(task.frame.info.index) + ": " + e.what();
-        }
-      }
-      const bool ok = r.failure[k].empty();
-      views.push_back({dag.nodes[k].name, builds[k], r.failure[k], ok ? &r.outs[k] : nullptr,
-                       ok ? stored_ports(k) : std::vector<std::string>(), r.cost[k]});
-    }
-    if (spdlog::should_log(spdlog::level::debug))
-      spdlog::debug("frame {} (step {}): {}", task.frame.info.index, task.frame.info.step,
-                    frame_cost_text(task.read_seconds, views));
     std::span<const std::int64_t> ids;
     if (const Column* id = task.frame.particles.find("id"); id && id->dtype() == DType::kInt64)
       ids = id->values<std::int64_t>();
-    const auto write_start = std::chrono::steady_clock::now();
-    store.write_frame({task.position, task.frame.info, ids, task.read_seconds}, views);
-    const double wrote =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
+    // The record is written node by node as the frame goes, and a node's tables are freed
+    // once written and read by every node downstream: the frame never holds all its outputs.
+    const std::unique_ptr<FrameRecordWriter> record =
+        store.start_frame({task.position, task.frame.info, ids, task.read_seconds}, N);
+    std::vector<std::unique_ptr<ReductionHandle>> reds(N);
+    std::vector<std::string> failure(N);  // what the record and the log say, per node
+    std::vector<NodeRecordView> costs;    // for the log line: each node's name and cost
+    const AfterNode after = [&](FrameResult& r, std::size_t k) {
+      const NodeRecord* kept =
+          earlier && !task.redo[k] ? earlier->find(dag.nodes[k].name) : nullptr;
+      NodeRecordView view;
+      if (kept) {  // run again only to feed a node redone, if at all: its record stands
+        std::vector<std::string> ports;
+        for (const auto& [port, t] : kept->tables.all()) ports.push_back(port);
+        view = {kept->node, kept->build, kept->failure, &kept->tables, ports, kept->cost};
+        reds[k] = reduce(*inst[k], k, task.frame.info, kept->tables);
+      } else {
+        failure[k] = r.failure[k];
+        if (failure[k].empty()) {
+          try {
+            reds[k] = reduce(*inst[k], k, task.frame.info, r.outs[k]);
+          } catch (const std::exception& e) {
+            failure[k] = "node '" + dag.nodes[k].name + "' failed in its reduction on frame " +
+                         std::to_string(task.frame.info.index) + ": " + e.what();
+          }
+        }
+        const bool ok = failure[k].empty();
+        view = {dag.nodes[k].name,
+                builds[k],
+                failure[k],
+                ok ? &r.outs[k] : nullptr,
+                ok ? stored_ports(k) : std::vector<std::string>(),
+                r.cost[k]};
+      }
+      record->node(view);
+      costs.push_back({view.node, "", "", nullptr, {}, view.cost});
+      for (std::size_t u : freed[k]) r.outs[u] = OutputTables();
+    };
+    compute_frame(dag, inst, task.frame, run, info.path, first_time, probe_memory, after);
+    if (spdlog::should_log(spdlog::level::debug))
+      spdlog::debug("frame {} (step {}): {}", task.frame.info.index, task.frame.info.step,
+                    frame_cost_text(task.read_seconds, costs));
+    store.finish_frame(task.position, *record);
+    const double wrote = record->seconds();
     spdlog::debug("frame {}: record written in {}", task.frame.info.index, duration_text(wrote));
     std::lock_guard<std::mutex> lk(mu);
     record_seconds.push_back(wrote);
     reductions[task.position] = std::move(reds);
     ++report.frames_computed;
     for (std::size_t k = 0; k < N; ++k) {
-      if (r.failure[k].empty()) continue;
-      if (report.error.empty()) report.error = r.failure[k];
+      if (failure[k].empty()) continue;
+      if (report.error.empty()) report.error = failure[k];
       if (failed_frames[dag.nodes[k].name]++ == 0)
-        spdlog::error("{}", r.failure[k]);
+        spdlog::error("{}", failure[k]);
       else
-        spdlog::debug("{}", r.failure[k]);
+        spdlog::debug("{}", failure[k]);
     }
   };
   auto worker = [&]() {
