@@ -345,6 +345,10 @@ TEST(CliTest, ANodeFailingOnAFrameLosesOnlyThatResult) {
   EXPECT_NE(r.out.find("time per frame (median of 7 frames): read "), std::string::npos) << r.out;
   const auto prov = datasets(d / "out/results.h5", {"/provenance/timings"});
   for (double t : values<double>(prov, "/provenance/timings/read_seconds")) EXPECT_GT(t, 0);
+  const auto wrote = values<double>(prov, "/provenance/timings/write_seconds");
+  ASSERT_EQ(wrote.size(), 7u);
+  for (double t : wrote) EXPECT_TRUE(t > 0 && t < 60) << t;
+  EXPECT_NE(r.out.find("frame records written in "), std::string::npos) << r.out;
   const auto seconds = values<double>(prov, "/provenance/timings/nodes/probe/seconds");
   ASSERT_EQ(seconds.size(), 7u);
   for (double t : seconds) EXPECT_TRUE(t > 0 && t < 60) << t;

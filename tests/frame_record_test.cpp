@@ -161,6 +161,7 @@ TEST(FrameRecord, WhatIsWrittenIsReadBack) {
     EXPECT_EQ(d.info.rate_steps, 450);
     EXPECT_EQ(d.ids, s.ids);
     EXPECT_EQ(d.read_seconds, 0.031);
+    EXPECT_TRUE(d.write_seconds >= 0 && d.write_seconds < 60) << d.write_seconds;
     ASSERT_EQ(d.nodes.size(), 2u);
     const NodeRecord& a = d.nodes[0];
     EXPECT_EQ(a.node, "stress");

@@ -21,8 +21,8 @@ namespace {
 // mean field: a reduction fed from a record on --resume or on the root of an MPI run sees
 // what it saw when the frame was computed, and the assembly writes the cell and strain),
 // version 4 the frame's read time and each node's cost, version 5 the XXH64 checksum in place
-// of FNV-1a. An older record is not a complete one for --resume, so that frame is computed
-// again.
+// of FNV-1a and, after the nodes, the time the record took to write. An older record is not a
+// complete one for --resume, so that frame is computed again.
 constexpr char kMagic[8] = {'G', 'P', 'F', 'R', 'A', 'M', 'E', '5'};
 constexpr char kEnd[8] = {'G', 'P', 'F', 'R', 'E', 'N', 'D', '1'};
 constexpr std::size_t kTrailer = 16;  // kEnd and the checksum of everything before it
@@ -337,7 +337,10 @@ void FrameRecordWriter::finish() {
   if (impl_->nodes_left != 0)
     throw InternalError("frame record: " + std::to_string(impl_->nodes_left) +
                         " announced node(s) not written");
-  timed(impl_->seconds, [&] { impl_->w.finish(); });
+  timed(impl_->seconds, [&] {
+    impl_->w.put(impl_->seconds);
+    impl_->w.finish();
+  });
 }
 
 double FrameRecordWriter::seconds() const {
@@ -427,6 +430,7 @@ FrameRecordData read_frame_record(const fs::path& file) {
       nr.tables.set(port, std::move(table));
     }
   }
+  d.write_seconds = r.get<double>();
   r.finish();
   return d;
 }

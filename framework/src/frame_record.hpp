@@ -41,6 +41,8 @@ struct FrameRecordData {
   std::vector<std::int64_t> ids;  ///< the frame's particle ids, row by row (empty: none)
   double read_seconds = std::numeric_limits<double>::quiet_NaN();  ///< reading the frame
   std::vector<NodeRecord> nodes;
+  /// Writing the record, its trailer aside (the frame's part and every node's section).
+  double write_seconds = std::numeric_limits<double>::quiet_NaN();
   const NodeRecord* find(const std::string& node) const;
 };
 
@@ -66,7 +68,8 @@ class FrameRecordWriter {
   FrameRecordWriter& operator=(const FrameRecordWriter&) = delete;
   ~FrameRecordWriter();
   void node(const NodeRecordView& n);
-  /// The trailer; every announced node must have been written.
+  /// The time spent writing (itself a field of the record), then the trailer; every
+  /// announced node must have been written.
   void finish();
   /// Wall time spent writing so far.
   double seconds() const;

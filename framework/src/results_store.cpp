@@ -197,6 +197,7 @@ RunCosts ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Prov
   // Costs, per frame: reading it, and each node's time and peak memory (provenance/timings).
   RunCosts costs;
   costs.read_seconds.assign(T, stats::kNaN);
+  costs.write_seconds.assign(T, stats::kNaN);
   for (const auto& nl : nodes)
     costs.nodes.push_back(
         {nl.node, std::vector<double>(T, stats::kNaN), std::vector<std::int64_t>(T, -1)});
@@ -217,6 +218,7 @@ RunCosts ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Prov
       time[k] = rec.info.time;
       infos[k] = rec.info;
       costs.read_seconds[k] = rec.read_seconds;
+      costs.write_seconds[k] = rec.write_seconds;
       for (NodeCosts& c : costs.nodes)
         if (const NodeRecord* nr = rec.find(c.node)) {
           c.seconds[k] = nr->cost.seconds;
@@ -388,6 +390,10 @@ RunCosts ResultsStore::assemble(const std::vector<NodeLayout>& nodes, const Prov
       io::write_dataset(g, "position", DType::kInt64, {T}, positions.data());
       io::write_dataset(g, "read_seconds", DType::kFloat64, {T}, costs.read_seconds.data());
       describe(g, "read_seconds", "s", "wall time reading the frame from the source");
+      io::write_dataset(g, "write_seconds", DType::kFloat64, {T}, costs.write_seconds.data());
+      describe(g, "write_seconds", "s",
+               "wall time writing the frame's record (its results, for --resume and for "
+               "results.h5), between and after its nodes");
       for (const NodeCosts& c : costs.nodes) {
         H5Id ng = io::ensure_group(g, "nodes/" + c.node);
         io::write_dataset(ng, "seconds", DType::kFloat64, {T}, c.seconds.data());

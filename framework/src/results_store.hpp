@@ -11,7 +11,8 @@
 //   /nodes/<node>/<output>/frame_<position>/...  other outputs: one table per frame
 //   /nodes/<node>/summary/<table>/...            cross-frame reductions
 //   /provenance/...                              versions, plugins, inputs, pipeline, times
-//   /provenance/timings/{position,read_seconds}  per frame: reading it
+//   /provenance/timings/{position,read_seconds,write_seconds}
+//                                                per frame: reading it, writing its record
 //   /provenance/timings/nodes/<node>/{seconds,peak_bytes}
 //                                                per frame: each node's wall time and the rise
 //                                                of the process's peak memory (NaN / -1: not

@@ -69,6 +69,9 @@ std::vector<std::string> run_cost_lines(const RunCosts& costs) {
   }
   std::vector<std::string> lines{times};
   if (!peaks.empty()) lines.push_back("largest memory peak per node: " + peaks);
+  if (const CostStats w = cost_stats(costs.write_seconds, {}); w.frames > 0)
+    lines.push_back("frame records written in " + duration_text(w.median) + " (median of " +
+                    std::to_string(w.frames) + " frames)");
   return lines;
 }
 

@@ -21,6 +21,7 @@ struct NodeCosts {
 /// Per frame of results.h5 (in its frame order).
 struct RunCosts {
   std::vector<double> read_seconds;
+  std::vector<double> write_seconds;  ///< writing the frame's record (NaN: not known)
   std::vector<NodeCosts> nodes;  ///< in the pipeline's order
 };
 
@@ -34,8 +35,8 @@ struct CostStats {
 CostStats cost_stats(std::span<const double> seconds, std::span<const std::int64_t> peak_bytes);
 
 /// The run's summary for the log: the median time per frame of the reading and of each node
-/// with its share of all nodes' time (as the report gives it), and each node's largest peak
-/// where measured.
+/// with its share of all nodes' time (as the report gives it), each node's largest peak
+/// where measured, and the median time of writing a frame's record.
 std::vector<std::string> run_cost_lines(const RunCosts& costs);
 
 /// One frame's costs in a line: "read 12.1 ms; coordination 1.3 ms (+0.4 MB), ...".

@@ -305,7 +305,6 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
 
   // Per-frame reductions, merged in frame order at the end.
   std::mutex mu;
-  std::vector<double> record_seconds;  // writing each computed frame's record (under mu)
   std::map<std::int64_t, std::vector<std::unique_ptr<ReductionHandle>>> reductions;
   // A finished frame's reductions fed from its record (a resumed frame, or on rank 0 one
   // another rank computed): every node that has a result there.
@@ -430,10 +429,9 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
       spdlog::debug("frame {} (step {}): {}", task.frame.info.index, task.frame.info.step,
                     frame_cost_text(task.read_seconds, costs));
     store.finish_frame(task.position, *record);
-    const double wrote = record->seconds();
-    spdlog::debug("frame {}: record written in {}", task.frame.info.index, duration_text(wrote));
+    spdlog::debug("frame {}: record written in {}", task.frame.info.index,
+                  duration_text(record->seconds()));
     std::lock_guard<std::mutex> lk(mu);
-    record_seconds.push_back(wrote);
     reductions[task.position] = std::move(reds);
     ++report.frames_computed;
     for (std::size_t k = 0; k < N; ++k) {
@@ -630,15 +628,9 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   const RunCosts costs = store.assemble(layout, prov, run_failures, spec.output.csv);
   for (const std::string& line : run_cost_lines(costs)) spdlog::info("{}", line);
   // Outside the nodes: at 10⁶ particles a frame's outputs are about 900 MB, written once to
-  // its record and once more to results.h5.
-  std::string records;
-  if (!record_seconds.empty()) {
-    std::sort(record_seconds.begin(), record_seconds.end());
-    records = "frame records written in " +
-              duration_text(record_seconds[record_seconds.size() / 2]) + " (median), ";
-  }
+  // its record (run_cost_lines) and once more to results.h5.
   spdlog::info(
-      "{}results.h5 assembled from {} frame record(s) in {}", records, report.frames_total,
+      "results.h5 assembled from {} frame record(s) in {}", report.frames_total,
       duration_text(std::chrono::duration<double>(std::chrono::steady_clock::now() - assembly_start)
                         .count()));
 

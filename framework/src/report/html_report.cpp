@@ -141,6 +141,8 @@ std::string timings_section(const ResultsFile& results) {
     CostStats s;
   };
   std::vector<Row> rows{{"(reading the frame)", cost_stats(read->values, {})}};
+  if (const auto write = results.read("provenance/timings/write_seconds"))
+    rows.push_back({"(writing its record)", cost_stats(write->values, {})});
   double total = 0;
   bool any_peak = false;
   for (const auto& n : nodes) {
@@ -156,7 +158,8 @@ std::string timings_section(const ResultsFile& results) {
     any_peak |= rows.back().s.peak_max >= 0;
   }
   std::ostringstream h;
-  h << "<h2>Timings</h2>\n<p>Wall time per frame of reading each frame and of each node "
+  h << "<h2>Timings</h2>\n<p>Wall time per frame of reading each frame, of writing its "
+       "record (its results, kept for --resume and results.h5) and of each node "
        "(its compute and the host's checks of its outputs), over the frames this run computed "
        "or resumed; the share is of all nodes' time.";
   if (any_peak)
@@ -171,7 +174,7 @@ std::string timings_section(const ResultsFile& results) {
     h << "<tr><td>" << esc(r.name) << "</td><td>" << r.s.frames << "</td><td>"
       << duration_text(r.s.median) << "</td><td>" << duration_text(r.s.mean) << "</td><td>"
       << duration_text(r.s.max) << "</td><td>";
-    if (&r != &rows.front() && total > 0) h << num(100 * r.s.total / total, 3) << "%";
+    if (r.name.front() != '(' && total > 0) h << num(100 * r.s.total / total, 3) << "%";
     h << "</td>";
     if (any_peak) h << "<td>" << (r.s.peak_max >= 0 ? peak_text(r.s.peak_max) : "") << "</td>";
     h << "</tr>\n";
