@@ -239,3 +239,18 @@ TEST(FrameRecord, AnUnwritableRecordNamesItsFile) {
     EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
   }
 }
+
+// A resume reads every record of .partial, damaged ones too: refusing one must not leak its
+// file descriptor (a run over thousands of frames would run out of them).
+TEST(FrameRecord, RefusedRecordsLeaveNoFileOpen) {
+  const fs::path p = scratch("short.gpf");
+  spill(p, "GPFRAME5 short");
+  auto open_fds = [] {
+    std::size_t n = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator("/proc/self/fd")) ++n;
+    return n;
+  };
+  const std::size_t before = open_fds();
+  for (int k = 0; k < 100; ++k) EXPECT_THROW(read_frame_record(p), FileIOError);
+  EXPECT_EQ(open_fds(), before);
+}

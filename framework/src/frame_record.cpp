@@ -127,11 +127,13 @@ class RecordReader {
       : file_(file), fd_(::open(file.c_str(), O_RDONLY | O_CLOEXEC)) {
     if (fd_ < 0) throw FileIOError(file.string(), "cannot read finished frame: " + errno_text());
     struct stat st {};
-    if (::fstat(fd_, &st) != 0)
-      throw FileIOError(file.string(), "cannot read finished frame: " + errno_text());
-    size_ = static_cast<std::size_t>(st.st_size);
-    if (size_ < sizeof kMagic + kTrailer)
-      throw FileIOError(file.string(), "not a granpipe frame record");
+    const bool stated = ::fstat(fd_, &st) == 0;
+    const std::string why = stated ? "" : "cannot read finished frame: " + errno_text();
+    size_ = stated ? static_cast<std::size_t>(st.st_size) : 0;
+    if (!stated || size_ < sizeof kMagic + kTrailer) {
+      ::close(fd_);  // no destructor runs for a constructor that throws
+      throw FileIOError(file.string(), stated ? "not a granpipe frame record" : why);
+    }
     body_ = size_ - kTrailer;
     buf_.resize(kBuffer);
   }
