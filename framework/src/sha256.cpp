@@ -6,6 +6,7 @@
 #include <vector>
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <cpuid.h>
 #include <immintrin.h>
 #define GRANPIPE_SHA_NI 1
 #endif
@@ -71,8 +72,15 @@ __attribute__((target("sha,ssse3,sse4.1"))) void blocks_sha_ni(std::uint32_t* h,
   _mm_storeu_si128(reinterpret_cast<__m128i*>(h + 4), s1);
 }
 
+// By CPUID rather than __builtin_cpu_supports, whose "sha" clang 14 does not know.
 bool sha_ni_available() {
-  static const bool yes = __builtin_cpu_supports("sha") && __builtin_cpu_supports("sse4.1");
+  static const bool yes = [] {
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    if (!__get_cpuid(1, &a, &b, &c, &d)) return false;
+    const bool ssse3 = c & (1u << 9), sse41 = c & (1u << 19);
+    if (!__get_cpuid_count(7, 0, &a, &b, &c, &d)) return false;
+    return ssse3 && sse41 && (b & (1u << 29)) != 0;  // leaf 7 EBX bit 29: SHA
+  }();
   return yes;
 }
 #else
