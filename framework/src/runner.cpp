@@ -167,7 +167,7 @@ struct FrameResult {
 };
 
 /// Called after each node k in order, run or not, with what the frame has so far; it may
-/// free the outputs of nodes no later node reads (last_reader below).
+/// free the outputs of nodes no later node reads (freed_after below).
 using AfterNode = std::function<void(FrameResult&, std::size_t k)>;
 
 /// Per node, the nodes whose outputs nothing reads after it: its own when nothing downstream
@@ -187,10 +187,9 @@ std::vector<std::vector<std::size_t>> freed_after(const Dag& dag) {
   return freed;
 }
 
-FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureInstance>>& inst,
-                          const Frame& frame, const std::vector<bool>& run,
-                          const std::string& source_path, const FirstTime& first, bool probe_memory,
-                          const AfterNode& after) {
+void compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureInstance>>& inst,
+                   const Frame& frame, const std::vector<bool>& run, const std::string& source_path,
+                   const FirstTime& first, bool probe_memory, const AfterNode& after) {
   FrameResult r{std::vector<OutputTables>(dag.nodes.size()),
                 std::vector<std::string>(dag.nodes.size()),
                 std::vector<NodeCost>(dag.nodes.size())};
@@ -238,7 +237,6 @@ FrameResult compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureIns
     if (const std::int64_t peak = base >= 0 ? memory::peak_bytes() : -1; peak >= 0)
       r.cost[k].peak_bytes = std::max<std::int64_t>(0, peak - base);
   }
-  return r;
 }
 
 }  // namespace
