@@ -506,6 +506,11 @@ TEST(CliTest, SimulateWritesATrajectoryThatRunAnalyses) {
             std::string::npos);
   EXPECT_NE(report.find("<td>void cells</td><td>more than 7,500</td><td>—</td>"), std::string::npos)
       << "a number the run lacks is shown as missing, not as 0";
+  // The Timings: the reading, the records' writing (7 frames each, no share of the nodes'
+  // time) and the node.
+  EXPECT_NE(report.find("<tr><td>(reading the frame)</td><td>7</td>"), std::string::npos);
+  EXPECT_NE(report.find("<tr><td>(writing its record)</td><td>7</td>"), std::string::npos);
+  EXPECT_NE(report.find("<tr><td>coordination</td><td>7</td>"), std::string::npos);
 
   // rates: finite_difference pairs each frame with its state 50 steps later: 4 of the 7
   // frames have one. The mean field is the cell's change over the pair: zero for the
