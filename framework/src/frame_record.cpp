@@ -77,6 +77,12 @@ class RecordWriter {
     put<std::uint32_t>(static_cast<std::uint32_t>(v.size()));
     bytes(v.data(), v.size());
   }
+  /// Writes out what the buffer holds.
+  void flush() {
+    if (buf_.empty()) return;
+    emit(buf_.data(), buf_.size());
+    buf_.clear();
+  }
   /// The trailer, then the file closed.
   void finish() {
     flush();
@@ -90,11 +96,6 @@ class RecordWriter {
   }
 
  private:
-  void flush() {
-    if (buf_.empty()) return;
-    emit(buf_.data(), buf_.size());
-    buf_.clear();
-  }
   void emit(const void* p, std::size_t n) {
     hash_.update(p, n);
     write_all(p, n);
@@ -275,29 +276,31 @@ void timed(double& seconds, F&& f) {
 FrameRecordWriter::FrameRecordWriter(const fs::path& file, std::int64_t position,
                                      const FrameInfo& info, std::span<const std::int64_t> ids,
                                      double read_seconds, std::size_t nodes) {
-  const auto t0 = std::chrono::steady_clock::now();
-  impl_ = std::make_unique<Impl>(file, nodes);
-  RecordWriter& w = impl_->w;
-  w.bytes(kMagic, 8);
-  w.put(position);
-  w.put(info.index);
-  w.put(info.step);
-  w.put(info.time);
-  w.put<std::int32_t>(info.dim);
-  w.put<std::int32_t>(info.cell.dim());
-  w.mat(info.cell.h());
-  for (int a = 0; a < 3; ++a) w.put(info.cell.origin()[a]);
-  for (int a = 0; a < 3; ++a) w.put<std::uint8_t>(info.cell.periodic(a) ? 1 : 0);
-  w.opt_mat(info.cell_velocity_gradient);
-  w.put<std::uint8_t>(static_cast<std::uint8_t>(info.rates));
-  w.put(info.rate_steps);
-  w.opt_mat(info.mean_velocity_gradient);
-  w.put<std::uint8_t>(static_cast<std::uint8_t>(info.mean_field));
-  w.put<std::uint64_t>(ids.size());
-  w.bytes(ids.data(), ids.size_bytes());
-  w.put(read_seconds);
-  w.put<std::uint32_t>(static_cast<std::uint32_t>(nodes));
-  impl_->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double seconds = 0;
+  timed(seconds, [&] {
+    impl_ = std::make_unique<Impl>(file, nodes);
+    RecordWriter& w = impl_->w;
+    w.bytes(kMagic, 8);
+    w.put(position);
+    w.put(info.index);
+    w.put(info.step);
+    w.put(info.time);
+    w.put<std::int32_t>(info.dim);
+    w.put<std::int32_t>(info.cell.dim());
+    w.mat(info.cell.h());
+    for (int a = 0; a < 3; ++a) w.put(info.cell.origin()[a]);
+    for (int a = 0; a < 3; ++a) w.put<std::uint8_t>(info.cell.periodic(a) ? 1 : 0);
+    w.opt_mat(info.cell_velocity_gradient);
+    w.put<std::uint8_t>(static_cast<std::uint8_t>(info.rates));
+    w.put(info.rate_steps);
+    w.opt_mat(info.mean_velocity_gradient);
+    w.put<std::uint8_t>(static_cast<std::uint8_t>(info.mean_field));
+    w.put<std::uint64_t>(ids.size());
+    w.bytes(ids.data(), ids.size_bytes());
+    w.put(read_seconds);
+    w.put<std::uint32_t>(static_cast<std::uint32_t>(nodes));
+  });
+  impl_->seconds = seconds;
 }
 
 FrameRecordWriter::~FrameRecordWriter() = default;
@@ -339,6 +342,7 @@ void FrameRecordWriter::finish() {
   if (impl_->nodes_left != 0)
     throw InternalError("frame record: " + std::to_string(impl_->nodes_left) +
                         " announced node(s) not written");
+  timed(impl_->seconds, [&] { impl_->w.flush(); });  // all but the time and the trailer
   timed(impl_->seconds, [&] {
     impl_->w.put(impl_->seconds);
     impl_->w.finish();

@@ -41,7 +41,8 @@ struct FrameRecordData {
   std::vector<std::int64_t> ids;  ///< the frame's particle ids, row by row (empty: none)
   double read_seconds = std::numeric_limits<double>::quiet_NaN();  ///< reading the frame
   std::vector<NodeRecord> nodes;
-  /// Writing the record, its trailer aside (the frame's part and every node's section).
+  /// Writing the record: the frame's part and every node's section, all but this field and
+  /// the trailer.
   double write_seconds = std::numeric_limits<double>::quiet_NaN();
   const NodeRecord* find(const std::string& node) const;
 };

@@ -141,6 +141,10 @@ fs::path ResultsStore::frame_file(std::int64_t position) const {
   return partial_ / buf;
 }
 
+fs::path ResultsStore::unfinished_file(std::int64_t position) const {
+  return frame_file(position).string() + ".tmp";
+}
+
 std::set<std::int64_t> ResultsStore::finished() const {
   std::set<std::int64_t> s;
   std::error_code ec;
@@ -157,9 +161,8 @@ std::set<std::int64_t> ResultsStore::finished() const {
 
 std::unique_ptr<FrameRecordWriter> ResultsStore::start_frame(const FrameRecord& frame,
                                                              std::size_t nodes) const {
-  const fs::path tmp = frame_file(frame.position).string() + ".tmp";
-  return std::make_unique<FrameRecordWriter>(tmp, frame.position, frame.info, frame.ids,
-                                             frame.read_seconds, nodes);
+  return std::make_unique<FrameRecordWriter>(unfinished_file(frame.position), frame.position,
+                                             frame.info, frame.ids, frame.read_seconds, nodes);
 }
 
 void ResultsStore::finish_frame(std::int64_t position, FrameRecordWriter& record) const {
@@ -167,7 +170,7 @@ void ResultsStore::finish_frame(std::int64_t position, FrameRecordWriter& record
   record.finish();
   // No fsync: rename is atomic against a killed process, which is the contract; an fsync per
   // frame would buy power-loss durability for ~1 ms a frame. results.h5 is synced.
-  fs::rename(final_path.string() + ".tmp", final_path);
+  fs::rename(unfinished_file(position), final_path);
 }
 
 FrameRecordData ResultsStore::read_frame(std::int64_t position) const {

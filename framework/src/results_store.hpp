@@ -107,6 +107,8 @@ class ResultsStore {
 
  private:
   std::filesystem::path frame_file(std::int64_t position) const;
+  /// Where the record is written until finished (finished() ignores it; a kill leaves it).
+  std::filesystem::path unfinished_file(std::int64_t position) const;
   std::filesystem::path dir_, partial_;
   std::string run_id_;
   bool complete_ = false;
