@@ -2,9 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <bit>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
+#include <tuple>
 
 #include "granpipe/stats.hpp"
 
@@ -308,6 +311,62 @@ TEST(StatsTest, MomentsOfABatchEqualAddingOneByOne) {
   const std::vector<double> three = {1.0, 2.0, 6.0};
   EXPECT_DOUBLE_EQ(RunningStats::of(three).mean(), 3.0);
   EXPECT_DOUBLE_EQ(RunningStats::of(three).variance(), 14.0 / 3.0);  // (4 + 1 + 9) / 3
+}
+
+// RunningStats::of_columns: each column's moments bit for bit those of the two passes that
+// skip NaN (written out here as of() once was), whatever the other columns hold: offsets,
+// NaN, infinities, signed zeros, a column of NaN alone.
+TEST(StatsTest, MomentsOfColumnsSideBySideAreEachColumnsTwoPasses) {
+  const auto two_passes = [](std::span<const double> v) {
+    double shift = 0.0, sum = 0.0, m2 = 0.0;
+    std::int64_t n = 0;
+    for (const double x : v)
+      if (std::isfinite(x)) {
+        shift = x;
+        break;
+      }
+    for (const double x : v)
+      if (!std::isnan(x)) {
+        ++n;
+        sum += x - shift;
+      }
+    const double mean = n > 0 ? shift + sum / static_cast<double>(n) : kNaN;
+    for (const double x : v)
+      if (!std::isnan(x)) m2 += (x - mean) * (x - mean);
+    return std::tuple{n, mean, n > 0 ? std::max(0.0, m2 / static_cast<double>(n)) : kNaN};
+  };
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> g(0, 1);
+  const std::size_t size = 3001;
+  std::vector<double> a(size), b(size), c(size, kNaN), d(size);
+  for (std::size_t i = 0; i < size; ++i) {
+    a[i] = 1e9 + g(rng);
+    b[i] = i % 7 == 0 ? kNaN : g(rng);
+    d[i] = i % 2 ? -0.0 : 0.0;
+  }
+  b[0] = kNaN;  // the shift is the first finite value, not the first value
+  b[5] = std::numeric_limits<double>::infinity();
+  a[100] = -0.0;
+  const std::array<std::span<const double>, 4> cols = {a, b, c, d};
+  const auto m = RunningStats::of_columns<4>(cols);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const auto [n, mean, variance] = two_passes(cols[k]);
+    EXPECT_EQ(m[k].count(), n) << k;
+    EXPECT_EQ(m[k].nan_count(), static_cast<std::int64_t>(size) - n) << k;
+    if (n == 0) {
+      EXPECT_TRUE(std::isnan(m[k].mean())) << k;
+      continue;
+    }
+    EXPECT_EQ(bits(m[k].mean()), bits(mean)) << k << " " << m[k].mean() << " " << mean;
+    if (std::isnan(variance))
+      EXPECT_TRUE(std::isnan(m[k].variance())) << k;
+    else
+      EXPECT_EQ(bits(m[k].variance()), bits(variance)) << k;
+    const RunningStats alone = RunningStats::of(cols[k]);
+    EXPECT_EQ(bits(alone.mean()), bits(m[k].mean())) << k;
+  }
+  EXPECT_EQ(RunningStats::of_columns<2>({std::span<const double>{}, {}})[1].count(), 0);
 }
 
 // QuantileSketch: exact while the set fits (equal to stats::quantile); beyond, a sample chosen

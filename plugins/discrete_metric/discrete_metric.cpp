@@ -1,6 +1,8 @@
 #include "discrete_metric.hpp"
 
 #include "batched_bfs.hpp"
+#include "pair_columns.hpp"
+#include "pair_kernel.hpp"
 #include "theta_bins.hpp"
 
 #include <granpipe/block_bootstrap.hpp>
@@ -94,15 +96,24 @@ std::string flattened_interval(const std::string& interval, int rho) {
   return interval.substr(0, cut) + "_rho" + std::to_string(rho) + interval.substr(cut);
 }
 
-/// Per rho, the values of one chunk's pairs, kept until the chunk ends and then reduced to
-/// moments in two passes (RunningStats::of): no division per pair, as Welford's adds take.
-struct PairValues {
-  std::vector<std::vector<double>> par, perp, align, length;  // [rho][pair]
-  explicit PairValues(int rho_max)
-      : par(rho_max + 1), perp(rho_max + 1), align(rho_max + 1), length(rho_max + 1) {}
-  void clear() {
-    for (auto* v : {&par, &perp, &align, &length})
-      for (auto& r : *v) r.clear();
+/// Per rho, the tree BFS's pairs of one chunk, evaluated as they are found and recorded when
+/// the chunk ends, as the batched BFS's are.
+struct EvaluatedPairs {
+  PairResults values;
+  std::vector<std::uint64_t> key;
+  std::vector<std::uint32_t> source;
+  std::size_t size = 0;
+  void push(const PairValue& p, std::uint64_t k, std::size_t si) {
+    if (size == key.size()) {
+      const std::size_t c = std::max<std::size_t>(64, 2 * size);
+      values.resize(c);
+      key.resize(c);
+      source.resize(c);
+    }
+    values.set(size, p);
+    key[size] = k;
+    source[size] = static_cast<std::uint32_t>(si);
+    ++size;
   }
 };
 
@@ -127,16 +138,6 @@ struct Accumulator {
         mn_sum(n_sum.size(), 0.0),
         mt_sum(n_sum.size(), 0.0),
         bin_count(n_sum.size(), 0) {}
-  /// The chunk's buffered values into its moments; empties the buffers.
-  void take(PairValues& v) {
-    for (std::size_t r = 0; r < par.size(); ++r) {
-      par[r] = stats::RunningStats::of(v.par[r]);
-      perp[r] = stats::RunningStats::of(v.perp[r]);
-      align[r] = stats::RunningStats::of(v.align[r]);
-      length[r] = stats::RunningStats::of(v.length[r]);
-    }
-    v.clear();
-  }
   void merge(const Accumulator& o) {
     for (std::size_t r = 0; r < par.size(); ++r) {
       par[r].merge(o.par[r]);
@@ -377,8 +378,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   const auto vel = particles.column("velocity").values<double>();
   const auto Lbar = mean_field_from(inputs.get(kMeanFieldTable), D);
   const M L = Lbar ? M(Lbar->topLeftCorner<D, D>())
-                   : M(M::Constant(nan));                 // unknown: every comparison is NaN
-  const M hL = L * frame.cell.h().topLeftCorner<D, D>();  // velocity of one image step
+                   : M(M::Constant(nan));  // unknown: every comparison is NaN
   const int bins = D == 2 ? theta_bins_ : 1;
 
   // Sources: the particles on the graph, sampled by a seeded hash when asked.
@@ -417,7 +417,6 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   for (auto& per_rho : quantiles_)
     for (auto& q : per_rho) q.clear();
   auto& quantiles = quantiles_;
-  const double L_norm = L.norm();
   // The bootstrap's blocks are those of the pairs' sources: each source's pairs are summed
   // apart (per rho: par, perp, align, par < 0), then into their block in source order, so
   // the intervals do not depend on the thread count. About 1 KB per source at rho_max 10.
@@ -427,50 +426,49 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   auto& source_stats = source_stats_;
   source_stats.assign(boot.on() ? sources.size() * per_source : 0, stats::RunningStats{});
 
-  // One pair (s, t) at distance r: l = x_t + h S - x_s, its image shift S.
   const ThetaBins theta_bins(bins);
-  const double ill_bound2 = 0.01 * L_norm * L_norm;  // |L-bar l|^2 < (0.1 |L-bar| |l|)^2
-  auto add_pair = [&](Accumulator& a, PairValues& values,
-                      std::vector<stats::HeterogeneityQuantiles>& q, std::size_t si, std::size_t s,
-                      std::size_t t, int r, const V& l, const IV& S) {
-    const V vhat = Eigen::Map<const V>(vel.data() + t * D) + hL * S.template cast<double>() -
-                   Eigen::Map<const V>(vel.data() + s * D);
-    const V m = L * l;
-    const double len2 = l.squaredNorm(), len = std::sqrt(len2);
-    stats::Heterogeneity h = stats::heterogeneity(vhat, m);
-    if (by_magnitudes_) {
-      const double scale = L_norm * len;
-      const double mm = m.squaredNorm();
-      h.par = vhat.dot(m) / (scale * scale);
-      h.perp = (mm > 0 ? V(vhat - (vhat.dot(m) / mm) * m) : vhat).norm() / scale;
+  const PairFrame<D> pf(frame.cell, L, by_magnitudes_, theta_bins);
+  const auto pair_key = [n](std::size_t s, std::size_t t) {
+    return static_cast<std::uint64_t>(std::min(s, t)) * n + std::max(s, t);
+  };
+  // A chunk's m pairs at distance r, evaluated: into its statistics, the medians' sample and
+  // (when the bootstrap is on) its sources' sums, each in the pairs' order.
+  auto record = [&](Accumulator& a, stats::HeterogeneityQuantiles& q, int r, const PairResults& res,
+                    const std::uint64_t* key, const std::uint32_t* source, std::size_t m) {
+    std::int64_t negative = 0, ill = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      negative += res.par[i] < 0.0;
+      ill += res.ill[i] != 0.0;
     }
-    values.par[r].push_back(h.par);
-    values.perp[r].push_back(h.perp);
-    values.align[r].push_back(h.align);
-    values.length[r].push_back(len);
-    a.negative[r] += h.par < 0.0;
-    if (!source_stats.empty()) {
+    a.negative[r] += negative;
+    a.ill[r] += ill;
+    a.pairs[r] += static_cast<std::int64_t>(m);
+    for (std::size_t i = 0; i < m; ++i) q.add(res.par[i], res.perp[i], res.align[i], key[i]);
+    for (std::size_t i = 0; i < m && !source_stats.empty(); ++i) {
       stats::RunningStats* st =
-          &source_stats[si * per_source + static_cast<std::size_t>(r) * per_rho_stats];
-      st[0].add(h.par);
-      st[1].add(h.perp);
-      st[2].add(h.align);
-      if (!std::isnan(h.par)) st[3].add(h.par < 0.0 ? 1.0 : 0.0);
+          &source_stats[source[i] * per_source + static_cast<std::size_t>(r) * per_rho_stats];
+      st[0].add(res.par[i]);
+      st[1].add(res.perp[i]);
+      st[2].add(res.align[i]);
+      if (!std::isnan(res.par[i])) st[3].add(res.par[i] < 0.0 ? 1.0 : 0.0);
     }
-    q[static_cast<std::size_t>(r)].add(
-        h.par, h.perp, h.align, static_cast<std::uint64_t>(std::min(s, t)) * n + std::max(s, t));
-    a.ill[r] += m.squaredNorm() < ill_bound2 * len2;
-    ++a.pairs[r];
-    if constexpr (D == 2) {
-      const std::size_t k = static_cast<std::size_t>(r) * bins + theta_bins.bin(l[0], l[1]);
-      const double inv_len = 1.0 / len;
-      const V tang(-l[1], l[0]);  // eta turned +90 degrees, times |l|
-      a.n_sum[k] += vhat.dot(l) * inv_len;
-      a.t_sum[k] += vhat.dot(tang) * inv_len;
-      a.mn_sum[k] += m.dot(l) * inv_len;
-      a.mt_sum[k] += m.dot(tang) * inv_len;
-      ++a.bin_count[k];
-    }
+    if constexpr (D == 2)
+      for (std::size_t i = 0; i < m; ++i) {
+        const std::size_t k = static_cast<std::size_t>(r) * bins + static_cast<int>(res.bin[i]);
+        a.n_sum[k] += res.normal[i];
+        a.t_sum[k] += res.tangential[i];
+        a.mn_sum[k] += res.normal_mf[i];
+        a.mt_sum[k] += res.tangential_mf[i];
+        ++a.bin_count[k];
+      }
+    const auto moments = stats::RunningStats::of_columns<4>({{{res.par.data(), m},
+                                                              {res.perp.data(), m},
+                                                              {res.align.data(), m},
+                                                              {res.length.data(), m}}});
+    a.par[r] = moments[0];
+    a.perp[r] = moments[1];
+    a.align[r] = moments[2];
+    a.length[r] = moments[3];
   };
 
   // Chunks go to threads as they free up; their statistics merge in chunk order below.
@@ -482,10 +480,12 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     for (auto& t : pool) t.join();
   };
   if (batched) {
-    // 64 sources a chunk; each pair's l is its minimum-image separation.
+    // 64 sources a chunk; each pair's l is its minimum-image separation. The BFS gathers a
+    // chunk's pairs by rho, evaluate_pairs computes them a column at a time.
     run_threads([&](std::atomic<std::size_t>& next, int thread) {
       auto& q = quantiles[static_cast<std::size_t>(thread)];
-      PairValues values(rho_max_);
+      std::vector<PairColumns<D>> gathered(static_cast<std::size_t>(rho_max_) + 1);
+      PairResults res;
       BatchedBfs bfs(g);
       for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
         Accumulator& a = acc[c];
@@ -494,19 +494,25 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
         const std::size_t* rows = sources.data() + first;
         bfs.run(rows, count, rho_max_, [&](int r, std::size_t t, std::uint64_t bits) {
           if (exact) {  // each unordered pair once: only the sources whose rows are below t
-            const auto below = std::lower_bound(rows, rows + count, t) - rows;
+            const int below = rows_below(rows, count, t);
             bits &= below >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << below) - 1;
           }
-          const V xt = Eigen::Map<const V>(x.data() + t * D);
+          PairColumns<D>& col = gathered[static_cast<std::size_t>(r)];
+          col.reserve_more(BatchedBfs::kWidth);  // (popcount is a call without -mpopcnt)
           for (; bits != 0; bits &= bits - 1) {
             const int b = std::countr_zero(bits);
-            const std::size_t si = first + static_cast<std::size_t>(b), s = rows[b];
-            V l = xt - Eigen::Map<const V>(x.data() + s * D);
-            const IV S = frame.cell.min_image<D>(l);
-            add_pair(a, values, q, si, s, t, r, l, S);
+            const std::size_t s = rows[b];
+            col.push(x.data(), vel.data(), s, t, pair_key(s, t),
+                     first + static_cast<std::size_t>(b));
           }
         });
-        a.take(values);
+        for (int r = 1; r <= rho_max_; ++r) {
+          PairColumns<D>& col = gathered[static_cast<std::size_t>(r)];
+          evaluate_pairs<D>(pf, col, res);
+          record(a, q[static_cast<std::size_t>(r)], r, res, col.key.data(), col.source.data(),
+                 col.size);
+          col.clear();
+        }
       }
     });
   } else {
@@ -526,7 +532,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     const auto edge_index = get(boost::edge_index, csr);
     run_threads([&](std::atomic<std::size_t>& next, int thread) {
       auto& q = quantiles[static_cast<std::size_t>(thread)];
-      PairValues values(rho_max_);
+      std::vector<EvaluatedPairs> found(static_cast<std::size_t>(rho_max_) + 1);
       std::vector<std::uint32_t> stamp(n, 0);
       std::vector<boost::default_color_type> color(n);
       std::vector<std::int32_t> depth(n, 0);
@@ -549,12 +555,20 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
             lsum[t] = lsum[u] + branch[ei];
             ssum[t] = ssum[u] + shift[ei];
             if (exact && t < s) return;  // each unordered pair once, from its smaller row
-            add_pair(a, values, q, si, s, t, depth[t], lsum[t], ssum[t]);
+            found[static_cast<std::size_t>(depth[t])].push(
+                pair_value<D>(pf, lsum[t], ssum[t], Eigen::Map<const V>(vel.data() + t * D),
+                              Eigen::Map<const V>(vel.data() + s * D)),
+                pair_key(s, t), si);
           };
           queue.clear();
           boost::breadth_first_visit(csr, s, queue, TreeEdgeVisitor<decltype(tree)>(tree), colors);
         }
-        a.take(values);
+        for (int r = 1; r <= rho_max_; ++r) {
+          EvaluatedPairs& p = found[static_cast<std::size_t>(r)];
+          record(a, q[static_cast<std::size_t>(r)], r, p.values, p.key.data(), p.source.data(),
+                 p.size);
+          p.size = 0;
+        }
       }
     });
   }

@@ -13,6 +13,9 @@ namespace granpipe::plugins {
 /// atan2 itself, so the bin is always the one atan2 gives.
 class ThetaBins {
  public:
+  /// Bins up to which discrete_metric's vectorised pair loop finds the bin itself (the
+  /// default 9; more bins take bin() for every pair).
+  static constexpr int kMaxVectorBins = 9;
   explicit ThetaBins(int bins) : bins_(bins), tan_edge_(bins + 1, 0.0) {
     for (int b = 1; b < bins; ++b)
       tan_edge_[b] = std::tan(std::numbers::pi / 2 * static_cast<double>(b) / bins);
@@ -27,6 +30,10 @@ class ThetaBins {
     const double theta = std::atan2(ay, ax) * 180.0 / std::numbers::pi;
     return std::min(bins_ - 1, static_cast<int>(theta / 90.0 * bins_));
   }
+
+  int bins() const { return bins_; }
+  /// tan of edge e (1 <= e < bins), the edge between bins e - 1 and e.
+  double tan_edge(int e) const { return tan_edge_[e]; }
 
  private:
   int bins_;

@@ -145,28 +145,43 @@ class RunningStats {
   /// The moments of a batch of values in two passes (the sum, then the squares about the
   /// mean): no division per value, and at least as accurate as adding them one at a time;
   /// equal to that to rounding. NaN is counted apart, as add() does.
-  static RunningStats of(std::span<const double> values) {
-    RunningStats r;
-    // Summed about the first value, so that an offset far above the spread (positions 1e9
-    // from the origin) costs no digits of the mean.
-    double shift = 0.0, sum = 0.0;
-    for (const double x : values)
-      if (std::isfinite(x)) {
-        shift = x;
-        break;
+  static RunningStats of(std::span<const double> values) { return of_columns<1>({values})[0]; }
+  /// of() of K columns of one length at once, each the same to the bit: the columns' sums run
+  /// side by side, so each add waits on its own column's last, not on the other columns'
+  /// (a column alone is bound by the add's latency, several share it).
+  template <std::size_t K>
+  static std::array<RunningStats, K> of_columns(const std::array<std::span<const double>, K>& c) {
+    std::array<RunningStats, K> r{};
+    const std::size_t size = K > 0 ? c[0].size() : 0;
+    // Summed about each column's first finite value, so that an offset far above the spread
+    // (positions 1e9 from the origin) costs no digits of the mean.
+    std::array<double, K> shift{}, sum{}, m2{};
+    std::array<std::int64_t, K> n{};
+    for (std::size_t k = 0; k < K; ++k)
+      for (const double x : c[k])
+        if (std::isfinite(x)) {
+          shift[k] = x;
+          break;
+        }
+    // A NaN adds +0.0, which leaves a sum unchanged (no sum here is ever -0.0).
+    for (std::size_t i = 0; i < size; ++i)
+      for (std::size_t k = 0; k < K; ++k) {
+        const double x = c[k][i];
+        const bool number = !std::isnan(x);
+        sum[k] += number ? x - shift[k] : 0.0;
+        n[k] += number;
       }
-    for (const double x : values) {
-      if (std::isnan(x)) continue;
-      ++r.n_;
-      sum += x - shift;
+    for (std::size_t k = 0; k < K; ++k) {
+      r[k].n_ = n[k];
+      r[k].nan_count_ = static_cast<std::int64_t>(size) - n[k];
+      if (n[k] > 0) r[k].mean_ = shift[k] + sum[k] / static_cast<double>(n[k]);
     }
-    r.nan_count_ = static_cast<std::int64_t>(values.size()) - r.n_;
-    if (r.n_ == 0) return r;
-    r.mean_ = shift + sum / static_cast<double>(r.n_);
-    double m2 = 0.0;
-    for (const double x : values)
-      if (!std::isnan(x)) m2 += (x - r.mean_) * (x - r.mean_);
-    r.m2_ = m2;
+    for (std::size_t i = 0; i < size; ++i)
+      for (std::size_t k = 0; k < K; ++k) {
+        const double x = c[k][i], d = x - r[k].mean_;
+        m2[k] += std::isnan(x) ? 0.0 : d * d;
+      }
+    for (std::size_t k = 0; k < K; ++k) r[k].m2_ = m2[k];
     return r;
   }
   void merge(const RunningStats& o) {

@@ -5,12 +5,16 @@
 #include <granpipe/graph.hpp>
 #include <granpipe/testing.hpp>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
+#include <tuple>
 
 #include "../batched_bfs.hpp"
+#include "../pair_kernel.hpp"
 #include "../theta_bins.hpp"
 
 using namespace granpipe;
@@ -151,6 +155,136 @@ TEST(DiscreteMetricTest, ThetaBinsAreAtan2sBins) {
     EXPECT_EQ(tb.bin(0.0, 0.0), want(0.0, 0.0));
     EXPECT_EQ(tb.bin(3.0, 0.0), 0);
     EXPECT_EQ(tb.bin(0.0, -3.0), bins - 1);
+  }
+}
+
+// Two doubles are the same value: the same bits, or both NaN (a NaN's payload is not a value).
+bool same(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b) ||
+         (std::isnan(a) && std::isnan(b));
+}
+
+/// Random pairs about the boundaries of `cell` and the extremes evaluate_pairs hands to
+/// pair_reference, each pair's every value compared with pair_reference's bit for bit.
+template <int D>
+void expect_pair_loop_is_reference(const Cell& cell, const Eigen::Matrix<double, D, D>& L,
+                                   bool magnitudes, int bins) {
+  using V = Eigen::Matrix<double, D, 1>;
+  const plugins::ThetaBins tb(bins);
+  const plugins::PairFrame<D> f(cell, L, magnitudes, tb);
+  std::vector<V> ls, vts, vss;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const V width = cell.h().diagonal().head<D>();
+  for (int k = 0; k < 3000; ++k) {  // separations up to 1.5 cells: images on either side
+    V l, vt, vs;
+    for (int a = 0; a < D; ++a) {
+      l[a] = 1.5 * width[a] * u(rng);
+      vt[a] = u(rng);
+      vs[a] = u(rng);
+    }
+    ls.push_back(l);
+    vts.push_back(vt);
+    vss.push_back(vs);
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const V one = V::Constant(0.3), zero = V::Zero();
+  V on_edge = zero;  // exactly on a theta edge (2D) as far as doubles go
+  on_edge[0] = std::cos(std::numbers::pi / 2 * 1 / bins);
+  on_edge[1] = std::sin(std::numbers::pi / 2 * 1 / bins);
+  V axis = zero;
+  axis[0] = 1.0;
+  for (const auto& [l, vt, vs] : std::vector<std::tuple<V, V, V>>{
+           {one, one, one},                            // v-hat = 0: alignment NaN
+           {zero, one, zero},                          // l = 0
+           {V::Constant(1e12 * width[0]), one, zero},  // |fraction| beyond 2^30
+           {one, V::Constant(1e-300), zero},           // v-hat below 2^-250
+           {one, V::Constant(1e300), zero},            // v-hat beyond 2^250
+           {V::Constant(1e-300), one, zero},           // L-bar l below 2^-250
+           {one, V::Constant(nan), zero},              // NaN velocity
+           {V::Constant(nan), one, zero},              // NaN position
+           {V::Constant(inf), one, zero},              // infinite separation
+           {on_edge, one, zero},                       // on a theta edge
+           {axis, one, zero},                          // along an axis
+           {V(-axis), V(-one), one}}) {
+    ls.push_back(l);
+    vts.push_back(vt);
+    vss.push_back(vs);
+  }
+  plugins::PairColumns<D> in;
+  in.reserve_more(ls.size());
+  for (std::size_t i = 0; i < ls.size(); ++i) {  // as rows s = 0 and t = 1
+    double x[2 * D], v[2 * D];
+    for (int a = 0; a < D; ++a) {
+      x[a] = 0.0;
+      x[D + a] = ls[i][a];
+      v[a] = vss[i][a];
+      v[D + a] = vts[i][a];
+    }
+    in.push(x, v, 0, 1, i, i);
+  }
+  plugins::PairResults out;
+  plugins::evaluate_pairs<D>(f, in, out);
+  for (std::size_t i = 0; i < ls.size(); ++i) {
+    const plugins::PairValue p = plugins::pair_reference<D>(f, ls[i], vts[i], vss[i]);
+    SCOPED_TRACE(::testing::Message() << "pair " << i << " l " << ls[i].transpose() << " vt "
+                                      << vts[i].transpose() << " vs " << vss[i].transpose());
+    EXPECT_TRUE(same(out.par[i], p.par)) << out.par[i] << " " << p.par;
+    EXPECT_TRUE(same(out.perp[i], p.perp)) << out.perp[i] << " " << p.perp;
+    EXPECT_TRUE(same(out.align[i], p.align)) << out.align[i] << " " << p.align;
+    EXPECT_TRUE(same(out.length[i], p.length)) << out.length[i] << " " << p.length;
+    EXPECT_EQ(out.ill[i] != 0.0, p.ill);
+    if constexpr (D == 2) {
+      EXPECT_TRUE(same(out.normal[i], p.normal));
+      EXPECT_TRUE(same(out.tangential[i], p.tangential));
+      EXPECT_TRUE(same(out.normal_mf[i], p.normal_mf));
+      EXPECT_TRUE(same(out.tangential_mf[i], p.tangential_mf));
+      EXPECT_EQ(out.bin[i], p.bin);
+    }
+  }
+}
+
+// The vectorised pair loop (pair_kernel.hpp) is an optimisation, not a second definition:
+// for every pair it gives what the SDK's functions give one pair at a time.
+TEST(DiscreteMetricTest, PairLoopGivesTheReferencesBits) {
+  Eigen::Matrix3d h2 = Eigen::Matrix3d::Identity();
+  h2.topLeftCorner<2, 2>() << 10.0, 3.0, 0.0, 8.0;  // sheared
+  Eigen::Matrix3d h3;
+  h3 << 7.0, 1.5, -2.0, 0.0, 6.0, 0.7, 0.0, 0.0, 9.0;
+  const Cell periodic2(2, h2, Eigen::Vector3d(-5, 2, 0), {true, true, false});
+  const Cell walls2(2, h2, Eigen::Vector3d(1e6, -1e6, 0), {true, false, false});
+  const Cell periodic3(3, h3, Eigen::Vector3d(0.5, -3, 8), {true, true, true});
+  Eigen::Matrix2d L2, shear2 = Eigen::Matrix2d::Zero();
+  L2 << 0.013, 0.02, -0.004, -0.01;
+  shear2(0, 1) = 1.0;  // rank-deficient: ill-conditioned pairs along x
+  Eigen::Matrix3d L3;
+  L3 << 0.01, -0.02, 0.003, 0.004, -0.01, 0.002, -0.001, 0.005, 0.0;
+  for (const bool magnitudes : {false, true}) {
+    for (const int bins : {9, 1, 12}) {  // the loop's own bins, and pair_reference's (12 > 9)
+      SCOPED_TRACE(::testing::Message() << "magnitudes " << magnitudes << " bins " << bins);
+      expect_pair_loop_is_reference<2>(periodic2, L2, magnitudes, bins);
+      expect_pair_loop_is_reference<2>(walls2, shear2, magnitudes, bins);
+      expect_pair_loop_is_reference<2>(periodic2, Eigen::Matrix2d::Zero(), magnitudes, bins);
+    }
+    expect_pair_loop_is_reference<3>(periodic3, L3, magnitudes, 1);
+  }
+}
+
+// rows_below is std::lower_bound's count, for every batch size and every position of t.
+TEST(DiscreteMetricTest, RowsBelowIsLowerBound) {
+  std::mt19937_64 rng(3);
+  for (int count = 0; count <= plugins::BatchedBfs::kWidth; ++count) {
+    std::vector<std::size_t> rows(static_cast<std::size_t>(count));
+    std::uniform_int_distribution<std::size_t> pick(0, 400);
+    for (auto& r : rows) r = pick(rng);
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+    const int n = static_cast<int>(rows.size());
+    for (std::size_t t = 0; t <= 402; ++t)
+      ASSERT_EQ(plugins::rows_below(rows.data(), n, t),
+                std::lower_bound(rows.begin(), rows.end(), t) - rows.begin())
+          << count << " " << t;
   }
 }
 
