@@ -17,20 +17,6 @@
 
 namespace granpipe::plugins {
 
-/// How many of the sorted rows[0 .. count) are below t (a batch's sources whose bit a pair
-/// at t keeps): std::lower_bound's answer by a binary search without branches (its
-/// branches, a coin toss for t anywhere in the batch's range, are mispredicted).
-inline int rows_below(const std::size_t* rows, int count, std::size_t t) {
-  if (count == 0) return 0;
-  const std::size_t* base = rows;
-  for (int len = count; len > 1;) {
-    const int half = len / 2;
-    base = base[half - 1] < t ? base + half : base;
-    len -= half;
-  }
-  return static_cast<int>(base - rows) + (*base < t);
-}
-
 class BatchedBfs {
  public:
   static constexpr int kWidth = 64;

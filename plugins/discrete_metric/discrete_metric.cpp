@@ -398,13 +398,19 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
                        g.edges() < std::numeric_limits<std::uint32_t>::max();
   const std::size_t per_chunk = batched ? BatchedBfs::kWidth : kChunk;
   if (batched) {
-    // Batches of 64 consecutive along the Morton curve, each batch in row order: a source's
-    // bit then says whether its row is below a reached vertex's (the pairs counted there).
+    // Batches of 64 consecutive along the Morton curve: sources near each other share most
+    // of their balls.
     sources = morton_order<D>(x, frame.cell, std::move(sources));
-    for (std::size_t first = 0; first < sources.size(); first += per_chunk)
-      std::sort(sources.begin() + static_cast<std::ptrdiff_t>(first),
-                sources.begin() +
-                    static_cast<std::ptrdiff_t>(std::min(sources.size(), first + per_chunk)));
+  }
+  // Each unordered pair once (exact): from its end that comes first along the curve. A
+  // batch's sources are consecutive there, so the sources of a batch before a reached vertex
+  // are its bits below rank[t] - first: one load, where a search among the batch's rows took
+  // a tenth of the plugin.
+  std::vector<std::uint32_t> rank;
+  if (batched && exact) {
+    rank.assign(n, std::numeric_limits<std::uint32_t>::max());
+    for (std::size_t i = 0; i < sources.size(); ++i)
+      rank[sources[i]] = static_cast<std::uint32_t>(i);
   }
   const std::size_t chunks = (sources.size() + per_chunk - 1) / per_chunk;
   std::vector<Accumulator> acc(chunks, Accumulator(rho_max_, bins));
@@ -493,17 +499,25 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
         const int count = static_cast<int>(std::min(per_chunk, sources.size() - first));
         const std::size_t* rows = sources.data() + first;
         bfs.run(rows, count, rho_max_, [&](int r, std::size_t t, std::uint64_t bits) {
-          if (exact) {  // each unordered pair once: only the sources whose rows are below t
-            const int below = rows_below(rows, count, t);
-            bits &= below >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << below) - 1;
+          if (exact) {  // each unordered pair once: the sources before t along the curve
+            const std::int64_t below =
+                static_cast<std::int64_t>(rank[t]) - static_cast<std::int64_t>(first);
+            bits &= below >= 64  ? ~std::uint64_t{0}
+                    : below <= 0 ? std::uint64_t{0}
+                                 : (std::uint64_t{1} << below) - 1;
           }
           PairColumns<D>& col = gathered[static_cast<std::size_t>(r)];
           col.reserve_more(BatchedBfs::kWidth);  // (popcount is a call without -mpopcnt)
+          // The bootstrap's blocks take each pair at its end of the lower row, as the tree
+          // does (found from either end, a pair's values are the same): the end found first
+          // along the curve would bias every block towards one direction.
+          const bool t_owns = exact && rank[t] != std::numeric_limits<std::uint32_t>::max();
           for (; bits != 0; bits &= bits - 1) {
             const int b = std::countr_zero(bits);
             const std::size_t s = rows[b];
-            col.push(x.data(), vel.data(), s, t, pair_key(s, t),
-                     first + static_cast<std::size_t>(b));
+            const std::size_t owner =
+                t_owns && t < s ? rank[t] : first + static_cast<std::size_t>(b);
+            col.push(x.data(), vel.data(), s, t, pair_key(s, t), owner);
           }
         });
         for (int r = 1; r <= rho_max_; ++r) {

@@ -40,9 +40,10 @@ void affine(SyntheticFrame& f, const Eigen::Matrix2d& L) {
 OutputTables run_dm(const SyntheticFrame& f, std::int64_t rho_max = 10, double sample = 1.0,
                     std::int64_t threads = 1, std::int64_t min_contacts = 0,
                     const std::string& normalisation = "mean_field",
-                    const std::string& bfs = "auto") {
+                    const std::string& bfs = "auto", std::int64_t bootstrap = 0) {
   const OutputTables coord = coordination(f, min_contacts);
   ParamValues p;
+  if (bootstrap > 0) p.set("bootstrap", bootstrap);
   p.set("normalisation", normalisation);
   p.set("bfs", bfs);
   p.set("rho_max", rho_max);
@@ -271,23 +272,6 @@ TEST(DiscreteMetricTest, PairLoopGivesTheReferencesBits) {
   }
 }
 
-// rows_below is std::lower_bound's count, for every batch size and every position of t.
-TEST(DiscreteMetricTest, RowsBelowIsLowerBound) {
-  std::mt19937_64 rng(3);
-  for (int count = 0; count <= plugins::BatchedBfs::kWidth; ++count) {
-    std::vector<std::size_t> rows(static_cast<std::size_t>(count));
-    std::uniform_int_distribution<std::size_t> pick(0, 400);
-    for (auto& r : rows) r = pick(rng);
-    std::sort(rows.begin(), rows.end());
-    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
-    const int n = static_cast<int>(rows.size());
-    for (std::size_t t = 0; t <= 402; ++t)
-      ASSERT_EQ(plugins::rows_below(rows.data(), n, t),
-                std::lower_bound(rows.begin(), rows.end(), t) - rows.begin())
-          << count << " " << t;
-  }
-}
-
 // The batched BFS on the quotient graph of a tiny cell (multi-edges through images): each
 // (source, vertex) at distance 1..rho_max reported once, at its all-pairs shortest distance.
 TEST(DiscreteMetricTest, BatchedBfsReachesWhatShortestPathsReach) {
@@ -327,8 +311,8 @@ TEST(DiscreteMetricTest, BatchedBfsReachesWhatShortestPathsReach) {
 
 // Where no path can wrap, bfs: auto takes the batched BFS (64 sources at once, l by minimum
 // image) and differs from the tree's path sums by rounding only: pair counts exactly, every
-// statistic to 1e-12, in an orthogonal and a sheared cell far from the origin; where a path can
-// wrap (a tiny cell), auto is the tree, bit for bit. And in 3D.
+// statistic and bootstrap interval to 1e-12, in an orthogonal and a sheared cell far from the
+// origin; where a path can wrap (a tiny cell), auto is the tree, bit for bit. And in 3D.
 TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
   for (const double tilt : {0.0, 0.4}) {
     // Sizes kept small enough for the sanitizer build (touching_pairs is O(n^2)).
@@ -340,6 +324,12 @@ TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
     for (int rho = 1; rho <= 7; ++rho) EXPECT_EQ(at(a, "pairs", rho), at(t, "pairs", rho));
     EXPECT_GT(at(a, "pairs", 7), 3000.0);
     expect_close(a, t, 1e-12);
+    // The bootstrap's intervals too: each pair in its lower row's block, whichever end the
+    // batched BFS found it from.
+    const OutputTables ab = run_dm(f, 7, 1.0, 1, 1, "mean_field", "auto", 40);
+    const OutputTables tb = run_dm(f, 7, 1.0, 1, 1, "mean_field", "tree", 40);
+    ASSERT_TRUE(ab.find("rho")->has("par_mean_lo"));
+    expect_close(ab, tb, 1e-12);
     // Two threads: the same bits.
     const OutputTables a2 = run_dm(f, 7, 1.0, 2, 1, "mean_field", "auto");
     for (int rho = 1; rho <= 7; ++rho)
