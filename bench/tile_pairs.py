@@ -10,8 +10,11 @@ rows of box/edges). A contact (i, j, shift s) of tile (a, b) joins the copy of j
 ((a + s1) mod K, (b + s2) mod K), through the shift floor((a + s1) / K), floor((b + s2) / K)
 of the K-times-larger cell.
 
-Usage: tile_pairs.py IN.h5 OUT.h5 K [FRAMES]   (Debian's /usr/bin/python3, h5py)
+Usage: tile_pairs.py IN.h5 OUT.h5 K [FRAMES] [--shuffle]   (Debian's /usr/bin/python3, h5py)
   FRAMES: keep the first FRAMES frames only (default all).
+  --shuffle: the particles renumbered in a random order (seeded; the same in every frame),
+  rows still in id order, as a dump sorted by id is once the ids no longer follow space: a
+  tiled frame's rows are otherwise K^2 runs of the input's, near each other tile by tile.
 """
 import sys
 
@@ -44,7 +47,7 @@ def tile_frame(values, edges, ids, contacts, shifts, K, stride):
     return out, tiled_ids, tiled_contacts, tiled_shifts.astype(np.int32), keep
 
 
-def main(src, dst, K, frames=None):
+def main(src, dst, K, frames=None, shuffle=False):
     with h5py.File(src, "r") as f, h5py.File(dst, "w") as g:
         f.copy("h5md", g)
         if f["particles/all/box"].attrs["dimension"] != 2:
@@ -77,6 +80,7 @@ def main(src, dst, K, frames=None):
                              f[f"connectivity/{n}/value"].dtype) for n in contact_cols}
         edges_out = element("particles/all/box/edges", (T, 2, 2), np.float64)
         offset_out = element("particles/all/box/offset", (T, 2), np.float64)
+        order = np.random.default_rng(1).permutation(N) if shuffle else np.arange(N)
         for t in range(T):
             edges = f["particles/all/box/edges/value"][t]
             values = {n: f[f"particles/all/{n}/value"][t] for n in particle_cols}
@@ -84,7 +88,11 @@ def main(src, dst, K, frames=None):
             shifts = f["connectivity/contacts_shift/value"][t]
             tiled, tid, tc, ts, keep = tile_frame(values, edges, ids[t], contacts, shifts, K, stride)
             for n in particle_cols:
-                out[n][t] = tiled[n]
+                out[n][t] = tiled[n][order]
+            if shuffle:  # row k (the particle tiled at row order[k]) becomes id k
+                new_id = np.full(int(tid.max()) + 1, -1, dtype=np.int64)
+                new_id[tid[order]] = np.arange(N)
+                tid, tc = np.arange(N, dtype=np.int64), new_id[tc]
             out_id[t] = tid
             out_c[t, : len(tc)] = tc
             out_s[t, : len(ts)] = ts
@@ -100,6 +108,8 @@ def main(src, dst, K, frames=None):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) not in (4, 5):
+    args = [a for a in sys.argv[1:] if a != "--shuffle"]
+    if len(args) not in (3, 4):
         sys.exit(__doc__)
-    main(sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] if len(sys.argv) > 4 else None)
+    main(args[0], args[1], int(args[2]), args[3] if len(args) > 3 else None,
+         shuffle="--shuffle" in sys.argv[1:])

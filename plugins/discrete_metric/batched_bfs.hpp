@@ -22,7 +22,11 @@ class BatchedBfs {
   static constexpr int kWidth = 64;
 
   /// Copies the graph's adjacency as 32-bit rows (half the bytes per neighbour read).
-  explicit BatchedBfs(const GraphView& g)
+  explicit BatchedBfs(const GraphView& g) : BatchedBfs(g, identity(g.vertices())) {}
+  /// The graph relabelled: vertex i here is row order[i] of g (order a permutation of its
+  /// rows). Neighbours near each other along `order` then sit near each other in memory,
+  /// as a frame's rows need not (a dump's atoms in id order).
+  BatchedBfs(const GraphView& g, const std::vector<std::size_t>& order)
       : begin_(g.vertices() + 1),
         words_(g.vertices()),
         // One slot beyond the vertices: a list full to the last vertex is still written
@@ -30,11 +34,13 @@ class BatchedBfs {
         frontier_list_(g.vertices() + 1),
         next_list_(g.vertices() + 1),
         touched_(g.vertices() + 1) {
+    std::vector<std::uint32_t> label(g.vertices());
+    for (std::size_t i = 0; i < order.size(); ++i) label[order[i]] = static_cast<std::uint32_t>(i);
     adjacency_.reserve(g.edges());
-    for (std::size_t k = 0; k < g.vertices(); ++k) {
-      begin_[k] = static_cast<std::uint32_t>(adjacency_.size());
-      for (std::int64_t e = g.begin(k); e < g.end(k); ++e)
-        adjacency_.push_back(static_cast<std::uint32_t>(g.dst(e)));
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      begin_[i] = static_cast<std::uint32_t>(adjacency_.size());
+      for (std::int64_t e = g.begin(order[i]); e < g.end(order[i]); ++e)
+        adjacency_.push_back(label[static_cast<std::size_t>(g.dst(e))]);
     }
     begin_[g.vertices()] = static_cast<std::uint32_t>(adjacency_.size());
   }
@@ -85,6 +91,11 @@ class BatchedBfs {
   }
 
  private:
+  static std::vector<std::size_t> identity(std::size_t n) {
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = i;
+    return order;
+  }
   /// A vertex's bits, together so that one cache line serves the three tests.
   struct Words {
     std::uint64_t seen = 0, frontier = 0, next = 0;

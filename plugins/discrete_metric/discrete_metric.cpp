@@ -402,15 +402,32 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     // of their balls.
     sources = morton_order<D>(x, frame.cell, std::move(sources));
   }
-  // Each unordered pair once (exact): from its end that comes first along the curve. A
-  // batch's sources are consecutive there, so the sources of a batch before a reached vertex
-  // are its bits below rank[t] - first: one load, where a search among the batch's rows took
-  // a tenth of the plugin.
-  std::vector<std::uint32_t> rank;
-  if (batched && exact) {
-    rank.assign(n, std::numeric_limits<std::uint32_t>::max());
-    for (std::size_t i = 0; i < sources.size(); ++i)
-      rank[sources[i]] = static_cast<std::uint32_t>(i);
+  // The batched BFS's vertices are the rows along the Morton curve (the attached, then the
+  // rest), their positions and velocities copied in that order: a ball's vertices then sit
+  // together in memory, as a frame's rows need not (a dump's atoms in id order; at 10^6
+  // particles the rows' arrays are far beyond the caches). When every attached particle is
+  // a source, the curve is the sources' order, so each unordered pair is counted once from
+  // its end first along it: a batch's sources are consecutive there, and those before a
+  // reached vertex are the bits below its place on the curve minus the batch's first.
+  std::vector<std::size_t> curve;  // curve[i]: the row of BFS vertex i
+  std::vector<double> x_curve, v_curve;
+  if (batched) {
+    if (exact) {
+      curve = sources;
+    } else {
+      for (std::size_t k = 0; k < n; ++k)
+        if (g.degree(k) > 0) curve.push_back(k);
+      curve = morton_order<D>(x, frame.cell, std::move(curve));
+    }
+    for (std::size_t k = 0; k < n; ++k)
+      if (g.degree(k) == 0) curve.push_back(k);
+    x_curve.resize(n * D);
+    v_curve.resize(n * D);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int a = 0; a < D; ++a) {
+        x_curve[i * D + a] = x[curve[i] * D + a];
+        v_curve[i * D + a] = vel[curve[i] * D + a];
+      }
   }
   const std::size_t chunks = (sources.size() + per_chunk - 1) / per_chunk;
   std::vector<Accumulator> acc(chunks, Accumulator(rho_max_, bins));
@@ -492,32 +509,40 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
       auto& q = quantiles[static_cast<std::size_t>(thread)];
       std::vector<PairColumns<D>> gathered(static_cast<std::size_t>(rho_max_) + 1);
       PairResults res;
-      BatchedBfs bfs(g);
+      BatchedBfs bfs(g, curve);
+      std::vector<std::size_t> batch(BatchedBfs::kWidth);  // the sources as BFS vertices
+      std::vector<std::uint32_t> label;                    // sampled: a row's place on the curve
+      if (!exact) {
+        label.resize(n);
+        for (std::size_t i = 0; i < n; ++i) label[curve[i]] = static_cast<std::uint32_t>(i);
+      }
       for (std::size_t c; (c = next.fetch_add(1)) < chunks;) {
         Accumulator& a = acc[c];
         const std::size_t first = c * per_chunk;
         const int count = static_cast<int>(std::min(per_chunk, sources.size() - first));
         const std::size_t* rows = sources.data() + first;
-        bfs.run(rows, count, rho_max_, [&](int r, std::size_t t, std::uint64_t bits) {
+        for (int b = 0; b < count; ++b)
+          batch[static_cast<std::size_t>(b)] = exact ? first + b : label[rows[b]];
+        bfs.run(batch.data(), count, rho_max_, [&](int r, std::size_t tc, std::uint64_t bits) {
+          const std::size_t t = curve[tc];
+          // The pair's owner for the bootstrap's blocks: its end of the lower row, as in the
+          // tree (found from either end, a pair's values are the same); the end first along
+          // the curve would bias every block towards one direction.
+          const bool t_owns = exact && tc < sources.size();
           if (exact) {  // each unordered pair once: the sources before t along the curve
             const std::int64_t below =
-                static_cast<std::int64_t>(rank[t]) - static_cast<std::int64_t>(first);
+                static_cast<std::int64_t>(tc) - static_cast<std::int64_t>(first);
             bits &= below >= 64  ? ~std::uint64_t{0}
                     : below <= 0 ? std::uint64_t{0}
                                  : (std::uint64_t{1} << below) - 1;
           }
           PairColumns<D>& col = gathered[static_cast<std::size_t>(r)];
           col.reserve_more(BatchedBfs::kWidth);  // (popcount is a call without -mpopcnt)
-          // The bootstrap's blocks take each pair at its end of the lower row, as the tree
-          // does (found from either end, a pair's values are the same): the end found first
-          // along the curve would bias every block towards one direction.
-          const bool t_owns = exact && rank[t] != std::numeric_limits<std::uint32_t>::max();
           for (; bits != 0; bits &= bits - 1) {
             const int b = std::countr_zero(bits);
-            const std::size_t s = rows[b];
-            const std::size_t owner =
-                t_owns && t < s ? rank[t] : first + static_cast<std::size_t>(b);
-            col.push(x.data(), vel.data(), s, t, pair_key(s, t), owner);
+            const std::size_t s = rows[b], bs = static_cast<std::size_t>(b);
+            const std::size_t owner = t_owns & (t < s) ? tc : first + bs;
+            col.push(x_curve.data(), v_curve.data(), batch[bs], tc, pair_key(s, t), owner);
           }
         });
         for (int r = 1; r <= rho_max_; ++r) {
