@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -63,6 +64,28 @@ TEST(CellTest, HugeCoordinateOffsetsKeepRelativePrecision) {
   V2 d = V2(off + 99.75, off) - V2(off + 0.25, off);
   c.min_image<2>(d);
   EXPECT_NEAR(d[0], -0.5, 1e-7);
+}
+
+// A separation 10^12 cells long, infinite or NaN (garbage positions): the image count
+// saturates or is 0, never an undefined cast (the sanitizer build checks), and finite
+// separations within int's range are untouched.
+TEST(CellTest, ImageCountsBeyondIntAreDefined) {
+  const Cell c = Cell::orthogonal(2, {0, 0, 0}, {2.0, 3.0, 0}, {true, true, false});
+  Eigen::Vector2d far(2.0e12, -3.0e12);
+  const Eigen::Vector2i n = c.min_image<2>(far);
+  EXPECT_EQ(n[0], -2147483647);
+  EXPECT_EQ(n[1], 2147483647);
+  Eigen::Vector2d bad(std::numeric_limits<double>::infinity(), 1.0);  // inf and 0 inf = NaN
+  const Eigen::Vector2i m = c.min_image<2>(bad);
+  EXPECT_EQ(m[0], -2147483647);
+  EXPECT_EQ(m[1], 0);
+  Eigen::Vector2d w(-1.0e13, 4.5);
+  const Eigen::Vector2i k = c.wrap<2>(w);
+  EXPECT_EQ(k[0], -2147483647);
+  EXPECT_EQ(k[1], 1);
+  Eigen::Vector2d near(2.0 * 1e9 + 0.5, 0.2);  // 10^9 cells: within int
+  EXPECT_EQ(c.min_image<2>(near)[0], -1000000000);
+  EXPECT_NEAR(near[0], 0.5, 1e-6);
 }
 
 TEST(CellTest, RefusesSingularAndBadDimension) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
@@ -9,6 +10,16 @@
 #include "granpipe/error.hpp"
 
 namespace granpipe {
+
+namespace detail {
+/// An image count as an int: saturated at +-(2^31 - 1) and NaN as 0. Counts beyond int's
+/// range (a position or separation 2^31 cells out) are meaningless either way, but a cast
+/// of them is undefined behaviour, and negating INT_MIN too.
+inline int image_count(double x) {
+  constexpr double lim = 2147483647.0;
+  return std::isnan(x) ? 0 : static_cast<int>(std::clamp(x, -lim, lim));
+}
+}  // namespace detail
 
 /// A parallelepiped cell x = origin + h s, s in [0,1)^d, with the cell vectors as the columns
 /// of h (h is upper or lower triangular or general; only invertibility is required).
@@ -83,7 +94,7 @@ class Cell {
     Eigen::Matrix<double, D, 1> s = fractional<D>(x);
     Eigen::Matrix<int, D, 1> n = Eigen::Matrix<int, D, 1>::Zero();
     for (int a = 0; a < D; ++a)
-      if (periodic_[a]) n[a] = static_cast<int>(std::floor(s[a]));
+      if (periodic_[a]) n[a] = detail::image_count(std::floor(s[a]));
     x -= h_.topLeftCorner<D, D>() * n.template cast<double>();
     return n;
   }
@@ -97,7 +108,7 @@ class Cell {
     Eigen::Matrix<double, D, 1> s = hinv_.topLeftCorner<D, D>() * dx;
     Eigen::Matrix<int, D, 1> n = Eigen::Matrix<int, D, 1>::Zero();
     for (int a = 0; a < D; ++a)
-      if (periodic_[a]) n[a] = -static_cast<int>(std::nearbyint(s[a]));
+      if (periodic_[a]) n[a] = -detail::image_count(std::nearbyint(s[a]));
     dx += h_.topLeftCorner<D, D>() * n.template cast<double>();
     return n;
   }
@@ -115,10 +126,10 @@ class Cell {
       for (int q = 0; q < dim_; ++q)
         if (p != q && periodic_[p] && periodic_[q] && reference.periodic(p) &&
             reference.periodic(q))
-          m(p, q) = static_cast<int>(std::nearbyint(t(p, q)));
+          m(p, q) = detail::image_count(std::nearbyint(t(p, q)));
     for (int p = 0; p < dim_; ++p)
       if (periodic_[p] && reference.periodic(p))
-        m(p, p) = static_cast<int>(std::nearbyint(t(p, p)));
+        m(p, p) = detail::image_count(std::nearbyint(t(p, p)));
     const int det =
         static_cast<int>(std::lround(m.topLeftCorner(dim_, dim_).cast<double>().determinant()));
     if (det != 1 && det != -1) return Eigen::Matrix3i::Identity();
