@@ -454,6 +454,22 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   const auto pair_key = [n](std::size_t s, std::size_t t) {
     return static_cast<std::uint64_t>(std::min(s, t)) * n + std::max(s, t);
   };
+  // The bootstrap's per-source sums of m evaluated pairs at distance r (none for a pair whose
+  // source is kNoOwner). Only a chunk's own sources are written while it runs, so that
+  // threads never share one and each source's sums come in one order for any thread count.
+  constexpr std::uint32_t kNoOwner = std::numeric_limits<std::uint32_t>::max();
+  auto add_to_sources = [&](int r, const PairResults& res, const std::uint32_t* source,
+                            std::size_t m) {
+    for (std::size_t i = 0; i < m && !source_stats.empty(); ++i) {
+      if (source[i] == kNoOwner) continue;
+      stats::RunningStats* st =
+          &source_stats[source[i] * per_source + static_cast<std::size_t>(r) * per_rho_stats];
+      st[0].add(res.par[i]);
+      st[1].add(res.perp[i]);
+      st[2].add(res.align[i]);
+      if (!std::isnan(res.par[i])) st[3].add(res.par[i] < 0.0 ? 1.0 : 0.0);
+    }
+  };
   // A chunk's m pairs at distance r, evaluated: into its statistics, the medians' sample and
   // (when the bootstrap is on) its sources' sums, each in the pairs' order.
   auto record = [&](Accumulator& a, stats::HeterogeneityQuantiles& q, int r, const PairResults& res,
@@ -467,14 +483,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     a.ill[r] += ill;
     a.pairs[r] += static_cast<std::int64_t>(m);
     for (std::size_t i = 0; i < m; ++i) q.add(res.par[i], res.perp[i], res.align[i], key[i]);
-    for (std::size_t i = 0; i < m && !source_stats.empty(); ++i) {
-      stats::RunningStats* st =
-          &source_stats[source[i] * per_source + static_cast<std::size_t>(r) * per_rho_stats];
-      st[0].add(res.par[i]);
-      st[1].add(res.perp[i]);
-      st[2].add(res.align[i]);
-      if (!std::isnan(res.par[i])) st[3].add(res.par[i] < 0.0 ? 1.0 : 0.0);
-    }
+    add_to_sources(r, res, source, m);
     if constexpr (D == 2)
       for (std::size_t i = 0; i < m; ++i) {
         const std::size_t k = static_cast<std::size_t>(r) * bins + static_cast<int>(res.bin[i]);
@@ -508,6 +517,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     run_threads([&](std::atomic<std::size_t>& next, int thread) {
       auto& q = quantiles[static_cast<std::size_t>(thread)];
       std::vector<PairColumns<D>> gathered(static_cast<std::size_t>(rho_max_) + 1);
+      std::vector<PairColumns<D>> owned(gathered.size());  // the bootstrap's, counted elsewhere
       PairResults res;
       BatchedBfs bfs(g, curve);
       std::vector<std::size_t> batch(BatchedBfs::kWidth);  // the sources as BFS vertices
@@ -525,10 +535,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
           batch[static_cast<std::size_t>(b)] = exact ? first + b : label[rows[b]];
         bfs.run(batch.data(), count, rho_max_, [&](int r, std::size_t tc, std::uint64_t bits) {
           const std::size_t t = curve[tc];
-          // The pair's owner for the bootstrap's blocks: its end of the lower row, as in the
-          // tree (found from either end, a pair's values are the same); the end first along
-          // the curve would bias every block towards one direction.
-          const bool t_owns = exact && tc < sources.size();
+          const std::uint64_t reached = bits;
           if (exact) {  // each unordered pair once: the sources before t along the curve
             const std::int64_t below =
                 static_cast<std::int64_t>(tc) - static_cast<std::int64_t>(first);
@@ -536,13 +543,27 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
                     : below <= 0 ? std::uint64_t{0}
                                  : (std::uint64_t{1} << below) - 1;
           }
+          // The bootstrap's blocks take a pair at its end of the lower row, as the tree does
+          // (the end first along the curve would bias every block towards one direction). A
+          // source owns the pairs it reaches at a higher row: those it counts, and (exact)
+          // those counted from the other end, evaluated again here for its sums alone.
+          const auto owns = [&](std::size_t s) { return !exact || s < t; };
           PairColumns<D>& col = gathered[static_cast<std::size_t>(r)];
           col.reserve_more(BatchedBfs::kWidth);  // (popcount is a call without -mpopcnt)
-          for (; bits != 0; bits &= bits - 1) {
-            const int b = std::countr_zero(bits);
+          for (std::uint64_t e = bits; e != 0; e &= e - 1) {
+            const int b = std::countr_zero(e);
             const std::size_t s = rows[b], bs = static_cast<std::size_t>(b);
-            const std::size_t owner = t_owns & (t < s) ? tc : first + bs;
-            col.push(x_curve.data(), v_curve.data(), batch[bs], tc, pair_key(s, t), owner);
+            col.push(x_curve.data(), v_curve.data(), batch[bs], tc, pair_key(s, t),
+                     owns(s) ? first + bs : kNoOwner);
+          }
+          if (!exact || source_stats.empty()) return;
+          PairColumns<D>& more = owned[static_cast<std::size_t>(r)];
+          more.reserve_more(BatchedBfs::kWidth);
+          for (std::uint64_t e = reached & ~bits; e != 0; e &= e - 1) {
+            const int b = std::countr_zero(e);
+            const std::size_t s = rows[b], bs = static_cast<std::size_t>(b);
+            if (owns(s))
+              more.push(x_curve.data(), v_curve.data(), batch[bs], tc, pair_key(s, t), first + bs);
           }
         });
         for (int r = 1; r <= rho_max_; ++r) {
@@ -551,6 +572,11 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
           record(a, q[static_cast<std::size_t>(r)], r, res, col.key.data(), col.source.data(),
                  col.size);
           col.clear();
+          PairColumns<D>& more = owned[static_cast<std::size_t>(r)];
+          if (more.size == 0) continue;
+          evaluate_pairs<D>(pf, more, res);
+          add_to_sources(r, res, more.source.data(), more.size);
+          more.clear();
         }
       }
     });

@@ -330,6 +330,8 @@ TEST(DiscreteMetricTest, BatchedBfsAgreesWithTheTreeWhereNoPathWraps) {
     const OutputTables tb = run_dm(f, 7, 1.0, 1, 1, "mean_field", "tree", 40);
     ASSERT_TRUE(ab.find("rho")->has("par_mean_lo"));
     expect_close(ab, tb, 1e-12);
+    // On two threads the same bits: a source's sums are written by its own chunk alone.
+    expect_close(ab, run_dm(f, 7, 1.0, 2, 1, "mean_field", "auto", 40), 0.0);
     // Two threads: the same bits.
     const OutputTables a2 = run_dm(f, 7, 1.0, 2, 1, "mean_field", "auto");
     for (int rho = 1; rho <= 7; ++rho)
