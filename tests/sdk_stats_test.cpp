@@ -1,6 +1,7 @@
 // Heterogeneity statistics against values derived from the definitions.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -515,6 +516,78 @@ TEST(QuantileSketchTest, QuartilesAtOnceAreTheThreeQuantiles) {
           EXPECT_EQ(q[i], want) << n << " " << i;
       }
     }
+}
+
+// Large samples take their six order statistics from one pass (a strided sample's windows):
+// the quartiles must be the sorted values' type-7 quantiles to the bit, for smooth,
+// heavy-tailed, tied, constant and infinite values, sorted input, and an order the stride
+// misleads (every strided element huge: each window misses, selection in all of v).
+TEST(QuantileSketchTest, QuartilesOfLargeSamplesAreTheSortedValues) {
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> g(0, 1);
+  std::cauchy_distribution<double> c(0, 1);
+  std::uniform_int_distribution<int> few(0, 3);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const std::size_t n : {4095, 4096, 4097, 5000, 16384, 20011}) {
+    for (int kind = 0; kind < 7; ++kind) {
+      std::vector<double> v(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        switch (kind) {
+          case 0:
+            v[i] = g(rng);
+            break;
+          case 1:
+            v[i] = c(rng);
+            break;
+          case 2:
+            v[i] = few(rng);
+            break;
+          case 3:
+            v[i] = 2.5;
+            break;
+          case 4:
+            v[i] = i % 5 == 0 ? (i % 2 ? inf : -inf) : g(rng);
+            break;
+          case 5:
+            v[i] = static_cast<double>(i);
+            break;
+          default:
+            v[i] = i % (n / 256) == 0 ? 1e300 : g(rng);
+            break;
+        }
+      }
+      std::vector<double> sorted = v;
+      std::sort(sorted.begin(), sorted.end());
+      stats::QuantileSketch s;
+      for (std::size_t i = 0; i < n; ++i) s.add(v[i], i);
+      const auto q = s.quartiles();
+      for (int k = 0; k < 3; ++k) {
+        const double h = 0.25 * (k + 1) * static_cast<double>(n - 1);
+        const auto lo = static_cast<std::size_t>(std::floor(h));
+        const double want =
+            sorted[lo] + (h - static_cast<double>(lo)) * (sorted[lo + 1] - sorted[lo]);
+        if (std::isnan(want))
+          EXPECT_TRUE(std::isnan(q[k])) << n << " kind " << kind << " q" << k;
+        else
+          EXPECT_EQ(q[k], want) << n << " kind " << kind << " q" << k;
+      }
+      // The order statistics themselves, on v in its own order (the sketch's sample is in
+      // hash order, which no stride misleads): the extremes, and the quartiles' ranks.
+      std::vector<double> w = v;
+      const auto st = stats::detail::order_statistic_pairs<2>(w, {std::size_t{0}, n - 2});
+      EXPECT_EQ(st[0][0], sorted[0]);
+      EXPECT_EQ(st[0][1], sorted[1]);
+      EXPECT_EQ(st[1][0], sorted[n - 2]);
+      EXPECT_EQ(st[1][1], sorted[n - 1]);
+      w = v;
+      const std::array<std::size_t, 3> ranks = {(n - 1) / 4, (n - 1) / 2, 3 * (n - 1) / 4};
+      const auto sq = stats::detail::order_statistic_pairs<3>(w, ranks);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(sq[k][0], sorted[ranks[k]]) << n << " kind " << kind << " rank " << k;
+        EXPECT_EQ(sq[k][1], sorted[ranks[k] + 1]) << n << " kind " << kind << " rank " << k;
+      }
+    }
+  }
 }
 
 // HeterogeneityStats reports medians and interquartile ranges beside the means.

@@ -26,6 +26,64 @@ inline double quantile_in_place(std::vector<double>& v, double q) {
   return *at + (h - static_cast<double>(lo)) * (next - *at);
 }
 
+namespace detail {
+/// For each rank lo[k] (lo[k] + 1 < v.size(), v without NaN): the order statistics lo[k] and
+/// lo[k] + 1, the values std::nth_element puts there, from one pass over v (Floyd and
+/// Rivest's selection): the values between two order statistics of a strided sample of v
+/// that bracket the rank are gathered, about a fifteenth of v, and selected among; a rank its
+/// window misses (an unlucky sample) is selected in all of v. About a third of the time of
+/// std::nth_element on the whole, whose branches a coin toss each. v is reordered.
+template <std::size_t R>
+std::array<std::array<double, 2>, R> order_statistic_pairs(std::vector<double>& v,
+                                                           const std::array<std::size_t, R>& lo) {
+  const std::size_t n = v.size();
+  constexpr std::size_t m = 256, d = 8;  // the sample's size; its ranks each side of a rank
+  std::array<std::array<double, 2>, R> out{};
+  const auto in_all = [&v](std::size_t r) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(r), v.end());
+    return std::array<double, 2>{
+        v[r], *std::min_element(v.begin() + static_cast<std::ptrdiff_t>(r) + 1, v.end())};
+  };
+  if (n < 16 * m) {
+    for (std::size_t k = 0; k < R; ++k) out[k] = in_all(lo[k]);
+    return out;
+  }
+  std::array<double, m> s;
+  for (std::size_t j = 0; j < m; ++j) s[j] = v[j * (n / m)];
+  std::sort(s.begin(), s.end());
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  std::array<double, R> low, high;
+  for (std::size_t k = 0; k < R; ++k) {
+    const std::size_t j = lo[k] * m / n;  // the rank's place in the sample
+    low[k] = j >= d ? s[j - d] : -inf;
+    high[k] = j + 1 + d < m ? s[j + 1 + d] : inf;
+  }
+  // Each window expects (2d + 1) n / m values; room for four times that, the slot past it
+  // taking the writes of values outside (a branch-free filter).
+  const std::size_t cap = 4 * (2 * d + 1) * (n / m);
+  thread_local std::vector<double> window;
+  window.resize(R * (cap + 1));
+  std::array<std::size_t, R> below{}, count{};
+  for (const double x : v)
+    for (std::size_t k = 0; k < R; ++k) {
+      below[k] += x < low[k];
+      window[k * (cap + 1) + std::min(count[k], cap)] = x;
+      count[k] += (x >= low[k]) & (x <= high[k]);
+    }
+  for (std::size_t k = 0; k < R; ++k) {
+    if (count[k] > cap || below[k] > lo[k] || lo[k] + 1 >= below[k] + count[k]) {
+      out[k] = in_all(lo[k]);
+      continue;
+    }
+    double* w = window.data() + k * (cap + 1);
+    const std::size_t r = lo[k] - below[k];
+    std::nth_element(w, w + r, w + count[k]);
+    out[k] = {w[r], *std::min_element(w + r + 1, w + count[k])};
+  }
+  return out;
+}
+}  // namespace detail
+
 /// Quantiles (Hyndman-Fan type 7, numpy's default) of K variables measured together (a pair's
 /// participation, non-conformity and alignment), NaN skipped per variable.
 ///
@@ -95,6 +153,19 @@ class BasicQuantileSketch {
     std::vector<double>& v = sample(var);
     if (v.size() < 8)  // the sides are too short to hold a quartile's two order statistics
       return {quantile_in_place(v, 0.25), quantile_in_place(v, 0.5), quantile_in_place(v, 0.75)};
+    if (v.size() >= 4096) {  // a large sample: the six order statistics from one pass
+      std::array<double, 3> h;
+      std::array<std::size_t, 3> lo;
+      for (int k = 0; k < 3; ++k) {
+        h[k] = 0.25 * (k + 1) * static_cast<double>(v.size() - 1);
+        lo[k] = static_cast<std::size_t>(std::floor(h[k]));
+      }
+      const auto st = detail::order_statistic_pairs<3>(v, lo);
+      std::array<double, 3> q;
+      for (int k = 0; k < 3; ++k)
+        q[k] = st[k][0] + (h[k] - static_cast<double>(lo[k])) * (st[k][1] - st[k][0]);
+      return q;
+    }
     // Type 7 from order statistics lo and lo + 1, both within [first, last): the elements
     // before first are all below them and those from last on all above.
     const auto between = [&v](std::size_t first, std::size_t last, double q) {
