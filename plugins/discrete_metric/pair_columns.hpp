@@ -15,8 +15,9 @@ template <int D>
 struct PairColumns {
   /// Per axis: the raw separation x_t - x_s (before its minimum image) and both velocities.
   std::array<std::vector<double>, D> l, vt, vs;
-  std::vector<std::uint64_t> key;     ///< min(s, t) n + max(s, t): the medians' sample key
-  std::vector<std::uint32_t> source;  ///< the source's index in the sources list
+  std::vector<std::uint64_t> key;  ///< min(s, t) n + max(s, t): the medians' sample key
+  /// The pair's owner for the bootstrap: its index among the sources, or none (the max).
+  std::vector<std::uint32_t> source;
   std::size_t size = 0;
 
   /// Room for k more pairs (the columns only grow: they are kept from chunk to chunk).
