@@ -2,8 +2,10 @@
 // the same bits: pair_reference, one pair at a time through the SDK (Cell::min_image,
 // stats::heterogeneity), and evaluate_pairs, a chunk's gathered pairs column by column in a
 // loop without branches or calls, which the compiler vectorises. The loop keeps the SDK's
-// order of operations, and hands the pairs where the SDK takes another path (components
-// beyond 2^±250, NaN, |fractional coordinate| beyond 2^30) to pair_reference.
+// order of operations, and hands to pair_reference the pairs where the SDK takes another
+// path (components beyond 2^±250, NaN, |fractional coordinate| beyond 2^30) or where it
+// does not follow (within 1e-9 of a theta edge; every pair with normalisation: magnitudes or
+// more than ThetaBins::kMaxVectorBins bins).
 #pragma once
 
 #include "pair_columns.hpp"
