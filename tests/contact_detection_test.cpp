@@ -58,8 +58,9 @@ std::set<Key> detected(const Table& p, const Cell& c) {
     std::array<int, 3> sh{0, 0, 0};
     for (int a = 0; a < d; ++a) sh[a] = s[k * d + a];
     EXPECT_TRUE(out.insert({i[k], j[k], sh}).second) << "a contact found twice";
-    if (k)  // the table's order is the particles', whatever the binning
+    if (k) {  // the table's order is the particles', whatever the binning
       EXPECT_LE(std::make_pair(i[k - 1], j[k - 1]), std::make_pair(i[k], j[k]));
+    }
   }
   return out;
 }
