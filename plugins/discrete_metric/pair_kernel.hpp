@@ -31,10 +31,9 @@
 #define GRANPIPE_VECTOR_WIDTHS
 #endif
 
+// (Clang does not vectorise this loop with or without its own pragma, and warns when asked.)
 #if defined(__GNUC__) && !defined(__clang__)
 #define GRANPIPE_IVDEP _Pragma("GCC ivdep")
-#elif defined(__clang__)
-#define GRANPIPE_IVDEP _Pragma("clang loop vectorize(assume_safety)")
 #else
 #define GRANPIPE_IVDEP
 #endif

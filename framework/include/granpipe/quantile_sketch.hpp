@@ -68,7 +68,7 @@ std::array<std::array<double, 2>, R> order_statistic_pairs(std::vector<double>& 
     for (std::size_t k = 0; k < R; ++k) {
       below[k] += x < low[k];
       window[k * (cap + 1) + std::min(count[k], cap)] = x;
-      count[k] += (x >= low[k]) & (x <= high[k]);
+      count[k] += static_cast<std::size_t>(x >= low[k]) * static_cast<std::size_t>(x <= high[k]);
     }
   for (std::size_t k = 0; k < R; ++k) {
     if (count[k] > cap || below[k] > lo[k] || lo[k] + 1 >= below[k] + count[k]) {
