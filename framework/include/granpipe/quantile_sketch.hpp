@@ -32,7 +32,8 @@ namespace detail {
 /// Rivest's selection): the values between two order statistics of a strided sample of v
 /// that bracket the rank are gathered, about a fifteenth of v, and selected among; a rank its
 /// window misses (an unlucky sample) is selected in all of v. About a third of the time of
-/// std::nth_element on the whole, whose branches a coin toss each. v is reordered.
+/// std::nth_element on the whole, whose branches are each a coin toss. v is reordered. The
+/// windows' buffer is kept per thread (about 0.8 v.size() doubles for R = 3), not freed.
 template <std::size_t R>
 std::array<std::array<double, 2>, R> order_statistic_pairs(std::vector<double>& v,
                                                            const std::array<std::size_t, R>& lo) {
