@@ -8,6 +8,8 @@
 #include "granpipe/error.hpp"
 #include "granpipe/morton_order.hpp"
 
+#include "contact_lanes.hpp"
+
 namespace granpipe::sim::dem {
 
 namespace {
@@ -397,6 +399,92 @@ std::pair<std::size_t, std::size_t> System<D>::pair_range(int t, int T) const {
 }
 
 template <int D>
+template <bool kTrack, class ToJ>
+void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, ToJ&& to_j) {
+  LaneLaw law;
+  law.hertz = material.model == ContactModel::kHertz;
+  law.dashpots = material.has_dashpots();
+  law.kn = material.kn;
+  law.kt = material.kt;
+  law.mu = material.mu;
+  law.gn = material.gn;
+  law.gt = material.gt;
+  law.dt = last_dt_;
+  law.hz = hertz_;
+  if (!contact_lanes_ || !contact_lanes_cover(law)) {
+    for (std::size_t k = lo; k < hi; ++k)
+      pair_force<kTrack>(pairs_[k], f.data(), torque.data(), sums, to_j);
+    return;
+  }
+  ContactLanes<D> b;
+  constexpr int S = ContactLanes<D>::kSpin;
+  for (std::size_t k = lo; k < hi;) {
+    // Stage the pairs within reach, as pair_force reads them; those out of reach are done.
+    b.count = 0;
+    for (; k < hi && b.count < ContactLanes<D>::kCapacity; ++k) {
+      Pair<D>& pr = pairs_[k];
+      const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
+      const Vec<D> branch = x[j] + h * pr.n.template cast<double>() - x[i];
+      const double ri = r[i], rj = r[j];
+      const double reach = ri + rj;
+      const double d2 = branch.squaredNorm();
+      if (d2 >= reach * reach || d2 == 0) {
+        pr.xi.setZero();
+        pr.force.setZero();
+        pr.overlap = 0;
+        continue;
+      }
+      const Vec<D> lb = L * branch;
+      const int e = b.count++;
+      b.pair[e] = k;
+      b.d2[e] = d2;
+      b.ri[e] = ri;
+      b.rj[e] = rj;
+      b.mi[e] = m[i];
+      b.mj[e] = m[j];
+      for (int a = 0; a < D; ++a) {
+        b.branch[a][e] = branch[a];
+        b.lb[a][e] = lb[a];
+        b.ui[a][e] = u[i][a];
+        b.uj[a][e] = u[j][a];
+        b.xi[a][e] = pr.xi[a];
+      }
+      for (int a = 0; a < S; ++a) {
+        b.wi[a][e] = w[i][a];
+        b.wj[a][e] = w[j][a];
+      }
+    }
+    contact_lanes(b, law);
+    // The forces and the sums in pair order, as pair_force adds them.
+    for (int e = 0; e < b.count; ++e) {
+      Pair<D>& pr = pairs_[b.pair[e]];
+      const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
+      Vec<D> on_j;
+      Spin<D> c;
+      for (int a = 0; a < D; ++a) {
+        on_j[a] = b.on_j[a][e];
+        pr.xi[a] = b.xi[a][e];
+      }
+      for (int a = 0; a < S; ++a) c[a] = b.c[a][e];
+      pr.force = on_j;
+      pr.overlap = b.overlap[e];
+      if (b.overlap[e] > 0) {
+        ++sums.contacts;
+        Vec<D> branch;
+        for (int a = 0; a < D; ++a) branch[a] = b.branch[a][e];
+        sums.stress += on_j * branch.transpose();
+        sums.stiffness += b.stiffness[e] * b.d2[e];
+        sums.elastic += b.energy[e];
+        if constexpr (kTrack) sums.force += on_j.norm();
+      }
+      f[i] -= on_j;
+      torque[i] -= b.arm_i[e] * c;
+      to_j(j, on_j, Spin<D>(-b.arm_j[e] * c));
+    }
+  }
+}
+
+template <int D>
 void System<D>::compute_forces() {
   const bool rebuild = needs_rebuild();
   rebuild_due_ = -1;  // what step() found holds for this call only
@@ -415,12 +503,12 @@ void System<D>::compute_forces() {
     for (auto& v : torque) v.setZero();
     sums_ = ContactSums{};  // the contact sums of these positions, gathered with the forces
     if (track) {
-      for (auto& pr : pairs_) pair_force<true>(pr, f.data(), torque.data(), sums_, direct);
+      force_range<true>(0, pairs_.size(), sums_, direct);
       double particle = 0;
       for (const auto& v : f) particle += v.norm();
       unbalance_ = {sums_.force, particle, true};
     } else {
-      for (auto& pr : pairs_) pair_force<false>(pr, f.data(), torque.data(), sums_, direct);
+      force_range<false>(0, pairs_.size(), sums_, direct);
     }
     if (track_power_) {
       power_ = power_part(0, x.size());
@@ -458,11 +546,9 @@ void System<D>::compute_forces() {
     ContactSums sums;
     const auto [lo, hi] = pair_range(t, T);
     if (track)
-      for (std::size_t k = lo; k < hi; ++k)
-        pair_force<true>(pairs_[k], f.data(), torque.data(), sums, to_j);
+      force_range<true>(lo, hi, sums, to_j);
     else
-      for (std::size_t k = lo; k < hi; ++k)
-        pair_force<false>(pairs_[k], f.data(), torque.data(), sums, to_j);
+      force_range<false>(lo, hi, sums, to_j);
     sums_part_[static_cast<std::size_t>(t)] = sums;
   });
   for (const auto& later : later_part_)

@@ -90,6 +90,10 @@ class System {
   void set_track_unbalance(bool on) { track_unbalance_ = on; }
   /// Likewise for power_sums(), which a FIRE relaxation asks for before every step.
   void set_track_power(bool on) { track_power_ = on; }
+  /// The contact law a block of pairs at a time, vectorised (on, the default), or a pair at
+  /// a time through contact_force (contact_law.hpp): the reference the blocks are tested
+  /// against, bit for bit; slower.
+  void set_contact_lanes(bool on) { contact_lanes_ = on; }
   /// FIRE's sums for the current forces and velocities: from the last force computation's
   /// pass when tracked, else taken when asked; either way each thread's range of particles
   /// in turn, so the two agree bit for bit (and equal a plain sum in particle order on one
@@ -194,10 +198,16 @@ class System {
   mutable PowerSums power_;
   mutable bool power_valid_ = false;
   bool track_power_ = false;
+  bool contact_lanes_ = true;
   std::vector<PowerSums> power_parts_;  // each thread's share of power_
   /// The force of one pair, added to f / torque and to the sums (one thread's share).
   /// The force of one pair: i's share into fo / to (the caller's arrays), j's handed to
   /// to_j(j, force, torque), the pair's contact sums into sums (one thread's).
+  /// Pairs [lo, hi): their forces into f / torque (i's) and to_j (j's), their contact sums
+  /// into sums. A block of pairs at a time through contact_lanes (contact_lanes.hpp), or with
+  /// set_contact_lanes(false) a pair at a time through pair_force: the same bits.
+  template <bool kTrack, class ToJ>
+  void force_range(std::size_t lo, std::size_t hi, ContactSums& sums, ToJ&& to_j);
   template <bool kTrack, class ToJ>
   [[gnu::flatten]] void pair_force(Pair<D>& pr, Vec<D>* fo, Spin<D>* to, ContactSums& sums,
                                    ToJ&& to_j) const;
