@@ -420,6 +420,8 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
   constexpr int S = ContactLanes<D>::kSpin;
   for (std::size_t k = lo; k < hi;) {
     // Stage the pairs within reach, as pair_force reads them; those out of reach are done.
+    // (Branch-free staging, every pair written and the block's end moved on by those within
+    // reach, measured slower: 430 against 382 us a step of the paper's packing.)
     b.count = 0;
     for (; k < hi && b.count < ContactLanes<D>::kCapacity; ++k) {
       Pair<D>& pr = pairs_[k];
@@ -455,31 +457,36 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
       }
     }
     contact_lanes(b, law);
-    // The forces and the sums in pair order, as pair_force adds them.
+    // The forces and the sums in pair order, as pair_force adds them; component by
+    // component (a vector assembled in memory from its components and read back whole
+    // stalls on the failed store-to-load forward: a third of the pass).
     for (int e = 0; e < b.count; ++e) {
       Pair<D>& pr = pairs_[b.pair[e]];
       const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
       Vec<D> on_j;
-      Spin<D> c;
+      Spin<D> c, cj;
       for (int a = 0; a < D; ++a) {
         on_j[a] = b.on_j[a][e];
         pr.xi[a] = b.xi[a][e];
+        pr.force[a] = b.on_j[a][e];
       }
-      for (int a = 0; a < S; ++a) c[a] = b.c[a][e];
-      pr.force = on_j;
+      for (int a = 0; a < S; ++a) {
+        c[a] = b.c[a][e];
+        cj[a] = -b.arm_j[e] * b.c[a][e];
+      }
       pr.overlap = b.overlap[e];
       if (b.overlap[e] > 0) {
         ++sums.contacts;
-        Vec<D> branch;
-        for (int a = 0; a < D; ++a) branch[a] = b.branch[a][e];
-        sums.stress += on_j * branch.transpose();
+        for (int q = 0; q < D; ++q)
+          for (int a = 0; a < D; ++a) sums.stress(a, q) += b.on_j[a][e] * b.branch[q][e];
         sums.stiffness += b.stiffness[e] * b.d2[e];
         sums.elastic += b.energy[e];
         if constexpr (kTrack) sums.force += on_j.norm();
       }
-      f[i] -= on_j;
-      torque[i] -= b.arm_i[e] * c;
-      to_j(j, on_j, Spin<D>(-b.arm_j[e] * c));
+      for (int a = 0; a < D; ++a) f[i][a] -= b.on_j[a][e];
+      for (int a = 0; a < S; ++a) torque[i][a] -= b.arm_i[e] * b.c[a][e];
+      (void)c;
+      to_j(j, on_j, cj);
     }
   }
 }
