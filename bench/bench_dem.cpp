@@ -7,6 +7,7 @@
 //   tangential history) on 1 and 2 MPI processes; Hertz-Mindlin (material.model: hertz).
 // Usage: bench_dem [--packing FILE.h5[:FRAME]] [--sizes 1000,10816,100000] [--spheres 10000]
 //                  [--steps 2000] [--threads 1,2] [--procs 1,2] [--no-peers] [--insertion-order]
+//                  [--pair-at-a-time]
 // --packing: a dense 2D packing to shear (the paper's: frame 0 of `granpipe simulate
 // examples/paper/biaxial.yaml`, the state at the end of its compaction); without it, relaxed
 // jittered lattices of --sizes (sparser: about 1.7 contacts per particle).
@@ -15,6 +16,9 @@
 // --no-peers: granpipe alone (--no-lammps is the same).
 // --insertion-order: granpipe keeps the particles in the order they were added, instead of
 // re-sorting them in space at list builds as `granpipe simulate` does (the order's effect).
+// --pair-at-a-time: after each granpipe run, the same with the contact law a pair at a time
+// (System::set_contact_lanes(false), the reference the vectorised blocks give the bits of),
+// and the ratio of the two: the blocks' effect, measured side by side.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -157,7 +161,7 @@ double since(std::chrono::steady_clock::time_point t) {
 /// contacts at the end, neighbour builds during the timed steps, pairs listed at the end).
 template <int D>
 std::vector<double> granpipe_run(const Packing<D>& p, int steps, double dt, double skin,
-                                 int threads, bool spatial_order) {
+                                 int threads, bool spatial_order, bool lanes = true) {
   int fds[2];
   if (pipe(fds) != 0) return {-1, -1, -1, -1, -1};
   const pid_t pid = fork();
@@ -166,6 +170,7 @@ std::vector<double> granpipe_run(const Packing<D>& p, int steps, double dt, doub
     System<D> s = system_of(p, material<D>(), skin);
     s.set_threads(threads);
     s.set_spatial_order(spatial_order);
+    s.set_contact_lanes(lanes);
     s.L(D - 1, D - 1) = -1e-3;  // compression along the last axis, as the peers' fix deform
     s.compute_forces();
     for (int k = 0; k < 100; ++k) s.step(dt);  // warm up: lists, caches
@@ -288,7 +293,7 @@ PeerRun peer_run(const Packing<D>& p, int steps, double dt, double skin, int pro
 
 struct Options {
   int steps = 2000;
-  bool peers = true, spatial_order = true;
+  bool peers = true, spatial_order = true, reference = false;
   std::vector<int> threads = {1, 2}, procs = {1, 2};
   fs::path dir;
 };
@@ -316,6 +321,16 @@ void compare(Packing<D> p, bool relaxed, const Options& o) {
                 ("granpipe " + std::to_string(threads)).c_str(), ps, 1e6 * g[0] / o.steps, g[3],
                 g[1]);
     std::fflush(stdout);
+    if (o.reference) {
+      const auto r = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, false);
+      std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, r[2], 2 * r[2] / n,
+                  ("granpipe " + std::to_string(threads) + " ref").c_str(),
+                  static_cast<double>(n) * o.steps / r[0] / threads, 1e6 * r[0] / o.steps, r[3],
+                  r[1]);
+      std::printf("# %dD N %d, %d thread(s): the law in blocks over a pair at a time: %.2fx\n", D,
+                  n, threads, r[0] / g[0]);
+      std::fflush(stdout);
+    }
   }
   std::printf("# granpipe's list: %.0f pairs, %.2f per contact\n", listed, listed / contacts);
   std::vector<std::pair<int, double>> theirs;
@@ -382,6 +397,8 @@ int main(int argc, char** argv) {
       o.procs = list(argv[++k]);
     } else if (a == "--packing" && k + 1 < argc) {
       packing_file = argv[++k];
+    } else if (a == "--pair-at-a-time") {
+      o.reference = true;
     } else if (a == "--insertion-order") {
       o.spatial_order = false;
     } else if (a == "--no-peers" || a == "--no-lammps") {
