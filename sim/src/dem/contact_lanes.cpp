@@ -22,7 +22,7 @@ namespace {
 // in their order of operations, its branches as selects: a lane computes both sides and
 // keeps the one the reference would take (what the other side computes, an infinity or a
 // NaN, is dropped).
-template <int D, bool kHertz, bool kDashpots>
+template <int D, bool kHertz, bool kDashpots, bool kNorm>
 GRANPIPE_VECTOR_WIDTHS void lanes(ContactLanes<D>& b, const LaneLaw& law) {
   constexpr int S = ContactLanes<D>::kSpin;
   const int count = b.count;
@@ -40,8 +40,11 @@ GRANPIPE_VECTOR_WIDTHS void lanes(ContactLanes<D>& b, const LaneLaw& law) {
   using Out = double(*__restrict)[C];
   In branch_ = b.branch, lb_ = b.lb, ui_ = b.ui, uj_ = b.uj, wi_ = b.wi, wj_ = b.wj;
   Out xi_ = b.xi, on_j_ = b.on_j, c_ = b.c;
-  const double* __restrict d2_ = b.d2, * __restrict ri_ = b.ri, * __restrict rj_ = b.rj, * __restrict mi_ = b.mi, * __restrict mj_ = b.mj;
-  double* __restrict arm_i_ = b.arm_i, * __restrict arm_j_ = b.arm_j, * __restrict overlap_ = b.overlap, * __restrict stiffness_ = b.stiffness, * __restrict energy_ = b.energy;
+  using InLane = const double* __restrict;
+  using OutLane = double* __restrict;
+  InLane d2_ = b.d2, ri_ = b.ri, rj_ = b.rj, mi_ = b.mi, mj_ = b.mj;
+  OutLane arm_i_ = b.arm_i, arm_j_ = b.arm_j, overlap_ = b.overlap, stiffness_ = b.stiffness,
+          energy_ = b.energy, norm_ = b.norm;
   GRANPIPE_IVDEP
   for (int e = 0; e < count; ++e) {
     const double ri = ri_[e], rj = rj_[e];
@@ -161,15 +164,28 @@ GRANPIPE_VECTOR_WIDTHS void lanes(ContactLanes<D>& b, const LaneLaw& law) {
     overlap_[e] = overlap;
     stiffness_[e] = stiffness;
     energy_[e] = energy;
+    if constexpr (kNorm) {
+      double on2 = on_j[0] * on_j[0];
+      for (int a = 1; a < D; ++a) on2 += on_j[a] * on_j[a];
+      norm_[e] = std::sqrt(on2);
+    }
   }
+}
+
+template <int D, bool kNorm>
+void dispatch_law(ContactLanes<D>& b, const LaneLaw& law) {
+  if (law.hertz)
+    law.dashpots ? lanes<D, true, true, kNorm>(b, law) : lanes<D, true, false, kNorm>(b, law);
+  else
+    law.dashpots ? lanes<D, false, true, kNorm>(b, law) : lanes<D, false, false, kNorm>(b, law);
 }
 
 template <int D>
 void dispatch(ContactLanes<D>& b, const LaneLaw& law) {
-  if (law.hertz)
-    law.dashpots ? lanes<D, true, true>(b, law) : lanes<D, true, false>(b, law);
+  if (law.norms)
+    dispatch_law<D, true>(b, law);
   else
-    law.dashpots ? lanes<D, false, true>(b, law) : lanes<D, false, false>(b, law);
+    dispatch_law<D, false>(b, law);
 }
 
 }  // namespace

@@ -37,6 +37,7 @@ struct ContactLanes {
   double overlap[kCapacity];    ///< <= 0 (rounding at the reach): not touching, no force
   double stiffness[kCapacity];  ///< the normal tangent stiffness
   double energy[kCapacity];     ///< the normal spring's elastic energy
+  double norm[kCapacity];       ///< |on_j|, when LaneLaw::norms (the unbalance's sums)
   std::size_t pair[kCapacity];  ///< the pair's index in the list (for the caller)
 };
 
@@ -44,6 +45,7 @@ struct ContactLanes {
 struct LaneLaw {
   bool hertz = false;
   bool dashpots = false;  ///< Material::has_dashpots(): m_eff is needed
+  bool norms = false;     ///< ContactLanes::norm wanted
   double kn = 0, kt = 0, mu = 0, dt = 0;
   double gn = 0, gt = 0;  ///< linear law's damping ratios
   HertzConstants hz;

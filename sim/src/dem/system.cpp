@@ -404,6 +404,7 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
   LaneLaw law;
   law.hertz = material.model == ContactModel::kHertz;
   law.dashpots = material.has_dashpots();
+  law.norms = kTrack;
   law.kn = material.kn;
   law.kt = material.kt;
   law.mu = material.mu;
@@ -481,7 +482,7 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
           for (int a = 0; a < D; ++a) sums.stress(a, q) += b.on_j[a][e] * b.branch[q][e];
         sums.stiffness += b.stiffness[e] * b.d2[e];
         sums.elastic += b.energy[e];
-        if constexpr (kTrack) sums.force += on_j.norm();
+        if constexpr (kTrack) sums.force += b.norm[e];  // on_j.norm(), bit for bit
       }
       for (int a = 0; a < D; ++a) f[i][a] -= b.on_j[a][e];
       for (int a = 0; a < S; ++a) torque[i][a] -= b.arm_i[e] * b.c[a][e];
