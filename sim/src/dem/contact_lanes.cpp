@@ -24,7 +24,6 @@ namespace {
 // NaN, is dropped).
 template <int D, bool kHertz, bool kDashpots, bool kNorm>
 GRANPIPE_VECTOR_WIDTHS void lanes(ContactLanes<D>& b, const LaneLaw& law) {
-  constexpr int S = ContactLanes<D>::kSpin;
   const int count = b.count;
   const double kn_linear = law.kn, kt_linear = law.kt, mu = law.mu, dt = law.dt;
   // The damping's coefficients: 0 for a dashpot the law lacks, which then adds 0 (the
@@ -158,7 +157,6 @@ GRANPIPE_VECTOR_WIDTHS void lanes(ContactLanes<D>& b, const LaneLaw& law) {
       c_[1][e] = n[2] * on_j[0] - n[0] * on_j[2];
       c_[2][e] = n[0] * on_j[1] - n[1] * on_j[0];
     }
-    static_assert(S == (D == 2 ? 1 : 3));
     arm_i_[e] = arm_i;
     arm_j_[e] = arm_j;
     overlap_[e] = overlap;

@@ -465,16 +465,13 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
       Pair<D>& pr = pairs_[b.pair[e]];
       const std::size_t i = static_cast<std::size_t>(pr.i), j = static_cast<std::size_t>(pr.j);
       Vec<D> on_j;
-      Spin<D> c, cj;
+      Spin<D> cj;
       for (int a = 0; a < D; ++a) {
         on_j[a] = b.on_j[a][e];
         pr.xi[a] = b.xi[a][e];
         pr.force[a] = b.on_j[a][e];
       }
-      for (int a = 0; a < S; ++a) {
-        c[a] = b.c[a][e];
-        cj[a] = -b.arm_j[e] * b.c[a][e];
-      }
+      for (int a = 0; a < S; ++a) cj[a] = -b.arm_j[e] * b.c[a][e];
       pr.overlap = b.overlap[e];
       if (b.overlap[e] > 0) {
         ++sums.contacts;
@@ -486,7 +483,6 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
       }
       for (int a = 0; a < D; ++a) f[i][a] -= b.on_j[a][e];
       for (int a = 0; a < S; ++a) torque[i][a] -= b.arm_i[e] * b.c[a][e];
-      (void)c;
       to_j(j, on_j, cj);
     }
   }

@@ -200,14 +200,14 @@ class System {
   bool track_power_ = false;
   bool contact_lanes_ = true;
   std::vector<PowerSums> power_parts_;  // each thread's share of power_
-  /// The force of one pair, added to f / torque and to the sums (one thread's share).
-  /// The force of one pair: i's share into fo / to (the caller's arrays), j's handed to
-  /// to_j(j, force, torque), the pair's contact sums into sums (one thread's).
   /// Pairs [lo, hi): their forces into f / torque (i's) and to_j (j's), their contact sums
-  /// into sums. A block of pairs at a time through contact_lanes (contact_lanes.hpp), or with
-  /// set_contact_lanes(false) a pair at a time through pair_force: the same bits.
+  /// into sums (one thread's share). A block of pairs at a time through contact_lanes
+  /// (src/dem/contact_lanes.hpp), or with set_contact_lanes(false) a pair at a time through
+  /// pair_force: the same bits.
   template <bool kTrack, class ToJ>
   void force_range(std::size_t lo, std::size_t hi, ContactSums& sums, ToJ&& to_j);
+  /// The force of one pair: i's share into fo / to (the caller's arrays), j's handed to
+  /// to_j(j, force, torque), the pair's contact sums into sums (one thread's).
   template <bool kTrack, class ToJ>
   [[gnu::flatten]] void pair_force(Pair<D>& pr, Vec<D>* fo, Spin<D>* to, ContactSums& sums,
                                    ToJ&& to_j) const;
