@@ -164,3 +164,66 @@ TEST(ContactLanes, EveryLawGivesTheReferencesBitsIn3D) {
   for (const Case& c : laws()) expect_same_runs<3>(c, 1, true, 150);
   expect_same_runs<3>(laws()[2], 2, false, 150);
 }
+
+// The extremes: an empty cell, one particle touching its own images, two coincident
+// particles (d2 = 0: no force, as the reference), a pair at rest exactly at its reach, and a
+// NaN spin that spreads through its contacts: each state the same through both paths.
+TEST(ContactLanes, ExtremesGiveTheReferencesBits) {
+  Material m;
+  m.kn = 1e4;
+  m.kt = 1e4;
+  m.mu = 0.5;
+  m.gn = 0.1;
+  auto both = [&](auto&& fill, int steps) {
+    auto run = [&](bool lanes) {
+      System<2> s(Mat<2>::Identity() * 4, Vec<2>::Zero(), m, 0.1);
+      fill(s);
+      s.set_contact_lanes(lanes);
+      s.set_track_unbalance(true);
+      s.compute_forces();
+      for (int k = 0; k < steps; ++k) s.step(1e-3);
+      return s;
+    };
+    System<2> a = run(true), b = run(false);
+    EXPECT_EQ(a.x.size(), b.x.size());
+    EXPECT_EQ(a.pairs().size(), b.pairs().size());
+    if (a.x.size() != b.x.size() || a.pairs().size() != b.pairs().size()) return a;
+    for (std::size_t k = 0; k < a.x.size(); ++k) {
+      EXPECT_TRUE(same(a.x[k], b.x[k])) << k;
+      EXPECT_TRUE(same(a.u[k], b.u[k])) << k;
+      EXPECT_TRUE(same(a.w[k], b.w[k])) << k;
+      EXPECT_TRUE(same(a.f[k], b.f[k])) << k;
+      EXPECT_TRUE(same(a.torque[k], b.torque[k])) << k;
+    }
+    for (std::size_t k = 0; k < a.pairs().size(); ++k) {
+      EXPECT_TRUE(same(a.pairs()[k].force, b.pairs()[k].force)) << k;
+      EXPECT_TRUE(same(a.pairs()[k].xi, b.pairs()[k].xi)) << k;
+    }
+    EXPECT_TRUE(same(a.stress(), b.stress()));
+    EXPECT_TRUE(same(a.unbalanced_force_ratio(), b.unbalanced_force_ratio()));
+    return a;
+  };
+  both([](System<2>&) {}, 3);
+  const System<2> own = both([](System<2>& s) { s.add(1, Vec<2>(2, 2), 2.1); }, 3);
+  EXPECT_GT(own.contacts(), 0u);
+  const System<2> coincident = both(
+      [](System<2>& s) {
+        s.add(1, Vec<2>(1, 1), 0.5);
+        s.add(2, Vec<2>(1, 1), 0.5);
+      },
+      1);
+  EXPECT_EQ(coincident.f[0], Vec<2>::Zero());
+  both(
+      [](System<2>& s) {
+        s.add(1, Vec<2>(1, 1), 0.5);
+        s.add(2, Vec<2>(2, 1), 0.5);  // |branch| = ri + rj exactly
+      },
+      2);
+  const System<2> nan = both(
+      [](System<2>& s) {
+        for (int k = 0; k < 4; ++k) s.add(k + 1, Vec<2>(0.5 + 0.95 * k, 1), 0.5);
+        s.w[1][0] = std::numeric_limits<double>::quiet_NaN();
+      },
+      3);
+  EXPECT_TRUE(std::isnan(nan.u[2][0]) || std::isnan(nan.u[2][1]));
+}
