@@ -419,6 +419,9 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
   }
   ContactLanes<D> b;
   constexpr int S = ContactLanes<D>::kSpin;
+  // The sums in a local, not through the reference: the compiler must assume that a store
+  // to f or torque may change a double it refers to, and would load and store them per pair.
+  ContactSums acc = sums;
   for (std::size_t k = lo; k < hi;) {
     // Stage the pairs within reach, as pair_force reads them; those out of reach are done.
     // (Branch-free staging, every pair written and the block's end moved on by those within
@@ -474,18 +477,19 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
       for (int a = 0; a < S; ++a) cj[a] = -b.arm_j[e] * b.c[a][e];
       pr.overlap = b.overlap[e];
       if (b.overlap[e] > 0) {
-        ++sums.contacts;
+        ++acc.contacts;
         for (int q = 0; q < D; ++q)
-          for (int a = 0; a < D; ++a) sums.stress(a, q) += b.on_j[a][e] * b.branch[q][e];
-        sums.stiffness += b.stiffness[e] * b.d2[e];
-        sums.elastic += b.energy[e];
-        if constexpr (kTrack) sums.force += b.norm[e];  // on_j.norm(), bit for bit
+          for (int a = 0; a < D; ++a) acc.stress(a, q) += b.on_j[a][e] * b.branch[q][e];
+        acc.stiffness += b.stiffness[e] * b.d2[e];
+        acc.elastic += b.energy[e];
+        if constexpr (kTrack) acc.force += b.norm[e];  // on_j.norm(), bit for bit
       }
       for (int a = 0; a < D; ++a) f[i][a] -= b.on_j[a][e];
       for (int a = 0; a < S; ++a) torque[i][a] -= b.arm_i[e] * b.c[a][e];
       to_j(j, on_j, cj);
     }
   }
+  sums = acc;
 }
 
 template <int D>
