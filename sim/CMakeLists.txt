@@ -1,11 +1,11 @@
 # sim/: producers of trajectories: the quasi-static packer and the DEM core (sim/src/dem).
 add_library(granpipe_sim STATIC src/quasistatic_packer.cpp src/dem/system.cpp src/dem/scene_file.cpp
             src/dem/simulation.cpp src/dem/state_archive.cpp src/dem/scene_memory.cpp
-            src/dem/contact_lanes.cpp)
+            src/dem/contact_lanes.cpp src/dem/kick_drift.cpp)
 # The contact law's block loop (contact_lanes.cpp) vectorises only without errno (its square
 # roots) and trapping floating point (its selects), neither of which changes a value; without
 # contraction into FMA its AVX-512 and AVX2 versions give the baseline's bits.
-set_source_files_properties(src/dem/contact_lanes.cpp PROPERTIES COMPILE_OPTIONS
+set_source_files_properties(src/dem/contact_lanes.cpp src/dem/kick_drift.cpp PROPERTIES COMPILE_OPTIONS
                             "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 target_include_directories(granpipe_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(granpipe_sim PUBLIC granpipe_sdk PRIVATE yaml-cpp)

@@ -714,3 +714,29 @@ TEST(DemSystem, ABlockSlidesAtTheFrictionLimit) {
   EXPECT_TRUE(sliding);
   EXPECT_GT(slid, 2 * m.mu * m.kn * 0.01 / m.kt) << "slid well past the elastic range";
 }
+
+// The step's largest move is the largest |u| dt of the step, and NaN when any speed is not
+// finite, whichever thread's range holds it (the blow-up check reads it); with the NaN in
+// the first particle, the last, or none.
+TEST(DemSystem, TheLargestMoveIsExactAndNaNSticky) {
+  for (const int threads : {1, 2})
+    for (const int bad : {-1, 0, 99}) {
+      Material m;
+      m.kn = 1e4;
+      System<2> s(cube<2>(1000), Vec<2>::Zero(), m, 0.1);
+      for (int k = 0; k < 100; ++k)
+        s.add(k + 1, Vec<2>(10.0 * (k % 10) + 5, 10.0 * (k / 10) + 5), 1);
+      s.set_threads(threads);
+      for (int k = 0; k < 100; ++k) s.u[static_cast<std::size_t>(k)] = Vec<2>(1e-3 * k, -2e-3 * k);
+      if (bad >= 0) s.u[static_cast<std::size_t>(bad)][1] = std::nan("");
+      s.compute_forces();
+      const double dt = 1e-3;
+      s.step(dt);
+      if (bad >= 0) {
+        EXPECT_TRUE(std::isnan(s.last_step_largest_move())) << threads << " " << bad;
+      } else {
+        const Vec<2> fastest(1e-3 * 99, -2e-3 * 99);  // no contacts: no force changed it
+        EXPECT_EQ(s.last_step_largest_move(), std::sqrt(fastest.squaredNorm()) * dt) << threads;
+      }
+    }
+}

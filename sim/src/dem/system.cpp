@@ -9,6 +9,7 @@
 #include "granpipe/morton_order.hpp"
 
 #include "contact_lanes.hpp"
+#include "kick_drift.hpp"
 
 namespace granpipe::sim::dem {
 
@@ -631,15 +632,9 @@ void System<D>::step(double dt, const VelocityMix& mix) {
   last_dt_ = dt;
   if (!forces_valid_) compute_forces();
   power_valid_ = false;  // the velocities change
+  // Kick (local damping: each component reduced by alpha |f| against the motion), then
+  // drift: the affine map of the step, then the relative motion.
   const double alpha = material.local_damping;
-  // Each component reduced by alpha |f| against the motion; a body at rest is not damped. The
-  // sign by copysign, not a branch: velocities' signs are random, and the branches were
-  // mispredicted half the time.
-  auto damped = [alpha](double force, double vel) {
-    return alpha > 0 && vel != 0 ? force - alpha * std::copysign(std::abs(force), vel) : force;
-  };
-  // Kick, then drift: the affine map of the step, then the relative motion. Per particle,
-  // so any split over threads gives the same numbers.
   const Mat<D> M = Mat<D>::Identity() + L * dt;
   const std::size_t n = x.size();
   const int T = threads();
@@ -650,43 +645,37 @@ void System<D>::step(double dt, const VelocityMix& mix) {
   const bool track = built_ && !resort_ && x_at_build_.size() == n;
   const Mat<D> F = track ? Mat<D>(Mat<D>(M * h) * h_at_build_.inverse()) : Mat<D>::Identity();
   drift_part_.assign(static_cast<std::size_t>(T), {0.0, 0.0});
+  // Per particle, so any split over threads gives the same numbers (kick_drift.cpp: a loop
+  // the compiler vectorises).
+  KickDrift<D> kd;
+  kd.x = x.data()->data();
+  kd.u = u.data()->data();
+  kd.f = f.data()->data();
+  kd.w = w.data()->data();
+  kd.rotation = rotation.data()->data();
+  kd.torque = torque.data()->data();
+  kd.m = m.data();
+  kd.inertia = inertia.data();
+  kd.r = r.data();
+  kd.x_at_build = track ? x_at_build_.data()->data() : nullptr;
+  kd.M = M;
+  kd.F = F;
+  kd.origin = origin;
+  kd.dt = dt;
+  kd.alpha = alpha;
+  kd.mix = mix.kind == VelocityMix::Kind::kMix    ? MixKind::kMix
+           : mix.kind == VelocityMix::Kind::kStop ? MixKind::kStop
+                                                  : MixKind::kNone;
+  kd.keep = mix.keep;
+  kd.scale = mix.scale;
+  kd.track = track;
   auto integrate = [&](int t) {
-    const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
-    double largest = 0;  // NaN-sticky: a non-finite speed must not compare away
-    double worst = 0, rmax = 0;
-    for (std::size_t p = lo; p < hi; ++p) {
-      const double dt_m = dt / m[p], dt_i = dt / inertia[p];  // a division per body, not per axis
-      if (mix.kind == VelocityMix::Kind::kStop) {
-        u[p].setZero();
-        w[p].setZero();
-      } else if (mix.kind == VelocityMix::Kind::kMix) {
-        for (int a = 0; a < D; ++a) u[p][a] = mix.keep * u[p][a] + mix.scale * f[p][a];
-      }
-      // Component by component, each new velocity in a register: a vector assembled from
-      // components goes through memory, and reading it back whole at once stalled every
-      // particle on a failed store-to-load forward (half of this loop's time, in 2D).
-      const Vec<D> d = x[p] - origin;
-      const Vec<D> d0 = track ? Vec<D>(x_at_build_[p] - origin) : Vec<D>::Zero();
-      double m2 = 0, off2 = 0;
-      for (int a = 0; a < D; ++a) {
-        const double ua = u[p][a] + damped(f[p][a], u[p][a]) * dt_m;
-        u[p][a] = ua;
-        const double xa = origin[a] + M.row(a).dot(d) + ua * dt;
-        x[p][a] = xa;
-        m2 += ua * ua;
-        const double off = xa - origin[a] - F.row(a).dot(d0);
-        off2 += off * off;
-      }
-      for (int a = 0; a < w[p].size(); ++a) {
-        w[p][a] += damped(torque[p][a], w[p][a]) * dt_i;
-        rotation[p][a] += w[p][a] * dt;
-      }
-      if (!(m2 <= largest)) largest = std::isnan(largest) ? largest : m2;
-      worst = std::max(worst, off2);
-      rmax = std::max(rmax, r[p]);
-    }
-    move_part_[static_cast<std::size_t>(t)] = largest;
-    drift_part_[static_cast<std::size_t>(t)] = {worst, rmax};
+    KickDrift<D> range = kd;
+    range.lo = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T);
+    range.hi = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
+    const KickDriftSums got = kick_drift(range);
+    move_part_[static_cast<std::size_t>(t)] = got.largest;
+    drift_part_[static_cast<std::size_t>(t)] = {got.worst, got.rmax};
   };
   if (pool_)
     pool_->run(integrate);
