@@ -54,7 +54,17 @@ System<D> shaken_packing(const Material& m, int n, std::uint64_t seed) {
     for (int a = 0; a < D; ++a) s.u[p][a] = speed(rng);
     for (Eigen::Index a = 0; a < s.w[p].size(); ++a) s.w[p][a] = 10 * speed(rng);
   }
+  // A velocity gradient with every row full (the order of its product with the branch
+  // matters to the bits): shear, compression along one axis, a little spin.
   s.L(0, 1) = 2e-3;
+  s.L(0, 0) = -1e-3;
+  s.L(1, 0) = 5e-4;
+  s.L(D - 1, D - 1) = 1e-3;
+  if constexpr (D == 3) {
+    s.L(0, 2) = 7e-4;
+    s.L(1, 2) = -3e-4;
+    s.L(2, 0) = 2e-4;
+  }
   return s;
 }
 

@@ -30,6 +30,9 @@ GRANPIPE_VECTOR_WIDTHS void lanes(ContactLanes<D>& b, const LaneLaw& law) {
   // reference's test `coefficient > 0 ?` is not a per-lane one, and would not vectorise).
   const double two_gn = law.gn > 0 ? 2.0 * law.gn : 0.0, two_gt = law.gt > 0 ? 2.0 * law.gt : 0.0;
   const double y_eff = law.hz.y_eff, g_eff = law.hz.g_eff;
+  double L[D][D];
+  for (int a = 0; a < D; ++a)
+    for (int q = 0; q < D; ++q) L[a][q] = law.L[a][q];
   const double nd = law.hz.normal_damping > 0 ? law.hz.normal_damping : 0.0,
                td = law.hz.tangential_damping > 0 ? law.hz.tangential_damping : 0.0;
   // Every column by a pointer of its own, none aliasing another (the vectoriser does not
@@ -37,7 +40,7 @@ GRANPIPE_VECTOR_WIDTHS void lanes(ContactLanes<D>& b, const LaneLaw& law) {
   constexpr int C = ContactLanes<D>::kCapacity;
   using In = const double(*__restrict)[C];
   using Out = double(*__restrict)[C];
-  In branch_ = b.branch, lb_ = b.lb, ui_ = b.ui, uj_ = b.uj, wi_ = b.wi, wj_ = b.wj;
+  In branch_ = b.branch, ui_ = b.ui, uj_ = b.uj, wi_ = b.wi, wj_ = b.wj;
   Out xi_ = b.xi, on_j_ = b.on_j, c_ = b.c;
   using InLane = const double* __restrict;
   using OutLane = double* __restrict;
@@ -77,7 +80,12 @@ GRANPIPE_VECTOR_WIDTHS void lanes(ContactLanes<D>& b, const LaneLaw& law) {
         scj[1] = wj2 * pj[0] - wj0 * pj[2];
         scj[2] = wj0 * pj[1] - wj1 * pj[0];
       }
-      for (int a = 0; a < D; ++a) v[a] = ((uj_[a][e] + scj[a]) - (ui_[a][e] + sci[a])) + lb_[a][e];
+      for (int a = 0; a < D; ++a) {
+        // (L branch)[a], in the order of Eigen's product of a fixed-size matrix and vector.
+        double lb = L[a][0] * branch_[0][e];
+        for (int q = 1; q < D; ++q) lb += L[a][q] * branch_[q][e];
+        v[a] = ((uj_[a][e] + scj[a]) - (ui_[a][e] + sci[a])) + lb;
+      }
     }
     const double m_eff = kDashpots ? mi_[e] * mj_[e] / (mi_[e] + mj_[e]) : 0.0;
     // contact_force.

@@ -24,7 +24,6 @@ struct ContactLanes {
   int count = 0;
   // In.
   double branch[D][kCapacity];  ///< from i's centre to j's image
-  double lb[D][kCapacity];      ///< L branch: the cell's velocity field at j's image
   double ui[D][kCapacity], uj[D][kCapacity];
   double wi[kSpin][kCapacity], wj[kSpin][kCapacity];
   double d2[kCapacity], ri[kCapacity], rj[kCapacity], mi[kCapacity], mj[kCapacity];
@@ -48,6 +47,8 @@ struct LaneLaw {
   bool norms = false;     ///< ContactLanes::norm wanted
   double kn = 0, kt = 0, mu = 0, dt = 0;
   double gn = 0, gt = 0;  ///< linear law's damping ratios
+  /// The cell's velocity gradient (its top-left D x D): L branch is the field at j's image.
+  double L[3][3] = {};
   HertzConstants hz;
 };
 

@@ -413,6 +413,8 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
   law.gt = material.gt;
   law.dt = last_dt_;
   law.hz = hertz_;
+  for (int a = 0; a < D; ++a)
+    for (int q = 0; q < D; ++q) law.L[a][q] = L(a, q);
   if (!contact_lanes_ || !contact_lanes_cover(law)) {
     for (std::size_t k = lo; k < hi; ++k)
       pair_force<kTrack>(pairs_[k], f.data(), torque.data(), sums, to_j);
@@ -441,7 +443,6 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
         pr.overlap = 0;
         continue;
       }
-      const Vec<D> lb = L * branch;
       const int e = b.count++;
       b.pair[e] = k;
       b.d2[e] = d2;
@@ -451,7 +452,6 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
       b.mj[e] = m[j];
       for (int a = 0; a < D; ++a) {
         b.branch[a][e] = branch[a];
-        b.lb[a][e] = lb[a];
         b.ui[a][e] = u[i][a];
         b.uj[a][e] = u[j][a];
         b.xi[a][e] = pr.xi[a];
