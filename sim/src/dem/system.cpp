@@ -428,7 +428,8 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
   for (std::size_t k = lo; k < hi;) {
     // Stage the pairs within reach, as pair_force reads them; those out of reach are done.
     // (Branch-free staging, every pair written and the block's end moved on by those within
-    // reach, measured slower: 430 against 382 us a step of the paper's packing.)
+    // reach, measured slower: 430 against 382 us a step of the paper's packing; with the
+    // reach found first in a pass of its own, 390 against 309.)
     b.count = 0;
     for (; k < hi && b.count < ContactLanes<D>::kCapacity; ++k) {
       Pair<D>& pr = pairs_[k];
