@@ -1,5 +1,5 @@
 # The paper: every measure on the full-size biaxial test (10,816 disks) simulated by
-# granpipe simulate examples/paper/biaxial.yaml --out results/paper -j 2 (about 3.5 min here).
+# granpipe simulate examples/paper/biaxial.yaml --out results/paper -j 2 (about 3 min here).
 source:
   format: h5md
   path: ../../results/paper/biaxial.h5   # relative to this file
