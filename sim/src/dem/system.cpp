@@ -648,17 +648,19 @@ void System<D>::step(double dt, const VelocityMix& mix) {
   drift_part_.assign(static_cast<std::size_t>(T), {0.0, 0.0});
   // Per particle, so any split over threads gives the same numbers (kick_drift.cpp: a loop
   // the compiler vectorises).
+  // The vectors' components in a row (an empty vector's data() is null: no member of it).
+  const auto flat = [](auto& v) { return v.empty() ? nullptr : v.front().data(); };
   KickDrift<D> kd;
-  kd.x = x.data()->data();
-  kd.u = u.data()->data();
-  kd.f = f.data()->data();
-  kd.w = w.data()->data();
-  kd.rotation = rotation.data()->data();
-  kd.torque = torque.data()->data();
+  kd.x = flat(x);
+  kd.u = flat(u);
+  kd.f = flat(f);
+  kd.w = flat(w);
+  kd.rotation = flat(rotation);
+  kd.torque = flat(torque);
   kd.m = m.data();
   kd.inertia = inertia.data();
   kd.r = r.data();
-  kd.x_at_build = track ? x_at_build_.data()->data() : nullptr;
+  kd.x_at_build = track ? flat(x_at_build_) : nullptr;
   kd.M = M;
   kd.F = F;
   kd.origin = origin;
