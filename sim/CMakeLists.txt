@@ -19,7 +19,8 @@ install(TARGETS granpipe-pack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(GRANPIPE_BUILD_TESTS)
   add_executable(dem_test tests/dem_contact_test.cpp tests/dem_hertz_test.cpp tests/dem_system_test.cpp
-                          tests/dem_scene_test.cpp tests/dem_contact_lanes_test.cpp)
+                          tests/dem_scene_test.cpp tests/dem_contact_lanes_test.cpp
+                          tests/dem_kick_drift_test.cpp)
   target_link_libraries(dem_test PRIVATE granpipe_sim GTest::gtest_main)
   granpipe_warnings(dem_test)
   gtest_discover_tests(dem_test)
