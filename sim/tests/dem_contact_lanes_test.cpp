@@ -10,24 +10,13 @@
 #include <string>
 
 #include "granpipe_sim/dem/system.hpp"
+#include "same_bits.hpp"
 
 using namespace granpipe::sim::dem;
 
 namespace {
 
-/// Bitwise equal, or both NaN (a NaN's payload may come from either operand of a vector
-/// operation).
-bool same(double a, double b) {
-  if (std::isnan(a) && std::isnan(b)) return true;
-  return std::memcmp(&a, &b, sizeof a) == 0;
-}
-
-template <class V>
-bool same(const V& a, const V& b) {
-  for (Eigen::Index k = 0; k < a.size(); ++k)
-    if (!same(a.coeff(k), b.coeff(k))) return false;
-  return true;
-}
+using test::same;
 
 /// A jittered lattice of spacing 1 in a periodic cube of side n, radii 0.52 +- 0.05 (they
 /// overlap), random velocities and spins, under simple shear: every branch of the law is

@@ -13,15 +13,13 @@
 
 #include "../src/dem/kick_drift.hpp"
 #include "granpipe_sim/dem/types.hpp"
+#include "same_bits.hpp"
 
 using namespace granpipe::sim::dem;
 
 namespace {
 
-bool same(double a, double b) {
-  if (std::isnan(a) && std::isnan(b)) return true;
-  return std::memcmp(&a, &b, sizeof a) == 0;
-}
+using test::same;
 
 template <int D>
 struct Particles {

@@ -1,18 +1,7 @@
 #include "contact_lanes.hpp"
+#include "vector_widths.hpp"
 
 #include <cmath>
-
-// The loop once per x86 vector width, chosen at load time by the CPU (GCC's function
-// multiversioning). This file is compiled without contraction into FMA (-ffp-contract=off),
-// so every width gives the baseline's bits, and without errno and trapping floating point,
-// which the loop's square roots and selects need to vectorise (neither changes a value).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define GRANPIPE_VECTOR_WIDTHS __attribute__((target_clones("avx512f", "avx2", "default")))
-#define GRANPIPE_IVDEP _Pragma("GCC ivdep")
-#else
-#define GRANPIPE_VECTOR_WIDTHS
-#define GRANPIPE_IVDEP
-#endif
 
 namespace granpipe::sim::dem {
 

@@ -1,20 +1,11 @@
 #include "kick_drift.hpp"
+#include "vector_widths.hpp"
 
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-
-// As contact_lanes.cpp: once per x86 vector width, compiled without FMA contraction (every
-// width gives the baseline's bits), errno or trapping floating point.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define GRANPIPE_VECTOR_WIDTHS __attribute__((target_clones("avx512f", "avx2", "default")))
-#define GRANPIPE_IVDEP _Pragma("GCC ivdep")
-#else
-#define GRANPIPE_VECTOR_WIDTHS
-#define GRANPIPE_IVDEP
-#endif
 
 namespace granpipe::sim::dem {
 
