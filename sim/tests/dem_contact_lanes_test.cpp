@@ -18,6 +18,18 @@ namespace {
 
 using test::same;
 
+/// Every particle's position, velocity, spin, force and torque the same bits in a and b
+/// (the first that differs named).
+template <int D>
+::testing::AssertionResult same_particles(const System<D>& a, const System<D>& b) {
+  if (a.x.size() != b.x.size()) return ::testing::AssertionFailure() << "particle counts differ";
+  for (std::size_t k = 0; k < a.x.size(); ++k)
+    if (!same(a.x[k], b.x[k]) || !same(a.u[k], b.u[k]) || !same(a.w[k], b.w[k]) ||
+        !same(a.f[k], b.f[k]) || !same(a.torque[k], b.torque[k]))
+      return ::testing::AssertionFailure() << "particle " << k << " differs";
+  return ::testing::AssertionSuccess();
+}
+
 /// A jittered lattice of spacing 1 in a periodic cube of side n, radii 0.52 +- 0.05 (they
 /// overlap), random velocities and spins, under simple shear: every branch of the law is
 /// taken (opening and closing contacts, sliding, dashpots pulling the force to zero). The
@@ -120,13 +132,7 @@ void expect_same_runs(const Case& c, int threads, bool track, int steps) {
   ASSERT_GT(a.contacts(), a.x.size());
   ASSERT_GT(a.counters().builds, 1);
   ASSERT_EQ(a.id, b.id);
-  for (std::size_t k = 0; k < a.x.size(); ++k) {
-    ASSERT_TRUE(same(a.x[k], b.x[k])) << k;
-    ASSERT_TRUE(same(a.u[k], b.u[k])) << k;
-    ASSERT_TRUE(same(a.w[k], b.w[k])) << k;
-    ASSERT_TRUE(same(a.f[k], b.f[k])) << k;
-    ASSERT_TRUE(same(a.torque[k], b.torque[k])) << k;
-  }
+  ASSERT_TRUE(same_particles(a, b));
   ASSERT_EQ(a.pairs().size(), b.pairs().size());
   std::size_t sliding = 0;  // contacts at the friction limit: the law's slip branch ran
   for (std::size_t k = 0; k < a.pairs().size(); ++k) {
@@ -187,13 +193,7 @@ TEST(ContactLanes, ExtremesGiveTheReferencesBits) {
     EXPECT_EQ(a.x.size(), b.x.size());
     EXPECT_EQ(a.pairs().size(), b.pairs().size());
     if (a.x.size() != b.x.size() || a.pairs().size() != b.pairs().size()) return a;
-    for (std::size_t k = 0; k < a.x.size(); ++k) {
-      EXPECT_TRUE(same(a.x[k], b.x[k])) << k;
-      EXPECT_TRUE(same(a.u[k], b.u[k])) << k;
-      EXPECT_TRUE(same(a.w[k], b.w[k])) << k;
-      EXPECT_TRUE(same(a.f[k], b.f[k])) << k;
-      EXPECT_TRUE(same(a.torque[k], b.torque[k])) << k;
-    }
+    EXPECT_TRUE(same_particles(a, b));
     for (std::size_t k = 0; k < a.pairs().size(); ++k) {
       EXPECT_TRUE(same(a.pairs()[k].force, b.pairs()[k].force)) << k;
       EXPECT_TRUE(same(a.pairs()[k].xi, b.pairs()[k].xi)) << k;
