@@ -14,7 +14,8 @@
 namespace granpipe::sim::dem {
 
 /// A block of pairs within reach (squared distance below (ri + rj)^2 and not 0), one column
-/// per quantity. In: branch to pair. Out: on_j to energy, and xi updated in place.
+/// per quantity. In: branch to mj, and xi; out: on_j to norm, and xi updated in place;
+/// `pair` is the caller's (the law neither reads nor writes it).
 template <int D>
 struct ContactLanes {
   static constexpr int kSpin = D == 2 ? 1 : 3;
