@@ -62,21 +62,56 @@ struct Regular<3> {
 };
 
 /// The orthocentre (weighted circumcentre) c of a simplex and its squared radius
-/// |c - x_0|^2 - w_0, from the linear system 2 (x_i - x_0) . c = |x_i|^2 - |x_0|^2 - w_i + w_0
-/// written relative to x_0 (no cancellation for positions far from the origin).
+/// |c - x_0|^2 - w_0, from the linear system 2 E c' = b with E's rows e_i = x_{i+1} - x_0 and
+/// b_i = |e_i|^2 - w_{i+1} + w_0, written relative to x_0 (no cancellation for positions far
+/// from the origin). Solved by the adjugate, E^-1 = adj(E) / det E, whose columns are cross
+/// products of the rows in 3D: a third of a pivoting LU's cost, for a check that runs on every
+/// simplex of the triangulation. det E is the simplex's signed size times d!, never zero for a
+/// simplex CGAL kept; a sliver's large or infinite centre fails the margin check either way.
 template <int D>
 std::pair<Eigen::Matrix<double, D, 1>, double> orthosphere(
     const std::array<Eigen::Matrix<double, D, 1>, D + 1>& x, const std::array<double, D + 1>& w) {
-  Eigen::Matrix<double, D, D> A;
-  Eigen::Matrix<double, D, 1> b;
+  using V = Eigen::Matrix<double, D, 1>;
+  std::array<V, D> e;
+  V b;
   for (int i = 0; i < D; ++i) {
-    const Eigen::Matrix<double, D, 1> e = x[i + 1] - x[0];
-    A.row(i) = 2.0 * e.transpose();
-    b[i] = e.squaredNorm() - w[i + 1] + w[0];
+    e[i] = x[i + 1] - x[0];
+    b[i] = e[i].squaredNorm() - w[i + 1] + w[0];
   }
-  const Eigen::Matrix<double, D, 1> c = A.fullPivLu().solve(b);
+  V c;
+  if constexpr (D == 2) {
+    const double det = e[0][0] * e[1][1] - e[0][1] * e[1][0];
+    c = (b[0] * V(e[1][1], -e[1][0]) + b[1] * V(-e[0][1], e[0][0])) / (2.0 * det);
+  } else {
+    const V a0 = e[1].cross(e[2]), a1 = e[2].cross(e[0]), a2 = e[0].cross(e[1]);
+    c = (b[0] * a0 + b[1] * a1 + b[2] * a2) / (2.0 * e[0].dot(a0));
+  }
   return {x[0] + c, c.squaredNorm() - w[0]};
 }
+
+/// A flag (x_i, m_ij, c_ijk, c_T) of a tetrahedron: corner i, edge ij, the face opposite l
+/// (ijkl a permutation of 0123), signed by the permutation's parity. All 24, tabled once.
+struct Flag {
+  int i, j, l;
+  double sign;
+};
+constexpr std::array<Flag, 24> flags_of_a_tetrahedron() {
+  std::array<Flag, 24> f{};
+  int n = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 4; ++k) {
+        if (j == i || k == i || k == j) continue;
+        const int l = 6 - i - j - k;
+        const int perm[4] = {i, j, k, l};
+        int inversions = 0;
+        for (int a = 0; a < 4; ++a)
+          for (int b = a + 1; b < 4; ++b) inversions += perm[a] > perm[b];
+        f[n++] = {i, j, l, inversions % 2 ? -1.0 : 1.0};
+      }
+  return f;
+}
+constexpr std::array<Flag, 24> kFlags = flags_of_a_tetrahedron();
 
 /// Each corner's share of a positively oriented simplex in the corners' Laguerre (power)
 /// cells, given its orthocentre cT. The simplex is cut into flag pieces (x_i, m_ij, c_T) in
@@ -122,21 +157,13 @@ std::array<double, D + 1> laguerre_shares(const std::array<Eigen::Matrix<double,
       const int i = l == 0 ? 1 : 0, j = l <= 1 ? 2 : 1, k = l <= 2 ? 3 : 2;
       c[l] = face_centre(i, j, k);
     }
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j)
-        for (int k = 0; k < 4; ++k) {
-          if (j == i || k == i || k == j) continue;
-          const int l = 6 - i - j - k;
-          const int perm[4] = {i, j, k, l};
-          int inversions = 0;
-          for (int a = 0; a < 4; ++a)
-            for (int b = a + 1; b < 4; ++b) inversions += perm[a] > perm[b];
-          Eigen::Matrix3d e;
-          e.col(0) = m[i][j] - x[i];
-          e.col(1) = c[l] - x[i];  // the face ijk is the one opposite l
-          e.col(2) = cT - x[i];
-          share[i] += (inversions % 2 ? -1.0 : 1.0) * e.determinant() / 6.0;
-        }
+    for (const Flag& f : kFlags) {
+      Eigen::Matrix3d e;
+      e.col(0) = m[f.i][f.j] - x[f.i];
+      e.col(1) = c[f.l] - x[f.i];  // the face ijk is the one opposite l
+      e.col(2) = cT - x[f.i];
+      share[f.i] += f.sign * e.determinant() / 6.0;
+    }
   }
   return share;
 }
