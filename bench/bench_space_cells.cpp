@@ -7,6 +7,7 @@
 // worst case of CGAL's exact predicates. Figures, not pass/fail.
 // Usage: bench_space_cells [--sizes 10000,100000] [--reps 3] [--lattice-only]
 #include <spdlog/spdlog.h>
+#include "allocator_policy.hpp"
 
 #include <sstream>
 
@@ -94,6 +95,7 @@ void measure(Bench& b, const Frame& f, int reps) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  granpipe::apply_allocator_policy(argv);  // as granpipe run (GRANPIPE_ALLOCATOR=system: off)
   std::vector<int> sizes = {10000, 100000};
   int reps = 3;
   bool random = true;

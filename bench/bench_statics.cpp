@@ -5,6 +5,7 @@
 // 10% of the sites empty, polydisperse radii and normal contact forces.
 // Usage: bench_statics [--quick]
 #include <spdlog/spdlog.h>
+#include "allocator_policy.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -19,6 +20,7 @@ using namespace granpipe;
 using namespace granpipe::bench;
 
 int main(int argc, char** argv) {
+  granpipe::apply_allocator_policy(argv);  // as granpipe run (GRANPIPE_ALLOCATOR=system: off)
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
   spdlog::set_level(spdlog::level::warn);
   Bench b;

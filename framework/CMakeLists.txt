@@ -16,6 +16,7 @@ add_library(granpipe_core STATIC
   src/pad_to_3d.cpp
   src/rescale_units.cpp
   src/memory_probe.cpp
+  src/allocator_policy.cpp
   src/run_costs.cpp
   src/plugin_loader.cpp
   src/measure_instance.cpp

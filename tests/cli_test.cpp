@@ -255,6 +255,35 @@ TEST(CliTest, ExitCodesScriptsCanRelyOn) {
   }
 }
 
+// The allocator policy (allocator_policy.hpp): set once, by one more exec of the same program,
+// said under -v; a user's own hugetlb tunable is kept, GRANPIPE_ALLOCATOR=system turns it off.
+TEST(CliTest, TheAllocatorPolicyIsSetOnceAndCanBeTurnedOff) {
+  const std::string clean = "env -u GRANPIPE_ALLOCATOR -u GLIBC_TUNABLES ";
+  auto said = [](const test::ShellResult& r) {
+    const auto at = r.out.find("malloc: ");
+    return at == std::string::npos ? std::string("(nothing)")
+                                   : r.out.substr(at, r.out.find('\n', at) - at);
+  };
+  const auto tuned = sh(clean + kBin + " -v plugins");
+  ASSERT_EQ(tuned.code, 0) << tuned.out;
+  EXPECT_NE(said(tuned).find("freed memory kept"), std::string::npos) << said(tuned);
+  EXPECT_NE(said(tuned).find("GLIBC_TUNABLES=glibc.malloc.hugetlb=1"), std::string::npos)
+      << said(tuned);
+  const auto theirs = sh(clean + "GLIBC_TUNABLES=glibc.malloc.arena_max=4 " + kBin + " -v plugins");
+  EXPECT_NE(said(theirs).find("GLIBC_TUNABLES=glibc.malloc.arena_max=4:glibc.malloc.hugetlb=1"),
+            std::string::npos)
+      << said(theirs);
+  const auto kept = sh(clean + "GLIBC_TUNABLES=glibc.malloc.hugetlb=0 " + kBin + " -v plugins");
+  EXPECT_NE(said(kept).find("GLIBC_TUNABLES=glibc.malloc.hugetlb=0"), std::string::npos)
+      << said(kept);
+  const auto off = sh(clean + "GRANPIPE_ALLOCATOR=system " + kBin + " -v plugins");
+  ASSERT_EQ(off.code, 0) << off.out;
+  EXPECT_EQ(said(off), "malloc: the system's defaults");
+  // Exit codes pass through the exec: a usage error is still a usage error.
+  EXPECT_EQ(sh(clean + kBin + " run --no-such-flag").code, sh(kBin + " run --no-such-flag").code);
+  EXPECT_NE(sh(clean + kBin + " run --no-such-flag").code, 0);
+}
+
 // Discovery is not all-or-nothing: `plugins` lists what it refused with the code; a plugin both
 // in two folders resolves by path order with a warning; `run --plugin-path` searches a folder
 // before the pipeline's plugin_path.

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <iostream>
 
+#include "allocator_policy.hpp"
 #include "collective.hpp"
 #include "convert.hpp"
 #include "directory_lock.hpp"
@@ -478,6 +479,7 @@ int granpipe_main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitUsage;
   }
   setup_logging(verbose, quiet);
+  spdlog::debug("{}", allocator_policy_summary());
   std::string cmdline;
   for (int k = 0; k < argc; ++k) cmdline += (k ? " " : "") + std::string(argv[k]);
   if (*run) {
@@ -506,6 +508,7 @@ int granpipe_main(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  apply_allocator_policy(argv);  // may execute granpipe again, so before MPI and threads
   Ranks::init(&argc, &argv);  // under mpirun: MPI, before anything reads argv
   const int rc = granpipe_main(argc, argv);
   Ranks::finalize();

@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "allocator_policy.hpp"
 #include "collective.hpp"
 #include "granpipe/mean_field.hpp"
 #include "granpipe/version.hpp"
@@ -598,6 +599,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   Provenance prov;
   prov.attrs["granpipe_version"] = GRANPIPE_VERSION_STRING;
   prov.attrs["host"] = hostname();
+  prov.attrs["memory_allocator"] = allocator_policy_summary();  // timings depend on it
   prov.attrs["start_time"] = started;
   prov.attrs["end_time"] = now_iso();
   prov.attrs["pipeline_file"] = spec.file.string();

@@ -1,0 +1,29 @@
+#pragma once
+
+#include <string>
+
+namespace granpipe {
+
+/// How granpipe asks glibc's malloc for memory, set once at the start of a process.
+///
+/// A frame's nodes allocate and free their tables and scratch every frame: at 10^6 particles
+/// about 1.5 GB a frame. With glibc's defaults, large blocks are mapped fresh and freed memory
+/// is handed back, so every frame takes its pages from the kernel again, 4 KiB at a time, and
+/// on a virtual machine each such page fault is expensive (about 9 us here: 0.46 GB/s).
+/// Two settings avoid most of it, measured in bench/README.md ("Memory from the kernel"):
+///   - blocks up to 32 MiB (glibc's largest such threshold) come from the heap, and freed
+///     memory stays there for the next frame (mallopt: M_MMAP_THRESHOLD, M_TRIM_THRESHOLD);
+///   - fresh memory comes in transparent huge pages where the kernel offers them ("madvise"
+///     mode), one fault for 2 MiB (the glibc tunable glibc.malloc.hugetlb=1). Tunables are
+///     read only when a process starts, so the process executes itself once more with it set.
+/// Results do not depend on either. The environment variable GRANPIPE_ALLOCATOR=system keeps
+/// glibc's defaults; a GLIBC_TUNABLES of the user's own that names hugetlb is left as it is.
+///
+/// Call first in main(), before MPI or threads start: on success it does not return the first
+/// time (the process image is replaced), and the second time it only sets the mallopt values.
+void apply_allocator_policy(char** argv);
+
+/// What apply_allocator_policy set, in a line for the log (-v) and the run's provenance.
+std::string allocator_policy_summary();
+
+}  // namespace granpipe
