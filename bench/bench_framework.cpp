@@ -3,13 +3,16 @@
 //  2. coordination throughput (particles/s) and peak memory at 10^4 and 10^6 particles;
 //  3. contact detection from geometry (io/) at 10^4 and 10^6 disks and 10^5 spheres;
 //  4. pipeline-file validation (parse + build_dag) at 10^3..1.75*10^5 nodes: it must scale
-//     linearly (a sort inside Kahn's loop once made it quadratic).
+//     linearly (a sort inside Kahn's loop once made it quadratic);
+//  5. memory from the kernel: writing 256 MiB of fresh pages (4 KiB, and transparent huge
+//     pages where the kernel offers them) against writing it again, the cost behind
+//     allocator_policy.hpp.
 // Usage: bench_framework [--quick]
 #include <spdlog/spdlog.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include "allocator_policy.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -19,6 +22,7 @@
 #include <random>
 
 #include "../plugins/coordination/coordination.hpp"
+#include "allocator_policy.hpp"
 #include "granpipe_io/contact_detection.hpp"
 #include "granpipe_io/h5md_reader.hpp"
 #include "granpipe_io/h5md_writer.hpp"
@@ -193,6 +197,30 @@ void detection_throughput(int side, int dim) {
       peak_rss_kib() / 1024.0);
 }
 
+/// Writes a fresh anonymous mapping of 256 MiB a byte every 4 KiB, then all of it again; with
+/// `huge`, the mapping is advised for transparent huge pages first. Prints GB/s and the cost
+/// of a 4 KiB page, fresh and reused.
+void fresh_memory(bool huge) {
+  const std::size_t n = std::size_t{256} << 20;
+  void* m = mmap(nullptr, n, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (m == MAP_FAILED) return;
+  const bool advised = huge && madvise(m, n, MADV_HUGEPAGE) == 0;
+  auto* p = static_cast<volatile char*>(m);
+  auto t0 = Clock::now();
+  for (std::size_t i = 0; i < n; i += 4096) p[i] = 1;
+  const double fresh = seconds_since(t0);
+  t0 = Clock::now();
+  for (std::size_t i = 0; i < n; i += 4096) p[i] = 2;
+  const double again = seconds_since(t0);
+  munmap(m, n);
+  const double pages = static_cast<double>(n / 4096);
+  std::printf(
+      "memory from the kernel, %-22s fresh %7.2f GB/s (%6.2f us a 4 KiB page), "
+      "written again %7.3f us a page\n",
+      huge ? (advised ? "huge pages advised:" : "huge pages refused:") : "4 KiB pages:",
+      static_cast<double>(n) / fresh / 1e9, 1e6 * fresh / pages, 1e6 * again / pages);
+}
+
 }  // namespace
 
 /// Parses and validates a pipeline of `nodes` bench_trivial nodes, every one wanted.
@@ -263,6 +291,10 @@ int main(int argc, char** argv) {
     }
     int st = 0;
     waitpid(pid, &st, 0);
+  }
+  for (int round = 0; round < 2; ++round) {  // the first huge pages may wait for compaction
+    fresh_memory(false);
+    fresh_memory(true);
   }
   fs::remove_all(work);
   return 0;

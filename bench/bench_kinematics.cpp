@@ -4,10 +4,10 @@
 // loader, on the jittered-lattice packings of bench_measures.hpp. Figures, not pass/fail.
 // Usage: bench_kinematics [--quick]
 #include <spdlog/spdlog.h>
-#include "allocator_policy.hpp"
 
 #include <cmath>
 
+#include "allocator_policy.hpp"
 #include "bench_measures.hpp"
 
 using namespace granpipe;

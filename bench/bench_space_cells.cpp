@@ -7,10 +7,10 @@
 // worst case of CGAL's exact predicates. Figures, not pass/fail.
 // Usage: bench_space_cells [--sizes 10000,100000] [--reps 3] [--lattice-only]
 #include <spdlog/spdlog.h>
-#include "allocator_policy.hpp"
 
 #include <sstream>
 
+#include "allocator_policy.hpp"
 #include "bench_measures.hpp"
 #include "granpipe_sim/dem/system.hpp"
 

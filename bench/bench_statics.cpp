@@ -5,7 +5,6 @@
 // 10% of the sites empty, polydisperse radii and normal contact forces.
 // Usage: bench_statics [--quick]
 #include <spdlog/spdlog.h>
-#include "allocator_policy.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -14,6 +13,7 @@
 #include <random>
 #include <string>
 
+#include "allocator_policy.hpp"
 #include "bench_measures.hpp"
 
 using namespace granpipe;
