@@ -266,7 +266,12 @@ TEST(CliTest, TheAllocatorPolicyIsSetOnceAndCanBeTurnedOff) {
   };
   const auto tuned = sh(clean + kBin + " -v plugins");
   ASSERT_EQ(tuned.code, 0) << tuned.out;
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan's allocator answers mallopt with 0: the log says so rather than claim the thresholds.
+  EXPECT_NE(said(tuned).find("refused the thresholds"), std::string::npos) << said(tuned);
+#else
   EXPECT_NE(said(tuned).find("freed memory kept"), std::string::npos) << said(tuned);
+#endif
   EXPECT_NE(said(tuned).find("GLIBC_TUNABLES=glibc.malloc.hugetlb=1"), std::string::npos)
       << said(tuned);
   const auto theirs = sh(clean + "GLIBC_TUNABLES=glibc.malloc.arena_max=4 " + kBin + " -v plugins");

@@ -9,8 +9,12 @@
 namespace granpipe {
 
 namespace {
+
 constexpr const char* kMarker = "GRANPIPE_ALLOCATOR";
-bool g_tuned = false;  // the mallopt values are set
+
+enum class Policy { kSystem, kTuned, kRefused };
+Policy g_policy = Policy::kSystem;
+
 }  // namespace
 
 void apply_allocator_policy(char** argv) {
@@ -18,28 +22,45 @@ void apply_allocator_policy(char** argv) {
   if (mode && std::string(mode) == "system") return;
 #if defined(__GLIBC__)
   if (!mode) {
-    // First start: set the tunable and become the same program again. The marker stops a
-    // second round; if the exec fails, the run goes on with the mallopt values alone.
+    // First start: set the tunable and become the same program again; the marker stops a
+    // second round. If the exec fails, the tunable is taken back (this process did not start
+    // with it) and the run goes on with the mallopt values alone.
     const char* have = std::getenv("GLIBC_TUNABLES");
-    std::string tunables = have ? have : "";
-    if (tunables.find("glibc.malloc.hugetlb") == std::string::npos) {
-      tunables += (tunables.empty() ? "" : ":") + std::string("glibc.malloc.hugetlb=1");
-      ::setenv("GLIBC_TUNABLES", tunables.c_str(), 1);
-      ::setenv(kMarker, "tuned", 1);
-      ::execv("/proc/self/exe", argv);
-    }
+    const std::string theirs = have ? have : "";
     ::setenv(kMarker, "tuned", 1);
+    if (theirs.find("glibc.malloc.hugetlb") == std::string::npos) {
+      const std::string ours = theirs + (theirs.empty() ? "" : ":") + "glibc.malloc.hugetlb=1";
+      ::setenv("GLIBC_TUNABLES", ours.c_str(), 1);
+      ::execv("/proc/self/exe", argv);
+      if (have)
+        ::setenv("GLIBC_TUNABLES", theirs.c_str(), 1);
+      else
+        ::unsetenv("GLIBC_TUNABLES");
+    }
   }
-  g_tuned = mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1 && mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+  // A sanitizer's allocator answers mallopt with 0 and keeps its own ways.
+  const bool set =
+      mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1 && mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+  g_policy = set ? Policy::kTuned : Policy::kRefused;
+#else
+  (void)argv;
 #endif
 }
 
 std::string allocator_policy_summary() {
   const char* t = std::getenv("GLIBC_TUNABLES");
-  if (!g_tuned) return "malloc: the system's defaults";
-  return "malloc: blocks up to 32 MiB from the heap, freed memory kept for the next frame; "
-         "GLIBC_TUNABLES=" +
-         std::string(t ? t : "(none)");
+  const std::string tunables = "GLIBC_TUNABLES=" + std::string(t ? t : "(none)");
+  switch (g_policy) {
+    case Policy::kTuned:
+      return "malloc: blocks up to 32 MiB from the heap, freed memory kept for the next "
+             "frame; " +
+             tunables;
+    case Policy::kRefused:
+      return "malloc: this allocator refused the thresholds (a sanitizer's?); " + tunables;
+    case Policy::kSystem:
+      break;
+  }
+  return "malloc: the system's defaults";
 }
 
 }  // namespace granpipe
