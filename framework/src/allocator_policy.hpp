@@ -7,9 +7,11 @@ namespace granpipe {
 /// How granpipe asks glibc's malloc for memory, set once at the start of a process.
 ///
 /// A frame's nodes allocate and free their tables and scratch every frame: at 10^6 particles
-/// about 1.5 GB a frame. With glibc's defaults, large blocks are mapped fresh and freed memory
-/// is handed back, so every frame takes its pages from the kernel again, 4 KiB at a time, and
-/// on a virtual machine each such page fault is expensive (about 9 us here: 0.46 GB/s).
+/// about 1.5 GB a frame. Columns of 4 MiB and more come from large_buffer.hpp (huge pages,
+/// recycled); the rest (smaller columns, plugins' scratch, CGAL, HDF5) from malloc. With
+/// glibc's defaults, malloc maps large blocks fresh and hands freed memory back, so every
+/// frame takes those pages from the kernel again, 4 KiB at a time, and on a virtual machine
+/// each such page fault is expensive (about 8-9 us here: 0.49 GB/s, bench_framework).
 /// Two settings avoid most of it, measured in bench/README.md ("Memory from the kernel"):
 ///   - blocks up to 32 MiB (glibc's largest such threshold) come from the heap, and freed
 ///     memory stays there for the next frame (mallopt: M_MMAP_THRESHOLD, M_TRIM_THRESHOLD);
