@@ -259,13 +259,13 @@ TEST(CliTest, ExitCodesScriptsCanRelyOn) {
 // said under -v; a user's own hugetlb tunable is kept, GRANPIPE_ALLOCATOR=system turns it off.
 TEST(CliTest, TheAllocatorPolicyIsSetOnceAndCanBeTurnedOff) {
   const std::string clean = "env -u GRANPIPE_ALLOCATOR -u GLIBC_TUNABLES ";
+  const std::string run = " -v run /nonexistent/pipeline.yaml";  // logs the line, then fails
   auto said = [](const test::ShellResult& r) {
     const auto at = r.out.find("malloc: ");
     return at == std::string::npos ? std::string("(nothing)")
                                    : r.out.substr(at, r.out.find('\n', at) - at);
   };
-  const auto tuned = sh(clean + kBin + " -v plugins");
-  ASSERT_EQ(tuned.code, 0) << tuned.out;
+  const auto tuned = sh(clean + kBin + run);
 #if defined(__SANITIZE_ADDRESS__)
   // ASan's allocator answers mallopt with 0: the log says so rather than claim the thresholds.
   EXPECT_NE(said(tuned).find("refused the thresholds"), std::string::npos) << said(tuned);
@@ -274,19 +274,22 @@ TEST(CliTest, TheAllocatorPolicyIsSetOnceAndCanBeTurnedOff) {
 #endif
   EXPECT_NE(said(tuned).find("GLIBC_TUNABLES=glibc.malloc.hugetlb=1"), std::string::npos)
       << said(tuned);
-  const auto theirs = sh(clean + "GLIBC_TUNABLES=glibc.malloc.arena_max=4 " + kBin + " -v plugins");
+  // The exec keeps the exit code scripts rely on: the missing pipeline is still a usage error.
+  EXPECT_EQ(tuned.code, sh("GRANPIPE_ALLOCATOR=system " + kBin + run).code);
+  EXPECT_EQ(tuned.code, 2) << tuned.out;
+  const auto theirs = sh(clean + "GLIBC_TUNABLES=glibc.malloc.arena_max=4 " + kBin + run);
   EXPECT_NE(said(theirs).find("GLIBC_TUNABLES=glibc.malloc.arena_max=4:glibc.malloc.hugetlb=1"),
             std::string::npos)
       << said(theirs);
-  const auto kept = sh(clean + "GLIBC_TUNABLES=glibc.malloc.hugetlb=0 " + kBin + " -v plugins");
+  const auto kept = sh(clean + "GLIBC_TUNABLES=glibc.malloc.hugetlb=0 " + kBin + run);
   EXPECT_NE(said(kept).find("GLIBC_TUNABLES=glibc.malloc.hugetlb=0"), std::string::npos)
       << said(kept);
-  const auto off = sh(clean + "GRANPIPE_ALLOCATOR=system " + kBin + " -v plugins");
-  ASSERT_EQ(off.code, 0) << off.out;
+  const auto off = sh(clean + "GRANPIPE_ALLOCATOR=system " + kBin + run);
   EXPECT_EQ(said(off), "malloc: the system's defaults");
-  // Exit codes pass through the exec: a usage error is still a usage error.
-  EXPECT_EQ(sh(clean + kBin + " run --no-such-flag").code, sh(kBin + " run --no-such-flag").code);
-  EXPECT_NE(sh(clean + kBin + " run --no-such-flag").code, 0);
+  // Subcommands that read no frames do not start again: no tunable of ours.
+  const auto quick = sh(clean + kBin + " -v plugins");
+  ASSERT_EQ(quick.code, 0) << quick.out;
+  EXPECT_EQ(said(quick).find("hugetlb"), std::string::npos) << said(quick);
 }
 
 // Discovery is not all-or-nothing: `plugins` lists what it refused with the code; a plugin both

@@ -21,7 +21,12 @@ void apply_allocator_policy(char** argv) {
   const char* mode = std::getenv(kMarker);
   if (mode && std::string(mode) == "system") return;
 #if defined(__GLIBC__)
-  if (!mode) {
+  // Only the subcommands that go through frames start again: the exec loads the program's
+  // libraries a second time (20-70 ms here), which `inspect` or `--version` should not pay.
+  bool frames = false;
+  for (char** a = argv + 1; *a; ++a)
+    frames = frames || std::string(*a) == "run" || std::string(*a) == "simulate";
+  if (!mode && frames) {
     // First start: set the tunable and become the same program again; the marker stops a
     // second round. If the exec fails, the tunable is taken back (this process did not start
     // with it) and the run goes on with the mallopt values alone.

@@ -17,7 +17,8 @@ namespace granpipe {
 ///     memory stays there for the next frame (mallopt: M_MMAP_THRESHOLD, M_TRIM_THRESHOLD);
 ///   - fresh memory comes in transparent huge pages where the kernel offers them ("madvise"
 ///     mode), one fault for 2 MiB (the glibc tunable glibc.malloc.hugetlb=1). Tunables are
-///     read only when a process starts, so the process executes itself once more with it set.
+///     read only when a process starts, so `run` and `simulate` (an argument of that name)
+///     execute the program once more with it set.
 /// Results do not depend on either. The environment variable GRANPIPE_ALLOCATOR=system keeps
 /// glibc's defaults; a GLIBC_TUNABLES of the user's own that names hugetlb is left as it is.
 ///
