@@ -17,16 +17,11 @@ Policy g_policy = Policy::kSystem;
 
 }  // namespace
 
-void apply_allocator_policy(char** argv) {
+void apply_allocator_policy(char** argv, bool start_again) {
   const char* mode = std::getenv(kMarker);
   if (mode && std::string(mode) == "system") return;
 #if defined(__GLIBC__)
-  // Only the subcommands that go through frames start again: the exec loads the program's
-  // libraries a second time (20-70 ms here), which `inspect` or `--version` should not pay.
-  bool frames = false;
-  for (char** a = argv + 1; *a; ++a)
-    frames = frames || std::string(*a) == "run" || std::string(*a) == "simulate";
-  if (!mode && frames) {
+  if (!mode && start_again) {
     // First start: set the tunable and become the same program again; the marker stops a
     // second round. If the exec fails, the tunable is taken back (this process did not start
     // with it) and the run goes on with the mallopt values alone.
@@ -49,6 +44,7 @@ void apply_allocator_policy(char** argv) {
   g_policy = set ? Policy::kTuned : Policy::kRefused;
 #else
   (void)argv;
+  (void)start_again;
 #endif
 }
 

@@ -17,14 +17,16 @@ namespace granpipe {
 ///     memory stays there for the next frame (mallopt: M_MMAP_THRESHOLD, M_TRIM_THRESHOLD);
 ///   - fresh memory comes in transparent huge pages where the kernel offers them ("madvise"
 ///     mode), one fault for 2 MiB (the glibc tunable glibc.malloc.hugetlb=1). Tunables are
-///     read only when a process starts, so `run` and `simulate` (an argument of that name)
-///     execute the program once more with it set.
+///     read only when a process starts, so with `start_again` the process executes itself
+///     once more with it set (main: for `run` and `simulate`; the second load of the
+///     libraries costs 20-70 ms, which `inspect` or `--version` should not pay).
 /// Results do not depend on either. The environment variable GRANPIPE_ALLOCATOR=system keeps
 /// glibc's defaults; a GLIBC_TUNABLES of the user's own that names hugetlb is left as it is.
 ///
-/// Call first in main(), before MPI or threads start: on success it does not return the first
-/// time (the process image is replaced), and the second time it only sets the mallopt values.
-void apply_allocator_policy(char** argv);
+/// Call first in main(), before MPI or threads start: when it starts again it does not return
+/// the first time (the process image is replaced), and the second time it only sets the
+/// mallopt values.
+void apply_allocator_policy(char** argv, bool start_again);
 
 /// What apply_allocator_policy set, in a line for the log (-v) and the run's provenance.
 std::string allocator_policy_summary();

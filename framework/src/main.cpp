@@ -508,7 +508,12 @@ int granpipe_main(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  apply_allocator_policy(argv);  // may execute granpipe again, so before MPI and threads
+  // The subcommands that go through frames start again with huge pages (an argument of that
+  // name; a file called `run` costs one needless exec). Before MPI and threads.
+  bool frames = false;
+  for (int k = 1; k < argc; ++k)
+    frames = frames || std::string(argv[k]) == "run" || std::string(argv[k]) == "simulate";
+  apply_allocator_policy(argv, frames);
   Ranks::init(&argc, &argv);  // under mpirun: MPI, before anything reads argv
   const int rc = granpipe_main(argc, argv);
   Ranks::finalize();
