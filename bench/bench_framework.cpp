@@ -251,7 +251,7 @@ void pipeline_validation(int nodes, const fs::path& work) {
 }
 
 int main(int argc, char** argv) {
-  granpipe::apply_allocator_policy(argv, true);  // as granpipe run (GRANPIPE_ALLOCATOR=system: off)
+  granpipe::apply_allocator_policy(argv, true);  // as granpipe run sets malloc
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
   spdlog::set_level(spdlog::level::warn);
   const fs::path work = fs::temp_directory_path() / ("granpipe_bench_" + std::to_string(getpid()));

@@ -95,7 +95,7 @@ void measure(Bench& b, const Frame& f, int reps) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  granpipe::apply_allocator_policy(argv, true);  // as granpipe run (GRANPIPE_ALLOCATOR=system: off)
+  granpipe::apply_allocator_policy(argv, true);  // as granpipe run sets malloc
   std::vector<int> sizes = {10000, 100000};
   int reps = 3;
   bool random = true;

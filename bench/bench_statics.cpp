@@ -20,7 +20,7 @@ using namespace granpipe;
 using namespace granpipe::bench;
 
 int main(int argc, char** argv) {
-  granpipe::apply_allocator_policy(argv, true);  // as granpipe run (GRANPIPE_ALLOCATOR=system: off)
+  granpipe::apply_allocator_policy(argv, true);  // as granpipe run sets malloc
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
   spdlog::set_level(spdlog::level::warn);
   Bench b;
