@@ -275,15 +275,20 @@ TEST(DelaunayCellsTest, LaguerreCellsOfLatticesAndTheirSum) {
   OutputTables out = run_dc(hex);
   for (double a : out.find("particles")->column("laguerre_area").values<double>())
     ASSERT_NEAR(a, std::sqrt(3.0) / 2.0, 1e-12);
-  // Cubic lattice (cospherical: the tetrahedra are ambiguous, the power cells are not).
-  Eigen::MatrixXd x(3, 27);
-  for (int k = 0; k < 27; ++k) x.col(k) << k % 3, (k / 3) % 3, k / 9;
-  const SyntheticFrame cub =
-      make_frame(Cell::orthogonal(3, {-0.5, -0.5, -0.5}, {2.5, 2.5, 2.5}, {true, true, true}), x,
-                 std::vector<double>(27, 0.5));
-  out = run_dc(cub);
-  for (double a : out.find("particles")->column("laguerre_area").values<double>())
-    ASSERT_NEAR(a, 1.0, 1e-12);
+  // Cubic lattice (cospherical: the tetrahedra are ambiguous, the power cells are not), and
+  // the same 10^8 away from the origin, where a position's last bit is 1.5e-8: the
+  // orthocentres are solved relative to a corner, so the volumes keep about 1e-7.
+  for (const double offset : {0.0, 1e8}) {
+    Eigen::MatrixXd x(3, 27);
+    for (int k = 0; k < 27; ++k) x.col(k) << k % 3 + offset, (k / 3) % 3 - offset, k / 9 + offset;
+    const Eigen::Vector3d lo(offset - 0.5, -offset - 0.5, offset - 0.5);
+    const SyntheticFrame cub =
+        make_frame(Cell::orthogonal(3, lo, lo + Eigen::Vector3d::Constant(3.0), {true, true, true}),
+                   x, std::vector<double>(27, 0.5));
+    out = run_dc(cub);
+    for (double a : out.find("particles")->column("laguerre_area").values<double>())
+      ASSERT_NEAR(a, 1.0, offset == 0 ? 1e-12 : 1e-6) << "offset " << offset;
+  }
 }
 
 TEST(DelaunayCellsTest, LaguerreCellsOfAHandComputedPair) {
