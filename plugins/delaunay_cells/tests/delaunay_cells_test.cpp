@@ -270,11 +270,15 @@ TEST(DelaunayCellsTest, AttachedParticlesOnlyAndTheEmptyFrame) {
 }
 
 TEST(DelaunayCellsTest, LaguerreCellsOfLatticesAndTheirSum) {
-  // Hexagonal lattice: every power cell is the hexagon of area sqrt(3)/2.
-  const SyntheticFrame hex = hexagonal_lattice(6, 6);
-  OutputTables out = run_dc(hex);
-  for (double a : out.find("particles")->column("laguerre_area").values<double>())
-    ASSERT_NEAR(a, std::sqrt(3.0) / 2.0, 1e-12);
+  // Hexagonal lattice: every power cell is the hexagon of area sqrt(3)/2; also 10^8 away from
+  // the origin (orthocentres relative to a corner keep about 1e-7 there).
+  OutputTables out;
+  for (const double offset : {0.0, 1e8}) {
+    const SyntheticFrame hex = hexagonal_lattice(6, 6, {offset, -offset});
+    out = run_dc(hex);
+    for (double a : out.find("particles")->column("laguerre_area").values<double>())
+      ASSERT_NEAR(a, std::sqrt(3.0) / 2.0, offset == 0 ? 1e-12 : 1e-6) << "offset " << offset;
+  }
   // Cubic lattice (cospherical: the tetrahedra are ambiguous, the power cells are not), and
   // the same 10^8 away from the origin, where a position's last bit is 1.5e-8: the
   // orthocentres are solved relative to a corner, so the volumes keep about 1e-7.
