@@ -286,6 +286,12 @@ TEST(CliTest, TheAllocatorPolicyIsSetOnceAndCanBeTurnedOff) {
       << said(kept);
   const auto off = sh(clean + "GRANPIPE_ALLOCATOR=system " + kBin + run);
   EXPECT_EQ(said(off), "malloc: the system's defaults");
+  // A mistyped opt-out is said once (not again after the exec) and is not taken for one.
+  const auto typo = sh(clean + "GRANPIPE_ALLOCATOR=sytem " + kBin + run);
+  const std::string warned = "GRANPIPE_ALLOCATOR=sytem: expected 'system'";
+  ASSERT_NE(typo.out.find(warned), std::string::npos) << typo.out;
+  EXPECT_EQ(typo.out.find(warned, typo.out.find(warned) + 1), std::string::npos) << typo.out;
+  EXPECT_NE(said(typo).find("hugetlb=1"), std::string::npos) << said(typo);
   // Subcommands that read no frames do not start again: no tunable of ours.
   const auto quick = sh(clean + kBin + " -v plugins");
   ASSERT_EQ(quick.code, 0) << quick.out;

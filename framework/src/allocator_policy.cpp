@@ -3,6 +3,7 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 
@@ -20,6 +21,14 @@ Policy g_policy = Policy::kSystem;
 void apply_allocator_policy(char** argv, bool start_again) {
   const char* mode = std::getenv(kMarker);
   if (mode && std::string(mode) == "system") return;
+  if (mode && std::string(mode) != "tuned") {
+    // A mistyped opt-out must not pass for one. Said before the log exists, in its format.
+    std::fprintf(stderr,
+                 "[warning] GRANPIPE_ALLOCATOR=%s: expected 'system' (glibc's defaults) or "
+                 "nothing; granpipe's malloc setting is used\n",
+                 mode);
+    mode = nullptr;
+  }
 #if defined(__GLIBC__)
   if (!mode && start_again) {
     // First start: set the tunable and become the same program again; the marker stops a

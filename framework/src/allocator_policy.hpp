@@ -21,7 +21,8 @@ namespace granpipe {
 ///     once more with it set (main: for `run` and `simulate`; the second load of the
 ///     libraries costs 20-70 ms, which `inspect` or `--version` should not pay).
 /// Results do not depend on either. The environment variable GRANPIPE_ALLOCATOR=system keeps
-/// glibc's defaults; a GLIBC_TUNABLES of the user's own that names hugetlb is left as it is.
+/// glibc's defaults (another value is warned about and ignored); a GLIBC_TUNABLES of the
+/// user's own that names hugetlb is left as it is.
 ///
 /// Call first in main(), before MPI or threads start: when it starts again it does not return
 /// the first time (the process image is replaced), and the second time it only sets the
