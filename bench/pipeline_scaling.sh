@@ -26,10 +26,12 @@ for k in "${tiles[@]}"; do
   n=$((10816 * k * k))
   rm -rf "$work/out_tiled"
   log="$work/tiled_$k.log"
-  /usr/bin/time -f "wall %e s, peak resident %M KB" "$build/granpipe" run -j 1 "$work/tiled.yaml" \
-    >"$log" 2>&1
+  # The peak is granpipe's own: with -j 1 its per-node probes reset the kernel's peak, so
+  # /usr/bin/time's %M would report only the peak since the last node began.
+  /usr/bin/time -f "wall %e s" "$build/granpipe" run -j 1 "$work/tiled.yaml" >"$log" 2>&1
   echo "== N = $n (tiles $k x $k)"
-  grep -E 'time per frame|largest memory|assembled|wall' "$log" | sed 's/^\[info\] //'
-  awk -v n="$n" '/^wall/ { printf "per particle: %.0f bytes peak resident\n", $6 * 1024 / n }' "$log"
+  grep -E 'time per frame|largest memory|peak resident|assembled|wall' "$log" | sed 's/^\[info\] //'
+  sed -n 's/.*peak resident memory of the process: \([0-9.e+]*\) MB.*/\1/p' "$log" |
+    awk -v n="$n" '{ printf "per particle: %.0f bytes peak resident\n", $1 * 1e6 / n }'
   rm -rf "$work/out_tiled"
 done

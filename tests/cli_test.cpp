@@ -404,6 +404,34 @@ TEST(CliTest, ANodeFailingOnAFrameLosesOnlyThatResult) {
   EXPECT_EQ(again.code, 5) << "same pipeline, same failure";
 }
 
+// With -j 1 each node's peak is measured by resetting the kernel's, which also resets what
+// getrusage and /usr/bin/time report: the run keeps the process's own peak across the resets.
+TEST(CliTest, TheProcessPeakSurvivesThePerNodeMeasurements) {
+  const fs::path d = workdir("peak");
+  // probe touches 256 MB and gives it back; echo, after it, resets the peak again.
+  const auto r = sh(kBin + " run -j 1 " +
+                    write_pipeline(d,
+                                   "  probe: {plugin: probe, params: {hold_mb: 256}}\n"
+                                   "  echo: {plugin: echo, inputs: {in: probe.scalars}}\n",
+                                   "echo")
+                        .string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto prov = datasets(d / "out/results.h5", {"/provenance/timings"});
+  const auto probe = values<std::int64_t>(prov, "/provenance/timings/nodes/probe/peak_bytes");
+  ASSERT_FALSE(probe.empty());
+  for (auto b : probe) EXPECT_GE(b, 250ll << 20) << "the probe's own rise";
+  io::H5Id f(H5Fopen((d / "out/results.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  ASSERT_TRUE(f.valid());
+  io::H5Id g(H5Oopen(f, "provenance", H5P_DEFAULT));
+  ASSERT_TRUE(g.valid());
+  const std::string peak = io::read_attr_string(g, "peak_resident_bytes");
+  ASSERT_FALSE(peak.empty());
+  EXPECT_GE(std::stoll(peak), 256ll << 20) << "the reset before echo must not hide the probe's";
+  const auto at = r.out.find("peak resident memory of the process: ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_GE(std::stod(r.out.substr(at + 37)), 256.0 * 1.048576) << r.out.substr(at, 80);
+}
+
 TEST(CliTest, AKilledRunResumesToTheSameResults) {
   const fs::path ref = workdir("ref"), d = workdir("kill");
   const std::string nodes =

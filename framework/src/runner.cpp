@@ -600,6 +600,9 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   prov.attrs["granpipe_version"] = GRANPIPE_VERSION_STRING;
   prov.attrs["host"] = hostname();
   prov.attrs["memory_allocator"] = allocator_policy_summary();  // timings depend on it
+  // The process's own peak, which the per-node probes' resets hide from getrusage.
+  const std::int64_t frames_peak = memory::process_peak_bytes();
+  if (frames_peak >= 0) prov.attrs["peak_resident_bytes"] = std::to_string(frames_peak);
   prov.attrs["start_time"] = started;
   prov.attrs["end_time"] = now_iso();
   prov.attrs["pipeline_file"] = spec.file.string();
@@ -627,6 +630,9 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   const auto assembly_start = std::chrono::steady_clock::now();
   const RunCosts costs = store.assemble(layout, prov, run_failures, spec.output.csv);
   for (const std::string& line : run_cost_lines(costs)) spdlog::info("{}", line);
+  if (const std::int64_t peak = memory::process_peak_bytes(); peak >= 0)
+    spdlog::info("peak resident memory of the process: {:.4g} MB ({:.4g} MB through the frames)",
+                 static_cast<double>(peak) / 1e6, static_cast<double>(frames_peak) / 1e6);
   // Outside the nodes: at 10⁶ particles a frame's outputs are about 900 MB, written once to
   // its record (run_cost_lines) and once more to results.h5.
   spdlog::info(

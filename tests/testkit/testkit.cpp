@@ -2,8 +2,11 @@
 // kill-and-resume), a cross-frame reduction, and ports that can be wired into a cycle.
 #include <granpipe/plugin.hpp>
 
+#include <sys/mman.h>
+
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <thread>
 
@@ -40,6 +43,14 @@ class Probe final : public Measure {
          .default_value = std::string(""),
          .doc = "a path: fail_at throws only while this file exists (a fault that goes away)"},
         {"sleep_ms", ParamType::kInt, std::int64_t{0}, "ms", 0.0, 60000.0, {}, "sleep per frame"},
+        {"hold_mb",
+         ParamType::kInt,
+         std::int64_t{0},
+         "MB",
+         0.0,
+         4096.0,
+         {},
+         "memory touched and given back to the kernel within each frame (a transient peak)"},
         {"scale", ParamType::kFloat, 1.0, "", 0.0, 10.0, {}, "multiplies the count"},
         {"label", ParamType::kString, std::string("a"), "", {}, {}, {"a", "b"}, "a choice"}};
     s.inputs = {{"particles", RowKind::kParticle, {{"id", DType::kInt64, Shape::kScalar}}, ""}};
@@ -59,9 +70,17 @@ class Probe final : public Measure {
       : fail_at_(p.get_int("fail_at")),
         fail_while_(p.get_string("fail_while")),
         sleep_ms_(p.get_int("sleep_ms")),
+        hold_bytes_(static_cast<std::size_t>(p.get_int("hold_mb")) << 20),
         scale_(p.get_float("scale")) {}
   void compute(const FrameInfo& f, const InputTables& in, OutputTables& out) override {
     if (sleep_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms_));
+    if (hold_bytes_ > 0) {  // mapped, not malloc'd: munmap returns it, whatever malloc keeps
+      void* m =
+          mmap(nullptr, hold_bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+      if (m == MAP_FAILED) throw ComputeError("probe: cannot map hold_mb");
+      std::memset(m, 1, hold_bytes_);
+      munmap(m, hold_bytes_);
+    }
     if (f.index == fail_at_ && (fail_while_.empty() || std::filesystem::exists(fail_while_)))
       throw ComputeError("probe: failing on purpose at frame " + std::to_string(f.index));
     log_debug("probe: frame " + std::to_string(f.index));
@@ -92,6 +111,7 @@ class Probe final : public Measure {
   std::int64_t fail_at_;
   std::string fail_while_;
   std::int64_t sleep_ms_;
+  std::size_t hold_bytes_;
   double scale_;
 };
 
