@@ -38,3 +38,14 @@ TEST(RunCosts, TheLogLinesGiveMediansSharesAndPeaks) {
   EXPECT_EQ(duration_text(12.34), "12.3 s");
   EXPECT_EQ(duration_text(0.000123), "123 us");
 }
+
+TEST(RunCosts, AFramesLineSaysWhereEachNodesPeakStood) {
+  NodeRecordView a, b, c;
+  a.node = "a";
+  a.cost = {0.020, 2500000, 1200000000};  // measured: its rise on what was resident
+  b.node = "b";
+  b.cost = {0.001, 0, -1};  // kept from an earlier run: a rise, no base
+  c.node = "c";             // not computed on this frame: left out
+  EXPECT_EQ(frame_cost_text(0.003, {a, b, c}),
+            "read 3 ms; a 20 ms (+2.5 MB on 1200 MB); b 1 ms (+0 MB)");
+}

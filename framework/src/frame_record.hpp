@@ -24,6 +24,9 @@ namespace granpipe {
 struct NodeCost {
   double seconds = std::numeric_limits<double>::quiet_NaN();
   std::int64_t peak_bytes = -1;
+  /// The resident size when the node began, for the -v log (so base + peak is where the
+  /// process stood); not in the record: -1 for a result kept from an earlier run.
+  std::int64_t base_bytes = -1;
 };
 
 /// One node's result on one frame, as stored.

@@ -80,7 +80,15 @@ std::string frame_cost_text(double read_seconds, const std::vector<NodeRecordVie
   for (const NodeRecordView& n : nodes) {
     if (std::isnan(n.cost.seconds)) continue;
     s += "; " + n.node + " " + duration_text(n.cost.seconds);
-    if (n.cost.peak_bytes >= 0) s += " (" + peak_text(n.cost.peak_bytes) + ")";
+    if (n.cost.peak_bytes >= 0) {
+      s += " (" + peak_text(n.cost.peak_bytes);
+      if (n.cost.base_bytes >= 0) {
+        char on[32];
+        std::snprintf(on, sizeof on, " on %.4g MB", static_cast<double>(n.cost.base_bytes) / 1e6);
+        s += on;
+      }
+      s += ")";
+    }
   }
   return s;
 }

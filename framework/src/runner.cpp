@@ -235,8 +235,10 @@ void compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureInstance>>
     }
     r.cost[k].seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (const std::int64_t peak = base >= 0 ? memory::peak_bytes() : -1; peak >= 0)
+    if (const std::int64_t peak = base >= 0 ? memory::peak_bytes() : -1; peak >= 0) {
       r.cost[k].peak_bytes = std::max<std::int64_t>(0, peak - base);
+      r.cost[k].base_bytes = base;
+    }
   }
 }
 
