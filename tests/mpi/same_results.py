@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Exits 0 when two results directories hold the same results: every group, dataset (bytes,
 dtype, shape) and attribute of results.h5, and every series CSV byte for byte. Only the
-provenance's clock readings (start_time, end_time, and the values of provenance/timings:
-times and memory peaks, which must still have the same shape and type) may differ, and with
+provenance's clock and memory readings (start_time, end_time, peak_resident_bytes, and the
+values of provenance/timings: times and memory peaks, which must still have the same shape
+and type) may differ, and with
 --command-line-differs its command line. Usage: same_results.py [--command-line-differs] A B"""
 import sys
 from pathlib import Path
@@ -10,7 +11,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-CLOCK = {"start_time", "end_time"}
+CLOCK = {"start_time", "end_time", "peak_resident_bytes"}
 
 
 def walk(f):
