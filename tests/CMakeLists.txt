@@ -77,7 +77,7 @@ function(granpipe_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
 endfunction()
 
-granpipe_test(sdk_test SOURCES sdk_cell_test.cpp sdk_stats_test.cpp sdk_bootstrap_test.cpp sdk_table_test.cpp sha256_test.cpp
+granpipe_test(sdk_test SOURCES sdk_cell_test.cpp sdk_stats_test.cpp sdk_bootstrap_test.cpp sdk_table_test.cpp large_buffer_test.cpp sha256_test.cpp
   frame_record_test.cpp
   LIBS granpipe_core)
 granpipe_test(h5md_test SOURCES h5md_test.cpp LIBS granpipe_io granpipe_sim)

@@ -235,3 +235,23 @@ TEST(LoaderTest, ExceptionsInComputeBecomeStatusesNotCrashes) {
   inst.compute(f, in, out);
   EXPECT_DOUBLE_EQ(out.find("scalars")->column("particles").values<double>()[0], 2.0);
 }
+
+// A plugin's large buffers come from the host's one cache: the block of an output the host
+// freed is the block the plugin's next output gets (with a cache per shared object, the host
+// would keep it and the plugin map another: up to 512 MB kept per plugin).
+TEST(LoaderTest, PluginsShareTheHostsCacheOfLargeBuffers) {
+  PluginRegistry r;
+  r.load_directories({TESTKIT_DIR});
+  const PluginMeasure& filler = r.get("filler");
+  ParamValues p;
+  p.set("mb", std::int64_t{16});
+  MeasureInstance inst(filler, p);
+  const InputTables in;
+  const FrameInfo f;
+  OutputTables out;
+  inst.compute(f, in, out);
+  const void* first = out.find("bins")->column("value").values<double>().data();
+  out = OutputTables();  // freed here, in the host
+  inst.compute(f, in, out);
+  EXPECT_EQ(out.find("bins")->column("value").values<double>().data(), first);
+}

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "granpipe/large_buffer.hpp"
 #include "granpipe/plugin.hpp"
 #include "granpipe/version.hpp"
 
@@ -74,6 +75,19 @@ void host_log(void* ctx, int32_t level, const char* message) {
                    : level == 2 ? spdlog::level::warn
                                 : spdlog::level::err;
   spdlog::log(lvl, "[{}] {}", prefix ? *prefix : "plugin", message ? message : "");
+}
+
+// The host's large buffers for every plugin (large_buffer.hpp: one cache for the process).
+void* host_buffer_take(std::uint64_t bytes) {
+  try {
+    return large_buffer::allocate(static_cast<std::size_t>(bytes));
+  } catch (...) {
+    return nullptr;  // nothing crosses the C boundary; the plugin's side throws bad_alloc
+  }
+}
+
+void host_buffer_give(void* block, std::uint64_t bytes) {
+  large_buffer::deallocate(block, static_cast<std::size_t>(bytes));
 }
 
 MeasureSpec spec_from_entry(const gp_measure_entry& e) {
@@ -281,7 +295,8 @@ void PluginRegistry::load_file(const fs::path& file) {
     loaded_files_.push_back(canon);
     return;
   }
-  gp_host_api host{sizeof(gp_host_api), &lib->log_prefix, &host_log};
+  gp_host_api host{sizeof(gp_host_api), &lib->log_prefix, &host_log, &host_buffer_take,
+                   &host_buffer_give};
   gp_status st{};
   if (d->init && d->init(&host, &st) != 0)
     refuse(PluginLoadError::Code::kInitFailed, file,

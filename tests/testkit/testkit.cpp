@@ -159,6 +159,31 @@ class EdgeCount final : public Measure {
             make_frame_scalars({{"edges", static_cast<double>(in.get("graph").rows())}}));
   }
 };
+
+/// One large output column (`mb` MiB of float64 bins): a block from the SDK's large buffers,
+/// made in the plugin and freed by the host.
+class Filler final : public Measure {
+ public:
+  static MeasureSpec spec() {
+    MeasureSpec s;
+    s.id = "filler";
+    s.version = "0.1.0";
+    s.summary = "A large output column";
+    s.params = {{"mb", ParamType::kInt, std::int64_t{8}, "MiB", 1.0, 1024.0, {}, "column size"}};
+    s.outputs = {{"bins", RowKind::kBin, {{"value", DType::kFloat64, Shape::kScalar}}, ""}};
+    return s;
+  }
+  explicit Filler(const ParamValues& p) : rows_(static_cast<std::size_t>(p.get_int("mb")) << 17) {}
+  void compute(const FrameInfo&, const InputTables&, OutputTables& out) override {
+    Table t(RowKind::kBin, rows_, 2);
+    auto v = t.add_values<double>("value");
+    for (std::size_t k = 0; k < rows_; ++k) v[k] = static_cast<double>(k);
+    out.set("bins", std::move(t));
+  }
+
+ private:
+  std::size_t rows_;
+};
 }  // namespace testkit
 
 namespace testkit {
@@ -245,4 +270,4 @@ class ConstantField final : public Measure {
 }  // namespace testkit
 
 GRANPIPE_PLUGIN("testkit", testkit::Probe, testkit::Echo, testkit::EdgeCount, testkit::Misbehave,
-                testkit::ConstantField)
+                testkit::ConstantField, testkit::Filler)

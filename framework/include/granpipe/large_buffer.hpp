@@ -7,8 +7,15 @@
 // boundary and offered as transparent huge pages (one fault per 2 MiB), and freed buffers are
 // kept in a small bounded cache and handed to the next request of the same size, which then
 // costs nothing at all.
+//
+// One cache for the process: this header is compiled into every shared object, and each
+// would otherwise keep its own (plugins are built with hidden visibility), up to kCacheBytes
+// apiece, and one plugin's output freed by the host would never be reused by that plugin.
+// So a plugin's init hands its allocate/deallocate over to the host's (use_host, through
+// gp_host_api); before that, or under an older host, a shared object uses its own.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -79,27 +86,81 @@ inline Cache& cache() {
   return *c;
 }
 
-}  // namespace detail
-
-/// At least `bytes` bytes on a 2 MiB boundary, contents unspecified.
-inline void* allocate(std::size_t bytes) {
-  const std::size_t n = rounded(bytes);
-  detail::Cache& c = detail::cache();
-  {
-    std::lock_guard<std::mutex> lock(c.mutex);
-    for (std::size_t k = c.blocks.size(); k-- > 0;)
-      if (c.blocks[k].bytes == n) {
-        void* p = c.blocks[k].p;
-        c.total -= n;
-        c.blocks.erase(c.blocks.begin() + static_cast<std::ptrdiff_t>(k));
-        return p;
-      }
-  }
-  return detail::map(n);
+/// The host's allocate and deallocate, once use_host has been called in this shared object.
+struct HostBuffers {
+  std::atomic<void* (*)(std::uint64_t)> take{nullptr};
+  std::atomic<void (*)(void*, std::uint64_t)> give{nullptr};
+};
+inline HostBuffers& host_buffers() {
+  static HostBuffers h;
+  return h;
 }
 
-/// Returns a block from allocate(bytes) (the same `bytes`).
-inline void deallocate(void* p, std::size_t bytes) noexcept {
+/// Whether a block's tail can be given back on its own (mapped blocks, not aligned_alloc's).
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+inline constexpr bool kCanCut = true;
+#else
+inline constexpr bool kCanCut = false;
+#endif
+
+/// Gives back the pages of a block from `keep` bytes on (both multiples of kPage), so that the
+/// block's start serves a smaller request.
+inline void cut(void* p, std::size_t bytes, std::size_t keep) noexcept {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  ::munmap(static_cast<char*>(p) + keep, bytes - keep);
+#else
+  (void)p, (void)bytes, (void)keep;
+#endif
+}
+
+/// What this shared object's cache holds now (for tests).
+inline std::size_t cached_bytes() {
+  Cache& c = cache();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  return c.total;
+}
+
+/// This shared object's own cache: what the host's functions run on. The cache holds memory
+/// the process already has, and is spent before any is mapped anew: a block of the same size
+/// (the frame after asks again for what the frame before freed), else the smallest larger
+/// block cut to size (none of its pages faults again), else the oldest blocks are given back
+/// for at least what is mapped, so that the cache never adds to the process's peak.
+inline void* allocate_here(std::size_t bytes) {
+  const std::size_t n = rounded(bytes);
+  Cache& c = cache();
+  std::vector<Cache::Block> drained;
+  drained.reserve(kCacheBlocks + 1);  // no allocation under the lock
+  Cache::Block larger{nullptr, 0};
+  {
+    std::lock_guard<std::mutex> lock(c.mutex);
+    auto take = [&](std::size_t k) {
+      const Cache::Block b = c.blocks[k];
+      c.total -= b.bytes;
+      c.blocks.erase(c.blocks.begin() + static_cast<std::ptrdiff_t>(k));
+      return b;
+    };
+    for (std::size_t k = c.blocks.size(); k-- > 0;)
+      if (c.blocks[k].bytes == n) return take(k).p;
+    std::size_t best = c.blocks.size();
+    for (std::size_t k = 0; k < c.blocks.size(); ++k)
+      if (c.blocks[k].bytes > n &&
+          (best == c.blocks.size() || c.blocks[k].bytes < c.blocks[best].bytes))
+        best = k;
+    if (kCanCut && best < c.blocks.size()) larger = take(best);
+    for (std::size_t freed = 0; !larger.p && freed < n && !c.blocks.empty();) {
+      drained.push_back(take(0));
+      freed += drained.back().bytes;
+    }
+  }
+  if (larger.p) {
+    cut(larger.p, larger.bytes, n);
+    return larger.p;
+  }
+  for (const auto& b : drained) unmap(b.p, b.bytes);
+  return map(n);
+}
+
+inline void deallocate_here(void* p, std::size_t bytes) noexcept {
   const std::size_t n = rounded(bytes);
   detail::Cache& c = detail::cache();
   std::vector<detail::Cache::Block> evicted;
@@ -117,6 +178,30 @@ inline void deallocate(void* p, std::size_t bytes) noexcept {
     return;
   }
   for (const auto& b : evicted) detail::unmap(b.p, b.bytes);
+}
+
+}  // namespace detail
+
+/// Serves this shared object's blocks from the host's functions (a plugin's init). Blocks
+/// taken before are plain mappings of the same rounding, so either side may free them.
+inline void use_host(void* (*take)(std::uint64_t), void (*give)(void*, std::uint64_t)) {
+  detail::host_buffers().give.store(give);
+  detail::host_buffers().take.store(take);
+}
+
+/// At least `bytes` bytes on a 2 MiB boundary, contents unspecified.
+inline void* allocate(std::size_t bytes) {
+  if (const auto take = detail::host_buffers().take.load()) {
+    if (void* p = take(bytes)) return p;
+    throw std::bad_alloc();
+  }
+  return detail::allocate_here(bytes);
+}
+
+/// Returns a block from allocate(bytes) (the same `bytes`).
+inline void deallocate(void* p, std::size_t bytes) noexcept {
+  if (const auto give = detail::host_buffers().give.load()) return give(p, bytes);
+  detail::deallocate_here(p, bytes);
 }
 
 }  // namespace granpipe::large_buffer

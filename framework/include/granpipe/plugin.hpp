@@ -8,6 +8,7 @@
 // `const granpipe::ParamValues&`.
 #pragma once
 
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <deque>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "granpipe/abi_layout.hpp"
+#include "granpipe/large_buffer.hpp"
 #include "granpipe/log.hpp"
 #include "granpipe/measure.hpp"
 #include "granpipe/plugin_abi.h"
@@ -203,8 +205,15 @@ gp_measure_entry make_entry(std::deque<SpecStorage>& store) {
 inline int32_t default_init(const gp_host_api* host, gp_status* st) {
   st->code = GP_OK;
   st->message[0] = '\0';
-  if (host && host->struct_size >= sizeof(gp_host_api))
+  // Each field only where the host's struct reaches it: an older host's is shorter.
+  const auto has = [&](std::size_t offset, std::size_t size) {
+    return host && host->struct_size >= offset + size;
+  };
+  if (has(offsetof(gp_host_api, log), sizeof host->log))
     set_log_callback(reinterpret_cast<LogCallback>(host->log), host->ctx);
+  if (has(offsetof(gp_host_api, buffer_give), sizeof host->buffer_give) && host->buffer_take &&
+      host->buffer_give)
+    large_buffer::use_host(host->buffer_take, host->buffer_give);
   return GP_OK;
 }
 

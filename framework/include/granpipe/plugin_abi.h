@@ -21,8 +21,8 @@
 
 #define GP_ABI_MAJOR 1
 /* Minor 1: RowKind::kVertex (7). Minor 2: gp_plugin_descriptor.layout.
- * Minor 3: gp_measure_entry.figures. */
-#define GP_ABI_MINOR 3
+ * Minor 3: gp_measure_entry.figures. Minor 4: gp_host_api.buffer_take/buffer_give. */
+#define GP_ABI_MINOR 4
 #define GP_ENTRY_SYMBOL "granpipe_plugin_entry_v1"
 
 #ifdef __cplusplus
@@ -113,11 +113,19 @@ typedef struct gp_measure_entry {
 } gp_measure_entry;
 
 typedef void (*gp_log_fn)(void* ctx, int32_t level, const char* message);
+/* The host's large buffers (granpipe/large_buffer.hpp): take returns a block of at least
+ * `bytes` on a 2 MiB boundary, or NULL when out of memory; give returns one (the same bytes). */
+typedef void* (*gp_buffer_take_fn)(uint64_t bytes);
+typedef void (*gp_buffer_give_fn)(void* block, uint64_t bytes);
 
 typedef struct gp_host_api {
   uint32_t struct_size;
   void* ctx;
   gp_log_fn log;
+  /* Minor 4: so that the process keeps one cache of freed large buffers, not one per plugin
+   * (each shared object's copy of the header-only cache is its own). */
+  gp_buffer_take_fn buffer_take;
+  gp_buffer_give_fn buffer_give;
 } gp_host_api;
 
 typedef struct gp_plugin_descriptor {
