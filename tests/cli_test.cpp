@@ -432,6 +432,20 @@ TEST(CliTest, TheProcessPeakSurvivesThePerNodeMeasurements) {
   EXPECT_GE(std::stod(r.out.substr(at + 37)), 256.0 * 1.048576) << r.out.substr(at, 80);
 }
 
+// The reader keeps one frame ahead of the workers, not more: with -j 1, frame 3 is read only
+// once frame 2 is taken, i.e. after frame 1's result (a frame of 10⁶ disks is 350 MB).
+TEST(CliTest, TheReaderReadsOneFrameAheadOfEachWorker) {
+  const fs::path d = workdir("ahead");
+  const auto r = sh(
+      kBin + " -v run -j 1 " +
+      write_pipeline(d, "  probe: {plugin: probe, params: {sleep_ms: 150}}\n", "probe").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto read3 = r.out.find("frame 3: read in "), done1 = r.out.find("frame 1 (step ");
+  ASSERT_NE(read3, std::string::npos) << r.out;
+  ASSERT_NE(done1, std::string::npos) << r.out;
+  EXPECT_GT(read3, done1) << r.out;
+}
+
 TEST(CliTest, AKilledRunResumesToTheSameResults) {
   const fs::path ref = workdir("ref"), d = workdir("kill");
   const std::string nodes =

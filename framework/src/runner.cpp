@@ -364,7 +364,11 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
   std::deque<Task> queue;
   std::condition_variable cv_work, cv_space;
   bool no_more = false;
-  const size_t max_queued = static_cast<size_t>(2 * jobs);
+  // Frames read ahead of the workers: one waiting per worker, and the next read only once
+  // there is room for it, so the reader never holds a frame while it waits. With -j 1 that
+  // is the frame computed and the one read beside it (a 10⁶-disk frame pair is 350 MB; the
+  // reader had held up to three more).
+  const size_t max_queued = static_cast<size_t>(jobs);
   std::int64_t mine = 0;  // the frames this rank owns (all of them, alone)
   for (std::int64_t pos = 0; pos < report.frames_total; ++pos) mine += ranks.owns(pos);
   Progress progress("frames", mine, options.progress);
@@ -482,6 +486,10 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     auto redo = redo_at.find(pos);
     if (finished.count(pos) && redo == redo_at.end()) continue;
     Task task{pos, {}, redo == redo_at.end() ? std::vector<bool>() : redo->second};
+    {
+      std::unique_lock<std::mutex> lk(mu);
+      cv_space.wait(lk, [&] { return queue.size() < max_queued; });
+    }
     try {
       const auto t0 = std::chrono::steady_clock::now();
       task.frame = source.read(selection[pos], dag.columns);
@@ -493,8 +501,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
       stop_reading = true;
       break;
     }
+    spdlog::debug("frame {}: read in {}", task.frame.info.index, duration_text(task.read_seconds));
     std::unique_lock<std::mutex> lk(mu);
-    cv_space.wait(lk, [&] { return queue.size() < max_queued; });
     queue.push_back(std::move(task));
     lk.unlock();
     cv_work.notify_one();
