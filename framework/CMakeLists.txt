@@ -28,6 +28,7 @@ add_library(granpipe_core STATIC
   src/table_h5.cpp
   src/frame_record.cpp
   src/runner.cpp
+  src/run_order.cpp
   src/ranks.cpp
   src/rank_status.cpp
   src/progress.cpp

@@ -81,7 +81,7 @@ granpipe_test(sdk_test SOURCES sdk_cell_test.cpp sdk_stats_test.cpp sdk_bootstra
   frame_record_test.cpp
   LIBS granpipe_core)
 granpipe_test(h5md_test SOURCES h5md_test.cpp LIBS granpipe_io granpipe_sim)
-granpipe_test(pipeline_test SOURCES pipeline_test.cpp LIBS granpipe_core)
+granpipe_test(pipeline_test SOURCES pipeline_test.cpp run_order_test.cpp LIBS granpipe_core)
 add_dependencies(pipeline_test testkit coordination)
 granpipe_test(rank_status_test SOURCES rank_status_test.cpp LIBS granpipe_core)
 granpipe_test(cell_strain_test SOURCES cell_strain_test.cpp LIBS granpipe_core)

@@ -446,6 +446,35 @@ TEST(CliTest, TheReaderReadsOneFrameAheadOfEachWorker) {
   EXPECT_GT(read3, done1) << r.out;
 }
 
+// A frame runs the nodes nobody reads first and a node others read just before them
+// (run_order.hpp), so that its outputs live beside fewer peaks: here `kept`, read by `echo`,
+// runs after `alone` although the file names it first. -v lists the nodes as they ran.
+TEST(CliTest, AFrameRunsTheNodesNobodyReadsFirst) {
+  const fs::path d = workdir("order");
+  const auto r = sh(kBin + " -v run -j 1 " +
+                    write_pipeline(d,
+                                   "  kept: {plugin: probe}\n"
+                                   "  alone: {plugin: probe}\n"
+                                   "  echo: {plugin: echo, inputs: {in: kept.scalars}}\n",
+                                   "alone, echo")
+                        .string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto line = r.out.find("frame 0 (step ");
+  ASSERT_NE(line, std::string::npos) << r.out;
+  const std::string frame0 = r.out.substr(line, r.out.find('\n', line) - line);
+  const auto alone = frame0.find("; alone "), kept = frame0.find("; kept "),
+             echo = frame0.find("; echo ");
+  ASSERT_NE(alone, std::string::npos) << frame0;
+  ASSERT_NE(kept, std::string::npos) << frame0;
+  ASSERT_NE(echo, std::string::npos) << frame0;
+  EXPECT_LT(alone, kept) << frame0;
+  EXPECT_LT(kept, echo) << frame0;
+  // The results are the file's nodes, whatever the order they ran in.
+  const auto got = datasets(d / "out/results.h5", {"/nodes"});
+  EXPECT_FALSE(values<double>(got, "/nodes/echo/out/value").empty());
+  EXPECT_FALSE(values<double>(got, "/nodes/alone/scalars/frame").empty());
+}
+
 TEST(CliTest, AKilledRunResumesToTheSameResults) {
   const fs::path ref = workdir("ref"), d = workdir("kill");
   const std::string nodes =

@@ -31,6 +31,7 @@
 #include "ranks.hpp"
 #include "results_store.hpp"
 #include "run_costs.hpp"
+#include "run_order.hpp"
 #include "sha256.hpp"
 
 namespace fs = std::filesystem;
@@ -157,9 +158,9 @@ struct Task {
   double read_seconds = std::numeric_limits<double>::quiet_NaN();
 };
 
-/// One frame through the DAG: runs the nodes `run` marks (all when empty), in order. A node
-/// that throws or whose outputs the host refuses fails alone, and so does every node fed by
-/// it; the rest go on. failure[k] says why node k has no result.
+/// One frame through the DAG: runs the nodes `run` marks (all when empty), in `order`
+/// (run_order.hpp). A node that throws or whose outputs the host refuses fails alone, and so
+/// does every node fed by it; the rest go on. failure[k] says why node k has no result.
 /// cost[k] is what node k took (memory measured only when `probe_memory`: one worker thread).
 struct FrameResult {
   std::vector<OutputTables> outs;
@@ -167,35 +168,20 @@ struct FrameResult {
   std::vector<NodeCost> cost;
 };
 
-/// Called after each node k in order, run or not, with what the frame has so far; it may
-/// free the outputs of nodes no later node reads (freed_after below).
+/// Called after each node k in the run order, run or not, with what the frame has so far; it
+/// may free the outputs of nodes no later node reads (freed_after, run_order.hpp).
 using AfterNode = std::function<void(FrameResult&, std::size_t k)>;
 
-/// Per node, the nodes whose outputs nothing reads after it: its own when nothing downstream
-/// takes them, and each producer it is the last reader of.
-std::vector<std::vector<std::size_t>> freed_after(const Dag& dag) {
-  const std::size_t N = dag.nodes.size();
-  std::vector<std::size_t> last(N);
-  for (std::size_t k = 0; k < N; ++k) {
-    last[k] = k;
-    for (const auto& ri : dag.nodes[k].inputs)
-      if (ri.producer >= 0)
-        last[static_cast<std::size_t>(ri.producer)] =
-            std::max(last[static_cast<std::size_t>(ri.producer)], k);
-  }
-  std::vector<std::vector<std::size_t>> freed(N);
-  for (std::size_t u = 0; u < N; ++u) freed[last[u]].push_back(u);
-  return freed;
-}
-
-void compute_frame(const Dag& dag, std::vector<std::unique_ptr<MeasureInstance>>& inst,
-                   const Frame& frame, const std::vector<bool>& run, const std::string& source_path,
+void compute_frame(const Dag& dag, const std::vector<std::size_t>& order,
+                   std::vector<std::unique_ptr<MeasureInstance>>& inst, const Frame& frame,
+                   const std::vector<bool>& run, const std::string& source_path,
                    const FirstTime& first, bool probe_memory, const AfterNode& after) {
   FrameResult r{std::vector<OutputTables>(dag.nodes.size()),
                 std::vector<std::string>(dag.nodes.size()),
                 std::vector<NodeCost>(dag.nodes.size())};
   std::optional<Table> mean_field;  // the frame's `mean_field` table, made when asked for
-  for (std::size_t k = 0; k < dag.nodes.size(); after(r, k), ++k) {
+  for (std::size_t q = 0; q < order.size(); after(r, order[q]), ++q) {
+    const std::size_t k = order[q];
     if (!run.empty() && !run[k]) continue;
     const DagNode& node = dag.nodes[k];
     const std::string where = "node '" + node.name + "' (plugin '" + node.measure->spec.id +
@@ -383,7 +369,8 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     std::lock_guard<std::mutex> lk(mu);
     return said.insert(key).second;
   };
-  const std::vector<std::vector<std::size_t>> freed = freed_after(dag);
+  const std::vector<std::size_t> order = run_order(dag);
+  const std::vector<std::vector<std::size_t>> freed = freed_after(dag, order);
   auto process = [&](std::vector<std::unique_ptr<MeasureInstance>>& inst, Task& task) {
     std::optional<FrameRecordData> earlier;
     if (!task.redo.empty()) earlier = store.read_frame(task.position);
@@ -429,7 +416,7 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
       costs.push_back({view.node, "", "", nullptr, {}, view.cost});
       for (std::size_t u : freed[k]) r.outs[u] = OutputTables();
     };
-    compute_frame(dag, inst, task.frame, run, info.path, first_time, probe_memory, after);
+    compute_frame(dag, order, inst, task.frame, run, info.path, first_time, probe_memory, after);
     if (spdlog::should_log(spdlog::level::debug))
       spdlog::debug("frame {} (step {}): {}", task.frame.info.index, task.frame.info.step,
                     frame_cost_text(task.read_seconds, costs));
