@@ -14,8 +14,8 @@ namespace granpipe {
 /// those no other node reads (their outputs are written and freed as soon as they finish),
 /// then those whose outputs others read, each group in file order. So a node whose outputs
 /// must be kept runs as late as its readers allow, and the outputs live beside fewer other
-/// nodes' peaks: at 10⁶ disks the paper's nine measures peak about 200-340 MB lower than in
-/// file order (bench/README.md, "The order a frame runs its nodes"). O(n log n).
+/// nodes' peaks: at 10⁶ disks the paper's nine measures peak 116-174 MB lower than in file
+/// order (bench/README.md, "The order a frame runs its nodes"). O(n log n).
 std::vector<std::size_t> run_order(const Dag& dag);
 
 /// Per node, the nodes whose outputs nothing reads after it when a frame runs in `order`:
