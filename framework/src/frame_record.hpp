@@ -60,9 +60,10 @@ struct NodeRecordView {
 };
 
 /// A record written as its frame is computed: the frame's part when constructed, then each
-/// node's in DAG order as the node finishes (so its tables can be freed once written and no
-/// longer needed downstream: at 10⁶ particles a frame's outputs are about 900 MB), then
-/// finish(). Writes `file` itself, not atomically (the caller renames a temporary name).
+/// node's as the node finishes, in the order the frame runs them (run_order.hpp; read back
+/// by name), so its tables can be freed once written and no longer needed downstream (at 10⁶
+/// particles a frame's outputs are about 900 MB), then finish(). Writes `file` itself, not
+/// atomically (the caller renames a temporary name).
 /// @throws FileIOError naming the file when it cannot be written.
 class FrameRecordWriter {
  public:
