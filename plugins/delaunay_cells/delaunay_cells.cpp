@@ -19,6 +19,12 @@
 #include <vector>
 
 namespace granpipe::plugins {
+
+namespace {
+/// 2D triangulations of at least this many copies give their memory back (about 90 MB of
+/// CGAL's triangulation and this plugin's lists).
+constexpr std::size_t kTrimFromCopies2d = 200000;
+}  // namespace
 namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
@@ -332,6 +338,11 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   for (bool first = true; !valid && mu.maxCoeff() <= 4.0; first = false) {
     kept.clear();
     centres.clear();
+    // One representative per periodic class: a periodic 2D triangulation has exactly two
+    // triangles a vertex (Euler on the torus), reserved so that the list does not hold its
+    // old and new buffers at the peak. (In 3D the count varies, about 6.5 a sphere; a
+    // reserve of 7 there raised the jittered lattice's peak by 10 MiB at 10^5: left to grow.)
+    if constexpr (D == 2) kept.reserve(2 * rows.size() + 64);
     IV lim;
     for (int q = 0; q < D; ++q) lim[q] = cell.periodic(q) ? static_cast<int>(std::ceil(mu[q])) : 0;
     auto within = [&](const V& s, const IV& m, const V& margin) {
@@ -365,6 +376,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
       }
     }
     tri.insert(pts.begin(), pts.end());
+    std::vector<std::pair<typename R::WP, std::size_t>>().swap(pts);  // 32 bytes a copy
     copied = mu;
     valid = true;
     double needed = 0;  // the largest margin a kept simplex asks for, as a fraction
@@ -403,13 +415,15 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
         if (cell.periodic(q))
           mu[q] = std::max(1.5 * mu[q], std::isfinite(needed) ? 1.25 * needed : 4 * mu[q]);
   }
-  // Freed before the outputs are made. In 3D its memory is given back to the system too: the
-  // outputs' large tables are mapped afresh rather than taken from the freed heap, and would
-  // otherwise add to the peak (at 10^5 spheres 146 MiB with the trim, 242 without; the
-  // outputs' page faults cost about 30 ms at 10^4). In 2D the triangulation is a third the
-  // size per point and the trim cost 25% of a frame (20 -> 25 ms at 10^4 disks): kept.
+  // Freed before the outputs are made, and its memory given back to the system: the outputs'
+  // large tables are mapped afresh rather than taken from the freed heap, and the freed heap
+  // would otherwise stay resident through the nodes after this one (at 10^5 spheres 146 MiB
+  // with the trim, 242 without; at 10^6 disks the run's peak 1,490 MB with it, 1,593 without,
+  // bench/README.md). A small 2D triangulation is kept in the heap: there the trim cost 25%
+  // of a frame (20 -> 25 ms at 10^4 disks) for memory that does not matter.
+  const bool trim = D == 3 || copies.size() >= kTrimFromCopies2d;
   tri.clear();
-  if constexpr (D == 3) malloc_trim(0);
+  if (trim) malloc_trim(0);
   if (!valid)
     throw ComputeError(
         "delaunay_cells: the periodic triangulation did not settle with image "

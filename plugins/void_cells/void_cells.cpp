@@ -173,6 +173,11 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
   std::vector<std::int64_t> first;
   std::vector<std::int64_t> v_particle, v_edge;
   std::vector<Eigen::Vector2i> v_image;
+  // Each directed edge is a corner of one face at most: reserved, so that the lists do not
+  // hold an old and a new buffer while they grow (untouched pages stay unmapped).
+  v_particle.reserve(static_cast<std::size_t>(E));
+  v_edge.reserve(static_cast<std::size_t>(E));
+  v_image.reserve(static_cast<std::size_t>(E));
   std::int64_t faces = 0, outer = 0, wrapping = 0, degenerate = 0;
   for (std::int64_t e0 = 0; e0 < E; ++e0) {
     if (seen[e0]) continue;
@@ -248,20 +253,26 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
     m_blocks.add(valence[i], boot.block_of(centroids[i].data()));
     area_sum += areas[i];
   }
-  Table vt(RowKind::kVertex, v_particle.size(), 2);
+  // The vertex columns one at a time, each corner list freed once copied: at 10⁶ disks each
+  // is 35 MB, and the lists and all four columns at once were the frame's peak.
+  const std::size_t corners = v_particle.size();
+  Table vt(RowKind::kVertex, corners, 2);
   auto o_cell = vt.add_values<std::int64_t>("cell");
-  auto o_part = vt.add_values<std::int64_t>("particle");
-  auto o_img = vt.add_raw("image", DType::kInt32, Shape::kVector, 2).values<std::int32_t>();
-  auto o_edge = vt.add_values<std::int64_t>("edge");
   for (std::size_t i = 0; i < cells; ++i)
     for (std::int64_t r = first[i]; r < first[i] + valence[i]; ++r)
       o_cell[r] = static_cast<std::int64_t>(i);
-  for (std::size_t r = 0; r < v_particle.size(); ++r) {
-    o_part[r] = v_particle[r];
-    o_edge[r] = v_edge[r];
+  auto o_part = vt.add_values<std::int64_t>("particle");
+  std::copy(v_particle.begin(), v_particle.end(), o_part.begin());
+  std::vector<std::int64_t>().swap(v_particle);
+  auto o_img = vt.add_raw("image", DType::kInt32, Shape::kVector, 2).values<std::int32_t>();
+  for (std::size_t r = 0; r < corners; ++r) {
     o_img[2 * r] = v_image[r][0];
     o_img[2 * r + 1] = v_image[r][1];
   }
+  std::vector<Eigen::Vector2i>().swap(v_image);
+  auto o_edge = vt.add_values<std::int64_t>("edge");
+  std::copy(v_edge.begin(), v_edge.end(), o_edge.begin());
+  std::vector<std::int64_t>().swap(v_edge);
   std::int64_t vertices_on_graph = 0;
   for (std::size_t k = 0; k < n; ++k) vertices_on_graph += g.degree(k) > 0;
   const double cell_area = frame.cell.volume();
