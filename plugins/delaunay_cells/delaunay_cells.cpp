@@ -19,15 +19,13 @@
 #include <vector>
 
 namespace granpipe::plugins {
-
-namespace {
-/// 2D triangulations of at least this many copies give their memory back (about 90 MB of
-/// CGAL's triangulation and this plugin's lists).
-constexpr std::size_t kTrimFromCopies2d = 200000;
-}  // namespace
 namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+/// 2D triangulations of at least this many copies give their memory back (about 70 MB of
+/// CGAL's triangulation and this plugin's lists: some 370 bytes a copy at 10⁶ disks).
+constexpr std::size_t kTrimFromCopies2d = 200000;
 
 /// The CGAL types of a regular triangulation in D dimensions; vertex info = copy index.
 template <int D>
@@ -338,10 +336,11 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   for (bool first = true; !valid && mu.maxCoeff() <= 4.0; first = false) {
     kept.clear();
     centres.clear();
-    // One representative per periodic class: a periodic 2D triangulation has exactly two
-    // triangles a vertex (Euler on the torus), reserved so that the list does not hold its
-    // old and new buffers at the peak. (In 3D the count varies, about 6.5 a sphere; a
-    // reserve of 7 there raised the jittered lattice's peak by 10 MiB at 10^5: left to grow.)
+    // One representative per periodic class: a 2D triangulation has at most two triangles a
+    // vertex (exactly two on the torus, by Euler; fewer where a weighted point is hidden or
+    // an axis walled), reserved so that the list does not hold its old and new buffers at
+    // the peak. (In 3D the count varies with the packing; a reserve
+    // of 7 a sphere raised the jittered lattice's peak by 10 MiB at 10^5: left to grow.)
     if constexpr (D == 2) kept.reserve(2 * rows.size() + 64);
     IV lim;
     for (int q = 0; q < D; ++q) lim[q] = cell.periodic(q) ? static_cast<int>(std::ceil(mu[q])) : 0;
