@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <cstring>
 
 using namespace granpipe;
@@ -48,4 +49,43 @@ TEST(LargeBuffer, AMissGivesTheCacheBackBeforeMapping) {
   EXPECT_EQ(lb::detail::cached_bytes(), 0u);
   lb::deallocate(h, huge);  // over the bound: given back at once
   EXPECT_EQ(lb::detail::cached_bytes(), 0u);
+}
+
+TEST(LargeBuffer, ALargeVectorsBufferGoesBackToTheCacheAndServesTheNextOne) {
+  // A measure's scratch in a LargeVector, freed when compute() returns, is what the next
+  // node's large columns and vectors are served from.
+  const double* first = nullptr;
+  std::size_t cached = 0;
+  {
+    LargeVector<double> scratch(MiB);  // 8 MiB
+    scratch.back() = 1.0;
+    first = scratch.data();
+    cached = lb::detail::cached_bytes();
+  }
+  EXPECT_EQ(lb::detail::cached_bytes(), cached + 8 * MiB) << "the freed buffer is cached";
+  LargeVector<std::int64_t> next;
+  next.resize(MiB);
+  EXPECT_EQ(static_cast<const void*>(next.data()), static_cast<const void*>(first));
+  EXPECT_EQ(lb::detail::cached_bytes(), cached);
+}
+
+TEST(LargeBuffer, ASmallLargeVectorUsesTheHeap) {
+  const std::size_t cached = lb::detail::cached_bytes();
+  {
+    LargeVector<double> small(lb::kFrom / sizeof(double) - 1, 2.0);
+    EXPECT_EQ(small.front(), 2.0);
+    EXPECT_NE(reinterpret_cast<std::uintptr_t>(small.data()) % lb::kPage, 0u)
+        << "a heap block, not a 2 MiB-aligned mapping";
+  }
+  EXPECT_EQ(lb::detail::cached_bytes(), cached);
+}
+
+TEST(LargeBuffer, GivingBackTheCacheEmptiesIt) {
+  lb::deallocate(lb::allocate(8 * MiB), 8 * MiB);
+  ASSERT_GE(lb::detail::cached_bytes(), 8 * MiB);
+  lb::detail::give_back_cache();
+  EXPECT_EQ(lb::detail::cached_bytes(), 0u);
+  void* a = lb::allocate(8 * MiB);  // mapped afresh, and usable
+  std::memset(a, 3, 8 * MiB);
+  lb::deallocate(a, 8 * MiB);
 }

@@ -19,8 +19,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <memory>
 #include <mutex>
 #include <new>
+#include <utility>
 #include <vector>
 
 #if defined(__linux__)
@@ -160,6 +162,19 @@ inline void* allocate_here(std::size_t bytes) {
   return map(n);
 }
 
+/// Unmaps every block this shared object's cache holds (the host's, at the end of a run's
+/// frames).
+inline void give_back_cache() noexcept {
+  Cache& c = cache();
+  std::vector<Cache::Block> all;
+  {
+    std::lock_guard<std::mutex> lock(c.mutex);
+    all.swap(c.blocks);
+    c.total = 0;
+  }
+  for (const auto& b : all) unmap(b.p, b.bytes);
+}
+
 inline void deallocate_here(void* p, std::size_t bytes) noexcept {
   const std::size_t n = rounded(bytes);
   detail::Cache& c = detail::cache();
@@ -204,4 +219,47 @@ inline void deallocate(void* p, std::size_t bytes) noexcept {
   detail::deallocate_here(p, bytes);
 }
 
+/// A std::allocator whose large blocks (kFrom and more) come from allocate() above, and whose
+/// elements are left uninitialised unless a value is given: a vector that writes every
+/// element should not pay for zeroing (and touching) a large buffer first.
+template <class T>
+struct Allocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = Allocator<U>;
+  };
+  using std::allocator<T>::allocator;
+  T* allocate(std::size_t n) {
+    if (n * sizeof(T) < kFrom) return std::allocator<T>::allocate(n);
+    return static_cast<T*>(large_buffer::allocate(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (n * sizeof(T) < kFrom)
+      std::allocator<T>::deallocate(p, n);
+    else
+      large_buffer::deallocate(p, n * sizeof(T));
+  }
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+};
+
 }  // namespace granpipe::large_buffer
+
+namespace granpipe {
+
+/// A vector for a measure's per-frame scratch. Its large buffers are the process's recycled
+/// ones (above), so scratch freed when compute() returns is what the nodes after it, and this
+/// measure on the next frame, are served from: a measure that kept its large scratch in
+/// std::vector members instead held it, resident, through every other node of the frame
+/// (coordination's edge lists: about 200 MB at 10⁶ disks). resize() leaves new elements of
+/// trivial types uninitialised; assign() or resize(n, value) gives them a value.
+template <class T>
+using LargeVector = std::vector<T, large_buffer::Allocator<T>>;
+
+}  // namespace granpipe

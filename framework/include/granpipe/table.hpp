@@ -28,35 +28,10 @@ class Column {
  public:
   template <class>
   friend struct AbiLayout;  // abi_layout.hpp reads the member offsets
-  /// Storage whose elements are left uninitialised unless a value is given: a reader that
-  /// writes every element should not pay for zeroing (and touching) a large buffer first.
-  /// Large buffers come from large_buffer.hpp (huge pages, recycled between frames).
+  /// Storage whose elements are left uninitialised unless a value is given; large buffers come
+  /// from large_buffer.hpp (huge pages, recycled between frames).
   template <class T>
-  struct DefaultInitAllocator : std::allocator<T> {
-    template <class U>
-    struct rebind {
-      using other = DefaultInitAllocator<U>;
-    };
-    using std::allocator<T>::allocator;
-    T* allocate(std::size_t n) {
-      if (n * sizeof(T) < large_buffer::kFrom) return std::allocator<T>::allocate(n);
-      return static_cast<T*>(large_buffer::allocate(n * sizeof(T)));
-    }
-    void deallocate(T* p, std::size_t n) noexcept {
-      if (n * sizeof(T) < large_buffer::kFrom)
-        std::allocator<T>::deallocate(p, n);
-      else
-        large_buffer::deallocate(p, n * sizeof(T));
-    }
-    template <class U>
-    void construct(U* p) noexcept {
-      ::new (static_cast<void*>(p)) U;
-    }
-    template <class U, class... A>
-    void construct(U* p, A&&... a) {
-      ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
-    }
-  };
+  using DefaultInitAllocator = large_buffer::Allocator<T>;
   struct Uninitialized {};
 
   /// A zero-filled column.
