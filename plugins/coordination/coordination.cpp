@@ -141,8 +141,11 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs,
 
   // Canonical edges (a <= b), bucketed by a with a counting sort, then de-duplicated within
   // each particle's short bucket: O(N + N_c), no global sort.
-  auto& raw = raw_;
-  auto& bucket = bucket_;
+  // The scratch is freed when the frame's coordination is done: LargeVector lends its buffers
+  // to the nodes after this one (coordination's are the frame's largest, 200 MB at 10⁶ disks),
+  // and this node gets them back on the next frame.
+  LargeVector<Edge> raw;
+  LargeVector<std::int64_t> bucket, pos;
   raw.resize(contacts.rows());
   bucket.assign(n_part + 1, 0);
   for (std::size_t k = 0; k < contacts.rows(); ++k) {
@@ -163,10 +166,11 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs,
     ++bucket[e.a + 1];
   }
   for (std::int64_t k = 0; k < n_part; ++k) bucket[k + 1] += bucket[k];
-  auto& edges = edges_;
+  LargeVector<Edge> edges;
   edges.resize(raw.size());
-  pos_.assign(bucket.begin(), bucket.end() - 1);
-  for (const auto& e : raw) edges[pos_[e.a]++] = e;
+  pos.assign(bucket.begin(), bucket.end() - 1);
+  for (const auto& e : raw) edges[pos[e.a]++] = e;
+  LargeVector<Edge>().swap(raw);  // its buffer serves offset and adj below
   std::size_t kept = 0;
   for (std::int64_t a = 0; a < n_part; ++a) {
     const auto first = edges.begin() + bucket[a], last = edges.begin() + bucket[a + 1];
@@ -178,35 +182,34 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs,
   }
   const std::size_t duplicates = edges.size() - kept;
   edges.resize(kept);
+  LargeVector<std::int64_t>().swap(bucket);
 
   // Degrees and CSR adjacency (edge indices per particle).
-  auto& deg = deg_;
+  LargeVector<std::int32_t> deg;
   deg.assign(n_part, 0);
   for (const auto& e : edges) {
     ++deg[e.a];
     ++deg[e.b];  // a loop (own image) adds 2 to one particle: it touches the images on both sides
   }
-  auto& offset = offset_;
+  LargeVector<std::int64_t> offset;
   offset.assign(n_part + 1, 0);
   for (std::int64_t k = 0; k < n_part; ++k) offset[k + 1] = offset[k] + deg[k];
-  auto& adj = adj_;
+  LargeVector<std::int64_t> adj;
   adj.resize(offset.back());
-  pos_.assign(offset.begin(), offset.end() - 1);
+  pos.assign(offset.begin(), offset.end() - 1);
   for (std::size_t k = 0; k < edges.size(); ++k) {
-    adj[pos_[edges[k].a]++] = static_cast<std::int64_t>(k);
-    adj[pos_[edges[k].b]++] = static_cast<std::int64_t>(k);
+    adj[pos[edges[k].a]++] = static_cast<std::int64_t>(k);
+    adj[pos[edges[k].b]++] = static_cast<std::int64_t>(k);
   }
+  LargeVector<std::int64_t>().swap(pos);
 
   // Iterative removal (k-core peeling), O(N + N_c).
   const int min_c = min_contacts(d);
-  auto& deg_eff = deg_eff_;
-  auto& attached = attached_;
-  auto& edge_alive = edge_alive_;
-  auto& stack = stack_;
-  deg_eff = deg;
+  LargeVector<std::int32_t> deg_eff(deg);
+  LargeVector<std::uint8_t> attached, edge_alive;
+  LargeVector<std::int64_t> stack;
   attached.assign(n_part, 1);
   edge_alive.assign(edges.size(), 1);
-  stack.clear();
   for (std::int64_t k = 0; k < n_part; ++k)
     if (deg_eff[k] < min_c) {
       attached[k] = 0;
@@ -263,7 +266,7 @@ void Coordination::compute(const FrameInfo& frame, const InputTables& inputs,
     auto dst = gt.add_values<std::int64_t>("dst");
     auto gsh = gt.add_raw("shift", DType::kInt32, Shape::kVector, d).values<std::int32_t>();
     auto gct = gt.add_values<std::int64_t>("contact");
-    auto& mine = mine_;
+    std::vector<Half> mine;
     std::size_t r = 0;
     for (std::int64_t k = 0; k < n_part; ++k) {
       mine.clear();

@@ -6,7 +6,6 @@
 #include <granpipe/measure.hpp>
 
 #include <array>
-#include <vector>
 
 namespace granpipe::plugins {
 
@@ -32,13 +31,6 @@ class Coordination final : public Measure {
   };
   int min_contacts_;
   stats::BootstrapSettings bootstrap_;
-  // Per-worker scratch, reused across frames (one instance per worker thread): large frames
-  // would otherwise pay page faults and zeroing for fresh buffers every frame.
-  std::vector<Edge> raw_, edges_;
-  std::vector<std::int64_t> bucket_, pos_, offset_, adj_, stack_;
-  std::vector<std::int32_t> deg_, deg_eff_;
-  std::vector<std::uint8_t> attached_, edge_alive_;
-  std::vector<Half> mine_;
 };
 
 }  // namespace granpipe::plugins

@@ -279,7 +279,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   const Eigen::Matrix<double, D, D> h = cell.h().topLeftCorner<D, D>();
   const Eigen::Matrix<double, D, D> hinv = cell.h_inverse().topLeftCorner<D, D>();
 
-  std::vector<std::size_t> rows;
+  LargeVector<std::size_t> rows;
   if (const Table* c = inputs.find("coordination")) {
     if (c->rows() != n)
       throw InputError("delaunay_cells: the coordination table has " + std::to_string(c->rows()) +
@@ -292,8 +292,8 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   }
 
   // Wrapped positions (x = xw + h n0) and the cell's heights along each axis.
-  std::vector<V> xw(rows.size());
-  std::vector<IV> n0(rows.size());
+  LargeVector<V> xw(rows.size());
+  LargeVector<IV> n0(rows.size());
   double rmax = 0.0, rsum = 0.0;
   for (std::size_t a = 0; a < rows.size(); ++a) {
     xw[a] = Eigen::Map<const V>(x.data() + rows[a] * D);
@@ -323,12 +323,12 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
     std::size_t a;  // index into rows
     IV m;           // replication image of the wrapped position
   };
-  std::vector<Copy> copies;
-  std::vector<std::array<int, D + 1>> key;  // each copy's (row, image): picks representatives
-  std::vector<std::array<std::size_t, D + 1>> kept;
+  LargeVector<Copy> copies;
+  LargeVector<std::array<int, D + 1>> key;  // each copy's (row, image): picks representatives
+  LargeVector<std::array<std::size_t, D + 1>> kept;
   // The kept simplices' orthocentres, for the Laguerre shares: kept in 3D, where solving for
   // them again costs; in 2D recomputed there (16 bytes a triangle: 32 MiB at 10^6 disks).
-  std::vector<V> centres;
+  LargeVector<V> centres;
   typename R::Tri tri;
   V copied = V::Zero();  // the margin already copied (none before the first pass)
   bool valid = false;
@@ -351,7 +351,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
                             (s[q] + m[q] >= -margin[q] && s[q] + m[q] < 1.0 + margin[q]));
       return inside;
     };
-    std::vector<std::pair<typename R::WP, std::size_t>> pts;
+    LargeVector<std::pair<typename R::WP, std::size_t>> pts;
     for (std::size_t a = 0; a < rows.size(); ++a) {
       const V s = hinv * (xw[a] - cell.origin().head<D>());
       IV m = -lim;
@@ -375,7 +375,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
       }
     }
     tri.insert(pts.begin(), pts.end());
-    std::vector<std::pair<typename R::WP, std::size_t>>().swap(pts);  // 32 bytes a copy
+    LargeVector<std::pair<typename R::WP, std::size_t>>().swap(pts);  // 32 bytes a copy
     copied = mu;
     valid = true;
     double needed = 0;  // the largest margin a kept simplex asks for, as a fraction
@@ -443,8 +443,8 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   auto o_part = vt.add_values<std::int64_t>("particle");
   auto o_img = vt.add_raw("image", DType::kInt32, Shape::kVector, D).values<std::int32_t>();
   auto o_edge = vt.add_values<std::int64_t>("edge");
-  std::vector<std::uint8_t> used(rows.size(), 0);
-  std::vector<double> laguerre(rows.size(), 0.0);
+  LargeVector<std::uint8_t> used(rows.size(), 0);
+  LargeVector<double> laguerre(rows.size(), 0.0);
   double area_sum = 0.0;
   double factorial = D == 2 ? 2.0 : 6.0;
   for (std::size_t i = 0; i < cells; ++i) {

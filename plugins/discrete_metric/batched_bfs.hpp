@@ -34,7 +34,7 @@ class BatchedBfs {
         frontier_list_(g.vertices() + 1),
         next_list_(g.vertices() + 1),
         touched_(g.vertices() + 1) {
-    std::vector<std::uint32_t> label(g.vertices());
+    LargeVector<std::uint32_t> label(g.vertices());
     for (std::size_t i = 0; i < order.size(); ++i) label[order[i]] = static_cast<std::uint32_t>(i);
     adjacency_.reserve(g.edges());
     for (std::size_t i = 0; i < order.size(); ++i) {
@@ -100,10 +100,12 @@ class BatchedBfs {
   struct Words {
     std::uint64_t seen = 0, frontier = 0, next = 0;
   };
-  std::vector<std::uint32_t> begin_, adjacency_;
-  std::vector<Words> words_;
+  // LargeVectors: at 10⁶ disks these are 90 MB a thread, which the process's large-buffer
+  // pool serves and takes back when the frame's BFS is done.
+  LargeVector<std::uint32_t> begin_, adjacency_;
+  LargeVector<Words> words_;
   // Each holds a vertex at most once (touched: once per run; the others once per level).
-  std::vector<std::uint32_t> frontier_list_, next_list_, touched_;
+  LargeVector<std::uint32_t> frontier_list_, next_list_, touched_;
 };
 
 }  // namespace granpipe::plugins

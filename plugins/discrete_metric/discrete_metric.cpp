@@ -410,7 +410,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   // its end first along it: a batch's sources are consecutive there, and those before a
   // reached vertex are the bits below its place on the curve minus the batch's first.
   std::vector<std::size_t> curve;  // curve[i]: the row of BFS vertex i
-  std::vector<double> x_curve, v_curve;
+  LargeVector<double> x_curve, v_curve;
   if (batched) {
     if (exact) {
       curve = sources;
@@ -521,7 +521,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
       PairResults res;
       BatchedBfs bfs(g, curve);
       std::vector<std::size_t> batch(BatchedBfs::kWidth);  // the sources as BFS vertices
-      std::vector<std::uint32_t> label;                    // sampled: a row's place on the curve
+      LargeVector<std::uint32_t> label;                    // sampled: a row's place on the curve
       if (!exact) {
         label.resize(n);
         for (std::size_t i = 0; i < n; ++i) label[curve[i]] = static_cast<std::uint32_t>(i);

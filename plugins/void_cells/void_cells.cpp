@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace granpipe::plugins {
 
@@ -108,9 +109,10 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
   const auto E = static_cast<std::int64_t>(g.edges());
 
   // The rotation system: each particle's edges sorted counter-clockwise by angle.
-  auto& angle = angle_;
-  auto& sorted = sorted_;
-  auto& slot = slot_;
+  // Scratch in LargeVectors, freed when the frame's cells are done: their buffers serve the
+  // nodes after this one, and this node again on the next frame.
+  LargeVector<double> angle;
+  LargeVector<std::int64_t> sorted, slot;
   angle.resize(E);
   sorted.resize(E);
   slot.resize(E);
@@ -130,9 +132,10 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
     });
     for (auto it = first; it != last; ++it) slot[*it] = it - sorted.begin();
   }
+  LargeVector<double>().swap(angle);
 
   // Each directed edge's reverse: the other edge of the same contact.
-  auto& rev = rev_;
+  LargeVector<std::int64_t> rev, walk;
   rev.assign(E, -1);
   {
     // Bucket the edges by contact (ids are rows of the contact table: dense, non-negative).
@@ -143,7 +146,7 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
                          std::to_string(g.contact(e)));
       max_id = std::max(max_id, g.contact(e));
     }
-    auto& first_of = walk_;  // scratch: the first edge seen of each contact, -1 if none
+    auto& first_of = walk;  // scratch: the first edge seen of each contact, -1 if none
     first_of.assign(static_cast<std::size_t>(max_id + 1), -1);
     for (std::int64_t e = 0; e < E; ++e) {
       std::int64_t& f = first_of[g.contact(e)];
@@ -164,15 +167,13 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
 
   // Trace every face: from edge u->v, continue with the edge before v->u in v's
   // counter-clockwise order, which keeps the face on the left (interior faces ccw).
-  auto& seen = seen_;
-  auto& walk = walk_;
-  seen.assign(E, 0);
-  std::vector<std::int32_t> valence;
-  std::vector<double> areas;
-  std::vector<V> centroids;
-  std::vector<std::int64_t> first;
-  std::vector<std::int64_t> v_particle, v_edge;
-  std::vector<Eigen::Vector2i> v_image;
+  LargeVector<std::uint8_t> seen(static_cast<std::size_t>(E), 0);
+  LargeVector<std::int32_t> valence;
+  LargeVector<double> areas;
+  LargeVector<V> centroids;
+  LargeVector<std::int64_t> first;
+  LargeVector<std::int64_t> v_particle, v_edge;
+  LargeVector<Eigen::Vector2i> v_image;
   // Each directed edge is a corner of one face at most: reserved, so that the lists do not
   // hold an old and a new buffer while they grow (untouched pages stay unmapped).
   v_particle.reserve(static_cast<std::size_t>(E));
@@ -232,6 +233,10 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
     first.push_back(static_cast<std::int64_t>(vstart));
   }
 
+  // The walk's scratch is freed before the output columns are made, which its buffers serve.
+  for (auto* v : {&sorted, &slot, &rev, &walk}) LargeVector<std::int64_t>().swap(*v);
+  LargeVector<std::uint8_t>().swap(seen);
+
   // Outputs.
   const std::size_t cells = valence.size();
   Table ct(RowKind::kCell, cells, 2);
@@ -263,16 +268,16 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
       o_cell[r] = static_cast<std::int64_t>(i);
   auto o_part = vt.add_values<std::int64_t>("particle");
   std::copy(v_particle.begin(), v_particle.end(), o_part.begin());
-  std::vector<std::int64_t>().swap(v_particle);
+  LargeVector<std::int64_t>().swap(v_particle);
   auto o_img = vt.add_raw("image", DType::kInt32, Shape::kVector, 2).values<std::int32_t>();
   for (std::size_t r = 0; r < corners; ++r) {
     o_img[2 * r] = v_image[r][0];
     o_img[2 * r + 1] = v_image[r][1];
   }
-  std::vector<Eigen::Vector2i>().swap(v_image);
+  LargeVector<Eigen::Vector2i>().swap(v_image);
   auto o_edge = vt.add_values<std::int64_t>("edge");
   std::copy(v_edge.begin(), v_edge.end(), o_edge.begin());
-  std::vector<std::int64_t>().swap(v_edge);
+  LargeVector<std::int64_t>().swap(v_edge);
   std::int64_t vertices_on_graph = 0;
   for (std::size_t k = 0; k < n; ++k) vertices_on_graph += g.degree(k) > 0;
   const double cell_area = frame.cell.volume();

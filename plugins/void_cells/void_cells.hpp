@@ -6,9 +6,6 @@
 #include <granpipe/block_bootstrap.hpp>
 #include <granpipe/measure.hpp>
 
-#include <cstdint>
-#include <vector>
-
 namespace granpipe::plugins {
 
 class VoidCells final : public Measure {
@@ -19,10 +16,6 @@ class VoidCells final : public Measure {
 
  private:
   stats::BootstrapSettings bootstrap_;
-  // Per-worker scratch, reused across frames.
-  std::vector<std::int64_t> sorted_, rev_, slot_, walk_;
-  std::vector<double> angle_;
-  std::vector<std::uint8_t> seen_;
 };
 
 }  // namespace granpipe::plugins
