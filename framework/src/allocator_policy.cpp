@@ -1,5 +1,7 @@
 #include "allocator_policy.hpp"
 
+#include "granpipe/large_buffer.hpp"
+
 #include <malloc.h>
 #include <unistd.h>
 
@@ -54,6 +56,13 @@ void apply_allocator_policy(char** argv, bool start_again) {
 #else
   (void)argv;
   (void)start_again;
+#endif
+}
+
+void give_back_kept_memory() {
+  large_buffer::detail::give_back_cache();
+#if defined(__GLIBC__)
+  malloc_trim(0);
 #endif
 }
 

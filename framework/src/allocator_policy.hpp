@@ -29,6 +29,11 @@ namespace granpipe {
 /// mallopt values.
 void apply_allocator_policy(char** argv, bool start_again);
 
+/// Gives back to the kernel what the frames kept for reuse: the large-buffer cache and malloc's
+/// freed heap. For the end of a run's frames, before results.h5 is assembled, which would
+/// otherwise hold its buffers on top of memory no frame will ask for again.
+void give_back_kept_memory();
+
 /// What apply_allocator_policy set, in a line for the log (-v) and the run's provenance.
 std::string allocator_policy_summary();
 

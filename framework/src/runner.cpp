@@ -624,6 +624,9 @@ RunReport run_pipeline(const PipelineSpec& spec, const Dag& dag, io::TrajectoryS
     prov.plugins.push_back(p);
   }
   if (read_error) run_failures.insert(run_failures.begin(), {-1, -1, -1, "", "", *read_error});
+  // No frame asks again for what the frames kept for reuse: given back before the assembly,
+  // which reads every record (at 10⁶ disks, 90 MB above the frames' peak, 2026-12-25).
+  give_back_kept_memory();
   const auto assembly_start = std::chrono::steady_clock::now();
   const RunCosts costs = store.assemble(layout, prov, run_failures, spec.output.csv);
   for (const std::string& line : run_cost_lines(costs)) spdlog::info("{}", line);
