@@ -417,9 +417,9 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   // Freed before the outputs are made, and its memory given back to the system: the outputs'
   // large tables are mapped afresh rather than taken from the freed heap, and the freed heap
   // would otherwise stay resident through the nodes after this one (at 10^5 spheres 146 MiB
-  // with the trim, 242 without; at 10^6 disks the run's peak 1,490 MB with it, 1,593 without,
-  // bench/README.md). A small 2D triangulation is kept in the heap: there the trim cost 25%
-  // of a frame (20 -> 25 ms at 10^4 disks) for memory that does not matter.
+  // with the trim, 242 without; at 10^6 disks the run's peak 1,490 MB with it, 1,593 without
+  // (2026-12-24), bench/README.md). A small 2D triangulation is kept in the heap: there the trim
+  // cost 25% of a frame (20 -> 25 ms at 10^4 disks) for memory that does not matter.
   const bool trim = D == 3 || copies.size() >= kTrimFromCopies2d;
   tri.clear();
   if (trim) malloc_trim(0);
