@@ -175,7 +175,7 @@ void VoidCells::compute(const FrameInfo& frame, const InputTables& inputs, Outpu
   LargeVector<std::int64_t> v_particle, v_edge;
   LargeVector<Eigen::Vector2i> v_image;
   // Each directed edge is a corner of one face at most: reserved, so that the lists do not
-  // hold an old and a new buffer while they grow (untouched pages stay unmapped).
+  // hold an old and a new buffer while they grow.
   v_particle.reserve(static_cast<std::size_t>(E));
   v_edge.reserve(static_cast<std::size_t>(E));
   v_image.reserve(static_cast<std::size_t>(E));
