@@ -83,7 +83,7 @@ struct DumpData {
   /// Storage every value of which parse_rows writes: not zeroed first (a contact dump's
   /// columns are tens of MB), and large buffers recycled between frames.
   template <class T>
-  using Values = std::vector<T, Column::DefaultInitAllocator<T>>;
+  using Values = LargeVector<T>;
   std::map<std::size_t, Values<double>> values;
   std::map<std::size_t, Values<std::int64_t>> ints;
   /// Max significant digits seen per float column (for the low-precision warning).

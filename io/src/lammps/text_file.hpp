@@ -14,7 +14,7 @@
 namespace granpipe::io::lammps {
 
 /// Bytes recycled between frames: not zeroed, and on huge pages once large.
-using ByteBuffer = std::vector<char, Column::DefaultInitAllocator<char>>;
+using ByteBuffer = LargeVector<char>;
 
 class TextFile {
  public:
