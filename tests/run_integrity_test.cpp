@@ -390,6 +390,34 @@ TEST(RunIntegrity, ASceneIsValidatedAndARunThatBlowsUpStops) {
   EXPECT_NE(r.out.find("[warning] stage compaction did not reach its targets in 10 steps"),
             std::string::npos)
       << r.out;
+
+  // Disks of one mass (min_mass 2.7 raises all 400) ring at 0.7 of the critical step without
+  // blowing up: local damping holds them far out of balance. The run finishes and says so;
+  // at 0.5 it is quiet.
+  const auto ringing = [](double time_step) {
+    return "particles: {count: 400, dimension: 2, seed: 3, solid_fraction: 0.4}\n"
+           "material: {kn: 1.0e4, friction: 0.5, local_damping: 0.7, min_mass: 2.7}\n"
+           "time_step: " +
+           std::to_string(time_step) +
+           "\nstages:\n"
+           "  - {name: compaction, type: compaction, friction: 0.0, mean_stress: 1.0e-3,"
+           " tolerance: 0.05, unbalanced: 1.0e-3, steps: 20000}\n"
+           "  - {name: shear, strain: {yy: -0.002}, stress: {xx: initial}, steps: 4000}\n"
+           "output: {thermo_every: 1000, frames_every: 4000, rate_interval: 10}\n";
+  };
+  r = simulate("ringing", ringing(0.7));
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("[warning] stage shear ended at an unbalanced force ratio of "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("far from equilibrium: the time step may be unstable"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("density scaling (material.min_mass): 400 particle(s) given the mass"),
+            std::string::npos)
+      << r.out;
+  r = simulate("quiet", ringing(0.5));
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.find("[warning]"), std::string::npos) << r.out;
 }
 
 // The mean field is an input port like any other: by default the source's estimate (the

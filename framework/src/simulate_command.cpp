@@ -201,6 +201,9 @@ int cmd_simulate(const SimulateOptions& o) {
     fs::remove(ck.file);  // the run is complete: nothing to resume
     spdlog::info("{} steps, {} frames; {} neighbour builds, {} dangerous; {} checkpoint(s)",
                  r.steps, frames, r.neighbour_builds, r.dangerous_builds, r.checkpoints);
+    if (r.masses_raised > 0)
+      spdlog::info("density scaling (material.min_mass): {} particle(s) given the mass {:.6g}",
+                   r.masses_raised, r.raised_mass);
     if (r.dangerous_builds > 0)
       spdlog::warn("{} neighbour build(s) found a touching pair the previous list lacked: a "
                    "particle crossed the skin between builds and contacts may have been missed "
@@ -212,6 +215,15 @@ int cmd_simulate(const SimulateOptions& o) {
             "stage {} did not reach its targets in {} steps (mean stress {:.4g}, "
             "unbalanced force ratio {:.3g}): give it more steps or looser targets",
             st.name, st.steps, st.mean_stress, st.unbalanced);
+      // A step above the stable one need not blow up: local damping can hold the packing in
+      // a ringing state whose forces are far out of balance (sim/README.md, "Density
+      // scaling"). A quasi-static stage ends far below this.
+      else if (st.unbalanced > 1e-2)
+        spdlog::warn(
+            "stage {} ended at an unbalanced force ratio of {:.3g}, far from equilibrium: the "
+            "time step may be unstable (lower time_step, above all with material.min_mass or "
+            "dashpots) or the loading too fast for a quasi-static result",
+            st.name, st.unbalanced);
       spdlog::info(
           "stage {}: {} steps{} in {:.1f} s (time step {:.4g}, {} of the critical {:.4g}), mean "
           "stress {:.4g}, unbalanced force ratio {:.3g}, coordination {:.3f}, solid fraction "

@@ -17,6 +17,8 @@ using namespace granpipe::sim::dem;
 
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
+
 std::string error_of(const std::string& text) {
   try {
     parse_scene_text(text, "scene.yaml");
@@ -281,6 +283,43 @@ TEST(Scene, HertzKeysAreCheckedAndNotMixedWithTheLinearModels) {
        }) {
     const std::string e = error_of(text);
     EXPECT_NE(e.find(said), std::string::npos) << text << "\n-> " << e;
+  }
+}
+
+// Density scaling (material.min_mass): every particle lighter than min_mass x the mean mass
+// takes that mass, so each stage's critical step is the floor's: sqrt(m / kn) frictionless,
+// sqrt(m / 3 kt) with friction (a disk's rolling, 1 + m r^2 / I = 3). The key is refused out
+// of range and with Hertz, whose step masses do not set.
+TEST(Scene, MinMassRaisesTheLightParticlesAndSetsEachStagesCriticalStep) {
+  std::string text = kScene2D;
+  text.replace(text.find("local_damping: 0.7}"), 19, "local_damping: 0.7, min_mass: 1.0}");
+  const SceneRun r = run(text);
+  ASSERT_FALSE(r.frames.empty());
+  const auto radius = r.frames[0].particles.column("radius").values<double>();
+  double mean = 0;
+  std::int64_t lighter = 0;
+  for (const double a : radius) mean += kPi * a * a / static_cast<double>(radius.size());
+  for (const double a : radius) lighter += kPi * a * a < mean;
+  EXPECT_NEAR(r.report.raised_mass, mean, 1e-12 * mean);
+  EXPECT_EQ(r.report.masses_raised, lighter);
+  EXPECT_GT(lighter, 0);
+  EXPECT_LT(lighter, static_cast<std::int64_t>(radius.size()));
+  ASSERT_EQ(r.report.stages.size(), 2u);
+  EXPECT_NEAR(r.report.stages[0].critical_dt, std::sqrt(mean / 1e4), 1e-12);
+  EXPECT_NEAR(r.report.stages[1].critical_dt, std::sqrt(mean / 3e4), 1e-12);
+  EXPECT_TRUE(r.report.stages[0].converged);
+
+  const std::string stage = "stages: [{type: compaction}]\n";
+  for (const auto& [bad, said] : std::vector<std::pair<std::string, std::string>>{
+           {"material: {min_mass: 0}\n" + stage,
+            "scene.yaml:1:22: material.min_mass (x the mean particle mass) must be a finite "
+            "number in (0, 100] (got 0)"},
+           {"material: {min_mass: .nan}\n" + stage, "(got nan)"},
+           {"material: {model: hertz, youngs_modulus: 1e5, min_mass: 1}\n" + stage,
+            "scene.yaml:1:57: material.min_mass: the Hertz model's step is the Rayleigh time"},
+       }) {
+    const std::string e = error_of(bad);
+    EXPECT_NE(e.find(said), std::string::npos) << bad << "\n-> " << e;
   }
 }
 

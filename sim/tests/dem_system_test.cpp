@@ -214,6 +214,39 @@ TEST(DemSystem, CriticalTimeStepIsAStabilityLimit) {
   EXPECT_GT(growth(1.05), 1e3);
 }
 
+// Density scaling: the light particles take the floor's mass, their moments of inertia grow by
+// the same factor (a disk stays a disk: I = m r^2 / 2), the heavy ones are untouched, and the
+// critical step is the floor's. The kick uses the raised mass: one step from rest moves each
+// particle's velocity by f dt / m.
+TEST(DemSystem, RaisingTheLightMassesKeepsTheirShapeAndLengthensTheCriticalStep) {
+  Material mat;
+  mat.kn = mat.kt = 1e4;
+  mat.mu = 0.5;
+  System<2> s(cube<2>(10), Vec<2>::Zero(), mat, 0.1);
+  const double radii[] = {0.25, 0.5, 1.0};
+  for (int k = 0; k < 3; ++k) s.add(k + 1, Vec<2>(2.0 + 1.5 * k - 0.1 * (k == 2), 5), radii[k]);
+  const double heavy_m = s.m[2], heavy_i = s.inertia[2];
+  const double before = s.critical_time_step();
+  EXPECT_DOUBLE_EQ(before, std::sqrt(kPi * 0.25 * 0.25 / (3 * mat.kt)));  // kt (1 + m r^2 / I)
+  EXPECT_EQ(s.raise_masses_to(1.0), 2u);
+  EXPECT_EQ(s.m[0], 1.0);
+  EXPECT_EQ(s.m[1], 1.0);
+  EXPECT_EQ(s.m[2], heavy_m);
+  EXPECT_EQ(s.inertia[2], heavy_i);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(s.inertia[k] / (s.m[k] * radii[k] * radii[k]), 0.5, 1e-15) << k;
+  EXPECT_DOUBLE_EQ(s.critical_time_step(), std::sqrt(1.0 / (3 * mat.kt)));
+  EXPECT_EQ(s.raise_masses_to(0.5), 0u);  // nothing lighter any more
+
+  s.compute_forces();
+  ASSERT_EQ(s.contacts(), 1u);  // the two larger disks overlap by 0.1
+  const Vec<2> f1 = s.f[1], f2 = s.f[2];
+  const double dt = 1e-3;
+  s.step(dt);
+  EXPECT_NEAR(s.u[1].x(), f1.x() * dt / 1.0, 1e-15);
+  EXPECT_NEAR(s.u[2].x(), f2.x() * dt / heavy_m, 1e-15);
+}
+
 // A cell holding only two particles, narrower than three cutoffs: pairs through every image,
 // including a particle touching its own image (counted once, pushing it both ways).
 TEST(DemSystem, TinyCellsFindContactsThroughEveryImage) {

@@ -105,7 +105,7 @@ namespace {
 void parse_material(const Ctx& c, const YAML::Node& m, Material& mat) {
   c.keys(m, "material",
          {"model", "kn", "kt", "friction", "normal_damping", "tangential_damping", "local_damping",
-          "density", "youngs_modulus", "poisson_ratio", "restitution"});
+          "density", "min_mass", "youngs_modulus", "poisson_ratio", "restitution"});
   if (m["model"]) {
     const auto model = c.get<std::string>(m["model"], "material.model", "linear or hertz");
     if (model == "hertz")
@@ -221,9 +221,18 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
       s.solid_fraction = c.positive(p["solid_fraction"], "particles.solid_fraction", 0.5);
     }
   }
-  if (const auto m = root["material"])
+  if (const auto m = root["material"]) {
     parse_material(c, m, s.material);
-  else
+    if (m["min_mass"]) {
+      // Density scaling of the light particles, which set the critical step. Hertz's step is
+      // the Rayleigh time of the smallest radius, which masses do not change.
+      if (s.material.model == ContactModel::kHertz)
+        c.fail(m["min_mass"],
+               "material.min_mass: the Hertz model's step is the Rayleigh time of the smallest "
+               "radius, which a particle's mass does not set");
+      s.min_mass = c.positive(m["min_mass"], "material.min_mass (x the mean particle mass)", 100);
+    }
+  } else
     s.material.kn = s.material.kt = 1e4;
   if (root["time_step"]) {
     // A fraction of the critical step: above it the integration blows up.

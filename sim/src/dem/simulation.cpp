@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 #include <random>
 #include <sstream>
 
@@ -265,6 +266,12 @@ class Run {
         throw InternalError("run_scene: the scene starts from " + scene_.initial->from.string() +
                             " but no packing was given");
       s_ = initial_ ? packing_from<D>(*initial_, scene_) : sparse_packing<D>(scene_);
+      if (scene_.min_mass > 0 && !s_.m.empty()) {
+        const double mean =
+            std::accumulate(s_.m.begin(), s_.m.end(), 0.0) / static_cast<double>(s_.m.size());
+        rep_.raised_mass = scene_.min_mass * mean;
+        rep_.masses_raised = static_cast<std::int64_t>(s_.raise_masses_to(rep_.raised_mass));
+      }
       write_thermo_header();
       // The pair loop runs from cache when particles near in space are near in memory.
       s_.set_spatial_order(true);

@@ -83,6 +83,18 @@ std::size_t System<D>::add(std::int64_t pid, const Vec<D>& pos, double radius) {
 }
 
 template <int D>
+std::size_t System<D>::raise_masses_to(double mass) {
+  std::size_t raised = 0;
+  for (std::size_t k = 0; k < m.size(); ++k)
+    if (m[k] < mass) {
+      inertia[k] *= mass / m[k];
+      m[k] = mass;
+      ++raised;
+    }
+  return raised;
+}
+
+template <int D>
 double System<D>::critical_time_step() const {
   double dt = INFINITY;
   if (material.model == ContactModel::kHertz) {

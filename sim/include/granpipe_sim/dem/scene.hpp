@@ -63,6 +63,11 @@ struct Scene {
   bool dimension_given = false;         ///< the scene sets particles.dimension
   std::optional<InitialState> initial;  ///< start from this packing (then no count, diameters)
   Material material;
+  /// Density scaling (`material.min_mass`): a particle lighter than this x the mean particle
+  /// mass is given that mass, its moment of inertia scaled with it. 0: the masses of the
+  /// density. The critical step is the lightest particle's, so this lengthens the step of a
+  /// polydisperse packing; quasi-static loading does not depend on the masses.
+  double min_mass = 0;
   double time_step = 0.2;  ///< fraction of the critical step; above 1 is refused
   double skin = 0.1;       ///< Verlet skin, x mean diameter
   /// Threads of the force and integration loops: results are reproducible for a given count

@@ -62,6 +62,10 @@ struct SimulationReport {
   std::int64_t neighbour_builds = 0, dangerous_builds = 0;
   std::int64_t checkpoints = 0;    ///< written by this process
   std::int64_t resumed_from = -1;  ///< the step it resumed at (-1: started afresh)
+  /// Density scaling (scene.min_mass): the particles made heavier at the start, and the mass
+  /// they were raised to (a resumed run has its masses from the checkpoint: 0 and 0 here).
+  std::int64_t masses_raised = 0;
+  double raised_mass = 0;
 };
 
 /// Runs the scene from its start, or from the checkpoint when `checkpoint.resume`: the outputs

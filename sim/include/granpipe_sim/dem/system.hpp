@@ -62,6 +62,11 @@ class System {
   /// (disks in 2D: per unit thickness). Returns its index.
   std::size_t add(std::int64_t id, const Vec<D>& x, double radius);
 
+  /// Density scaling: every particle lighter than `mass` gets that mass, and its moment of
+  /// inertia grows by the same factor (its m r^2 / I, and so its rolling, is kept). Returns
+  /// how many particles were made heavier.
+  std::size_t raise_masses_to(double mass);
+
   /// Threads for the force and integration loops. Thread t owns a contiguous range of
   /// particles and the pairs whose i it owns; what those pairs give a later thread's
   /// particle is added after, in thread order. The result depends on the thread count (the
