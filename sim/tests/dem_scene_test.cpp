@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <span>
@@ -321,6 +322,42 @@ TEST(Scene, MinMassRaisesTheLightParticlesAndSetsEachStagesCriticalStep) {
     const std::string e = error_of(bad);
     EXPECT_NE(e.find(said), std::string::npos) << bad << "\n-> " << e;
   }
+}
+
+// A stage's normal_damping overrides the material's for that stage only: dashpots in the shear
+// alone leave the compaction bit for bit the undamped one's, and the material's dashpots
+// switched off for the compaction give the same run bit for bit.
+TEST(Scene, AStagesNormalDampingHoldsForThatStageOnly) {
+  auto scene = [](const std::string& material, const std::string& compaction,
+                  const std::string& shear) {
+    std::string t = kScene2D;
+    t.replace(t.find("local_damping: 0.7}"), 19, "local_damping: 0.7" + material + "}");
+    t.replace(t.find("friction: 0.0,"), 14, "friction: 0.0," + compaction);
+    t.replace(t.find("stress: {xx: initial},"), 22, "stress: {xx: initial}," + shear);
+    return t;
+  };
+  const SceneRun plain = run(scene("", "", ""));
+  const SceneRun shear_only = run(scene("", "", " normal_damping: 0.3,"));
+  const SceneRun switched_off = run(scene(", normal_damping: 0.3", " normal_damping: 0.0,", ""));
+  auto positions = [](const Frame& f) { return f.particles.column("position").values<double>(); };
+  ASSERT_EQ(plain.frames.size(), shear_only.frames.size());
+  ASSERT_EQ(shear_only.frames.size(), switched_off.frames.size());
+  const auto p0 = positions(plain.frames[0]), s0 = positions(shear_only.frames[0]);
+  EXPECT_TRUE(std::equal(p0.begin(), p0.end(), s0.begin(), s0.end())) << "the compaction";
+  const auto pe = positions(plain.frames.back()), se = positions(shear_only.frames.back());
+  EXPECT_FALSE(std::equal(pe.begin(), pe.end(), se.begin(), se.end())) << "the damped shear";
+  for (std::size_t k = 0; k < shear_only.frames.size(); ++k) {
+    const auto a = positions(shear_only.frames[k]), b = positions(switched_off.frames[k]);
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << "frame " << k;
+  }
+  EXPECT_EQ(shear_only.thermo, switched_off.thermo);
+  EXPECT_NE(error_of("material: {model: hertz, youngs_modulus: 1e5}\n"
+                     "stages: [{type: compaction, normal_damping: 0.3}]\n")
+                .find("scene.yaml:2:45: stage.normal_damping is the linear model's"),
+            std::string::npos);
+  EXPECT_NE(error_of("stages: [{type: compaction, normal_damping: -1}]\n")
+                .find("stage.normal_damping must be a finite number in [0, "),
+            std::string::npos);
 }
 
 TEST(Scene, FireCompactionReachesTheTargetsInFewerStepsThanDamping) {

@@ -250,9 +250,9 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
     c.fail(st ? st : root, "stages: a list of at least one stage is needed");
   for (const auto& n : st) {
     c.keys(n, "stage",
-           {"name", "type", "friction", "local_damping", "mean_stress", "tolerance", "unbalanced",
-            "steps", "strain", "stress", "max_rate", "relaxation", "fire_max_step", "relax_every",
-            "relax_limit"});
+           {"name", "type", "friction", "local_damping", "normal_damping", "mean_stress",
+            "tolerance", "unbalanced", "steps", "strain", "stress", "max_rate", "relaxation",
+            "fire_max_step", "relax_every", "relax_limit"});
     Stage g;
     g.name = n["name"] ? c.get<std::string>(n["name"], "stage.name", "a string")
                        : "stage" + std::to_string(s.stages.size());
@@ -265,6 +265,13 @@ Scene parse_scene_yaml(const std::string& text, const std::filesystem::path& fil
       c.fail(n["type"], "stage.type must be compaction or loading (got '" + type + "')");
     if (n["friction"]) g.friction = c.number(n["friction"], "stage.friction", 0, kMaxFriction);
     if (n["local_damping"]) g.local_damping = local_damping(c, n["local_damping"], "stage");
+    if (n["normal_damping"]) {
+      if (s.material.model == ContactModel::kHertz)
+        c.fail(n["normal_damping"],
+               "stage.normal_damping is the linear model's (Hertz's dashpots come from "
+               "material.restitution)");
+      g.normal_damping = c.number(n["normal_damping"], "stage.normal_damping", 0, kMaxDampingRatio);
+    }
     // Stresses are x kn: 0.1 kn already means overlaps of a tenth of a diameter.
     if (n["mean_stress"]) g.mean_stress = c.positive(n["mean_stress"], "stage.mean_stress", 0.1);
     if (n["tolerance"]) g.tolerance = c.positive(n["tolerance"], "stage.tolerance", 1);

@@ -385,6 +385,7 @@ class Run {
       s_.material.mu = g.friction ? *g.friction : scene_.material.mu;
       s_.material.local_damping =
           g.local_damping ? *g.local_damping : scene_.material.local_damping;
+      s_.material.gn = g.normal_damping ? *g.normal_damping : scene_.material.gn;
       // FIRE replaces local damping: both would fight over the same velocities.
       if (g.relaxation == Stage::Relaxation::kFire) s_.material.local_damping = 0;
       fire_ = FireState{};
@@ -441,6 +442,7 @@ class Run {
     relaxed_ = false;
     s_.material.mu = scene_.material.mu;
     s_.material.local_damping = scene_.material.local_damping;
+    s_.material.gn = scene_.material.gn;
     sr.seconds = elapsed_before_ + seconds_since(started);
     rep_.stages.push_back(sr);
   }

@@ -21,6 +21,7 @@ struct Stage {
   enum class Kind { kCompaction, kLoading } kind = Kind::kLoading;
   std::optional<double> friction;       ///< overrides the material's mu in this stage
   std::optional<double> local_damping;  ///< overrides the material's in this stage
+  std::optional<double> normal_damping;  ///< overrides the material's in this stage (linear)
   double mean_stress = 5e-4;            ///< compaction target, x kn (x E for Hertz)
   double tolerance = 0.01;              ///< compaction: relative stress error to stop at
   double unbalanced = 1e-3;             ///< compaction: unbalanced-force ratio to stop at
