@@ -1,11 +1,11 @@
 # The paper: every measure on the full-size biaxial test (10,816 disks) simulated by
-# granpipe simulate examples/paper/biaxial.yaml --out results/paper -j 2 (about 3 min here).
+# granpipe simulate examples/paper/biaxial.yaml --out results/paper -j 2 (about 1 min here).
 source:
   format: h5md
   path: ../../results/paper/biaxial.h5   # relative to this file
   frames: {start: 0, stop: null, step: 1}
   rates: finite_difference              # as the paper: positions differenced over the frame's
-  rate_interval: 450                    # rate pair, 450 steps later (the DEM writes them)
+  rate_interval: 100                    # rate pair, 100 steps later (the DEM writes them)
 # Every heterogeneity statistic with its 95% interval (bootstrap: 1000 replicates of a spatial
 # block bootstrap, blocks 4 mean spacings wide; discrete_metric's pairs reach 10 contacts, so
 # its blocks are 10 wide): about a quarter more time than without (bench/README.md).

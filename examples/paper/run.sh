@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The paper end to end (README.md here): simulate the full-size biaxial test with 2 threads
-# (about 3 min here; resumes from its last checkpoint if a previous run was stopped), then every
+# (under a minute here; resumes from its last checkpoint if a previous run was stopped), then every
 # measure, the figures, report.html. Results in results/paper/.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"

@@ -7,7 +7,7 @@ source:
   format: h5md
   path: ../../results/paper/biaxial.h5   # relative to this file
   rates: finite_difference               # not used by the stress; kept so that the frames
-  rate_interval: 450                     # are those of pipeline.yaml (each with its rate pair)
+  rate_interval: 100                     # are those of pipeline.yaml (each with its rate pair)
 nodes:
   coordination: {plugin: coordination, params: {min_contacts: 2}}
   space_cells: {plugin: delaunay_cells, inputs: {coordination: coordination.particles}}
