@@ -33,7 +33,7 @@ std::string error_of(const std::string& text) {
 TEST(ReportProfile, ThePapersProfileReadsWhole) {
   const auto r = load_profile(fs::path(GRANPIPE_SOURCE_DIR) / "examples/paper/report_profile.yaml");
   EXPECT_EQ(r.figures.size(), 11u);
-  EXPECT_EQ(r.numbers.size(), 19u);  // the paper's 17 and the decile ratio's two parts
+  EXPECT_EQ(r.numbers.size(), 20u);  // the paper's 17, the decile ratio's two parts, the area share
   EXPECT_EQ(r.strain.component, 1);
   EXPECT_TRUE(r.strain.negate);
   EXPECT_EQ(r.figures[0].stem, "fig01_stress_strain");

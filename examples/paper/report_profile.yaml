@@ -37,6 +37,9 @@ numbers:
      at: -0.005, digits: 6}
   - {quantity: "void cells deforming against the mean, ε22 = −0.005", theirs: "about 22%",
      value: deformation.scalars.neg_frac, at: -0.005, percent: true}
+  # The paper's words are "22% of the material": their share of the cells' area, beside.
+  - {quantity: "their share of the area, ε22 = −0.005", theirs: "about 22% (of the material)",
+     value: deformation.scalars.neg_area_frac, at: -0.005, percent: true}
   - {quantity: "particles with a negative deviator alignment, ε22 = −0.005",
      theirs: "about 15%", value: stress.scalars.q_neg_frac, at: -0.005, percent: true}
   # From the paper's text (sections 4.3 and 4.4), beyond MEASURES.md's list.
