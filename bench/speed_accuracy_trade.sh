@@ -68,7 +68,7 @@ if want dt; then
   run dt_0.1 0.1 400000
   run dt_0.4 0.4 100000
 fi
-want dt || want slow && run dt_0.8 0.8 50000
+if want dt || want slow; then run dt_0.8 0.8 50000; fi
 # Towards the paper's imbalance (1e-4 on average in 200,000 steps): 0.8 of critical, at a
 # quarter and a twelfth of the paper's rate.
 if want slow || want qs; then
