@@ -7,7 +7,7 @@
 //   tangential history) on 1 and 2 MPI processes; Hertz-Mindlin (material.model: hertz).
 // Usage: bench_dem [--packing FILE.h5[:FRAME]] [--sizes 1000,10816,100000] [--spheres 10000]
 //                  [--steps 2000] [--threads 1,2] [--procs 1,2] [--no-peers] [--insertion-order]
-//                  [--pair-at-a-time]
+//                  [--pair-at-a-time] [--rounds R]
 // --packing: a dense 2D packing to shear (the paper's: frame 0 of `granpipe simulate
 // examples/paper/biaxial.yaml`, the state at the end of its compaction); without it, relaxed
 // jittered lattices of --sizes (sparser: about 1.7 contacts per particle).
@@ -19,10 +19,14 @@
 // --pair-at-a-time: after each granpipe run, the same with the contact law a pair at a time
 // (System::set_contact_lanes(false), the reference the vectorised blocks give the bits of),
 // and the ratio of the two: the blocks' effect, measured side by side.
+// --rounds R: every run of a packing R times in turn, each round's ratios printed, then each
+// ratio's median [smallest, largest] over the rounds (this machine's speed drifts between
+// states over minutes: one round's ratio is one sample of them).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -294,12 +298,49 @@ PeerRun peer_run(const Packing<D>& p, int steps, double dt, double skin, int pro
 struct Options {
   int steps = 2000;
   bool peers = true, spatial_order = true, reference = false;
+  int rounds = 1;
   std::vector<int> threads = {1, 2}, procs = {1, 2};
   fs::path dir;
 };
 
+/// The ratios of one round: granpipe over the peer per core at each count of threads and
+/// processes alike, and each code's speed-up from 2 over 1 (throughput: per core times cores).
+struct Ratios {
+  std::vector<std::pair<std::string, double>> named;
+  void add(const std::string& what, double v) {
+    if (v > 0) named.push_back({what, v});
+  }
+};
+
+template <int D>
+Ratios ratios_of(int n, const char* peer, const std::vector<std::pair<int, double>>& ours,
+                 const std::vector<std::pair<int, double>>& theirs) {
+  Ratios r;
+  for (const auto& [t, ps] : ours)
+    for (const auto& [np, lps] : theirs)
+      if (np == t)
+        r.add(std::to_string(D) + "D N " + std::to_string(n) + ": granpipe " + std::to_string(t) +
+                  " thread(s) / " + peer + " " + std::to_string(np) + " process(es), per core",
+              ps / lps);
+  auto speedup = [](const std::vector<std::pair<int, double>>& v) {
+    double one = -1, two = -1;
+    for (const auto& [cores, per_core] : v) {
+      if (cores == 1) one = per_core;
+      if (cores == 2) two = 2 * per_core;
+    }
+    return one > 0 && two > 0 ? two / one : -1.0;
+  };
+  r.add(std::to_string(D) + "D N " + std::to_string(n) + ": granpipe 2 threads over 1",
+        speedup(ours));
+  r.add(std::to_string(D) + "D N " + std::to_string(n) + ": " + peer + " 2 processes over 1",
+        speedup(theirs));
+  return r;
+}
+
 /// One packing's table rows: granpipe on each thread count, the peer on each process count,
-/// and the ratios.
+/// and the ratios; with --rounds R, all of it R times in turn (this machine's speed drifts
+/// over minutes, so each round's ratios come from runs side by side), then each ratio's
+/// median and range over the rounds.
 template <int D>
 void compare(Packing<D> p, bool relaxed, const Options& o) {
   const int n = static_cast<int>(p.x.size());
@@ -309,65 +350,64 @@ void compare(Packing<D> p, bool relaxed, const Options& o) {
   std::printf("# %s, %dD, %s\n", p.what.c_str(), D,
               D == 2 ? "kn = kt = 1e4, mu = 0.5, normal damping 0.1, dt = 0.2 of critical"
                      : "Hertz E = 1e5, nu = 0.3, e = 0.5, mu = 0.5, dt = 0.2 of Rayleigh");
-  double contacts = -1, listed = -1;
-  std::vector<std::pair<int, double>> ours;
-  for (int threads : o.threads) {
-    const auto g = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order);
-    contacts = g[2];
-    listed = g[4];
-    const double ps = static_cast<double>(n) * o.steps / g[0] / threads;
-    ours.push_back({threads, ps});
-    std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, g[2], 2 * g[2] / n,
-                ("granpipe " + std::to_string(threads)).c_str(), ps, 1e6 * g[0] / o.steps, g[3],
-                g[1]);
-    std::fflush(stdout);
-    if (o.reference) {
-      const auto r = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, false);
-      std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, r[2], 2 * r[2] / n,
-                  ("granpipe " + std::to_string(threads) + " ref").c_str(),
-                  static_cast<double>(n) * o.steps / r[0] / threads, 1e6 * r[0] / o.steps, r[3],
-                  r[1]);
-      std::printf("# %dD N %d, %d thread(s): the law in blocks over a pair at a time: %.2fx\n", D,
-                  n, threads, r[0] / g[0]);
+  std::vector<Ratios> rounds;
+  for (int round = 1; round <= o.rounds; ++round) {
+    if (o.rounds > 1) std::printf("# round %d of %d\n", round, o.rounds);
+    double contacts = -1, listed = -1;
+    std::vector<std::pair<int, double>> ours;
+    for (int threads : o.threads) {
+      const auto g = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order);
+      contacts = g[2];
+      listed = g[4];
+      const double ps = static_cast<double>(n) * o.steps / g[0] / threads;
+      ours.push_back({threads, ps});
+      std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, g[2], 2 * g[2] / n,
+                  ("granpipe " + std::to_string(threads)).c_str(), ps, 1e6 * g[0] / o.steps, g[3],
+                  g[1]);
+      std::fflush(stdout);
+      if (o.reference) {
+        const auto r = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, false);
+        std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, r[2], 2 * r[2] / n,
+                    ("granpipe " + std::to_string(threads) + " ref").c_str(),
+                    static_cast<double>(n) * o.steps / r[0] / threads, 1e6 * r[0] / o.steps, r[3],
+                    r[1]);
+        std::printf("# %dD N %d, %d thread(s): the law in blocks over a pair at a time: %.2fx\n", D,
+                    n, threads, r[0] / g[0]);
+        std::fflush(stdout);
+      }
+    }
+    std::printf("# granpipe's list: %.0f pairs, %.2f per contact\n", listed, listed / contacts);
+    std::vector<std::pair<int, double>> theirs;
+    for (int np : o.peers ? o.procs : std::vector<int>{}) {
+      const PeerRun l =
+          peer_run(p, o.steps, dt, 0.1, np, o.dir / (std::to_string(D) + "d_" + std::to_string(n)));
+      if (l.seconds <= 0) {
+        std::printf("%8d %9s %8s %-11s %14s (%s failed)\n", n, "", "", peer, "-", peer);
+        continue;
+      }
+      const double ps = static_cast<double>(n) * o.steps / l.seconds / np;
+      theirs.push_back({np, ps});
+      std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8ld %10s\n", n, contacts, 2 * contacts / n,
+                  (std::string(peer) + " " + std::to_string(np)).c_str(), ps,
+                  1e6 * l.seconds / o.steps, l.builds, "-");
       std::fflush(stdout);
     }
+    rounds.push_back(ratios_of<D>(n, peer, ours, theirs));
+    for (const auto& [what, v] : rounds.back().named) std::printf("# %s: %.2fx\n", what.c_str(), v);
   }
-  std::printf("# granpipe's list: %.0f pairs, %.2f per contact\n", listed, listed / contacts);
-  std::vector<std::pair<int, double>> theirs;
-  for (int np : o.peers ? o.procs : std::vector<int>{}) {
-    const PeerRun l =
-        peer_run(p, o.steps, dt, 0.1, np, o.dir / (std::to_string(D) + "d_" + std::to_string(n)));
-    if (l.seconds <= 0) {
-      std::printf("%8d %9s %8s %-11s %14s (%s failed)\n", n, "", "", peer, "-", peer);
-      continue;
-    }
-    const double ps = static_cast<double>(n) * o.steps / l.seconds / np;
-    theirs.push_back({np, ps});
-    std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8ld %10s\n", n, contacts, 2 * contacts / n,
-                (std::string(peer) + " " + std::to_string(np)).c_str(), ps,
-                1e6 * l.seconds / o.steps, l.builds, "-");
-    std::fflush(stdout);
+  if (o.rounds < 2) return;
+  // Each ratio over the rounds (a round that lacks it, a failed peer run, is left out).
+  for (const auto& [what, first] : rounds.front().named) {
+    std::vector<double> v;
+    for (const Ratios& r : rounds)
+      for (const auto& [w, x] : r.named)
+        if (w == what) v.push_back(x);
+    std::sort(v.begin(), v.end());
+    const std::size_t m = v.size();
+    const double median = m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+    std::printf("# %s, %zu rounds: median %.2fx [%.2f, %.2f]\n", what.c_str(), m, median, v.front(),
+                v.back());
   }
-  // The ratios: granpipe over the peer per core, at the same count of threads and processes;
-  // and each code's speed-up from 2 over 1.
-  for (const auto& [t, ps] : ours)
-    for (const auto& [np, lps] : theirs)
-      if (np == t)
-        std::printf("# %dD N %d: granpipe %d thread(s) / %s %d process(es), per core: %.2fx\n", D,
-                    n, t, peer, np, ps / lps);
-  // Throughput of the whole run (per core times cores) at 2 over that at 1.
-  auto speedup = [](const std::vector<std::pair<int, double>>& v) {
-    double one = -1, two = -1;
-    for (const auto& [cores, per_core] : v) {
-      if (cores == 1) one = per_core;
-      if (cores == 2) two = 2 * per_core;
-    }
-    return one > 0 && two > 0 ? two / one : -1.0;
-  };
-  if (speedup(ours) > 0)
-    std::printf("# %dD N %d: granpipe 2 threads over 1: %.2fx\n", D, n, speedup(ours));
-  if (speedup(theirs) > 0)
-    std::printf("# %dD N %d: %s 2 processes over 1: %.2fx\n", D, n, peer, speedup(theirs));
 }
 
 }  // namespace
@@ -397,6 +437,8 @@ int main(int argc, char** argv) {
       o.procs = list(argv[++k]);
     } else if (a == "--packing" && k + 1 < argc) {
       packing_file = argv[++k];
+    } else if (a == "--rounds" && k + 1 < argc) {
+      o.rounds = std::max(1, std::stoi(argv[++k]));
     } else if (a == "--pair-at-a-time") {
       o.reference = true;
     } else if (a == "--insertion-order") {
