@@ -337,63 +337,69 @@ Ratios ratios_of(int n, const char* peer, const std::vector<std::pair<int, doubl
   return r;
 }
 
-/// One packing's table rows: granpipe on each thread count, the peer on each process count,
-/// and the ratios; with --rounds R, all of it R times in turn (this machine's speed drifts
-/// over minutes, so each round's ratios come from runs side by side), then each ratio's
-/// median and range over the rounds.
+/// One round of a packing's table rows: granpipe on each thread count, the peer on each
+/// process count, and their ratios (printed, and returned).
+template <int D>
+Ratios one_round(const Packing<D>& p, double dt, const Options& o) {
+  const int n = static_cast<int>(p.x.size());
+  const char* peer = D == 2 ? "LAMMPS" : "LIGGGHTS";
+  double contacts = -1, listed = -1;
+  std::vector<std::pair<int, double>> ours;
+  for (int threads : o.threads) {
+    const auto g = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order);
+    contacts = g[2];
+    listed = g[4];
+    const double ps = static_cast<double>(n) * o.steps / g[0] / threads;
+    ours.push_back({threads, ps});
+    std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, g[2], 2 * g[2] / n,
+                ("granpipe " + std::to_string(threads)).c_str(), ps, 1e6 * g[0] / o.steps, g[3],
+                g[1]);
+    std::fflush(stdout);
+    if (o.reference) {
+      const auto r = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, false);
+      std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, r[2], 2 * r[2] / n,
+                  ("granpipe " + std::to_string(threads) + " ref").c_str(),
+                  static_cast<double>(n) * o.steps / r[0] / threads, 1e6 * r[0] / o.steps, r[3],
+                  r[1]);
+      std::printf("# %dD N %d, %d thread(s): the law in blocks over a pair at a time: %.2fx\n", D,
+                  n, threads, r[0] / g[0]);
+      std::fflush(stdout);
+    }
+  }
+  std::printf("# granpipe's list: %.0f pairs, %.2f per contact\n", listed, listed / contacts);
+  std::vector<std::pair<int, double>> theirs;
+  for (int np : o.peers ? o.procs : std::vector<int>{}) {
+    const PeerRun l =
+        peer_run(p, o.steps, dt, 0.1, np, o.dir / (std::to_string(D) + "d_" + std::to_string(n)));
+    if (l.seconds <= 0) {
+      std::printf("%8d %9s %8s %-11s %14s (%s failed)\n", n, "", "", peer, "-", peer);
+      continue;
+    }
+    const double ps = static_cast<double>(n) * o.steps / l.seconds / np;
+    theirs.push_back({np, ps});
+    std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8ld %10s\n", n, contacts, 2 * contacts / n,
+                (std::string(peer) + " " + std::to_string(np)).c_str(), ps,
+                1e6 * l.seconds / o.steps, l.builds, "-");
+    std::fflush(stdout);
+  }
+  Ratios r = ratios_of<D>(n, peer, ours, theirs);
+  for (const auto& [what, v] : r.named) std::printf("# %s: %.2fx\n", what.c_str(), v);
+  return r;
+}
+
+/// A packing's rounds (--rounds R: this machine's speed drifts over minutes, so each round's
+/// ratios come from runs side by side), then each ratio's median and range over them.
 template <int D>
 void compare(Packing<D> p, bool relaxed, const Options& o) {
-  const int n = static_cast<int>(p.x.size());
   const double dt = 0.2 * system_of(p, material<D>(), 0.1).critical_time_step();
   if (relaxed) relax(p, dt);
-  const char* peer = D == 2 ? "LAMMPS" : "LIGGGHTS";
   std::printf("# %s, %dD, %s\n", p.what.c_str(), D,
               D == 2 ? "kn = kt = 1e4, mu = 0.5, normal damping 0.1, dt = 0.2 of critical"
                      : "Hertz E = 1e5, nu = 0.3, e = 0.5, mu = 0.5, dt = 0.2 of Rayleigh");
   std::vector<Ratios> rounds;
   for (int round = 1; round <= o.rounds; ++round) {
     if (o.rounds > 1) std::printf("# round %d of %d\n", round, o.rounds);
-    double contacts = -1, listed = -1;
-    std::vector<std::pair<int, double>> ours;
-    for (int threads : o.threads) {
-      const auto g = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order);
-      contacts = g[2];
-      listed = g[4];
-      const double ps = static_cast<double>(n) * o.steps / g[0] / threads;
-      ours.push_back({threads, ps});
-      std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, g[2], 2 * g[2] / n,
-                  ("granpipe " + std::to_string(threads)).c_str(), ps, 1e6 * g[0] / o.steps, g[3],
-                  g[1]);
-      std::fflush(stdout);
-      if (o.reference) {
-        const auto r = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, false);
-        std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, r[2], 2 * r[2] / n,
-                    ("granpipe " + std::to_string(threads) + " ref").c_str(),
-                    static_cast<double>(n) * o.steps / r[0] / threads, 1e6 * r[0] / o.steps, r[3],
-                    r[1]);
-        std::printf("# %dD N %d, %d thread(s): the law in blocks over a pair at a time: %.2fx\n", D,
-                    n, threads, r[0] / g[0]);
-        std::fflush(stdout);
-      }
-    }
-    std::printf("# granpipe's list: %.0f pairs, %.2f per contact\n", listed, listed / contacts);
-    std::vector<std::pair<int, double>> theirs;
-    for (int np : o.peers ? o.procs : std::vector<int>{}) {
-      const PeerRun l =
-          peer_run(p, o.steps, dt, 0.1, np, o.dir / (std::to_string(D) + "d_" + std::to_string(n)));
-      if (l.seconds <= 0) {
-        std::printf("%8d %9s %8s %-11s %14s (%s failed)\n", n, "", "", peer, "-", peer);
-        continue;
-      }
-      const double ps = static_cast<double>(n) * o.steps / l.seconds / np;
-      theirs.push_back({np, ps});
-      std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8ld %10s\n", n, contacts, 2 * contacts / n,
-                  (std::string(peer) + " " + std::to_string(np)).c_str(), ps,
-                  1e6 * l.seconds / o.steps, l.builds, "-");
-      std::fflush(stdout);
-    }
-    rounds.push_back(ratios_of<D>(n, peer, ours, theirs));
-    for (const auto& [what, v] : rounds.back().named) std::printf("# %s: %.2fx\n", what.c_str(), v);
+    rounds.push_back(one_round(p, dt, o));
   }
   if (o.rounds < 2) return;
   // Each ratio over the rounds (a round that lacks it, a failed peer run, is left out).
