@@ -188,8 +188,7 @@ bool ball_can_wrap(const GraphView& g, std::span<const double> x, const Cell& ce
   return false;
 }
 
-constexpr std::size_t kChunk = 256;      // sources per chunk (BFS one source at a time)
-constexpr std::size_t kSampled = 16384;  // values per rho kept for medians and quartiles
+constexpr std::size_t kChunk = 256;  // sources per chunk (BFS one source at a time)
 
 /// Calls f on every BFS tree edge: the pair at its target is first reached through it. The
 /// callable is held by reference (no std::function on the hot path, no copy per source).
@@ -244,6 +243,16 @@ MeasureSpec DiscreteMetric::spec() {
        {},
        "fraction of attached particles used as BFS sources (seeded; 1 = exact)"},
       {"seed", ParamType::kInt, std::int64_t{1}, "", 0.0, 9.2e18, {}, "seed of the sampling"},
+      {"quantile_sample",
+       ParamType::kInt,
+       std::int64_t{16384},
+       "pairs",
+       0.0,
+       1e9,
+       {},
+       "pairs per rho whose values give the medians and quartiles: exact up to that many "
+       "pairs, beyond them the pairs whose keys hash lowest (within about 0.5/sqrt(k) of "
+       "their rank); 0 computes none (NaN) and saves their cost"},
       {"normalisation",
        ParamType::kString,
        std::string("mean_field"),
@@ -352,6 +361,7 @@ DiscreteMetric::DiscreteMetric(const ParamValues& params)
       sample_(params.get_float("sample_sources")),
       by_magnitudes_(params.get_string("normalisation") == "magnitudes"),
       seed_(static_cast<std::uint64_t>(params.get_int("seed"))),
+      quantile_sample_(static_cast<std::size_t>(params.get_int("quantile_sample"))),
       tree_only_(params.get_string("bfs") == "tree"),
       bootstrap_(stats::BootstrapSettings::from(params)) {
   if (rho_max_ < 1) throw InputError("discrete_metric: rho_max must be >= 1");
@@ -434,9 +444,10 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
   const int nt = std::max(1, std::min<int>(threads_, static_cast<int>(chunks)));
   // Medians and quartiles per rho from a bounded sample per thread (a paper-size frame has
   // 250,000 pairs at rho = 10); bottom-k samples merge to the same set for any thread count.
-  quantiles_.resize(static_cast<std::size_t>(nt), std::vector<stats::HeterogeneityQuantiles>(
-                                                      static_cast<std::size_t>(rho_max_) + 1,
-                                                      stats::HeterogeneityQuantiles(kSampled)));
+  quantiles_.resize(
+      static_cast<std::size_t>(nt),
+      std::vector<stats::HeterogeneityQuantiles>(static_cast<std::size_t>(rho_max_) + 1,
+                                                 stats::HeterogeneityQuantiles(quantile_sample_)));
   for (auto& per_rho : quantiles_)
     for (auto& q : per_rho) q.clear();
   auto& quantiles = quantiles_;
@@ -482,7 +493,8 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     a.negative[r] += negative;
     a.ill[r] += ill;
     a.pairs[r] += static_cast<std::int64_t>(m);
-    for (std::size_t i = 0; i < m; ++i) q.add(res.par[i], res.perp[i], res.align[i], key[i]);
+    if (quantile_sample_ > 0)  // (0: not even the keys' hashes)
+      for (std::size_t i = 0; i < m; ++i) q.add(res.par[i], res.perp[i], res.align[i], key[i]);
     add_to_sources(r, res, source, m);
     if constexpr (D == 2)
       for (std::size_t i = 0; i < m; ++i) {

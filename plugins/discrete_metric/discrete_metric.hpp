@@ -24,6 +24,7 @@ class DiscreteMetric final : public Measure {
   double sample_;
   bool by_magnitudes_;  // normalisation: magnitudes (|L-bar| |l|) instead of |L-bar l|
   std::uint64_t seed_;
+  std::size_t quantile_sample_;  // pairs per rho kept for the medians and quartiles
   bool tree_only_;  // bfs: tree (one Boost BFS per source, l summed along its path)
   stats::BootstrapSettings bootstrap_;
   std::vector<stats::RunningStats> source_stats_;  ///< the bootstrap's per-source sums

@@ -541,6 +541,66 @@ TEST(DiscreteMetricTest, ThreadsDoNotChangeTheResultsAndSamplingEstimatesThem) {
   EXPECT_EQ(at(run_dm(f, 6, 0.5, 1), "par_mean", 3), at(half, "par_mean", 3));
 }
 
+// quantile_sample: the medians and quartiles from that many pairs per rho (the lowest key
+// hashes), exact up to it, none at 0; every other column the same bits whatever it is.
+TEST(DiscreteMetricTest, QuantileSampleTradesTheMediansCostForTheirAccuracy) {
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> g(0, 0.01);
+  SyntheticFrame f = hexagonal_lattice(40, 40);
+  affine(f, shear_rate());
+  auto v = f.particles.column("velocity").values<double>();
+  for (auto& c : v) c += g(rng);
+  const OutputTables coord = coordination(f, 0);
+  auto run = [&](std::int64_t sample, std::int64_t threads) {
+    ParamValues p;
+    p.set("rho_max", std::int64_t{6});
+    p.set("quantile_sample", sample);
+    p.set("threads", threads);
+    LoadedMeasure m("discrete_metric", p);
+    InputTables in;
+    in.set("particles", &f.particles);
+    in.set("graph", coord.find("graph"));
+    return m.compute(f.info, in);
+  };
+  const OutputTables standard = run(16384, 1), none = run(0, 1), small = run(256, 1),
+                     exact = run(1000000000, 1), exact2 = run(1000000000, 2);
+  const char* quantiles[] = {"par_median", "par_iqr",      "perp_median",
+                             "perp_iqr",   "align_median", "align_iqr"};
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  int compared = 0;
+  for (const Column& col : standard.find("rho")->columns()) {
+    const std::string& name = col.name();
+    if (col.dtype() != DType::kFloat64 ||
+        std::find(std::begin(quantiles), std::end(quantiles), name) != std::end(quantiles))
+      continue;
+    ++compared;
+    for (int r = 1; r <= 6; ++r)
+      for (const OutputTables* o : {&none, &small, &exact})
+        ASSERT_EQ(bits(at(standard, name.c_str(), r)), bits(at(*o, name.c_str(), r)))
+            << name << " rho " << r;
+  }
+  EXPECT_GE(compared, 10);  // pairs, the means and Stds, neg_frac, length, ill_conditioned
+  ASSERT_GT(at(standard, "pairs", 6), 16384.0);  // sampled there by default
+  ASSERT_LT(at(standard, "pairs", 1), 16384.0);  // exact there
+  for (const char* q : quantiles)
+    for (int r = 1; r <= 6; ++r) {
+      EXPECT_TRUE(std::isnan(at(none, q, r))) << q << r;
+      EXPECT_EQ(at(exact, q, r), at(exact2, q, r)) << q << r;  // threads: the same bits
+      if (at(standard, "pairs", r) <= 16384.0) {
+        EXPECT_EQ(at(standard, q, r), at(exact, q, r)) << q << r;
+      }
+    }
+  // Sampled, each median within its rank error of the exact one: 0.5/sqrt(k) of the ranks,
+  // a fraction of the interquartile range (half the ranks). The bound takes four times it.
+  for (const char* q : {"par_median", "perp_median", "align_median"}) {
+    const std::string iqr = std::string(q).replace(std::string(q).find("median"), 6, "iqr");
+    const double spread = at(exact, iqr.c_str(), 6);
+    EXPECT_LT(std::abs(at(standard, q, 6) - at(exact, q, 6)), 4 * 0.5 / 128 / 0.5 * spread) << q;
+    EXPECT_LT(std::abs(at(small, q, 6) - at(exact, q, 6)), 4 * 0.5 / 16 / 0.5 * spread) << q;
+    EXPECT_NE(at(small, q, 6), at(exact, q, 6)) << q;  // the sample was taken
+  }
+}
+
 TEST(DiscreteMetricTest, NoMeanFieldOrZeroMeanFieldIsUndefinedNeverInf) {
   SyntheticFrame f = hexagonal_lattice(4, 4);
   affine(f, Eigen::Matrix2d::Zero());
