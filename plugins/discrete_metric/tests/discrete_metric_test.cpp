@@ -40,10 +40,12 @@ void affine(SyntheticFrame& f, const Eigen::Matrix2d& L) {
 OutputTables run_dm(const SyntheticFrame& f, std::int64_t rho_max = 10, double sample = 1.0,
                     std::int64_t threads = 1, std::int64_t min_contacts = 0,
                     const std::string& normalisation = "mean_field",
-                    const std::string& bfs = "auto", std::int64_t bootstrap = 0) {
+                    const std::string& bfs = "auto", std::int64_t bootstrap = 0,
+                    std::int64_t quantile_sample = 16384) {
   const OutputTables coord = coordination(f, min_contacts);
   ParamValues p;
   if (bootstrap > 0) p.set("bootstrap", bootstrap);
+  p.set("quantile_sample", quantile_sample);
   p.set("normalisation", normalisation);
   p.set("bfs", bfs);
   p.set("rho_max", rho_max);
@@ -515,13 +517,20 @@ TEST(DiscreteMetricTest, ThetaBinsMatchTheMeanFieldForAffineMotion) {
   EXPECT_NEAR(nrm[0], 0.5 / -1.0, 1e-12);
 }
 
-TEST(DiscreteMetricTest, ThreadsDoNotChangeTheResultsAndSamplingEstimatesThem) {
+/// A 40 x 40 hexagonal lattice in the affine field of shear_rate() with non-affine
+/// fluctuations (28,800 pairs at rho = 6, more than the medians' default sample).
+SyntheticFrame noisy_lattice() {
   std::mt19937_64 rng(8);
   std::normal_distribution<double> g(0, 0.01);
   SyntheticFrame f = hexagonal_lattice(40, 40);
   affine(f, shear_rate());
   auto v = f.particles.column("velocity").values<double>();
-  for (auto& c : v) c += g(rng);  // non-affine fluctuations
+  for (auto& c : v) c += g(rng);
+  return f;
+}
+
+TEST(DiscreteMetricTest, ThreadsDoNotChangeTheResultsAndSamplingEstimatesThem) {
+  const SyntheticFrame f = noisy_lattice();
   const OutputTables one = run_dm(f, 6, 1.0, 1), two = run_dm(f, 6, 1.0, 2);
   // Medians and quartiles too: at rho = 6 (28,800 pairs) they come from the bounded sample,
   // which is the same for any thread count.
@@ -544,23 +553,9 @@ TEST(DiscreteMetricTest, ThreadsDoNotChangeTheResultsAndSamplingEstimatesThem) {
 // quantile_sample: the medians and quartiles from that many pairs per rho (the lowest key
 // hashes), exact up to it, none at 0; every other column the same bits whatever it is.
 TEST(DiscreteMetricTest, QuantileSampleTradesTheMediansCostForTheirAccuracy) {
-  std::mt19937_64 rng(8);
-  std::normal_distribution<double> g(0, 0.01);
-  SyntheticFrame f = hexagonal_lattice(40, 40);
-  affine(f, shear_rate());
-  auto v = f.particles.column("velocity").values<double>();
-  for (auto& c : v) c += g(rng);
-  const OutputTables coord = coordination(f, 0);
+  const SyntheticFrame f = noisy_lattice();
   auto run = [&](std::int64_t sample, std::int64_t threads) {
-    ParamValues p;
-    p.set("rho_max", std::int64_t{6});
-    p.set("quantile_sample", sample);
-    p.set("threads", threads);
-    LoadedMeasure m("discrete_metric", p);
-    InputTables in;
-    in.set("particles", &f.particles);
-    in.set("graph", coord.find("graph"));
-    return m.compute(f.info, in);
+    return run_dm(f, 6, 1.0, threads, 0, "mean_field", "auto", 0, sample);
   };
   const OutputTables standard = run(16384, 1), none = run(0, 1), small = run(256, 1),
                      exact = run(1000000000, 1), exact2 = run(1000000000, 2);
