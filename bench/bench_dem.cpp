@@ -403,7 +403,8 @@ void compare(Packing<D> p, bool relaxed, const Options& o) {
   }
   if (o.rounds < 2) return;
   // Each ratio over the rounds (a round that lacks it, a failed peer run, is left out).
-  for (const auto& [what, first] : rounds.front().named) {
+  for (const auto& named : rounds.front().named) {
+    const std::string& what = named.first;
     std::vector<double> v;
     for (const Ratios& r : rounds)
       for (const auto& [w, x] : r.named)

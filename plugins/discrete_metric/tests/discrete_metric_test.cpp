@@ -519,7 +519,7 @@ TEST(DiscreteMetricTest, ThetaBinsMatchTheMeanFieldForAffineMotion) {
 
 /// A 40 x 40 hexagonal lattice in the affine field of shear_rate() with non-affine
 /// fluctuations (28,800 pairs at rho = 6, more than the medians' default sample).
-SyntheticFrame noisy_lattice() {
+static SyntheticFrame noisy_lattice() {
   std::mt19937_64 rng(8);
   std::normal_distribution<double> g(0, 0.01);
   SyntheticFrame f = hexagonal_lattice(40, 40);
@@ -558,7 +558,7 @@ TEST(DiscreteMetricTest, QuantileSampleTradesTheMediansCostForTheirAccuracy) {
     return run_dm(f, 6, 1.0, threads, 0, "mean_field", "auto", 0, sample);
   };
   const OutputTables standard = run(16384, 1), none = run(0, 1), small = run(256, 1),
-                     exact = run(1000000000, 1), exact2 = run(1000000000, 2);
+                     exact = run(1000000000, 1), exact2 = run(1000000000, 2), one = run(1, 1);
   const char* quantiles[] = {"par_median", "par_iqr",      "perp_median",
                              "perp_iqr",   "align_median", "align_iqr"};
   const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
@@ -570,7 +570,7 @@ TEST(DiscreteMetricTest, QuantileSampleTradesTheMediansCostForTheirAccuracy) {
       continue;
     ++compared;
     for (int r = 1; r <= 6; ++r)
-      for (const OutputTables* o : {&none, &small, &exact})
+      for (const OutputTables* o : {&none, &small, &exact, &one})
         ASSERT_EQ(bits(at(standard, name.c_str(), r)), bits(at(*o, name.c_str(), r)))
             << name << " rho " << r;
   }
@@ -594,6 +594,12 @@ TEST(DiscreteMetricTest, QuantileSampleTradesTheMediansCostForTheirAccuracy) {
     EXPECT_LT(std::abs(at(small, q, 6) - at(exact, q, 6)), 4 * 0.5 / 16 / 0.5 * spread) << q;
     EXPECT_NE(at(small, q, 6), at(exact, q, 6)) << q;  // the sample was taken
   }
+  // The smallest sample, one pair a rho: its values are every quartile (IQR 0), finite.
+  for (int r = 1; r <= 6; ++r)
+    for (const char* v : {"par", "perp", "align"}) {
+      EXPECT_TRUE(std::isfinite(at(one, (std::string(v) + "_median").c_str(), r))) << v << r;
+      EXPECT_EQ(at(one, (std::string(v) + "_iqr").c_str(), r), 0.0) << v << r;
+    }
 }
 
 TEST(DiscreteMetricTest, NoMeanFieldOrZeroMeanFieldIsUndefinedNeverInf) {
