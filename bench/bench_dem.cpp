@@ -5,6 +5,9 @@
 //   on 1 and 2 MPI processes; linear springs.
 // - 3D sphere packings beside LIGGGHTS (Debian's liggghts 3.8, pair_style gran model hertz
 //   tangential history) on 1 and 2 MPI processes; Hertz-Mindlin (material.model: hertz).
+// - Each peer run twice: as it steps by default (its virial only on thermo steps), and "+vir",
+//   with its virial every step, which granpipe's step always sums (the contact stress its
+//   servo reads): the ratios against both.
 // Usage: bench_dem [--packing FILE.h5[:FRAME]] [--sizes 1000,10816,100000] [--spheres 10000]
 //                  [--steps 2000] [--threads 1,2] [--procs 1,2] [--no-peers] [--insertion-order]
 //                  [--pair-at-a-time] [--rounds R]
@@ -223,7 +226,7 @@ void write_data(const Packing<D>& p, const fs::path& file) {
 
 /// The peer's input for the same shear: LAMMPS's in 2D, LIGGGHTS's in 3D.
 template <int D>
-std::string peer_input(int steps, double dt, double skin) {
+std::string peer_input(int steps, double dt, double skin, bool virial) {
   const Material m = material<D>();
   std::ostringstream in;
   if constexpr (D == 2) {
@@ -254,6 +257,12 @@ std::string peer_input(int steps, double dt, double skin) {
        << "pair_style gran model hertz tangential history limitForce on\npair_coeff * *\n"
        << "fix 1 all nve/sphere\nfix 3 all deform 1 z erate -1e-3 remap x\n";
   }
+  // granpipe's step always sums the contact stress (its servo and its thermo read it every
+  // step); the peers sum their virial only on the steps a compute asks for it. With `virial`
+  // a compute of the pressure's virial is invoked every step (fix ave/time 1 1 1), as a
+  // stress-controlled stage would need: the same work on both sides. (thermo_temp: LIGGGHTS's
+  // compute pressure wants a temperature even with `virial`, which leaves it unused.)
+  if (virial) in << "compute p all pressure thermo_temp virial\nfix av all ave/time 1 1 1 c_p\n";
   in << "timestep " << dt << "\nthermo 100000\nrun 100\nrun " << steps << "\n";
   return in.str();
 }
@@ -266,11 +275,11 @@ struct PeerRun {
 /// The peer (LAMMPS in 2D, LIGGGHTS in 3D) on the same particles, on `procs` MPI processes:
 /// its own "Loop time" for `steps` steps and its "Neighbor list builds" of that run.
 template <int D>
-PeerRun peer_run(const Packing<D>& p, int steps, double dt, double skin, int procs,
+PeerRun peer_run(const Packing<D>& p, int steps, double dt, double skin, int procs, bool virial,
                  const fs::path& dir) {
   fs::create_directories(dir);
   write_data(p, dir / "packing.data");
-  std::ofstream(dir / "in.bench") << peer_input<D>(steps, dt, skin);
+  std::ofstream(dir / "in.bench") << peer_input<D>(steps, dt, skin, virial);
   const std::string exe = D == 2 ? "lmp" : "liggghts";
   const std::string launch = procs > 1 ? "mpirun --allow-run-as-root --oversubscribe -np " +
                                              std::to_string(procs) + " " + exe
@@ -312,17 +321,25 @@ struct Ratios {
   }
 };
 
+/// Throughput per core at each core count (threads or processes), of one code.
+using PerCore = std::vector<std::pair<int, double>>;
+
 template <int D>
-Ratios ratios_of(int n, const char* peer, const std::vector<std::pair<int, double>>& ours,
-                 const std::vector<std::pair<int, double>>& theirs) {
+Ratios ratios_of(int n, const char* peer, const PerCore& ours, const PerCore& theirs,
+                 const PerCore& theirs_virial) {
   Ratios r;
-  for (const auto& [t, ps] : ours)
-    for (const auto& [np, lps] : theirs)
-      if (np == t)
-        r.add(std::to_string(D) + "D N " + std::to_string(n) + ": granpipe " + std::to_string(t) +
-                  " thread(s) / " + peer + " " + std::to_string(np) + " process(es), per core",
-              ps / lps);
-  auto speedup = [](const std::vector<std::pair<int, double>>& v) {
+  const std::string scene = std::to_string(D) + "D N " + std::to_string(n) + ": ";
+  auto per_core = [&](const PerCore& peer_side, const std::string& how) {
+    for (const auto& [t, ps] : ours)
+      for (const auto& [np, lps] : peer_side)
+        if (np == t)
+          r.add(scene + "granpipe " + std::to_string(t) + " thread(s) / " + peer + " " +
+                    std::to_string(np) + " process(es)" + how + ", per core",
+                ps / lps);
+  };
+  per_core(theirs, "");
+  per_core(theirs_virial, " with its virial every step");
+  auto speedup = [](const PerCore& v) {
     double one = -1, two = -1;
     for (const auto& [cores, per_core] : v) {
       if (cores == 1) one = per_core;
@@ -330,10 +347,9 @@ Ratios ratios_of(int n, const char* peer, const std::vector<std::pair<int, doubl
     }
     return one > 0 && two > 0 ? two / one : -1.0;
   };
-  r.add(std::to_string(D) + "D N " + std::to_string(n) + ": granpipe 2 threads over 1",
-        speedup(ours));
-  r.add(std::to_string(D) + "D N " + std::to_string(n) + ": " + peer + " 2 processes over 1",
-        speedup(theirs));
+  r.add(scene + "granpipe 2 threads over 1", speedup(ours));
+  r.add(scene + peer + " 2 processes over 1", speedup(theirs));
+  r.add(scene + peer + " with its virial every step, 2 processes over 1", speedup(theirs_virial));
   return r;
 }
 
@@ -344,20 +360,20 @@ Ratios one_round(const Packing<D>& p, double dt, const Options& o) {
   const int n = static_cast<int>(p.x.size());
   const char* peer = D == 2 ? "LAMMPS" : "LIGGGHTS";
   double contacts = -1, listed = -1;
-  std::vector<std::pair<int, double>> ours;
+  PerCore ours;
   for (int threads : o.threads) {
     const auto g = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order);
     contacts = g[2];
     listed = g[4];
     const double ps = static_cast<double>(n) * o.steps / g[0] / threads;
     ours.push_back({threads, ps});
-    std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, g[2], 2 * g[2] / n,
+    std::printf("%8d %9.0f %8.2f %-15s %14.3g %9.1f %8.0f %10.0f\n", n, g[2], 2 * g[2] / n,
                 ("granpipe " + std::to_string(threads)).c_str(), ps, 1e6 * g[0] / o.steps, g[3],
                 g[1]);
     std::fflush(stdout);
     if (o.reference) {
       const auto r = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, false);
-      std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8.0f %10.0f\n", n, r[2], 2 * r[2] / n,
+      std::printf("%8d %9.0f %8.2f %-15s %14.3g %9.1f %8.0f %10.0f\n", n, r[2], 2 * r[2] / n,
                   ("granpipe " + std::to_string(threads) + " ref").c_str(),
                   static_cast<double>(n) * o.steps / r[0] / threads, 1e6 * r[0] / o.steps, r[3],
                   r[1]);
@@ -367,22 +383,25 @@ Ratios one_round(const Packing<D>& p, double dt, const Options& o) {
     }
   }
   std::printf("# granpipe's list: %.0f pairs, %.2f per contact\n", listed, listed / contacts);
-  std::vector<std::pair<int, double>> theirs;
-  for (int np : o.peers ? o.procs : std::vector<int>{}) {
-    const PeerRun l =
-        peer_run(p, o.steps, dt, 0.1, np, o.dir / (std::to_string(D) + "d_" + std::to_string(n)));
-    if (l.seconds <= 0) {
-      std::printf("%8d %9s %8s %-11s %14s (%s failed)\n", n, "", "", peer, "-", peer);
-      continue;
+  // Each process count plain, then with the virial every step, side by side.
+  PerCore theirs, theirs_virial;
+  for (int np : o.peers ? o.procs : std::vector<int>{})
+    for (const bool virial : {false, true}) {
+      const std::string code =
+          std::string(peer) + " " + std::to_string(np) + (virial ? " +vir" : "");
+      const PeerRun l = peer_run(p, o.steps, dt, 0.1, np, virial,
+                                 o.dir / (std::to_string(D) + "d_" + std::to_string(n)));
+      if (l.seconds <= 0) {
+        std::printf("%8d %9s %8s %-15s %14s (%s failed)\n", n, "", "", code.c_str(), "-", peer);
+        continue;
+      }
+      const double ps = static_cast<double>(n) * o.steps / l.seconds / np;
+      (virial ? theirs_virial : theirs).push_back({np, ps});
+      std::printf("%8d %9.0f %8.2f %-15s %14.3g %9.1f %8ld %10s\n", n, contacts, 2 * contacts / n,
+                  code.c_str(), ps, 1e6 * l.seconds / o.steps, l.builds, "-");
+      std::fflush(stdout);
     }
-    const double ps = static_cast<double>(n) * o.steps / l.seconds / np;
-    theirs.push_back({np, ps});
-    std::printf("%8d %9.0f %8.2f %-11s %14.3g %9.1f %8ld %10s\n", n, contacts, 2 * contacts / n,
-                (std::string(peer) + " " + std::to_string(np)).c_str(), ps,
-                1e6 * l.seconds / o.steps, l.builds, "-");
-    std::fflush(stdout);
-  }
-  Ratios r = ratios_of<D>(n, peer, ours, theirs);
+  Ratios r = ratios_of<D>(n, peer, ours, theirs, theirs_virial);
   for (const auto& [what, v] : r.named) std::printf("# %s: %.2fx\n", what.c_str(), v);
   return r;
 }
@@ -461,7 +480,7 @@ int main(int argc, char** argv) {
   std::printf(
       "DEM shear steps, skin 0.1 (mean diameters 1); particle-steps/s per core (granpipe: per "
       "thread; LAMMPS and LIGGGHTS: per MPI process)\n");
-  std::printf("%8s %9s %8s %-11s %14s %9s %8s %10s\n", "N", "contacts", "n_mean", "code",
+  std::printf("%8s %9s %8s %-15s %14s %9s %8s %10s\n", "N", "contacts", "n_mean", "code",
               "p-s/s/core", "us/step", "builds", "peak MiB");
   if (!packing_file.empty())
     compare(packing_from(packing_file), false, o);
