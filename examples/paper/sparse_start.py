@@ -12,12 +12,15 @@ compacted packing (README.md, "Where we disagree": the solid fraction).
             its coefficient of variation COV (default 0.213: the spread that the paper's
             "about 102 D" cell side implies at its solid fraction of 0.854, where the uniform
             one implies 104)
+  discrete  K diameters (the fourth argument, default 3) equally spaced on [0.56, 1.7], as
+            many disks of each (the paper's "disks of multiple diameters" read as a set of
+            sizes), rescaled to a mean of 1
 
 With --grid the disks sit instead at the nodes of a 104 x 104 square lattice (10,816 is
 104^2, which suggests the paper began from one), in random order, the lattice spacing 1.05
 times the largest diameter (solid fraction about 0.34 for the uniform diameters).
 
-Usage: sparse_start.py uniform|power|normal SEED OUT.h5 [COV] [--grid]
+Usage: sparse_start.py uniform|power|normal|discrete SEED OUT.h5 [COV|K] [--grid]
        (Debian's /usr/bin/python3: numpy, h5py)
 """
 import math
@@ -64,6 +67,12 @@ def diameters(kind, rng, cov):
             x = rng.normal(mu, sigma, N)
             d = np.concatenate([d, x[(x >= LO) & (x <= HI)]])
         return d[:N]
+    if kind == "discrete":
+        k = int(cov)
+        if k < 2 or k != cov:
+            sys.exit(f"discrete: K must be a whole number >= 2 (got {cov})")
+        d = np.linspace(LO, HI, k)[np.arange(N) % k]
+        return d / d.mean()
     u = rng.random(N)
     if kind == "uniform":
         d = LO + (HI - LO) * u
@@ -71,7 +80,7 @@ def diameters(kind, rng, cov):
     if kind == "power":
         b = 1 - A
         return (LO**b + u * (HI**b - LO**b)) ** (1 / b)
-    sys.exit(f"unknown distribution '{kind}' (uniform, power or normal)")
+    sys.exit(f"unknown distribution '{kind}' (uniform, power, normal or discrete)")
 
 
 def grid_start(r, rng):
@@ -138,4 +147,6 @@ if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if a != "--grid"]
     if len(args) not in (3, 4):
         sys.exit(__doc__)
-    main(args[0], int(args[1]), args[2], float(args[3]) if len(args) == 4 else 0.213, grid_placement)
+    default = 3 if args and args[0] == "discrete" else 0.213
+    main(args[0], int(args[1]), args[2], float(args[3]) if len(args) == 4 else default,
+         grid_placement)
