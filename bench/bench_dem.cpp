@@ -10,7 +10,7 @@
 //   servo reads): the ratios against both.
 // Usage: bench_dem [--packing FILE.h5[:FRAME]] [--sizes 1000,10816,100000] [--spheres 10000]
 //                  [--steps 2000] [--threads 1,2] [--procs 1,2] [--no-peers] [--insertion-order]
-//                  [--pair-at-a-time] [--rounds R]
+//                  [--pair-at-a-time] [--rounds R] [--pin C]
 // --packing: a dense 2D packing to shear (the paper's: frame 0 of `granpipe simulate
 // examples/paper/biaxial.yaml`, the state at the end of its compaction); without it, relaxed
 // jittered lattices of --sizes (sparser: about 1.7 contacts per particle).
@@ -25,6 +25,14 @@
 // --rounds R: every run of a packing R times in turn, each round's ratios printed, then each
 // ratio's median [smallest, largest] over the rounds (this machine's speed drifts between
 // states over minutes: one round's ratio is one sample of them).
+// --pin C: the one-thread and one-process runs of both codes on CPU C (default 0; -1: where
+// the kernel puts them). This VM's two CPUs need not run at one speed (one has been measured
+// 35% slower than the other): unpinned, one code's single-core run may land on the fast one
+// and the other's on the slow one. Each packing first times one thread on every CPU, and
+// prints the most a static split over the threads can give (threads x the pinned CPU's
+// speed over the slowest's): granpipe's split, as LAMMPS's, is fixed for the results to be
+// the same bits, so two threads wait on the slower CPU.
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -164,16 +172,28 @@ double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-/// granpipe's DEM in a child process: (seconds for `steps` shear steps, peak RSS MiB,
-/// contacts at the end, neighbour builds during the timed steps, pairs listed at the end).
+/// Keeps the calling thread (and the threads it starts) on CPU `cpu` (none if cpu < 0).
+void pin_to(int cpu) {
+  if (cpu < 0) return;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  if (sched_setaffinity(0, sizeof set, &set) != 0)
+    std::fprintf(stderr, "bench_dem: could not pin to CPU %d; left unpinned\n", cpu);
+}
+
+/// granpipe's DEM in a child process (on CPU `cpu` if >= 0): (seconds for `steps` shear steps,
+/// peak RSS MiB, contacts at the end, neighbour builds during the timed steps, pairs listed at
+/// the end).
 template <int D>
 std::vector<double> granpipe_run(const Packing<D>& p, int steps, double dt, double skin,
-                                 int threads, bool spatial_order, bool lanes = true) {
+                                 int threads, bool spatial_order, bool lanes = true, int cpu = -1) {
   int fds[2];
   if (pipe(fds) != 0) return {-1, -1, -1, -1, -1};
   const pid_t pid = fork();
   if (pid == 0) {
     close(fds[0]);
+    pin_to(cpu);
     System<D> s = system_of(p, material<D>(), skin);
     s.set_threads(threads);
     s.set_spatial_order(spatial_order);
@@ -276,14 +296,15 @@ struct PeerRun {
 /// its own "Loop time" for `steps` steps and its "Neighbor list builds" of that run.
 template <int D>
 PeerRun peer_run(const Packing<D>& p, int steps, double dt, double skin, int procs, bool virial,
-                 const fs::path& dir) {
+                 int cpu, const fs::path& dir) {
   fs::create_directories(dir);
   write_data(p, dir / "packing.data");
   std::ofstream(dir / "in.bench") << peer_input<D>(steps, dt, skin, virial);
   const std::string exe = D == 2 ? "lmp" : "liggghts";
   const std::string launch = procs > 1 ? "mpirun --allow-run-as-root --oversubscribe -np " +
                                              std::to_string(procs) + " " + exe
-                                       : exe;
+                             : cpu >= 0 ? "taskset -c " + std::to_string(cpu) + " " + exe
+                                        : exe;
   const std::string cmd = "cd " + dir.string() + " && " + launch +
                           " -in in.bench -log log.bench -screen none > /dev/null 2>&1";
   PeerRun out;
@@ -308,6 +329,7 @@ struct Options {
   int steps = 2000;
   bool peers = true, spatial_order = true, reference = false;
   int rounds = 1;
+  int pin = 0;  ///< the CPU of the single-core runs (-1: unpinned)
   std::vector<int> threads = {1, 2}, procs = {1, 2};
   fs::path dir;
 };
@@ -362,7 +384,8 @@ Ratios one_round(const Packing<D>& p, double dt, const Options& o) {
   double contacts = -1, listed = -1;
   PerCore ours;
   for (int threads : o.threads) {
-    const auto g = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order);
+    const int cpu = threads == 1 ? o.pin : -1;
+    const auto g = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, true, cpu);
     contacts = g[2];
     listed = g[4];
     const double ps = static_cast<double>(n) * o.steps / g[0] / threads;
@@ -372,7 +395,7 @@ Ratios one_round(const Packing<D>& p, double dt, const Options& o) {
                 g[1]);
     std::fflush(stdout);
     if (o.reference) {
-      const auto r = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, false);
+      const auto r = granpipe_run(p, o.steps, dt, 0.1, threads, o.spatial_order, false, cpu);
       std::printf("%8d %9.0f %8.2f %-15s %14.3g %9.1f %8.0f %10.0f\n", n, r[2], 2 * r[2] / n,
                   ("granpipe " + std::to_string(threads) + " ref").c_str(),
                   static_cast<double>(n) * o.steps / r[0] / threads, 1e6 * r[0] / o.steps, r[3],
@@ -389,7 +412,7 @@ Ratios one_round(const Packing<D>& p, double dt, const Options& o) {
     for (const bool virial : {false, true}) {
       const std::string code =
           std::string(peer) + " " + std::to_string(np) + (virial ? " +vir" : "");
-      const PeerRun l = peer_run(p, o.steps, dt, 0.1, np, virial,
+      const PeerRun l = peer_run(p, o.steps, dt, 0.1, np, virial, np == 1 ? o.pin : -1,
                                  o.dir / (std::to_string(D) + "d_" + std::to_string(n)));
       if (l.seconds <= 0) {
         std::printf("%8d %9s %8s %-15s %14s (%s failed)\n", n, "", "", code.c_str(), "-", peer);
@@ -406,6 +429,29 @@ Ratios one_round(const Packing<D>& p, double dt, const Options& o) {
   return r;
 }
 
+/// One thread's step on each CPU in turn, and what that allows a static split over the
+/// threads: T threads take at least (work / T) at the slowest CPU's speed.
+template <int D>
+void cpu_speeds(const Packing<D>& p, double dt, const Options& o) {
+  const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+  const int most = *std::max_element(o.threads.begin(), o.threads.end());
+  if (cpus < 2 || most < 2) return;
+  const int steps = std::min(o.steps, 1000);
+  std::vector<double> us;
+  for (int c = 0; c < cpus; ++c) {
+    us.push_back(1e6 * granpipe_run(p, steps, dt, 0.1, 1, o.spatial_order, true, c)[0] / steps);
+    std::printf("# one thread on CPU %d: %.1f us a step\n", c, us.back());
+  }
+  const double slowest = *std::max_element(us.begin(), us.end());
+  const double pinned = o.pin >= 0 && o.pin < cpus ? us[static_cast<std::size_t>(o.pin)]
+                                                   : *std::min_element(us.begin(), us.end());
+  std::printf(
+      "# so %d threads can give at most %.2fx over one (a static split waits on the "
+      "slowest CPU)\n",
+      most, std::min<double>(most, cpus) * pinned / slowest);
+  std::fflush(stdout);
+}
+
 /// A packing's rounds (--rounds R: this machine's speed drifts over minutes, so each round's
 /// ratios come from runs side by side), then each ratio's median and range over them.
 template <int D>
@@ -415,6 +461,7 @@ void compare(Packing<D> p, bool relaxed, const Options& o) {
   std::printf("# %s, %dD, %s\n", p.what.c_str(), D,
               D == 2 ? "kn = kt = 1e4, mu = 0.5, normal damping 0.1, dt = 0.2 of critical"
                      : "Hertz E = 1e5, nu = 0.3, e = 0.5, mu = 0.5, dt = 0.2 of Rayleigh");
+  cpu_speeds(p, dt, o);
   std::vector<Ratios> rounds;
   for (int round = 1; round <= o.rounds; ++round) {
     if (o.rounds > 1) std::printf("# round %d of %d\n", round, o.rounds);
@@ -463,6 +510,8 @@ int main(int argc, char** argv) {
       o.procs = list(argv[++k]);
     } else if (a == "--packing" && k + 1 < argc) {
       packing_file = argv[++k];
+    } else if (a == "--pin" && k + 1 < argc) {
+      o.pin = std::stoi(argv[++k]);
     } else if (a == "--rounds" && k + 1 < argc) {
       o.rounds = std::max(1, std::stoi(argv[++k]));
     } else if (a == "--pair-at-a-time") {
