@@ -525,6 +525,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (const long cpus = sysconf(_SC_NPROCESSORS_ONLN); o.pin >= cpus || o.pin < -1) {
+    std::fprintf(stderr, "bench_dem: --pin %d: expected -1 or a CPU in 0..%ld\n", o.pin, cpus - 1);
+    return 2;
+  }
   o.dir = fs::temp_directory_path() / ("granpipe_bench_dem_" + std::to_string(getpid()));
   std::printf(
       "DEM shear steps, skin 0.1 (mean diameters 1); particle-steps/s per core (granpipe: per "
