@@ -1,6 +1,7 @@
 #include "granpipe_sim/dem/system.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 
@@ -412,8 +413,9 @@ std::pair<std::size_t, std::size_t> System<D>::pair_range(int t, int T) const {
 }
 
 template <int D>
-template <bool kTrack, class ToJ>
-void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, ToJ&& to_j) {
+template <bool kTrack, bool kSplit>
+void System<D>::force_range(std::size_t lo, std::size_t hi, std::size_t own_end, ContactSums& sums,
+                            std::vector<LaterForce>& later) {
   LaneLaw law;
   law.hertz = material.model == ContactModel::kHertz;
   law.dashpots = material.has_dashpots();
@@ -428,6 +430,14 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
   for (int a = 0; a < D; ++a)
     for (int q = 0; q < D; ++q) law.L[a][q] = L(a, q);
   if (!contact_lanes_ || !contact_lanes_cover(law)) {
+    auto to_j = [&](std::size_t j, const Vec<D>& fj, const Spin<D>& tj) {
+      if (!kSplit || j < own_end) {
+        f[j] += fj;
+        torque[j] += tj;
+      } else {
+        later.push_back({j, fj, tj});
+      }
+    };
     for (std::size_t k = lo; k < hi; ++k)
       pair_force<kTrack>(pairs_[k], f.data(), torque.data(), sums, to_j);
     return;
@@ -437,6 +447,13 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
   // The sums in a local, not through the reference: the compiler must assume that a store
   // to f or torque may change a double it refers to, and would load and store them per pair.
   ContactSums acc = sums;
+  // kSplit: a j of a later thread's is added to a scratch row, branch-free, and its lane
+  // handed to `later` after the block. (A push_back inside the loop, which may allocate, made
+  // the threads' loop 8-10% slower than one thread's on one thread: 335-345 against 313-319
+  // us a step of the paper's packing; this, 322-325.)
+  std::array<int, ContactLanes<D>::kCapacity> spilled;
+  Vec<D> scratch_f = Vec<D>::Zero();
+  Spin<D> scratch_t = Spin<D>::Zero();
   for (std::size_t k = lo; k < hi;) {
     // Stage the pairs within reach, as pair_force reads them; those out of reach are done.
     // (Branch-free staging, every pair written and the block's end moved on by those within
@@ -475,6 +492,7 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
       }
     }
     contact_lanes(b, law);
+    int n_spilled = 0;
     // The forces and the sums in pair order, as pair_force adds them; component by
     // component (a vector assembled in memory from its components and read back whole
     // stalls on the failed store-to-load forward: a third of the pass).
@@ -500,7 +518,25 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, ContactSums& sums, T
       }
       for (int a = 0; a < D; ++a) f[i][a] -= b.on_j[a][e];
       for (int a = 0; a < S; ++a) torque[i][a] -= b.arm_i[e] * b.c[a][e];
-      to_j(j, on_j, cj);
+      if constexpr (kSplit) {
+        const bool own = j < own_end;
+        Vec<D>& fj = own ? f[j] : scratch_f;
+        Spin<D>& tj = own ? torque[j] : scratch_t;
+        fj += on_j;
+        tj += cj;
+        spilled[static_cast<std::size_t>(n_spilled)] = e;
+        n_spilled += !own;
+      } else {
+        f[j] += on_j;
+        torque[j] += cj;
+      }
+    }
+    for (int q = 0; q < n_spilled; ++q) {
+      const int e = spilled[static_cast<std::size_t>(q)];
+      LaterForce l{static_cast<std::size_t>(pairs_[b.pair[e]].j), {}, {}};
+      for (int a = 0; a < D; ++a) l.force[a] = b.on_j[a][e];
+      for (int a = 0; a < S; ++a) l.torque[a] = -b.arm_j[e] * b.c[a][e];
+      later.push_back(l);
     }
   }
   sums = acc;
@@ -516,21 +552,19 @@ void System<D>::compute_forces() {
   hertz_ = material.model == ContactModel::kHertz ? hertz_constants(material) : HertzConstants{};
   const bool track = track_unbalance_;
   const int T = threads();
-  auto direct = [&](std::size_t j, const Vec<D>& fj, const Spin<D>& tj) {
-    f[j] += fj;
-    torque[j] += tj;
-  };
+  const std::size_t n = x.size();
   if (T == 1) {
+    std::vector<LaterForce> none;  // every j is below n: nothing is handed on
     for (auto& v : f) v.setZero();
     for (auto& v : torque) v.setZero();
     sums_ = ContactSums{};  // the contact sums of these positions, gathered with the forces
     if (track) {
-      force_range<true>(0, pairs_.size(), sums_, direct);
+      force_range<true, false>(0, pairs_.size(), n, sums_, none);
       double particle = 0;
       for (const auto& v : f) particle += v.norm();
       unbalance_ = {sums_.force, particle, true};
     } else {
-      force_range<false>(0, pairs_.size(), sums_, direct);
+      force_range<false, false>(0, pairs_.size(), n, sums_, none);
     }
     if (track_power_) {
       power_ = power_part(0, x.size());
@@ -544,7 +578,6 @@ void System<D>::compute_forces() {
   // with particles in space order) goes to that thread's list, added after all threads are
   // done, thread by thread in order. (Full-size buffers per thread, summed per particle, cost
   // a pass that read the other core's writes: 14% of a compaction step.)
-  const std::size_t n = x.size();
   pool_->run([&](int t) {
     const std::size_t own_end = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(T);
     for (std::size_t p = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(T); p < own_end;
@@ -554,27 +587,22 @@ void System<D>::compute_forces() {
     }
     auto& later = later_part_[static_cast<std::size_t>(t)];
     later.clear();
-    auto to_j = [&](std::size_t j, const Vec<D>& fj, const Spin<D>& tj) {
-      if (j < own_end) {
-        f[j] += fj;
-        torque[j] += tj;
-      } else {
-        later.push_back({j, fj, tj});
-      }
-    };
     // The sums on this thread's stack, stored once at the end: the threads' entries of
     // sums_part_ share cache lines, and updating them per pair made 2 threads slower than 1
     // (false sharing: 0.77x on the paper's packing).
     ContactSums sums;
     const auto [lo, hi] = pair_range(t, T);
     if (track)
-      force_range<true>(lo, hi, sums, to_j);
+      force_range<true, true>(lo, hi, own_end, sums, later);
     else
-      force_range<false>(lo, hi, sums, to_j);
+      force_range<false, true>(lo, hi, own_end, sums, later);
     sums_part_[static_cast<std::size_t>(t)] = sums;
   });
   for (const auto& later : later_part_)
-    for (const LaterForce& e : later) direct(e.j, e.force, e.torque);
+    for (const LaterForce& e : later) {
+      f[e.j] += e.force;
+      torque[e.j] += e.torque;
+    }
   const bool power = track_power_;
   if (track || power)
     pool_->run([&](int t) {

@@ -205,12 +205,20 @@ class System {
   bool track_power_ = false;
   bool contact_lanes_ = true;
   std::vector<PowerSums> power_parts_;  // each thread's share of power_
-  /// Pairs [lo, hi): their forces into f / torque (i's) and to_j (j's), their contact sums
-  /// into sums (one thread's share). A block of pairs at a time through contact_lanes
-  /// (src/dem/contact_lanes.hpp), or with set_contact_lanes(false) a pair at a time through
-  /// pair_force: the same bits.
-  template <bool kTrack, class ToJ>
-  void force_range(std::size_t lo, std::size_t hi, ContactSums& sums, ToJ&& to_j);
+  // Threads > 1: what a thread's pairs give particles a later thread owns.
+  struct LaterForce {
+    std::size_t j;
+    Vec<D> force;
+    Spin<D> torque;
+  };
+  /// Pairs [lo, hi): their forces into f / torque (i's, and j's below own_end; with kSplit,
+  /// those of j >= own_end appended to later in pair order), their contact sums into sums (one
+  /// thread's share). Without kSplit every j is below own_end (one thread). A block of pairs
+  /// at a time through contact_lanes (src/dem/contact_lanes.hpp), or with
+  /// set_contact_lanes(false) a pair at a time through pair_force: the same bits.
+  template <bool kTrack, bool kSplit>
+  void force_range(std::size_t lo, std::size_t hi, std::size_t own_end, ContactSums& sums,
+                   std::vector<LaterForce>& later);
   /// The force of one pair: i's share into fo / to (the caller's arrays), j's handed to
   /// to_j(j, force, torque), the pair's contact sums into sums (one thread's).
   template <bool kTrack, class ToJ>
@@ -220,12 +228,6 @@ class System {
   std::pair<std::size_t, std::size_t> pair_range(int t, int T) const;
   std::unique_ptr<ForkJoin> pool_;
   // Threads > 1: each thread's contact sums, added in thread order.
-  // Threads > 1: what each thread's pairs give particles a later thread owns.
-  struct LaterForce {
-    std::size_t j;
-    Vec<D> force;
-    Spin<D> torque;
-  };
   std::vector<std::vector<LaterForce>> later_part_;
   std::vector<ContactSums> sums_part_;
   std::vector<double> move_part_;  // each thread's largest squared move of the last step
