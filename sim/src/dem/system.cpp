@@ -450,7 +450,7 @@ void System<D>::force_range(std::size_t lo, std::size_t hi, std::size_t own_end,
   // kSplit: a j of a later thread's is added to a scratch row, branch-free, and its lane
   // handed to `later` after the block. (A push_back inside the loop, which may allocate, made
   // the threads' loop 8-10% slower than one thread's on one thread: 335-345 against 313-319
-  // us a step of the paper's packing; this, 322-325.)
+  // us a step of the paper's packing; this, 324-326.)
   std::array<int, ContactLanes<D>::kCapacity> spilled;
   Vec<D> scratch_f = Vec<D>::Zero();
   Spin<D> scratch_t = Spin<D>::Zero();
