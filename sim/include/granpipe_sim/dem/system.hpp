@@ -227,8 +227,10 @@ class System {
   /// Thread t of T's pairs: those whose i it owns.
   std::pair<std::size_t, std::size_t> pair_range(int t, int T) const;
   std::unique_ptr<ForkJoin> pool_;
-  // Threads > 1: each thread's contact sums, added in thread order.
+  // Threads > 1: each thread's forces on particles a later thread owns, added after all
+  // threads are done, in thread order.
   std::vector<std::vector<LaterForce>> later_part_;
+  // Threads > 1: each thread's contact sums, added in thread order.
   std::vector<ContactSums> sums_part_;
   std::vector<double> move_part_;  // each thread's largest squared move of the last step
   // Each thread's largest squared displacement off the affine map since the build, and
