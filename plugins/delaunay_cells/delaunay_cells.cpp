@@ -1,5 +1,7 @@
 #include "delaunay_cells.hpp"
 
+#include "power_test_2.hpp"
+
 #include <granpipe/ports.hpp>
 #include <granpipe/stats.hpp>
 
@@ -32,12 +34,16 @@ template <int D>
 struct Regular;
 template <>
 struct Regular<2> {
+  // Epick with a static filter for the power test, which CGAL 5.5 has in 3D only
+  // (power_test_2.hpp): the same triangles (listed in another order), a paper-size frame
+  // 12.0 -> 9.9 ms.
+  using K2 = EpickStaticPower2;
   using Vb =
-      CGAL::Triangulation_vertex_base_with_info_2<std::size_t, K,
-                                                  CGAL::Regular_triangulation_vertex_base_2<K>>;
-  using Fb = CGAL::Regular_triangulation_face_base_2<K>;
-  using Tri = CGAL::Regular_triangulation_2<K, CGAL::Triangulation_data_structure_2<Vb, Fb>>;
-  using WP = K::Weighted_point_2;
+      CGAL::Triangulation_vertex_base_with_info_2<std::size_t, K2,
+                                                  CGAL::Regular_triangulation_vertex_base_2<K2>>;
+  using Fb = CGAL::Regular_triangulation_face_base_2<K2>;
+  using Tri = CGAL::Regular_triangulation_2<K2, CGAL::Triangulation_data_structure_2<Vb, Fb>>;
+  using WP = K2::Weighted_point_2;
   static WP point(const Eigen::Vector2d& x, double w) { return WP(K::Point_2(x[0], x[1]), w); }
   template <class F>
   static void for_each_simplex(const Tri& t, F&& f) {
