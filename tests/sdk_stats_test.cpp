@@ -456,6 +456,50 @@ TEST(QuantileSketchTest, TheSampleIsTheLowestHashesWhateverIsAskedOnTheWay) {
   EXPECT_TRUE(std::isnan(none.median()));
 }
 
+// add_columns is add key by key, in order: the same sample bit for bit, with NaN values and
+// all-NaN keys among them, prunes inside a block of 256 (capacity 40: one every 40 kept keys
+// or so), a capacity above every count, and none.
+TEST(QuantileSketchTest, AddingColumnsIsAddingKeyByKey) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-2, 3);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t n = 20000;
+  std::array<std::vector<double>, 3> cols;
+  std::vector<std::uint64_t> keys(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    keys[i] = i * 31 + 7;
+    for (auto& c : cols) c.push_back(u(rng));
+    if (i % 17 == 0) cols[1][i] = nan;
+    if (i % 101 == 0) cols[0][i] = cols[1][i] = cols[2][i] = nan;  // not counted
+  }
+  for (const std::size_t cap : {std::size_t{40}, std::size_t{1000}, std::size_t{100000},
+                                stats::BasicQuantileSketch<3>::kUnbounded, std::size_t{0}}) {
+    stats::BasicQuantileSketch<3> one(cap), columns(cap);
+    for (std::size_t i = 0; i < n; ++i) one.add({cols[0][i], cols[1][i], cols[2][i]}, keys[i]);
+    // Calls of uneven lengths, as discrete_metric's chunks make them (one of 700 spans blocks).
+    for (std::size_t first = 0, len = 1; first < n; first += len, len = len * 3 % 701 + 1) {
+      len = std::min(len, n - first);
+      columns.add_columns({cols[0].data() + first, cols[1].data() + first, cols[2].data() + first},
+                          keys.data() + first, len);
+    }
+    EXPECT_EQ(columns.count(), one.count()) << cap;
+    EXPECT_EQ(columns.exact(), one.exact()) << cap;
+    // Equal bits, or NaN both (capacity 0 keeps nothing).
+    const auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+    for (int var = 0; var < 3; ++var) {
+      const auto a = columns.quartiles(var), b = one.quartiles(var);
+      for (int k = 0; k < 3; ++k)
+        EXPECT_TRUE(same(a[k], b[k])) << "capacity " << cap << ", variable " << var << ", " << k;
+      EXPECT_TRUE(same(columns.quantile(0.1, var), one.quantile(0.1, var))) << cap;
+      EXPECT_TRUE(same(columns.quantile(1.0, var), one.quantile(1.0, var))) << cap;
+      if (cap != 0) {
+        EXPECT_FALSE(std::isnan(a[1])) << cap;
+      }
+    }
+  }
+  EXPECT_EQ(stats::BasicQuantileSketch<3>(10).count(), 0);
+}
+
 // Three variables in one sample: each one's quantiles are those of its non-NaN values among the
 // capacity lowest-hash keys (exact below capacity, NaN apart per variable, all-NaN keys not
 // counted), the same however the keys are split and merged.

@@ -494,7 +494,7 @@ void DiscreteMetric::compute_d(const FrameInfo& frame, const InputTables& inputs
     a.ill[r] += ill;
     a.pairs[r] += static_cast<std::int64_t>(m);
     if (quantile_sample_ > 0)  // (0: not even the keys' hashes)
-      for (std::size_t i = 0; i < m; ++i) q.add(res.par[i], res.perp[i], res.align[i], key[i]);
+      q.add_columns(res.par.data(), res.perp.data(), res.align.data(), key, m);
     add_to_sources(r, res, source, m);
     if constexpr (D == 2)
       for (std::size_t i = 0; i < m; ++i) {

@@ -261,6 +261,11 @@ struct HeterogeneityQuantiles {
   explicit HeterogeneityQuantiles(std::size_t capacity = QuantileSketch::kUnbounded)
       : sample(capacity) {}
   void add(double p, double n, double a, std::uint64_t key) { sample.add({p, n, a}, key); }
+  /// add(p[i], n[i], a[i], key[i]) for i = 0 ... m - 1, in order: the same sample.
+  void add_columns(const double* p, const double* n, const double* a, const std::uint64_t* key,
+                   std::size_t m) {
+    sample.add_columns({p, n, a}, key, m);
+  }
   void merge(const HeterogeneityQuantiles& o) { sample.merge(o.sample); }
   void clear() { sample.clear(); }
   /// The 25%, 50% and 75% quantiles of v together (median q[1], interquartile range
