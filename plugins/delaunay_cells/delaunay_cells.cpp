@@ -1,5 +1,6 @@
 #include "delaunay_cells.hpp"
 
+#include "copy_code.hpp"
 #include "power_test_2.hpp"
 
 #include <granpipe/ports.hpp>
@@ -29,7 +30,9 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 /// CGAL's triangulation and this plugin's lists: some 370 bytes a copy at 10⁶ disks).
 constexpr std::size_t kTrimFromCopies2d = 200000;
 
-/// The CGAL types of a regular triangulation in D dimensions; vertex info = copy index.
+/// The CGAL types of a regular triangulation in D dimensions; vertex info = its CopyCode.
+/// for_each_simplex gives each finite simplex's codes, and its corners' positions and
+/// weights as CGAL holds them (the doubles inserted).
 template <int D>
 struct Regular;
 template <>
@@ -39,7 +42,7 @@ struct Regular<2> {
   // 12.0 -> 9.9 ms.
   using K2 = EpickStaticPower2;
   using Vb =
-      CGAL::Triangulation_vertex_base_with_info_2<std::size_t, K2,
+      CGAL::Triangulation_vertex_base_with_info_2<std::uint64_t, K2,
                                                   CGAL::Regular_triangulation_vertex_base_2<K2>>;
   using Fb = CGAL::Regular_triangulation_face_base_2<K2>;
   using Tri = CGAL::Regular_triangulation_2<K2, CGAL::Triangulation_data_structure_2<Vb, Fb>>;
@@ -47,15 +50,25 @@ struct Regular<2> {
   static WP point(const Eigen::Vector2d& x, double w) { return WP(K::Point_2(x[0], x[1]), w); }
   template <class F>
   static void for_each_simplex(const Tri& t, F&& f) {
-    for (auto fh : t.finite_face_handles())
-      f(std::array<std::size_t, 3>{fh->vertex(0)->info(), fh->vertex(1)->info(),
-                                   fh->vertex(2)->info()});
+    std::array<std::uint64_t, 3> code;
+    std::array<Eigen::Vector2d, 3> p;
+    std::array<double, 3> w;
+    for (auto fh : t.finite_face_handles()) {
+      for (int i = 0; i < 3; ++i) {
+        const auto vh = fh->vertex(i);
+        const WP& q = vh->point();
+        code[static_cast<std::size_t>(i)] = vh->info();
+        p[static_cast<std::size_t>(i)] = {q.x(), q.y()};
+        w[static_cast<std::size_t>(i)] = q.weight();
+      }
+      f(code, p, w);
+    }
   }
 };
 template <>
 struct Regular<3> {
   using Vb =
-      CGAL::Triangulation_vertex_base_with_info_3<std::size_t, K,
+      CGAL::Triangulation_vertex_base_with_info_3<std::uint64_t, K,
                                                   CGAL::Regular_triangulation_vertex_base_3<K>>;
   using Cb = CGAL::Regular_triangulation_cell_base_3<K>;
   using Tri = CGAL::Regular_triangulation_3<K, CGAL::Triangulation_data_structure_3<Vb, Cb>>;
@@ -65,9 +78,19 @@ struct Regular<3> {
   }
   template <class F>
   static void for_each_simplex(const Tri& t, F&& f) {
-    for (auto ch : t.finite_cell_handles())
-      f(std::array<std::size_t, 4>{ch->vertex(0)->info(), ch->vertex(1)->info(),
-                                   ch->vertex(2)->info(), ch->vertex(3)->info()});
+    std::array<std::uint64_t, 4> code;
+    std::array<Eigen::Vector3d, 4> p;
+    std::array<double, 4> w;
+    for (auto ch : t.finite_cell_handles()) {
+      for (int i = 0; i < 4; ++i) {
+        const auto vh = ch->vertex(i);
+        const WP& q = vh->point();
+        code[static_cast<std::size_t>(i)] = vh->info();
+        p[static_cast<std::size_t>(i)] = {q.x(), q.y(), q.z()};
+        w[static_cast<std::size_t>(i)] = q.weight();
+      }
+      f(code, p, w);
+    }
   }
 };
 
@@ -325,13 +348,9 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   for (int q = 0; q < D; ++q)
     if (cell.periodic(q))
       mu[q] = std::min(1.0, ((D == 2 ? 6.0 : 2.0) * rmean + 2.0 * rmax) / height[q]);
-  struct Copy {
-    std::size_t a;  // index into rows
-    IV m;           // replication image of the wrapped position
-  };
-  LargeVector<Copy> copies;
-  LargeVector<std::array<int, D + 1>> key;  // each copy's (row, image): picks representatives
-  LargeVector<std::array<std::size_t, D + 1>> kept;
+  using Code = CopyCode<D>;
+  std::size_t copies = 0;                              // points triangulated, images included
+  LargeVector<std::array<std::uint64_t, D + 1>> kept;  // the simplices' corners, as codes
   // The kept simplices' orthocentres, for the Laguerre shares: kept in 3D, where solving for
   // them again costs; in 2D recomputed there (16 bytes a triangle: 32 MiB at 10^6 disks).
   LargeVector<V> centres;
@@ -357,7 +376,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
                             (s[q] + m[q] >= -margin[q] && s[q] + m[q] < 1.0 + margin[q]));
       return inside;
     };
-    LargeVector<std::pair<typename R::WP, std::size_t>> pts;
+    LargeVector<std::pair<typename R::WP, std::uint64_t>> pts;
     for (std::size_t a = 0; a < rows.size(); ++a) {
       const V s = hinv * (xw[a] - cell.origin().head<D>());
       IV m = -lim;
@@ -365,12 +384,8 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
         if (within(s, m, mu) && (first || !within(s, m, copied))) {
           const V p = xw[a] + h * m.template cast<double>();
           const double w = weighted_ ? rad[rows[a]] * rad[rows[a]] : 0.0;
-          pts.emplace_back(R::point(p, w), copies.size());
-          copies.push_back({a, m});
-          std::array<int, D + 1> k;
-          k[0] = static_cast<int>(a);
-          for (int q = 0; q < D; ++q) k[q + 1] = m[q];
-          key.push_back(k);
+          pts.emplace_back(R::point(p, w), Code::encode(a, m));
+          ++copies;
         }
         int q = 0;  // the next image, odometer-style
         for (; q < D; ++q) {
@@ -381,38 +396,30 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
       }
     }
     tri.insert(pts.begin(), pts.end());
-    LargeVector<std::pair<typename R::WP, std::size_t>>().swap(pts);  // 32 bytes a copy
+    LargeVector<std::pair<typename R::WP, std::uint64_t>>().swap(pts);  // 32 bytes a copy
     copied = mu;
     valid = true;
     double needed = 0;  // the largest margin a kept simplex asks for, as a fraction
-    R::for_each_simplex(tri, [&](const std::array<std::size_t, D + 1>& v) {
-      // One representative per periodic class: the simplex whose lexicographically smallest
-      // corner (row, image) is an original (image 0). Translations keep that order.
-      std::size_t anchor = v[0];
-      for (std::size_t c : v)
-        if (key[c] < key[anchor]) anchor = c;
-      if (!copies[anchor].m.isZero()) return;
-      std::array<V, D + 1> p;
-      std::array<double, D + 1> w;
-      for (int i = 0; i <= D; ++i) {
-        const Copy& c = copies[v[i]];
-        p[i] = xw[c.a] + h * c.m.template cast<double>();
-        w[i] = weighted_ ? rad[rows[c.a]] * rad[rows[c.a]] : 0.0;
-      }
-      const auto [centre, r2] = orthosphere<D>(p, w);
-      // A missing copy q of weight <= rmax^2 could conflict only within sqrt(r2 + rmax^2).
-      const double reach = std::sqrt(std::max(0.0, r2) + rmax * rmax) * 1.05;
-      const V s = hinv * (centre - cell.origin().head<D>());
-      for (int q = 0; q < D; ++q)
-        if (cell.periodic(q)) {
-          if (std::min(s[q] + mu[q], 1.0 + mu[q] - s[q]) * height[q] < reach ||
-              !std::isfinite(s[q]))
-            valid = false;
-          needed = std::max(needed, reach / height[q] - std::min(s[q], 1.0 - s[q]));
-        }
-      kept.push_back(v);
-      if constexpr (D == 3) centres.push_back(centre);
-    });
+    R::for_each_simplex(
+        tri, [&](const std::array<std::uint64_t, D + 1>& v, const std::array<V, D + 1>& p,
+                 const std::array<double, D + 1>& w) {
+          // One representative per periodic class: the simplex whose lexicographically smallest
+          // corner (row, image) is an original (image 0). Translations keep that order.
+          if (!Code::original(*std::min_element(v.begin(), v.end()))) return;
+          const auto [centre, r2] = orthosphere<D>(p, w);
+          // A missing copy q of weight <= rmax^2 could conflict only within sqrt(r2 + rmax^2).
+          const double reach = std::sqrt(std::max(0.0, r2) + rmax * rmax) * 1.05;
+          const V s = hinv * (centre - cell.origin().head<D>());
+          for (int q = 0; q < D; ++q)
+            if (cell.periodic(q)) {
+              if (std::min(s[q] + mu[q], 1.0 + mu[q] - s[q]) * height[q] < reach ||
+                  !std::isfinite(s[q]))
+                valid = false;
+              needed = std::max(needed, reach / height[q] - std::min(s[q], 1.0 - s[q]));
+            }
+          kept.push_back(v);
+          if constexpr (D == 3) centres.push_back(centre);
+        });
     // Only periodic axes can fail the check. The next margin grows by half at least, so the
     // loop ends, and to what the simplices asked for, so that one retry usually does.
     if (!valid)
@@ -426,7 +433,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   // with the trim, 242 without; at 10^6 disks the run's peak 1,490 MB with it, 1,593 without
   // (2026-12-24), bench/README.md). A small 2D triangulation is kept in the heap: there the trim
   // cost 25% of a frame (20 -> 25 ms at 10^4 disks) for memory that does not matter.
-  const bool trim = D == 3 || copies.size() >= kTrimFromCopies2d;
+  const bool trim = D == 3 || copies >= kTrimFromCopies2d;
   tri.clear();
   if (trim) malloc_trim(0);
   if (!valid)
@@ -454,25 +461,31 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
   double area_sum = 0.0;
   double factorial = D == 2 ? 2.0 : 6.0;
   for (std::size_t i = 0; i < cells; ++i) {
-    auto v = kept[i];
+    const auto& v = kept[i];
+    std::array<std::size_t, D + 1> a;  // the corners' rows among the triangulated
+    std::array<IV, D + 1> m;           // and images
     std::array<V, D + 1> p;
-    for (int k = 0; k <= D; ++k)
-      p[k] = xw[copies[v[k]].a] + h * copies[v[k]].m.template cast<double>();
+    for (int k = 0; k <= D; ++k) {
+      a[k] = Code::row(v[k]);
+      m[k] = Code::image(v[k]);
+      p[k] = xw[a[k]] + h * m[k].template cast<double>();
+    }
     Eigen::Matrix<double, D, D> e;
     for (int k = 0; k < D; ++k) e.col(k) = p[k + 1] - p[0];
     double vol = e.determinant() / factorial;
     if (vol < 0) {
-      std::swap(v[1], v[2]);
+      std::swap(a[1], a[2]);
+      std::swap(m[1], m[2]);
       std::swap(p[1], p[2]);
       vol = -vol;
     }
     std::array<double, D + 1> wk;
     for (int k = 0; k <= D; ++k) {
-      const double rk = rad[rows[copies[v[k]].a]];
+      const double rk = rad[rows[a[k]]];
       wk[k] = weighted_ ? rk * rk : 0.0;
     }
     const auto share = laguerre_shares<D>(p, wk, D == 3 ? centres[i] : orthosphere<D>(p, wk).first);
-    for (int k = 0; k <= D; ++k) laguerre[copies[v[k]].a] += share[k];
+    for (int k = 0; k <= D; ++k) laguerre[a[k]] += share[k];
     V c = V::Zero();
     for (int k = 0; k <= D; ++k) c += p[k] - p[0];
     c = p[0] + c / (D + 1.0);
@@ -484,12 +497,11 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
     area_sum += vol;
     for (int k = 0; k <= D; ++k) {
       const std::size_t r = i * (D + 1) + k;
-      const Copy& cp = copies[v[k]];
-      used[cp.a] = 1;
+      used[a[k]] = 1;
       o_cell[r] = static_cast<std::int64_t>(i);
-      o_part[r] = static_cast<std::int64_t>(rows[cp.a]);
+      o_part[r] = static_cast<std::int64_t>(rows[a[k]]);
       // The copy sits at xw + h m = x + h (m - n0).
-      for (int q = 0; q < D; ++q) o_img[r * D + q] = cp.m[q] - n0[cp.a][q];
+      for (int q = 0; q < D; ++q) o_img[r * D + q] = m[k][q] - n0[a[k]][q];
       o_edge[r] = -1;
     }
   }
@@ -509,7 +521,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
                              {"particles", static_cast<double>(rows.size())},
                              {"unused", static_cast<double>(unused)},
                              {"margin", mu.maxCoeff()},
-                             {"copies", static_cast<double>(copies.size())},
+                             {"copies", static_cast<double>(copies)},
                          }));
 }
 

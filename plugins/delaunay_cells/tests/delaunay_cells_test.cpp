@@ -159,6 +159,28 @@ TEST(DelaunayCellsTest, TinyPeriodicCellsWithOneOrTwoParticles) {
                                 Eigen::MatrixXd::Constant(3, 1, 0.5), {0.4});
   const OutputTables o3 = run_dc(g);
   EXPECT_NEAR(scalar(o3, "area_fraction"), 1.0, 1e-12);
+  // A disk and a sphere of radius 2.7 at 0.25 in unit cells: the check asks for a margin of
+  // 3.86 cells, so images 4 cells out on either side are copied, the most the margin allows
+  // (each copy's image is kept in 4 bits a component, offset by 8: +-4 must come back as such).
+  const SyntheticFrame big2 =
+      make_frame(Cell::orthogonal(2, {0, 0, 0}, {1, 1, 1}, {true, true, false}),
+                 Eigen::MatrixXd::Constant(2, 1, 0.25), {2.7});
+  const OutputTables ob2 = run_dc(big2);
+  EXPECT_GT(scalar(ob2, "margin"), 3.75);
+  EXPECT_EQ(scalar(ob2, "cells"), 2.0);
+  EXPECT_EQ(scalar(ob2, "copies"), 81.0);  // 9^2
+  EXPECT_NEAR(scalar(ob2, "area_fraction"), 1.0, 1e-12);
+  for (std::size_t i = 0; i < 2; ++i)
+    EXPECT_NEAR(corner_volume(big2, ob2, i), areas(ob2)[i], 1e-12);
+  const SyntheticFrame big3 =
+      make_frame(Cell::orthogonal(3, {0, 0, 0}, {1, 1, 1}, {true, true, true}),
+                 Eigen::MatrixXd::Constant(3, 1, 0.25), {2.7});
+  const OutputTables ob3 = run_dc(big3);
+  EXPECT_GT(scalar(ob3, "margin"), 3.75);
+  EXPECT_EQ(scalar(ob3, "copies"), 729.0);  // 9^3: every image from -4 to 4
+  EXPECT_NEAR(scalar(ob3, "area_fraction"), 1.0, 1e-12);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(scalar(ob3, "cells")); ++i)
+    EXPECT_NEAR(corner_volume(big3, ob3, i), areas(ob3)[i], 1e-12);
 }
 
 TEST(DelaunayCellsTest, RandomPolydisperseTriclinicPackingsTileTheCell) {
