@@ -31,8 +31,6 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 constexpr std::size_t kTrimFromCopies2d = 200000;
 
 /// The CGAL types of a regular triangulation in D dimensions; vertex info = its CopyCode.
-/// for_each_simplex gives each finite simplex's codes, and its corners' positions and
-/// weights as CGAL holds them (the doubles inserted).
 template <int D>
 struct Regular;
 template <>
@@ -48,22 +46,7 @@ struct Regular<2> {
   using Tri = CGAL::Regular_triangulation_2<K2, CGAL::Triangulation_data_structure_2<Vb, Fb>>;
   using WP = K2::Weighted_point_2;
   static WP point(const Eigen::Vector2d& x, double w) { return WP(K::Point_2(x[0], x[1]), w); }
-  template <class F>
-  static void for_each_simplex(const Tri& t, F&& f) {
-    std::array<std::uint64_t, 3> code;
-    std::array<Eigen::Vector2d, 3> p;
-    std::array<double, 3> w;
-    for (auto fh : t.finite_face_handles()) {
-      for (int i = 0; i < 3; ++i) {
-        const auto vh = fh->vertex(i);
-        const WP& q = vh->point();
-        code[static_cast<std::size_t>(i)] = vh->info();
-        p[static_cast<std::size_t>(i)] = {q.x(), q.y()};
-        w[static_cast<std::size_t>(i)] = q.weight();
-      }
-      f(code, p, w);
-    }
-  }
+  static auto simplices(const Tri& t) { return t.finite_face_handles(); }
 };
 template <>
 struct Regular<3> {
@@ -76,23 +59,28 @@ struct Regular<3> {
   static WP point(const Eigen::Vector3d& x, double w) {
     return WP(K::Point_3(x[0], x[1], x[2]), w);
   }
-  template <class F>
-  static void for_each_simplex(const Tri& t, F&& f) {
-    std::array<std::uint64_t, 4> code;
-    std::array<Eigen::Vector3d, 4> p;
-    std::array<double, 4> w;
-    for (auto ch : t.finite_cell_handles()) {
-      for (int i = 0; i < 4; ++i) {
-        const auto vh = ch->vertex(i);
-        const WP& q = vh->point();
-        code[static_cast<std::size_t>(i)] = vh->info();
-        p[static_cast<std::size_t>(i)] = {q.x(), q.y(), q.z()};
-        w[static_cast<std::size_t>(i)] = q.weight();
-      }
-      f(code, p, w);
-    }
-  }
+  static auto simplices(const Tri& t) { return t.finite_cell_handles(); }
 };
+
+/// f(codes, positions, weights) for each finite simplex of t, its corners as CGAL holds them
+/// (the doubles inserted).
+template <int D, class F>
+void for_each_simplex(const typename Regular<D>::Tri& t, F&& f) {
+  std::array<std::uint64_t, D + 1> code;
+  std::array<Eigen::Matrix<double, D, 1>, D + 1> p;
+  std::array<double, D + 1> w;
+  for (auto s : Regular<D>::simplices(t)) {
+    for (int i = 0; i <= D; ++i) {
+      const auto vh = s->vertex(i);
+      const auto& q = vh->point();
+      const auto k = static_cast<std::size_t>(i);
+      code[k] = vh->info();
+      for (int a = 0; a < D; ++a) p[k][a] = q.point()[a];
+      w[k] = q.weight();
+    }
+    f(code, p, w);
+  }
+}
 
 /// The orthocentre (weighted circumcentre) c of a simplex and its squared radius
 /// |c - x_0|^2 - w_0, from the linear system 2 E c' = b with E's rows e_i = x_{i+1} - x_0 and
@@ -400,7 +388,7 @@ void DelaunayCells::compute_d(const FrameInfo& frame, const InputTables& inputs,
     copied = mu;
     valid = true;
     double needed = 0;  // the largest margin a kept simplex asks for, as a fraction
-    R::for_each_simplex(
+    for_each_simplex<D>(
         tri, [&](const std::array<std::uint64_t, D + 1>& v, const std::array<V, D + 1>& p,
                  const std::array<double, D + 1>& w) {
           // One representative per periodic class: the simplex whose lexicographically smallest
