@@ -124,7 +124,8 @@ class BasicQuantileSketch {
   /// block are hashed and tested against the bound in a loop that only counts; the few that
   /// pass are then added one by one, each tested again, since a prune among them lowers the
   /// bound (those above it would be pruned later: the test keeps the stored items add()'s).
-  /// discrete_metric at paper size: 53.8-54.3 ms a frame one key at a time, 51.9-53.1 so.
+  /// (discrete_metric at paper size: 53.8-54.3 ms a frame adding one key at a time, 51.9-53.1
+  /// ms with this.)
   void add_columns(const std::array<const double*, K>& cols, const std::uint64_t* keys,
                    std::size_t m) {
     if (capacity_ == 0) return;
